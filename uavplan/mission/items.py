@@ -19,6 +19,7 @@ class Command(IntEnum):
     NAV_RETURN_TO_LAUNCH = 20
     NAV_LAND = 21
     NAV_TAKEOFF = 22
+    DO_JUMP = 177
     DO_CHANGE_SPEED = 178
 
 
@@ -28,6 +29,7 @@ class Frame(IntEnum):
     GLOBAL = 0  # altitude AMSL; ArduPilot's home item at seq 0 uses it
     MISSION = 2  # no position: DO_ commands
     GLOBAL_RELATIVE_ALT = 3  # altitude relative to home
+    GLOBAL_TERRAIN_ALT = 10  # altitude above terrain (read from files; uavplan never writes it)
 
 
 # Autopilot names as used in configs and on the command line.
@@ -59,6 +61,8 @@ class MissionItem:
 
     ``params`` are param1..param4 (NaN where unset); ``lat_e7``/``lon_e7`` are x/y in integer
     degrees × 1e7 (0 for items without a position); ``alt_m`` is z in metres in ``frame``.
+    For MAV_FRAME_MISSION items x/y are what MISSION_ITEM_INT carries there: param5/param6 as
+    plain integers, not scaled (normally 0), as PX4 and the file formats read them.
     """
 
     command: int
@@ -113,3 +117,31 @@ class Mission:
     vehicle_type: int = MAV_TYPE_QUADROTOR
     cruise_speed: float = 5.0
     hover_speed: float = 3.0
+
+
+def x_y_as_params(item: MissionItem) -> tuple[float, float]:
+    """param5/param6 as mission files write them: degrees for positioned items, the plain
+    integers for MAV_FRAME_MISSION items."""
+    if item.has_position:
+        return e7_to_degrees(item.lat_e7), e7_to_degrees(item.lon_e7)
+    return float(item.lat_e7), float(item.lon_e7)
+
+
+def x_y_from_params(frame: int, param5: float, param6: float) -> tuple[int, int]:
+    """The inverse of :func:`x_y_as_params`: MISSION_ITEM_INT's x/y for a file's param5/param6.
+
+    Raises ValueError where MISSION_ITEM_INT cannot carry the value (a fraction on a
+    MAV_FRAME_MISSION item, or a non-finite number).
+    """
+    if not (math.isfinite(param5) and math.isfinite(param6)):
+        raise ValueError("param5/param6 must be finite numbers")
+    if frame != Frame.MISSION:
+        return degrees_to_e7(param5), degrees_to_e7(param6)
+    if not (float(param5).is_integer() and float(param6).is_integer()):
+        raise ValueError(
+            "param5/param6 of a MAV_FRAME_MISSION item must be whole numbers "
+            "(MISSION_ITEM_INT carries them as integers)"
+        )
+    if max(abs(param5), abs(param6)) >= 2**31:
+        raise ValueError("param5/param6 of a MAV_FRAME_MISSION item must fit in 32 bits")
+    return int(param5), int(param6)

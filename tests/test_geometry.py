@@ -1,0 +1,166 @@
+"""The exact geometry against dense brute-force sampling, and the hard cases by construction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import random_world
+from uavplan import geometry
+from uavplan.world import world_from_data
+
+
+def brute_force_segment(world, a, b, samples=3001):
+    """(collides, certain): dense sampling of the signed distance along a→b."""
+    t = np.linspace(0.0, 1.0, samples)
+    points = a + t[:, None] * (b - a)
+    least = geometry.signed_distance(world, points).min()
+    spacing = np.linalg.norm(b - a) / (samples - 1)
+    if least < world.margin - 1e-7:
+        return True, True
+    # Signed distance is 1-Lipschitz: the true minimum is within spacing/2 of the sampled one.
+    return False, least > world.margin + spacing / 2 + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_segments_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    world = random_world(rng, margin=[0.0, 0.25][seed % 2])
+    a = rng.uniform(0, 10, (150, 3))
+    b = a + rng.normal(0, 2.5, (150, 3))
+    exact = ~geometry.segments_free(world, a, b)
+    certain = 0
+    for k in range(len(a)):
+        truth, sure = brute_force_segment(world, a[k], b[k])
+        if sure:
+            certain += 1
+            assert exact[k] == truth, (seed, k, a[k], b[k])
+    assert certain > 0.95 * len(a)
+    assert 0 < exact.sum() < len(a)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_signed_distance_matches_sampled_surface(seed):
+    rng = np.random.default_rng(100 + seed)
+    world = random_world(rng)
+    points = rng.uniform(-1, 11, (400, 3))
+    nearest, distance = geometry.nearest_surface_points(world, points)
+    assert np.allclose(distance, geometry.signed_distances(world, points))
+    # |distance| is the distance to the returned surface point, which lies on the surface.
+    assert np.allclose(np.linalg.norm(nearest - points[:, None, :], axis=-1), np.abs(distance))
+    for m in range(distance.shape[1]):
+        on_surface = geometry.signed_distances(world, nearest[:, m])[:, m]
+        assert np.allclose(on_surface, 0.0, atol=1e-9)
+    # No sampled surface point is nearer than the returned one.
+    for m in range(distance.shape[1]):
+        surface = _sample_surface(world, m, rng)
+        brute = np.linalg.norm(points[:, None, :] - surface[None], axis=-1).min(axis=1)
+        assert np.all(np.abs(distance[:, m]) <= brute + 1e-9)
+        assert np.all(brute - np.abs(distance[:, m]) < 0.08)
+
+
+def _sample_surface(world, index, rng, count=20000):
+    """Points on obstacle ``index``'s surface: dense points projected onto it by the exact map."""
+    lows = np.concatenate([world.spheres.centers - world.spheres.radii[:, None],
+                           np.column_stack([world.cylinders.centers - world.cylinders.radii[:, None],
+                                            world.cylinders.z_min]),
+                           world.boxes.mins])
+    highs = np.concatenate([world.spheres.centers + world.spheres.radii[:, None],
+                            np.column_stack([world.cylinders.centers + world.cylinders.radii[:, None],
+                                             world.cylinders.z_max]),
+                            world.boxes.maxs])
+    cloud = rng.uniform(lows[index] - 0.5, highs[index] + 0.5, (count, 3))
+    nearest, _ = geometry.nearest_surface_points(world, cloud)
+    return nearest[:, index]
+
+
+def one_obstacle(obstacle, margin=0.0):
+    return world_from_data(
+        {
+            "bounds": {"min": [-10, -10, -10], "max": [10, 10, 10]},
+            "start": [-9, -9, -9],
+            "goal": [9, 9, 9],
+            "safety_margin": margin,
+            "obstacles": [obstacle],
+        }
+    )
+
+
+SPHERE = {"sphere": {"center": [0, 0, 0], "radius": 1.0}}
+CYLINDER = {"cylinder": {"center": [0, 0], "radius": 1.0, "z_min": 0.0, "z_max": 2.0}}
+BOX = {"box": {"min": [0, 0, 0], "max": [1, 1, 1]}}
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.3])
+@pytest.mark.parametrize("nudge, collides", [(1e-6, False), (-1e-6, True)])
+def test_grazing_segments(margin, nudge, collides):
+    reach = 1.0 + margin + nudge
+    cases = [
+        # Tangent to the sphere.
+        (SPHERE, [-3, reach, 0], [3, reach, 0]),
+        # Tangent to the cylinder's side, and skimming its top cap.
+        (CYLINDER, [-3, reach, 1], [3, reach, 1]),
+        (CYLINDER, [-0.5, -0.5, 2 + margin + nudge], [0.5, 0.5, 2 + margin + nudge]),
+        # Along a box face.
+        (BOX, [-1, 0.5, 1 + margin + nudge], [2, 0.5, 1 + margin + nudge]),
+    ]
+    for obstacle, a, b in cases:
+        world = one_obstacle(obstacle, margin)
+        assert geometry.segment_free(world, np.array(a, float), np.array(b, float)) is not collides
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.3])
+@pytest.mark.parametrize("nudge, collides", [(1e-6, False), (-1e-6, True)])
+def test_segments_touching_at_an_end(margin, nudge, collides):
+    cases = [
+        (SPHERE, [0, 0, 5], [0, 0, 1 + margin + nudge]),
+        (CYLINDER, [5, 0, 1], [1 + margin + nudge, 0, 1]),
+        (BOX, [0.5, 0.5, 5], [0.5, 0.5, 1 + margin + nudge]),
+    ]
+    for obstacle, a, b in cases:
+        world = one_obstacle(obstacle, margin)
+        assert geometry.segment_free(world, np.array(a, float), np.array(b, float)) is not collides
+
+
+@pytest.mark.parametrize("nudge, collides", [(1e-6, False), (-1e-6, True)])
+def test_segment_passing_a_cylinder_rim(nudge, collides):
+    """Diagonal past the rim of the top cap: only the inflated cylinder's torus decides."""
+    margin = 0.5
+    world = one_obstacle(CYLINDER, margin)
+    # Closest approach to the rim circle (radius 1 at z = 2) along the outward diagonal
+    # direction in the x-z plane, at distance margin + nudge.
+    direction = np.array([1.0, 0.0, 1.0]) / np.sqrt(2)
+    closest = np.array([1.0, 0.0, 2.0]) + (margin + nudge) * direction
+    along = np.array([1.0, 0.0, -1.0]) / np.sqrt(2)
+    a, b = closest - 2 * along, closest + 2 * along
+    assert geometry.segment_free(world, a, b) is not collides
+    # The radially widened and vertically stretched cylinders alone miss it.
+    assert geometry._pairs_enter_open_cylinder(
+        a[None], (b - a)[None], np.zeros((1, 2)), np.array([1 + margin]), np.array([0.0]), np.array([2.0])
+    ).item() is False
+
+
+@pytest.mark.parametrize("nudge, collides", [(1e-6, False), (-1e-6, True)])
+def test_segment_passing_a_box_edge(nudge, collides):
+    margin = 0.4
+    world = one_obstacle(BOX, margin)
+    closest = np.array([1.0, 1.0, 0.5]) + (margin + nudge) * np.array([1, 1, 0]) / np.sqrt(2)
+    along = np.array([1.0, -1.0, 0.3])
+    assert geometry.segment_free(world, closest - along, closest + along) is not collides
+
+
+def test_degenerate_and_vertical_segments():
+    world = one_obstacle(CYLINDER, 0.2)
+    inside = np.array([0.0, 0.0, 1.0])
+    assert not geometry.segment_free(world, inside, inside)
+    outside = np.array([3.0, 0.0, 1.0])
+    assert geometry.segment_free(world, outside, outside)
+    assert not geometry.segment_free(world, np.array([0.5, 0, -3.0]), np.array([0.5, 0, 5.0]))
+    assert geometry.segment_free(world, np.array([1.3, 0, -3.0]), np.array([1.3, 0, 5.0]))
+
+
+def test_points_free_respects_margin_and_bounds():
+    world = one_obstacle(SPHERE, 0.5)
+    points = np.array([[0, 0, 1.4], [0, 0, 1.6], [0, 0, 11.0]])
+    assert geometry.points_free(world, points).tolist() == [False, True, False]
+    assert geometry.clearance(world, points[:2]) == pytest.approx([-0.1, 0.1])

@@ -1,0 +1,380 @@
+"""Exact collision geometry, vectorised over all obstacles: no loop over obstacles, no stepping.
+
+Signed distance is negative inside an obstacle. A point is free when its signed distance to
+every obstacle is at least the world's margin; a segment is free when every point of it is.
+The margin inflates each obstacle as a Minkowski sum with a ball (rounded edges).
+
+Obstacles are ordered spheres, then cylinders, then boxes wherever a per-obstacle axis appears.
+
+Tangency is free: a segment that grazes an inflated surface, or ends on it, does not collide.
+To make that robust against rounding, every test uses the margin less a tolerance of
+``TOLERANCE × world.scale`` (1e-8 m in a 10 m world).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from uavplan.world import World
+
+TOLERANCE = 1e-9
+
+
+def inflation(world: World) -> float:
+    """The margin less the tangency tolerance: a segment collides when it comes closer than this."""
+    return world.margin - TOLERANCE * world.scale
+
+
+# ----------------------------------------------------------------------------------------------
+# Points
+
+
+def signed_distances(world: World, points: np.ndarray) -> np.ndarray:
+    """(N, M) signed distance from each of the (N, 3) points to each obstacle's surface."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    s, c, b = world.spheres, world.cylinders, world.boxes
+    parts = []
+    if len(s.radii):
+        parts.append(np.linalg.norm(p[:, None, :] - s.centers[None], axis=-1) - s.radii)
+    if len(c.radii):
+        radial = np.linalg.norm(p[:, None, :2] - c.centers[None], axis=-1) - c.radii
+        vertical = np.maximum(c.z_min - p[:, 2:3], p[:, 2:3] - c.z_max)
+        parts.append(_capped_distance(radial, vertical))
+    if len(b.mins):
+        excess = np.maximum(b.mins[None] - p[:, None, :], p[:, None, :] - b.maxs[None])
+        outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
+        parts.append(outside + np.minimum(excess.max(axis=-1), 0.0))
+    if not parts:
+        return np.zeros((len(p), 0))
+    return np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]
+
+
+def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
+    """Signed distance of a product shape from its radial and vertical excesses."""
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    return outside + np.minimum(np.maximum(radial, vertical), 0.0)
+
+
+def signed_distance(world: World, points: np.ndarray) -> np.ndarray:
+    """(N,) signed distance from each (N, 3) point to the nearest obstacle surface (inf if none)."""
+    distances = signed_distances(world, points)
+    if distances.shape[1] == 0:
+        return np.full(distances.shape[0], np.inf)
+    return distances.min(axis=1)
+
+
+def clearance(world: World, points: np.ndarray) -> np.ndarray:
+    """(N,) signed distance less the margin: negative where a point violates the margin."""
+    return signed_distance(world, points) - world.margin
+
+
+def points_free(world: World, points: np.ndarray) -> np.ndarray:
+    """(N,) True where a point lies inside the bounds and keeps the margin from every obstacle."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    return world.contains(p) & (signed_distance(world, p) >= inflation(world))
+
+
+def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest point on each obstacle's surface (no margin) to each point.
+
+    Returns ``(nearest, distance)``: (N, M, 3) surface points and (N, M) signed distances.
+    Exact for spheres, capped cylinders (rims and caps included) and boxes, inside and out.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    s, c, b = world.spheres, world.cylinders, world.boxes
+    nearest_parts, distance_parts = [], []
+    if len(s.radii):
+        offset = p[:, None, :] - s.centers[None]
+        norm = np.linalg.norm(offset, axis=-1)
+        # At the very centre every direction is nearest; take +z.
+        direction = np.where(
+            norm[..., None] > 0, offset / np.where(norm > 0, norm, 1.0)[..., None], [0.0, 0.0, 1.0]
+        )
+        nearest_parts.append(s.centers[None] + s.radii[None, :, None] * direction)
+        distance_parts.append(norm - s.radii)
+    if len(c.radii):
+        nearest, distance = _nearest_on_cylinders(p, c)
+        nearest_parts.append(nearest)
+        distance_parts.append(distance)
+    if len(b.mins):
+        nearest, distance = _nearest_on_boxes(p, b)
+        nearest_parts.append(nearest)
+        distance_parts.append(distance)
+    if not nearest_parts:
+        return np.zeros((len(p), 0, 3)), np.zeros((len(p), 0))
+    return np.concatenate(nearest_parts, axis=1), np.concatenate(distance_parts, axis=1)
+
+
+def _nearest_on_cylinders(p: np.ndarray, c) -> tuple[np.ndarray, np.ndarray]:
+    offset = p[:, None, :2] - c.centers[None]  # (N, C, 2)
+    rho = np.linalg.norm(offset, axis=-1)
+    unit = np.where(
+        rho[..., None] > 0, offset / np.where(rho > 0, rho, 1.0)[..., None], [1.0, 0.0]
+    )
+    z = np.broadcast_to(p[:, None, 2], rho.shape)
+    radial = rho - c.radii
+    vertical = np.maximum(c.z_min - z, z - c.z_max)
+    distance = _capped_distance(radial, vertical)
+    # Outside: the projection onto the solid (clamp radius and height).
+    xy_out = c.centers[None] + unit * np.minimum(rho, c.radii)[..., None]
+    z_out = np.clip(z, c.z_min, c.z_max)
+    # Inside: the nearest of the side wall, the bottom cap and the top cap.
+    to_side = c.radii - rho
+    to_bottom = z - c.z_min
+    to_top = c.z_max - z
+    side_wins = (to_side <= to_bottom) & (to_side <= to_top)
+    xy_in = np.where(side_wins[..., None], c.centers[None] + unit * c.radii[None, :, None], p[:, None, :2])
+    z_in = np.where(side_wins, z, np.where(to_bottom < to_top, c.z_min, c.z_max))
+    inside = distance < 0
+    xy = np.where(inside[..., None], xy_in, xy_out)
+    zz = np.where(inside, z_in, z_out)
+    return np.concatenate([xy, zz[..., None]], axis=-1), distance
+
+
+def _nearest_on_boxes(p: np.ndarray, b) -> tuple[np.ndarray, np.ndarray]:
+    q = p[:, None, :]
+    excess = np.maximum(b.mins[None] - q, q - b.maxs[None])  # (N, B, 3)
+    distance = np.linalg.norm(np.maximum(excess, 0.0), axis=-1) + np.minimum(
+        excess.max(axis=-1), 0.0
+    )
+    outside_point = np.clip(q, b.mins[None], b.maxs[None])
+    # Inside: push the coordinate of the nearest face out to that face.
+    to_low = q - b.mins[None]
+    to_high = b.maxs[None] - q
+    face_gap = np.minimum(to_low, to_high)
+    axis = np.argmin(face_gap, axis=-1)  # (N, B)
+    onto = np.where(to_low < to_high, b.mins[None], b.maxs[None])  # (N, B, 3)
+    inside_point = np.broadcast_to(q, onto.shape).copy()
+    pick = np.eye(3, dtype=bool)[axis]
+    inside_point[pick] = onto[pick]
+    inside = (distance < 0)[..., None]
+    return np.where(inside, inside_point, outside_point), distance
+
+
+# ----------------------------------------------------------------------------------------------
+# Segments
+
+
+class SegmentChecker:
+    """Exact segment-vs-obstacle tests for one world, with its per-world arrays built once.
+
+    Every obstacle gets a bounding sphere (inflated by the margin); a segment is tested exactly
+    only against the obstacles whose bounding sphere it reaches, so the common case (far from
+    everything) costs one vectorised distance computation.
+    """
+
+    def __init__(self, world: World):
+        self.delta = inflation(world)
+        reach = max(self.delta, 0.0)
+        s, c, b = world.spheres, world.cylinders, world.boxes
+        self.sphere_count = len(s.radii)
+        self.cylinder_count = len(c.radii)
+        self.cylinders = c
+        self.boxes = b
+        half_height = 0.5 * (c.z_max - c.z_min)
+        self.bound_centers = np.concatenate(
+            [
+                s.centers,
+                np.column_stack([c.centers, 0.5 * (c.z_min + c.z_max)]).reshape(-1, 3),
+                0.5 * (b.mins + b.maxs),
+            ]
+        )
+        self.bound_radii = (
+            np.concatenate(
+                [
+                    s.radii,
+                    np.hypot(c.radii, half_height),
+                    0.5 * np.linalg.norm(b.maxs - b.mins, axis=-1),
+                ]
+            )
+            + reach
+        )
+        # Spheres are their own bounding spheres: the prefilter is their exact test.
+        self.exact_radii = self.bound_radii.copy()
+        self.exact_radii[: self.sphere_count] = np.maximum(s.radii + self.delta, 0.0)
+
+    @property
+    def obstacle_count(self) -> int:
+        return len(self.bound_radii)
+
+    def collide_each(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(K, M) True where segment a[k]→b[k] comes closer than the margin to obstacle m."""
+        a = np.asarray(a, dtype=float).reshape(-1, 3)
+        d = np.asarray(b, dtype=float).reshape(-1, 3) - a
+        hit = np.zeros((len(a), self.obstacle_count), dtype=bool)
+        if self.obstacle_count == 0:
+            return hit
+        gap = _segment_center_gap2(a, d, self.bound_centers)
+        near = gap < np.square(self.bound_radii)
+        spheres = self.sphere_count
+        hit[:, :spheres] = near[:, :spheres] & (gap[:, :spheres] < np.square(self.exact_radii[:spheres]))
+        first_box = spheres + self.cylinder_count
+        k, m = np.nonzero(near[:, spheres:first_box])
+        if len(k):
+            c = self.cylinders
+            hit[k, m + spheres] = _pairs_hit_cylinders(
+                a[k], d[k], c.centers[m], c.radii[m], c.z_min[m], c.z_max[m], self.delta
+            )
+        k, m = np.nonzero(near[:, first_box:])
+        if len(k):
+            hit[k, m + first_box] = _pairs_hit_boxes(
+                a[k], d[k], self.boxes.mins[m], self.boxes.maxs[m], self.delta
+            )
+        return hit
+
+    def free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(K,) True where segment a[k]→b[k] keeps the margin from every obstacle."""
+        return ~self.collide_each(a, b).any(axis=1)
+
+
+def segments_free(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(K,) True where the segment a[k]→b[k] keeps the margin from every obstacle.
+
+    ``a``, ``b``: (K, 3). Exact closed-form tests: segment-sphere, segment vs capped vertical
+    cylinder (side, caps and the toroidal rims of the inflated cylinder), segment-box distance.
+    Bounds are not checked here: the bounds are convex, so endpoints inside keep the segment in.
+    """
+    return world.segment_checker.free(a, b)
+
+
+def segment_free(world: World, a: np.ndarray, b: np.ndarray) -> bool:
+    """One segment a→b, each (3,)."""
+    return bool(world.segment_checker.free(a, b)[0])
+
+
+def path_free(world: World, path: np.ndarray) -> bool:
+    """True when every vertex of the (N, 3) polyline is free and every leg between them is."""
+    path = np.asarray(path, dtype=float).reshape(-1, 3)
+    if not points_free(world, path).all():
+        return False
+    return bool(len(path) < 2 or segments_free(world, path[:-1], path[1:]).all())
+
+
+def _segment_center_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """(K, M) squared distance from centre m to segment k (a[k] + t d[k], t in [0, 1])."""
+    dd = np.einsum("kj,kj->k", d, d)[:, None]
+    offset = centers[None] - a[:, None, :]
+    t = np.einsum("kmj,kj->km", offset, d)
+    t = np.clip(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0), 0.0, 1.0)
+    gap = offset - t[..., None] * d[:, None, :]
+    return np.einsum("kmj,kmj->km", gap, gap)
+
+
+def _pairs_enter_open_cylinder(a, d, centers, radius, z_low, z_high) -> np.ndarray:
+    """(P,): does segment p enter the open capped cylinder (centre, radius, z_low..z_high)?"""
+    qx = a[:, 0] - centers[:, 0]
+    qy = a[:, 1] - centers[:, 1]
+    dx, dy = d[:, 0], d[:, 1]
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (qx * dx + qy * dy)
+    qc = qx * qx + qy * qy - radius * radius
+    moving = qa > 0
+    disc = qb * qb - 4.0 * qa * qc
+    root = np.sqrt(np.maximum(disc, 0.0))
+    safe_qa = np.where(moving, 2.0 * qa, 1.0)
+    t0 = np.where(moving, (-qb - root) / safe_qa, -np.inf)
+    t1 = np.where(moving, (-qb + root) / safe_qa, np.inf)
+    radial_ok = np.where(moving, disc > 0, qc < 0)
+    az, dz = a[:, 2], d[:, 2]
+    climbing = dz != 0
+    safe_dz = np.where(climbing, dz, 1.0)
+    s0 = (z_low - az) / safe_dz
+    s1 = (z_high - az) / safe_dz
+    lo_z = np.where(climbing, np.minimum(s0, s1), -np.inf)
+    hi_z = np.where(climbing, np.maximum(s0, s1), np.inf)
+    vertical_ok = climbing | ((az > z_low) & (az < z_high))
+    lo = np.maximum(np.maximum(t0, lo_z), 0.0)
+    hi = np.minimum(np.minimum(t1, hi_z), 1.0)
+    return radial_ok & vertical_ok & (lo < hi)
+
+
+def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np.ndarray:
+    if delta <= 0:
+        # The set closer than a non-positive inflation is the cylinder shrunk by |delta|.
+        return _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min - delta, z_max + delta)
+    # The inflated capped cylinder is the union of the radially widened cylinder, the
+    # vertically stretched one, and two solid tori around the rims.
+    hit = _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)
+    hit |= _pairs_enter_open_cylinder(a, d, centers, radii, z_min - delta, z_max + delta)
+    for rim_z in (z_min, z_max):
+        # Only pairs that reach the rim's bounding ring need the quartic.
+        near = ~hit & _pairs_enter_open_cylinder(
+            a, d, centers, radii + delta, rim_z - delta, rim_z + delta
+        )
+        if near.any():
+            rim_centers = np.column_stack([centers[near], rim_z[near]])
+            hit[near] = _pairs_enter_tori(a[near], d[near], rim_centers, radii[near], delta)
+    return hit
+
+
+def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
+    """(P,) does segment p enter the open solid torus (horizontal, centre p, radii major, tube)?
+
+    Inside the torus f(t) = (|p|² + R² − r²)² − 4R²(x² + y²) < 0, a quartic in t. Its minimum on
+    [0, 1] lies at an end or a real root of the cubic f′; the candidates are judged by the exact
+    distance to the rim circle, which is better conditioned than f itself.
+    """
+    p0 = a - centers
+    qa = np.einsum("pj,pj->p", d, d)
+    qb = 2.0 * np.einsum("pj,pj->p", p0, d)
+    qc = np.einsum("pj,pj->p", p0, p0) + major**2 - tube**2
+    sa = np.einsum("pj,pj->p", d[:, :2], d[:, :2])
+    sb = 2.0 * np.einsum("pj,pj->p", p0[:, :2], d[:, :2])
+    r2 = 4.0 * major**2
+    c4 = qa * qa
+    c3 = 2.0 * qa * qb
+    c2 = qb * qb + 2.0 * qa * qc - r2 * sa
+    c1 = 2.0 * qb * qc - r2 * sb
+    # f'(t) = 4c4 t³ + 3c3 t² + 2c2 t + c1; monic companion matrices, batched.
+    lead = np.where(c4 > 0, 4.0 * c4, 1.0)
+    companion = np.zeros((len(a), 3, 3))
+    companion[:, 0, :] = -np.column_stack([3.0 * c3, 2.0 * c2, c1]) / lead[:, None]
+    companion[:, 1, 0] = 1.0
+    companion[:, 2, 1] = 1.0
+    roots = np.linalg.eigvals(companion).real
+    candidates = np.clip(np.column_stack([np.zeros(len(a)), np.ones(len(a)), roots]), 0.0, 1.0)
+    points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
+    ring = np.hypot(np.hypot(points[..., 0], points[..., 1]) - major[:, None], points[..., 2])
+    return (ring < tube).any(axis=1)
+
+
+def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
+    """(P,): is the segment closer to the box than delta? Exact squared distance.
+
+    The squared distance along the segment is convex and piecewise quadratic in t: breakpoints
+    where a coordinate crosses a face split [0, 1] into at most seven pieces; on each, the
+    active faces are fixed and the quadratic's minimiser is closed form.
+    """
+    shrink = max(-delta, 0.0)
+    low = mins + shrink
+    high = maxs - shrink
+    reach = max(delta, 0.0)
+    moving = d != 0
+    safe_d = np.where(moving, d, 1.0)
+    breaks = np.concatenate(
+        [np.where(moving, (low - a) / safe_d, 0.0), np.where(moving, (high - a) / safe_d, 0.0)],
+        axis=-1,
+    )  # (P, 6)
+    count = len(a)
+    edges = np.sort(
+        np.concatenate([np.zeros((count, 1)), np.clip(breaks, 0.0, 1.0), np.ones((count, 1))], -1),
+        axis=-1,
+    )  # (P, 8)
+    mid = 0.5 * (edges[:, :-1] + edges[:, 1:])  # (P, 7)
+    a3, d3, low3, high3 = a[:, None, :], d[:, None, :], low[:, None, :], high[:, None, :]
+    at_mid = a3 + mid[..., None] * d3  # (P, 7, 3)
+    below = at_mid < low3
+    above = at_mid > high3
+    bound = np.where(below, low3, high3)
+    active = below | above
+    dd = np.where(active, d3 * d3, 0.0).sum(-1)
+    pull = np.where(active, d3 * (bound - a3), 0.0).sum(-1)
+    t = np.where(dd > 0, pull / np.where(dd > 0, dd, 1.0), mid)
+    t = np.clip(t, edges[:, :-1], edges[:, 1:])
+    at_t = a3 + t[..., None] * d3
+    excess = np.maximum(np.maximum(low3 - at_t, at_t - high3), 0.0)
+    gap = np.square(excess).sum(-1).min(-1)  # (P,)
+    return (gap <= 0.0) | (gap < reach * reach)

@@ -1,0 +1,61 @@
+"""Yaw and pitch of a path (the paper's section 2.2, eq. 3-6), vectorised.
+
+Yaw ψ at a vertex is the angle between the horizontal projections of the segment arriving
+and the segment leaving it (eq. 3-5 by the law of cosines; computed here from the dot
+product, which is the same angle and better conditioned). Pitch θ of a segment is
+arctan(|dz| / horizontal length) (eq. 6); climbs and descents get separate limits because a
+multicopter climbs and sinks at different rates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Largest turn (yaw change at a vertex) and climb / descent angles, in degrees.
+
+    The paper's experiments allow up to 90° for both yaw and pitch (section 5).
+    """
+
+    max_yaw_deg: float = 90.0
+    max_climb_deg: float = 90.0
+    max_descent_deg: float = 90.0
+
+    @property
+    def unlimited(self) -> bool:
+        return self.max_yaw_deg >= 180.0 and self.max_climb_deg >= 90.0 and self.max_descent_deg >= 90.0
+
+
+def turn_angles(previous: np.ndarray, here: np.ndarray, following: np.ndarray) -> np.ndarray:
+    """(N,) yaw change in degrees at ``here`` between previous→here and here→following.
+
+    Inputs (N, 3). A segment with no horizontal extent (a vertical climb) has no heading:
+    the turn there is 0, and the climb is judged by the pitch limit instead.
+    """
+    incoming = np.asarray(here, float)[..., :2] - np.asarray(previous, float)[..., :2]
+    outgoing = np.asarray(following, float)[..., :2] - np.asarray(here, float)[..., :2]
+    cross = incoming[..., 0] * outgoing[..., 1] - incoming[..., 1] * outgoing[..., 0]
+    dot = np.einsum("...j,...j->...", incoming, outgoing)
+    return np.degrees(np.abs(np.arctan2(cross, dot)))
+
+
+def pitch_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) signed pitch in degrees of segments a→b (positive climbing), inputs (N, 3)."""
+    delta = np.asarray(b, float) - np.asarray(a, float)
+    return np.degrees(np.arctan2(delta[..., 2], np.hypot(delta[..., 0], delta[..., 1])))
+
+
+def pitch_within(a: np.ndarray, b: np.ndarray, limits: KinematicLimits) -> np.ndarray:
+    """(N,) True where segment a→b climbs and descends within the limits."""
+    pitch = pitch_angles(a, b)
+    return (pitch <= limits.max_climb_deg + 1e-9) & (-pitch <= limits.max_descent_deg + 1e-9)
+
+
+def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
+    """(N,) True where the turn at ``here`` is within the yaw limit."""
+    return turn_angles(previous, here, following) <= limits.max_yaw_deg + 1e-9
+

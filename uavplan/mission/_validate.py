@@ -1,0 +1,124 @@
+"""Checks of parsed YAML/JSON values that fail with one line: "SOURCE: field.path: problem"."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, NoReturn
+
+from uavplan.errors import InputError
+
+
+@dataclass(frozen=True)
+class Where:
+    """A place in a document: the file (or other source) and the field path inside it."""
+
+    source: str
+    path: str = ""
+
+    def __truediv__(self, key: str | int) -> Where:
+        if isinstance(key, int):
+            return Where(self.source, f"{self.path}[{key}]")
+        return Where(self.source, f"{self.path}.{key}" if self.path else key)
+
+    def fail(self, problem: str) -> NoReturn:
+        place = f"{self.source}: {self.path}" if self.path else self.source
+        raise InputError(f"{place}: {problem}")
+
+
+def describe(value: Any) -> str:
+    """A short description of a value for an error message."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list | tuple):
+        return f"a list of {len(value)}"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def expect_mapping(value: Any, where: Where) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        where.fail(f"expected a mapping, got {describe(value)}")
+    for key in value:
+        if not isinstance(key, str):
+            (where / str(key)).fail("keys must be names (text)")
+    return value
+
+
+def expect_list(value: Any, where: Where) -> list[Any]:
+    if not isinstance(value, list):
+        where.fail(f"expected a list, got {describe(value)}")
+    return value
+
+
+def check_keys(mapping: Mapping[str, Any], allowed: Iterable[str], where: Where) -> None:
+    """Unknown keys are errors, never silently ignored."""
+    known = tuple(allowed)
+    for key in mapping:
+        if key not in known:
+            (where / key).fail(f"unknown key (expected one of: {', '.join(known)})")
+
+
+def expect_number(value: Any, where: Where, *, null_is_nan: bool = False) -> float:
+    """A finite number (int or float, never bool); null becomes NaN only where allowed."""
+    if value is None and null_is_nan:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        hint = ""
+        if isinstance(value, str):
+            try:
+                float(value)
+                hint = " (written as text: YAML wants a dot in exponent numbers, e.g. 1.0e+3)"
+            except ValueError:
+                pass
+        kind = "a number or null" if null_is_nan else "a number"
+        where.fail(f"expected {kind}, got {describe(value)}{hint}")
+    number = float(value)
+    if not math.isfinite(number):
+        where.fail(f"expected a finite number, got {describe(value)}")
+    return number
+
+
+def expect_integer(value: Any, where: Where) -> int:
+    """A whole number; 3.0 is accepted (JSON writers may emit it), 3.5 is not."""
+    number = expect_number(value, where)
+    if not number.is_integer():
+        where.fail(f"expected a whole number, got {describe(value)}")
+    return int(number)
+
+
+def expect_bool(value: Any, where: Where) -> bool:
+    if not isinstance(value, bool):
+        where.fail(f"expected true or false, got {describe(value)}")
+    return value
+
+
+def expect_string(value: Any, where: Where) -> str:
+    if not isinstance(value, str):
+        where.fail(f"expected text, got {describe(value)}")
+    return value
+
+
+def expect_choice(value: Any, choices: Iterable[str], where: Where) -> str:
+    options = tuple(choices)
+    text = expect_string(value, where)
+    if text not in options:
+        where.fail(f"{text!r} is not one of: {', '.join(options)}")
+    return text
+
+
+def check_latitude(value: float, where: Where) -> float:
+    if not -90.0 <= value <= 90.0:
+        where.fail(f"latitude {value!r} is outside [-90, 90]")
+    return value
+
+
+def check_longitude(value: float, where: Where) -> float:
+    if not -180.0 <= value <= 180.0:
+        where.fail(f"longitude {value!r} is outside [-180, 180]")
+    return value

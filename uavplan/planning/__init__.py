@@ -1,0 +1,1 @@
+"""Path planners: the RRT* family composed of independent strategies."""

@@ -1,0 +1,406 @@
+"""The world: bounds, start, goal, obstacles and safety margin, loaded from a YAML world file.
+
+The world-file format is a contract (design.md): tests, benchmarks and outside tools read it.
+
+```yaml
+name: A                                      # optional
+bounds: {min: [0, 0, 0], max: [10, 10, 10]}  # metres, local ENU: x east, y north, z up
+start: [0, 0, 2]
+goal: [10, 10, 5]
+safety_margin: 0.0                           # optional; least clearance from every obstacle surface
+obstacles:
+  - sphere:   {center: [3, 3, 3], radius: 1.0}
+  - cylinder: {center: [5, 5], radius: 0.8, z_min: 0, z_max: 8}   # vertical, capped
+  - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
+```
+
+Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from uavplan.errors import InputError
+from uavplan.geometry import SegmentChecker, signed_distance
+
+
+@dataclass(frozen=True, eq=False)
+class Spheres:
+    """``centers`` (S, 3) and ``radii`` (S,)."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Cylinders:
+    """Vertical capped cylinders: ``centers`` (C, 2) in x, y; ``radii``, ``z_min``, ``z_max`` (C,)."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+    z_min: np.ndarray
+    z_max: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Boxes:
+    """Axis-aligned boxes: ``mins`` and ``maxs`` (B, 3)."""
+
+    mins: np.ndarray
+    maxs: np.ndarray
+
+
+def _empty_spheres() -> Spheres:
+    return Spheres(np.zeros((0, 3)), np.zeros(0))
+
+
+def _empty_cylinders() -> Cylinders:
+    return Cylinders(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
+def _empty_boxes() -> Boxes:
+    return Boxes(np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """A planning problem's space. Arrays are float64, metres, local ENU.
+
+    ``bounds_min``, ``bounds_max``, ``start``, ``goal``: (3,). ``margin`` is the least clearance
+    a free point keeps from every obstacle surface.
+    """
+
+    bounds_min: np.ndarray
+    bounds_max: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    margin: float = 0.0
+    spheres: Spheres = field(default_factory=_empty_spheres)
+    cylinders: Cylinders = field(default_factory=_empty_cylinders)
+    boxes: Boxes = field(default_factory=_empty_boxes)
+    name: str = ""
+    source: str = ""
+
+    @property
+    def obstacle_count(self) -> int:
+        return len(self.spheres.radii) + len(self.cylinders.radii) + len(self.boxes.mins)
+
+    @property
+    def extent(self) -> np.ndarray:
+        """(3,) side lengths of the bounds."""
+        return self.bounds_max - self.bounds_min
+
+    @property
+    def scale(self) -> float:
+        """A length that sizes the world (the bounds' diagonal / √3: 10 for the paper's 10 m cube).
+
+        Every default length in the planners is a multiple of it, so a 500 m city needs no
+        hand-tuned steps.
+        """
+        return float(np.linalg.norm(self.extent) / math.sqrt(3.0))
+
+    @cached_property
+    def segment_checker(self) -> SegmentChecker:
+        """The world's exact segment tests, with their per-world arrays built once."""
+        return SegmentChecker(self)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """(N,) True where the (N, 3) points lie inside the bounds (inclusive)."""
+        points = np.asarray(points, dtype=float)
+        return np.all((points >= self.bounds_min) & (points <= self.bounds_max), axis=-1)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The world in the world-file format (plain lists), for results and plots."""
+        obstacles: list[dict[str, Any]] = []
+        for center, radius in zip(self.spheres.centers, self.spheres.radii):
+            obstacles.append({"sphere": {"center": center.tolist(), "radius": float(radius)}})
+        c = self.cylinders
+        for center, radius, low, high in zip(c.centers, c.radii, c.z_min, c.z_max):
+            obstacles.append(
+                {
+                    "cylinder": {
+                        "center": center.tolist(),
+                        "radius": float(radius),
+                        "z_min": float(low),
+                        "z_max": float(high),
+                    }
+                }
+            )
+        for low, high in zip(self.boxes.mins, self.boxes.maxs):
+            obstacles.append({"box": {"min": low.tolist(), "max": high.tolist()}})
+        data: dict[str, Any] = {}
+        if self.name:
+            data["name"] = self.name
+        data["bounds"] = {"min": self.bounds_min.tolist(), "max": self.bounds_max.tolist()}
+        data["start"] = self.start.tolist()
+        data["goal"] = self.goal.tolist()
+        data["safety_margin"] = self.margin
+        data["obstacles"] = obstacles
+        return data
+
+
+# ----------------------------------------------------------------------------------------------
+# Loading and validation
+
+
+class _StrictSafeLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses duplicate keys (the plain loader silently keeps the last)."""
+
+
+def _construct_mapping_without_duplicates(loader: yaml.SafeLoader, node: yaml.MappingNode):
+    keys = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        if key in keys:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        keys.add(key)
+    return loader.construct_mapping(node)
+
+
+_StrictSafeLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping_without_duplicates
+)
+
+
+def parse_yaml_file(path: str | Path) -> Any:
+    """Read and parse a YAML file safely; any failure is one InputError line naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"{path}: cannot read: {error}") from None
+    try:
+        return yaml.load(text, Loader=_StrictSafeLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
+
+
+class FieldChecker:
+    """Validates parsed YAML field by field; every error names the file and the field path."""
+
+    def __init__(self, source: str | Path):
+        self.source = str(source)
+
+    def fail(self, where: str, problem: str) -> InputError:
+        return InputError(f"{self.source}: {where}: {problem}" if where else f"{self.source}: {problem}")
+
+    def mapping(self, value: Any, where: str, required: set[str], optional: set[str]) -> dict:
+        if not isinstance(value, dict):
+            raise self.fail(where, f"must be a mapping, got {_describe(value)}")
+        for key in value:
+            if not isinstance(key, str):
+                raise self.fail(where, f"keys must be strings, got {key!r}")
+        unknown = sorted(set(value) - required - optional)
+        if unknown:
+            allowed = ", ".join(sorted(required | optional))
+            raise self.fail(_join(where, unknown[0]), f"unknown key (allowed: {allowed})")
+        missing = sorted(required - set(value))
+        if missing:
+            raise self.fail(_join(where, missing[0]), "missing")
+        return value
+
+    def number(self, value: Any, where: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, f"must be a number, got {_describe(value)}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise self.fail(where, f"must be finite, got {value}")
+        return number
+
+    def positive(self, value: Any, where: str) -> float:
+        number = self.number(value, where)
+        if number <= 0:
+            raise self.fail(where, f"must be > 0, got {_format(number)}")
+        return number
+
+    def non_negative(self, value: Any, where: str) -> float:
+        number = self.number(value, where)
+        if number < 0:
+            raise self.fail(where, f"must be >= 0, got {_format(number)}")
+        return number
+
+    def vector(self, value: Any, where: str, length: int) -> np.ndarray:
+        if not isinstance(value, (list, tuple)):
+            raise self.fail(where, f"must be a list of {length} numbers, got {_describe(value)}")
+        if len(value) != length:
+            raise self.fail(where, f"must have {length} numbers, got {len(value)}")
+        return np.array([self.number(v, f"{where}[{i}]") for i, v in enumerate(value)])
+
+    def text(self, value: Any, where: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(where, f"must be a string, got {_describe(value)}")
+        return value
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return f"a boolean ({value})"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    return f"{type(value).__name__} ({value!r})"
+
+
+def _format(number: float) -> str:
+    return f"{number:g}"
+
+
+def load_world(path: str | Path) -> World:
+    """Load and validate a world file. Raises InputError with one line on any problem."""
+    return world_from_data(parse_yaml_file(path), source=str(path))
+
+
+def world_from_data(data: Any, source: str = "<world>") -> World:
+    """Validate parsed world data (as from YAML) and build a World."""
+    check = FieldChecker(source)
+    if not isinstance(data, dict):
+        raise check.fail("", f"must be a mapping of world fields, got {_describe(data)}")
+    top = check.mapping(
+        data, "", {"bounds", "start", "goal"}, {"name", "safety_margin", "obstacles"}
+    )
+    name = check.text(top["name"], "name") if "name" in top else ""
+    bounds = check.mapping(top["bounds"], "bounds", {"min", "max"}, set())
+    low = check.vector(bounds["min"], "bounds.min", 3)
+    high = check.vector(bounds["max"], "bounds.max", 3)
+    for axis in range(3):
+        if not low[axis] < high[axis]:
+            raise check.fail(
+                f"bounds.max[{axis}]",
+                f"must exceed bounds.min[{axis}] ({_format(high[axis])} <= {_format(low[axis])}):"
+                " the bounds are empty",
+            )
+    margin = check.non_negative(top.get("safety_margin", 0.0), "safety_margin")
+    start = check.vector(top["start"], "start", 3)
+    goal = check.vector(top["goal"], "goal", 3)
+    spheres, cylinders, boxes = _obstacles(check, top.get("obstacles", []))
+    world = World(
+        bounds_min=low,
+        bounds_max=high,
+        start=start,
+        goal=goal,
+        margin=margin,
+        spheres=spheres,
+        cylinders=cylinders,
+        boxes=boxes,
+        name=name,
+        source=source,
+    )
+    _check_endpoint(check, world, "start", start)
+    _check_endpoint(check, world, "goal", goal)
+    if np.array_equal(start, goal):
+        raise check.fail("goal", "equals start: there is nothing to plan")
+    return world
+
+
+def _obstacles(check: FieldChecker, items: Any) -> tuple[Spheres, Cylinders, Boxes]:
+    if items is None:
+        items = []
+    if not isinstance(items, list):
+        raise check.fail("obstacles", f"must be a list, got {_describe(items)}")
+    spheres: list[tuple[np.ndarray, float]] = []
+    cylinders: list[tuple[np.ndarray, float, float, float]] = []
+    boxes: list[tuple[np.ndarray, np.ndarray]] = []
+    shapes = {"sphere", "cylinder", "box"}
+    for index, item in enumerate(items):
+        where = f"obstacles[{index}]"
+        if not isinstance(item, dict) or len(item) != 1:
+            count = f"{len(item)} keys" if isinstance(item, dict) else _describe(item)
+            raise check.fail(
+                where, f"must be a mapping with exactly one shape (sphere, cylinder or box), got {count}"
+            )
+        ((kind, body),) = item.items()
+        if kind not in shapes:
+            raise check.fail(_join(where, str(kind)), "unknown shape (allowed: box, cylinder, sphere)")
+        where = _join(where, kind)
+        if kind == "sphere":
+            fields = check.mapping(body, where, {"center", "radius"}, set())
+            spheres.append(
+                (
+                    check.vector(fields["center"], f"{where}.center", 3),
+                    check.positive(fields["radius"], f"{where}.radius"),
+                )
+            )
+        elif kind == "cylinder":
+            fields = check.mapping(body, where, {"center", "radius", "z_min", "z_max"}, set())
+            center = check.vector(fields["center"], f"{where}.center", 2)
+            radius = check.positive(fields["radius"], f"{where}.radius")
+            z_min = check.number(fields["z_min"], f"{where}.z_min")
+            z_max = check.number(fields["z_max"], f"{where}.z_max")
+            if not z_min < z_max:
+                raise check.fail(
+                    f"{where}.z_max", f"must exceed z_min ({_format(z_max)} <= {_format(z_min)})"
+                )
+            cylinders.append((center, radius, z_min, z_max))
+        else:
+            fields = check.mapping(body, where, {"min", "max"}, set())
+            low = check.vector(fields["min"], f"{where}.min", 3)
+            high = check.vector(fields["max"], f"{where}.max", 3)
+            for axis in range(3):
+                if not low[axis] < high[axis]:
+                    raise check.fail(
+                        f"{where}.max[{axis}]",
+                        f"must exceed min[{axis}] ({_format(high[axis])} <= {_format(low[axis])})",
+                    )
+            boxes.append((low, high))
+    return (
+        Spheres(
+            np.array([c for c, _ in spheres]).reshape(-1, 3), np.array([r for _, r in spheres])
+        ),
+        Cylinders(
+            np.array([c[0] for c in cylinders]).reshape(-1, 2),
+            np.array([c[1] for c in cylinders]),
+            np.array([c[2] for c in cylinders]),
+            np.array([c[3] for c in cylinders]),
+        ),
+        Boxes(
+            np.array([b[0] for b in boxes]).reshape(-1, 3),
+            np.array([b[1] for b in boxes]).reshape(-1, 3),
+        ),
+    )
+
+
+def _check_endpoint(check: FieldChecker, world: World, name: str, point: np.ndarray) -> None:
+    if not world.contains(point[None, :])[0]:
+        raise check.fail(
+            name,
+            f"{_format_point(point)} lies outside the bounds "
+            f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}",
+        )
+    distance = float(signed_distance(world, point[None, :])[0])
+    if distance < world.margin:
+        where = "inside an obstacle" if distance < 0 else "within the safety margin of an obstacle"
+        raise check.fail(
+            name,
+            f"{_format_point(point)} lies {where} (clearance {distance:.3g} m, "
+            f"margin {world.margin:g} m)",
+        )
+
+
+def _format_point(point: np.ndarray) -> str:
+    return "(" + ", ".join(_format(v) for v in point) + ")"
