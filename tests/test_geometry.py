@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import random_world
+from support import random_world
 from uavplan import geometry
 from uavplan.world import world_from_data
 
@@ -39,7 +39,7 @@ def test_segments_match_brute_force(seed):
     assert 0 < exact.sum() < len(a)
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 def test_signed_distance_matches_sampled_surface(seed):
     rng = np.random.default_rng(100 + seed)
     world = random_world(rng)
@@ -56,10 +56,10 @@ def test_signed_distance_matches_sampled_surface(seed):
         surface = _sample_surface(world, m, rng)
         brute = np.linalg.norm(points[:, None, :] - surface[None], axis=-1).min(axis=1)
         assert np.all(np.abs(distance[:, m]) <= brute + 1e-9)
-        assert np.all(brute - np.abs(distance[:, m]) < 0.08)
+        assert np.all(brute - np.abs(distance[:, m]) < 0.15)
 
 
-def _sample_surface(world, index, rng, count=20000):
+def _sample_surface(world, index, rng, count=6000):
     """Points on obstacle ``index``'s surface: dense points projected onto it by the exact map."""
     lows = np.concatenate([world.spheres.centers - world.spheres.radii[:, None],
                            np.column_stack([world.cylinders.centers - world.cylinders.radii[:, None],

@@ -7,7 +7,7 @@ import copy
 import numpy as np
 import pytest
 
-from conftest import BUNDLED_WORLDS
+from support import BUNDLED_WORLDS
 from uavplan.errors import InputError
 from uavplan.world import load_world
 

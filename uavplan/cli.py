@@ -1,9 +1,63 @@
-"""The uavplan command line (placeholder until the foundation lands)."""
+"""The uavplan command line: assembles the commands and funnels every error to one line.
+
+Exit codes: 0 done, 1 no path found or the vehicle refused, 2 bad input or usage,
+3 link failure.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
 
 import typer
 
-app = typer.Typer(no_args_is_help=True, add_completion=False)
+from uavplan.errors import UavplanError
+
+app = typer.Typer(
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    help="Plan collision-free UAV paths with the fused RRT* family and fly them as missions.",
+)
+
+
+def _funnel(callback):
+    """Turn a UavplanError into its one line on stderr and its exit code, no traceback."""
+
+    @functools.wraps(callback)
+    def run(*args, **kwargs):
+        try:
+            return callback(*args, **kwargs)
+        except UavplanError as error:
+            typer.echo(f"uavplan: {error}", err=True)
+            raise typer.Exit(error.exit_code) from None
+        except KeyboardInterrupt:
+            typer.echo("uavplan: interrupted", err=True)
+            raise typer.Exit(130) from None
+
+    return run
+
+
+def _register_commands() -> None:
+    from uavplan.commands import plan as plan_commands
+
+    plan_commands.register(app)
+    try:
+        from uavplan.commands import mavlink_commands
+    except ImportError:  # pragma: no cover - during development only
+        mavlink_commands = None
+    if mavlink_commands is not None:
+        mavlink_commands.register(app)
+    for info in app.registered_commands:
+        info.callback = _funnel(info.callback)
+
+
+_register_commands()
 
 
 def main() -> None:
-    app()
+    app(prog_name="uavplan")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -38,14 +38,17 @@ def signed_distances(world: World, points: np.ndarray) -> np.ndarray:
     s, c, b = world.spheres, world.cylinders, world.boxes
     parts = []
     if len(s.radii):
-        parts.append(np.linalg.norm(p[:, None, :] - s.centers[None], axis=-1) - s.radii)
+        offset = p[:, None, :] - s.centers[None]
+        parts.append(np.sqrt(np.einsum("nmj,nmj->nm", offset, offset)) - s.radii)
     if len(c.radii):
-        radial = np.linalg.norm(p[:, None, :2] - c.centers[None], axis=-1) - c.radii
+        offset = p[:, None, :2] - c.centers[None]
+        radial = np.sqrt(np.einsum("nmj,nmj->nm", offset, offset)) - c.radii
         vertical = np.maximum(c.z_min - p[:, 2:3], p[:, 2:3] - c.z_max)
         parts.append(_capped_distance(radial, vertical))
     if len(b.mins):
         excess = np.maximum(b.mins[None] - p[:, None, :], p[:, None, :] - b.maxs[None])
-        outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
+        positive = np.maximum(excess, 0.0)
+        outside = np.sqrt(np.einsum("nmj,nmj->nm", positive, positive))
         parts.append(outside + np.minimum(excess.max(axis=-1), 0.0))
     if not parts:
         return np.zeros((len(p), 0))
@@ -54,7 +57,8 @@ def signed_distances(world: World, points: np.ndarray) -> np.ndarray:
 
 def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
     """Signed distance of a product shape from its radial and vertical excesses."""
-    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    r, v = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
+    outside = np.sqrt(r * r + v * v)
     return outside + np.minimum(np.maximum(radial, vertical), 0.0)
 
 

@@ -115,7 +115,7 @@ class World:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) True where the (N, 3) points lie inside the bounds (inclusive)."""
         points = np.asarray(points, dtype=float)
-        return np.all((points >= self.bounds_min) & (points <= self.bounds_max), axis=-1)
+        return ((points >= self.bounds_min) & (points <= self.bounds_max)).all(axis=-1)
 
     def to_dict(self) -> dict[str, Any]:
         """The world in the world-file format (plain lists), for results and plots."""

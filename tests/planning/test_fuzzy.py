@@ -9,6 +9,11 @@ import pytest
 
 from uavplan.planning import fuzzy
 
+# scikit-fuzzy 0.5 calls np.maximum with three positional arguments inside its simulation.
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:Passing more than 2 positional arguments:DeprecationWarning"
+)
+
 # Random points for the scikit-fuzzy comparison (each ControlSystemSimulation call ~25 ms).
 N_SKFUZZY_POINTS = 48
 
@@ -132,15 +137,13 @@ def test_inference_is_antisymmetric_like_table_1(terms: fuzzy.FuzzyTerms) -> Non
 
 
 def test_surface_at_term_centres_is_monotone(terms: fuzzy.FuzzyTerms) -> None:
-    centres = fuzzy.mamdani_mu(
-        terms, np.linspace(0, 5, 7)[:, None], np.linspace(0, 10, 7)[None, :]
-    )
+    centres = fuzzy.mamdani_mu(terms, np.linspace(0, 5, 7)[:, None], np.linspace(0, 10, 7)[None, :])
     assert np.all(np.diff(centres, axis=0) <= 1e-12)
     assert np.all(np.diff(centres, axis=1) >= -1e-12)
     assert centres[0, 6] == centres.max()  # sparse, far from the target
     assert centres[6, 0] == centres.min()  # dense, at the target
     assert centres[0, 6] > 0.9 and centres[6, 0] < 0.1
-    np.testing.assert_allclose(np.diag(centres), 0.5, atol=1e-9)
+    np.testing.assert_allclose(np.diag(centres), 0.5, atol=1e-6)  # 5/6 is not a sample
 
 
 def test_surface_trend_over_a_term_spacing(table: fuzzy.FuzzyStepTable) -> None:
@@ -246,7 +249,8 @@ def test_membership_functions_are_the_described_ones(terms: fuzzy.FuzzyTerms) ->
         (terms.distance_universe, terms.distance_mf, 10.0),
     ):
         assert mfs.shape == (7, universe.size)
-        np.testing.assert_allclose(universe[mfs.argmax(axis=1)], np.linspace(0, high, 7))
+        peaks = universe[mfs.argmax(axis=1)]  # nearest 0.01 sample to k * spacing
+        np.testing.assert_allclose(peaks, np.linspace(0, high, 7), atol=0.006)
         spacing = high / 6
         halfway = np.interp(spacing / 2, universe, mfs[0])
         assert halfway == pytest.approx(0.5, abs=1e-3)
@@ -269,8 +273,9 @@ def test_normalisation_helpers() -> None:
     )
     np.testing.assert_allclose(fuzzy.normalise_density([0.0, 2.5, 7.0]), [0.0, 2.5, 5.0])
     np.testing.assert_allclose(fuzzy.normalise_density(1.5, saturation=3.0), 2.5)
-    np.testing.assert_allclose(fuzzy.normalise_distance([0.0, 50.0, 100.0, 250.0], 100.0),
-                               [0.0, 5.0, 10.0, 10.0])
+    np.testing.assert_allclose(
+        fuzzy.normalise_distance([0.0, 50.0, 100.0, 250.0], 100.0), [0.0, 5.0, 10.0, 10.0]
+    )
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(ValueError):
             fuzzy.proximity_weight(1.0, bad)

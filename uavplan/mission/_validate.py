@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NoReturn
@@ -64,8 +65,16 @@ def check_keys(mapping: Mapping[str, Any], allowed: Iterable[str], where: Where)
             (where / key).fail(f"unknown key (expected one of: {', '.join(known)})")
 
 
-def expect_number(value: Any, where: Where, *, null_is_nan: bool = False) -> float:
-    """A finite number (int or float, never bool); null becomes NaN only where allowed."""
+TEXT_NUMBER_HINT = " (a number written as text)"
+
+
+def expect_number(
+    value: Any, where: Where, *, null_is_nan: bool = False, text_hint: str = TEXT_NUMBER_HINT
+) -> float:
+    """A finite number (int or float, never bool); null becomes NaN only where allowed.
+
+    ``text_hint`` is added to the message when the value is text that reads as a number.
+    """
     if value is None and null_is_nan:
         return math.nan
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -73,7 +82,7 @@ def expect_number(value: Any, where: Where, *, null_is_nan: bool = False) -> flo
         if isinstance(value, str):
             try:
                 float(value)
-                hint = " (written as text: YAML wants a dot in exponent numbers, e.g. 1.0e+3)"
+                hint = text_hint
             except ValueError:
                 pass
         kind = "a number or null" if null_is_nan else "a number"
@@ -84,9 +93,9 @@ def expect_number(value: Any, where: Where, *, null_is_nan: bool = False) -> flo
     return number
 
 
-def expect_integer(value: Any, where: Where) -> int:
+def expect_integer(value: Any, where: Where, *, text_hint: str = TEXT_NUMBER_HINT) -> int:
     """A whole number; 3.0 is accepted (JSON writers may emit it), 3.5 is not."""
-    number = expect_number(value, where)
+    number = expect_number(value, where, text_hint=text_hint)
     if not number.is_integer():
         where.fail(f"expected a whole number, got {describe(value)}")
     return int(number)
@@ -122,3 +131,14 @@ def check_longitude(value: float, where: Where) -> float:
     if not -180.0 <= value <= 180.0:
         where.fail(f"longitude {value!r} is outside [-180, 180]")
     return value
+
+
+def read_text_file(path: str | os.PathLike[str]) -> str:
+    """A whole UTF-8 text file, or an InputError naming it."""
+    try:
+        with open(path, encoding="utf-8-sig") as stream:  # -sig: tolerate a Windows BOM
+            return stream.read()
+    except UnicodeDecodeError:
+        raise InputError(f"{os.fspath(path)}: not UTF-8 text") from None
+    except OSError as error:
+        raise InputError(f"{os.fspath(path)}: cannot read: {error.strerror or error}") from None

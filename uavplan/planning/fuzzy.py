@@ -170,7 +170,10 @@ def build_fuzzy_terms(
     mu_centers = np.linspace(*MU_RANGE, len(TERMS))
     half = float(mu_centers[1] - mu_centers[0])
     mu_mf = np.stack(
-        [fuzz_mf.trimf(mu_universe, [float(c) - half, float(c), float(c) + half]) for c in mu_centers]
+        [
+            fuzz_mf.trimf(mu_universe, [float(c) - half, float(c), float(c) + half])
+            for c in mu_centers
+        ]
     )
     return FuzzyTerms(
         density_universe=density_universe,
@@ -233,9 +236,7 @@ def mamdani_mu(terms: FuzzyTerms, obs_density: ArrayLike, point_dist: ArrayLike)
     firing = np.minimum(grade_d[:, None, :], grade_r[None, :, :])
     # Cut of each mu term: max firing over the rules that conclude it (Table 1), (7, P).
     consequents = rule_consequents()
-    cut = np.stack(
-        [firing[consequents == k].max(axis=0, initial=0.0) for k in range(len(TERMS))]
-    )
+    cut = np.stack([firing[consequents == k].max(axis=0, initial=0.0) for k in range(len(TERMS))])
 
     # Exact centroid. Between neighbouring peaks c_k, c_k+1 (local t in [0, 1]) only terms k
     # and k+1 are non-zero: f(t) = max(min(a, 1 - t), min(b, t)), a, b their cuts. f is linear
@@ -294,8 +295,7 @@ class FuzzyStepTable:
         table = np.array(self.table, dtype=np.float64)
         if table.shape != (axes[0].size, axes[1].size) or not np.all(np.isfinite(table)):
             raise ValueError(
-                f"table must be finite with shape {(axes[0].size, axes[1].size)}, "
-                f"got {table.shape}"
+                f"table must be finite with shape {(axes[0].size, axes[1].size)}, got {table.shape}"
             )
         table.setflags(write=False)
         object.__setattr__(self, "table", table)

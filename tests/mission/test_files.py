@@ -1,0 +1,130 @@
+"""Mission files by extension, both formats agreeing, and the JSON-safe dict."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from uavplan.errors import InputError
+from uavplan.mission.build import MissionSettings, build_mission
+from uavplan.mission.files import read_mission, write_mission
+from uavplan.mission.items import Command, Frame, Mission, MissionItem
+from uavplan.mission.serialize import mission_from_dict, mission_to_dict
+
+from ._support import DATA, as_dict, as_waypoints_keep_it, random_mission
+
+PATH = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 3.0], [10.0, 10.0, 5.0]])
+
+
+@pytest.mark.parametrize("name", ["m.plan", "m.waypoints", "M.PLAN", "m.Waypoints"])
+def test_format_follows_the_extension(tmp_path, name):
+    mission = build_mission(PATH, MissionSettings())
+    path = tmp_path / name
+    write_mission(path, mission)
+    text = path.read_text(encoding="utf-8")
+    assert text.startswith("{" if name.lower().endswith(".plan") else "QGC WPL 110\n")
+    expected = as_dict(mission) if name.lower().endswith(".plan") else as_waypoints_keep_it(mission)
+    assert as_dict(read_mission(path)) == expected
+    assert [p.name for p in tmp_path.iterdir()] == [name]  # no temporary file left behind
+
+
+@pytest.mark.parametrize("name", ["mission.txt", "mission.json", "mission", "plan."])
+def test_other_extensions_are_refused_by_name(tmp_path, name):
+    mission = build_mission(PATH, MissionSettings())
+    with pytest.raises(InputError) as caught:
+        write_mission(tmp_path / name, mission)
+    message = str(caught.value)
+    suffix = (tmp_path / name).suffix
+    assert (repr(suffix) if suffix else "no extension") in message
+    assert "use .plan or .waypoints" in message
+    with pytest.raises(InputError, match="is not a mission file type"):
+        read_mission(tmp_path / name)
+
+
+def test_unwritable_and_missing_paths_are_input_errors(tmp_path):
+    mission = build_mission(PATH, MissionSettings())
+    with pytest.raises(InputError, match="cannot write"):
+        write_mission(tmp_path / "no" / "such" / "folder.plan", mission)
+    with pytest.raises(InputError, match="cannot read"):
+        read_mission(tmp_path / "missing.waypoints")
+
+
+def test_both_formats_hold_the_same_mission(tmp_path):
+    rng = np.random.default_rng(13)
+    for index in range(4):
+        mission = random_mission(rng, finish=("land", "rtl")[index % 2])
+        write_mission(tmp_path / "a.plan", mission)
+        write_mission(tmp_path / "a.waypoints", mission)
+        from_plan = read_mission(tmp_path / "a.plan")
+        from_waypoints = read_mission(tmp_path / "a.waypoints")
+        assert as_waypoints_keep_it(from_plan) == as_dict(from_waypoints)
+
+
+def test_qgc_samples_convert_to_waypoints(tmp_path):
+    mission = read_mission(DATA / "qgc_test_SITL_simple_square.plan")
+    write_mission(tmp_path / "square.waypoints", mission)
+    again = read_mission(tmp_path / "square.waypoints")
+    assert [(i.lat_e7, i.lon_e7, i.alt_m) for i in again.items] == [
+        (i.lat_e7, i.lon_e7, i.alt_m) for i in mission.items]
+    assert again.home == mission.home
+
+
+def test_mission_modules_do_not_load_pymavlink():
+    code = (
+        "import sys\n"
+        "import uavplan.mission.build, uavplan.mission.config, uavplan.mission.files\n"
+        "import uavplan.mission.geo, uavplan.mission.serialize\n"
+        "assert 'pymavlink' not in sys.modules, 'pymavlink was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# --------------------------------------------------------------------- mission_to/from_dict
+
+
+def test_dict_is_strict_json_and_round_trips():
+    rng = np.random.default_rng(14)
+    for finish in ("land", "rtl", "none"):
+        mission = random_mission(rng, finish=finish, firmware="px4")
+        text = json.dumps(mission_to_dict(mission), allow_nan=False)
+        assert mission_to_dict(mission_from_dict(json.loads(text))) == mission_to_dict(mission)
+
+
+def test_dict_keeps_nan_as_none():
+    mission = Mission(items=(
+        MissionItem(Command.NAV_WAYPOINT, Frame.GLOBAL, (math.nan, 1.0, 0.0, math.nan),
+                    1, 2, math.nan),
+    ))
+    item = mission_to_dict(mission)["items"][0]
+    assert item["params"] == [None, 1.0, 0.0, None] and item["alt_m"] is None
+    back = mission_from_dict(mission_to_dict(mission)).items[0]
+    assert math.isnan(back.params[0]) and math.isnan(back.alt_m) and back.lat_e7 == 1
+
+
+def test_dict_defaults_and_errors():
+    assert mission_from_dict({}) == Mission(items=())
+    good = mission_to_dict(build_mission(PATH, MissionSettings()))
+    cases = [
+        ({**good, "extra": 1}, "result: extra: unknown key"),
+        ({**good, "firmware": "apm"}, "result: firmware: 'apm' is not one of"),
+        ({**good, "home": {"lat_e7": 1, "lon_e7": 2}}, "result: home.alt_amsl_m: missing"),
+        ({**good, "home": {"lat_e7": 910_000_000, "lon_e7": 2, "alt_amsl_m": 0}},
+         "result: home.lat_e7: latitude 91.0 is outside"),
+        ({**good, "items": [{"command": 16}]}, "result: items[0].frame: missing"),
+        ({**good, "items": [{"command": 16, "frame": 3, "params": [0, 0]}]},
+         "result: items[0].params: expected 4 values"),
+        ({**good, "items": [{"command": 16, "frame": 3, "lat_e7": 2**31}]},
+         "result: items[0].lat_e7: 2147483648 does not fit in 32 bits"),
+        ({**good, "items": [{"command": 16, "frame": 3, "autocontinue": 1}]},
+         "result: items[0].autocontinue: expected true or false"),
+        ([], "result: expected a mapping"),
+    ]
+    for data, expected in cases:
+        with pytest.raises(InputError) as caught:
+            mission_from_dict(data, "result")
+        assert expected in str(caught.value)

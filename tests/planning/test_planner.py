@@ -1,0 +1,95 @@
+"""Every preset over many seeds: collision-free by an independent dense check, exact ends,
+kinematic limits held, anytime cost monotone and never below the straight line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from support import BUNDLED_WORLDS, dense_path_clearance, random_world
+from uavplan.kinematics import pitch_angles, turn_angles
+from uavplan.planning.planner import Setup, plan
+from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
+from uavplan.planning.search import Budget, PlannerStatus
+from uavplan.world import load_world, world_from_data
+
+WORLDS = {path.stem: load_world(path) for path in BUNDLED_WORLDS}
+SETUPS = {name: Setup.for_preset(preset) for name, preset in PRESETS.items()}
+
+
+def check_path(world, path):
+    assert np.array_equal(path[0], world.start) and np.array_equal(path[-1], world.goal)
+    assert dense_path_clearance(world, path) >= -1e-9
+
+
+def run(world, name, seed, budget, params=PlannerParameters()):
+    result, _ = plan(world, get_preset(name), params, budget, seed, SETUPS[name])
+    return result
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+@pytest.mark.parametrize("world_name", sorted(WORLDS))
+def test_every_preset_over_30_seeds(name, world_name):
+    world = WORLDS[world_name]
+    for seed in range(30):
+        result = run(world, name, seed, Budget(5000, 20.0, first_solution=True))
+        assert result.solved, (name, seed)
+        check_path(world, result.path)
+        assert result.first_solution.samples == result.samples
+        assert result.length_m == pytest.approx(np.linalg.norm(np.diff(result.path, axis=0), axis=1).sum())
+
+
+@pytest.mark.parametrize("name", ["rrt-star", "bi-informed-rrt-star", "baifr"])
+def test_anytime_cost_never_rises_and_stays_above_the_line(name):
+    for seed in range(5):
+        world = random_world(np.random.default_rng(seed))
+        result = run(world, name, seed, Budget(400, 20.0))
+        if not result.solved:
+            continue
+        lengths = [length for _, _, length in result.history]
+        assert all(b <= a + 1e-12 for a, b in zip(lengths, lengths[1:]))
+        assert result.length_m >= np.linalg.norm(world.goal - world.start) - 1e-9
+        assert result.length_m == pytest.approx(lengths[-1])
+        check_path(world, result.path)
+
+
+def test_yaw_and_pitch_limits_hold_on_the_path():
+    params = PlannerParameters(max_yaw_deg=60.0, max_climb_deg=30.0, max_descent_deg=20.0)
+    world = WORLDS["A"]
+    for seed in range(10):
+        result = run(world, "bi-rrt-star", seed, Budget(4000, 20.0, first_solution=True), params)
+        if not result.solved:
+            continue
+        path = result.path
+        pitch = pitch_angles(path[:-1], path[1:])
+        assert pitch.max() <= 30.0 + 1e-6 and -pitch.min() <= 20.0 + 1e-6
+        # Turns within each tree are limited; the junction at a link is checked too.
+        assert turn_angles(path[:-2], path[1:-1], path[2:]).max() <= 60.0 + 1e-6
+
+
+def test_same_seed_same_path_and_other_seeds_differ():
+    world = WORLDS["A"]
+    a = run(world, "baifr", 7, Budget(200, 20.0))
+    b = run(world, "baifr", 7, Budget(200, 20.0))
+    c = run(world, "baifr", 8, Budget(200, 20.0))
+    assert np.array_equal(a.path, b.path)
+    assert not np.array_equal(a.path, c.path)
+
+
+def test_sealed_goal_ends_within_budget():
+    # The goal's corner of the world walled off on every open side.
+    shell = [{"box": {"min": [6.5, 6.5, 3], "max": [10, 10, 3.5]}}, {"box": {"min": [6.5, 6.5, 6.5], "max": [10, 10, 7]}},
+             {"box": {"min": [6.5, 6.5, 3], "max": [7, 10, 7]}}, {"box": {"min": [6.5, 6.5, 3], "max": [10, 7, 7]}}]
+    world = world_from_data({"bounds": {"min": [0, 0, 0], "max": [10, 10, 10]}, "start": [0, 0, 2],
+                             "goal": [9, 9, 5], "obstacles": shell})
+    result = run(world, "baifr", 0, Budget(300, 5.0))
+    assert result.status is PlannerStatus.NO_PATH and result.samples == 300 and result.path is None
+
+
+def test_invalid_start_reported():
+    world = world_from_data({"bounds": {"min": [0, 0, 0], "max": [10, 10, 10]}, "start": [0, 0, 2], "goal": [9, 9, 5],
+                             "obstacles": []})
+    import dataclasses
+
+    moved = dataclasses.replace(world, start=np.array([0.0, 0.0, -1.0]))
+    assert run(moved, "rrt-star", 0, Budget(10)).status is PlannerStatus.INVALID_START

@@ -1,0 +1,273 @@
+"""Mission files (``missions/*.yaml``): which world to fly, where home is, how to fly it.
+
+    world: ../envs/A.yaml          # relative to this file
+    home: {lat: -35.363261, lon: 149.165230, alt: 584}   # alt AMSL, metres
+    takeoff: true                  # false: no NAV_TAKEOFF (the vehicle is already flying)
+    takeoff_alt: 2                 # metres above home; default: the start's z
+    cruise_speed: 2                # m/s, the speed the path is flown at
+    hover_speed: 1                 # m/s, QGroundControl's hoverSpeed
+    finish: land                   # land | rtl | none
+    firmware: ardupilot            # ardupilot | px4
+    acceptance_radius: 0.5         # m, each waypoint's param2 (0: the autopilot's default)
+    planner: {name: baifr, seed: 0, iterations: 5000, time: 2.0, first_solution: false,
+              params: {step: 1.0}}
+    postprocess: {prune: true, smooth: true, spacing: 1.0, max_waypoints: 200,
+                  adaptive: false, strict: true}
+
+Every key is optional. Unknown keys, wrong types, NaN/inf, latitudes outside [-90, 90],
+longitudes outside [-180, 180], non-positive speeds, negative radii and unknown choices are
+InputErrors with one line: "FILE: field.path: what is wrong". Planner parameter *names* are
+checked by the CLI against the planner; here they only have to map to finite numbers.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import yaml
+
+from uavplan.mission._validate import (
+    Where,
+    check_keys,
+    check_latitude,
+    check_longitude,
+    expect_bool,
+    expect_choice,
+    expect_integer,
+    expect_mapping,
+    expect_number,
+    expect_string,
+    read_text_file,
+)
+from uavplan.mission.build import FINISH_LAND, FINISHES, MissionSettings
+from uavplan.mission.items import ARDUPILOT, DEFAULT_HOME, FIRMWARES, Home
+
+DEFAULT_PLANNER = "baifr"
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Which planner, and its budget. None: the planner's own default (the CLI decides)."""
+
+    name: str = DEFAULT_PLANNER
+    seed: int = 0  # fixed by default: the same file gives the same path
+    iterations: int | None = None
+    time_s: float | None = None
+    first_solution: bool = False
+    params: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+
+
+@dataclass(frozen=True)
+class PostprocessConfig:
+    """The stages after planning. ``spacing_m``/``max_waypoints`` None: automatic."""
+
+    prune: bool = True
+    smooth: bool = True
+    spacing_m: float | None = None
+    max_waypoints: int | None = None
+    adaptive: bool = False
+    strict: bool = True
+
+
+@dataclass(frozen=True)
+class MissionConfig:
+    """A loaded mission file; ``world`` is resolved against the file's folder."""
+
+    source: Path | None = None
+    world: Path | None = None
+    home: Home = DEFAULT_HOME
+    include_takeoff: bool = True
+    takeoff_alt_m: float | None = None
+    cruise_speed: float = 5.0
+    hover_speed: float = 3.0
+    finish: str = FINISH_LAND
+    firmware: str = ARDUPILOT
+    acceptance_radius_m: float = 0.5
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    postprocess: PostprocessConfig = field(default_factory=PostprocessConfig)
+
+    def mission_settings(self) -> MissionSettings:
+        """The settings build_mission needs."""
+        return MissionSettings(
+            home=self.home,
+            takeoff_alt_m=self.takeoff_alt_m,
+            include_takeoff=self.include_takeoff,
+            cruise_speed=self.cruise_speed,
+            hover_speed=self.hover_speed,
+            finish=self.finish,
+            firmware=self.firmware,
+            acceptance_radius_m=self.acceptance_radius_m,
+        )
+
+
+_TOP_KEYS = (
+    "world", "home", "takeoff", "takeoff_alt", "cruise_speed", "hover_speed", "finish",
+    "firmware", "acceptance_radius", "planner", "postprocess",
+)
+_HOME_KEYS = ("lat", "lon", "alt")
+_PLANNER_KEYS = ("name", "seed", "iterations", "time", "first_solution", "params")
+_POSTPROCESS_KEYS = ("prune", "smooth", "spacing", "max_waypoints", "adaptive", "strict")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would keep the last silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line})",
+                    key_node.start_mark,
+                )
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+# PyYAML (YAML 1.1) reads 1e3 as text: it wants a dot and a sign, as in 1.0e+3.
+_YAML_NUMBER_HINT = " (text to YAML: write numbers without quotes, exponents as in 1.0e+3)"
+
+
+def _number(value: Any, where: Where) -> float:
+    return expect_number(value, where, text_hint=_YAML_NUMBER_HINT)
+
+
+def _integer(value: Any, where: Where) -> int:
+    return expect_integer(value, where, text_hint=_YAML_NUMBER_HINT)
+
+
+def _positive(value: Any, where: Where) -> float:
+    number = _number(value, where)
+    if number <= 0:
+        where.fail(f"must be positive, got {number!r}")
+    return number
+
+
+def _non_negative(value: Any, where: Where) -> float:
+    number = _number(value, where)
+    if number < 0:
+        where.fail(f"must not be negative, got {number!r}")
+    return number
+
+
+def _positive_integer(value: Any, where: Where) -> int:
+    number = _integer(value, where)
+    if number <= 0:
+        where.fail(f"must be a positive whole number, got {number}")
+    return number
+
+
+def _optional(data: Mapping[str, Any], key: str, where: Where, check: Any, default: Any) -> Any:
+    """``check(value, where/key)`` when the key is given and not null, else ``default``."""
+    if key not in data or data[key] is None:
+        return default
+    return check(data[key], where / key)
+
+
+def _home(value: Any, where: Where) -> Home:
+    home = expect_mapping(value, where)
+    check_keys(home, _HOME_KEYS, where)
+    for key in _HOME_KEYS:
+        if key not in home:
+            (where / key).fail("missing (home needs lat, lon and alt AMSL in metres)")
+    lat = check_latitude(_number(home["lat"], where / "lat"), where / "lat")
+    lon = check_longitude(_number(home["lon"], where / "lon"), where / "lon")
+    return Home.from_degrees(lat, lon, _number(home["alt"], where / "alt"))
+
+
+def _planner(value: Any, where: Where) -> PlannerConfig:
+    data = expect_mapping(value, where)
+    check_keys(data, _PLANNER_KEYS, where)
+    defaults = PlannerConfig()
+    name = _optional(data, "name", where, expect_string, defaults.name)
+    if not name.strip():
+        (where / "name").fail("must not be empty")
+    seed = _optional(data, "seed", where, _integer, defaults.seed)
+    if seed < 0:
+        (where / "seed").fail(f"must not be negative, got {seed}")
+    params_data = expect_mapping(data.get("params") or {}, where / "params")
+    params = {
+        name_: _number(number, where / "params" / name_)
+        for name_, number in params_data.items()
+    }
+    return PlannerConfig(
+        name=name,
+        seed=seed,
+        iterations=_optional(data, "iterations", where, _positive_integer, None),
+        time_s=_optional(data, "time", where, _positive, None),
+        first_solution=_optional(data, "first_solution", where, expect_bool,
+                                 defaults.first_solution),
+        params=MappingProxyType(params),
+    )
+
+
+def _postprocess(value: Any, where: Where) -> PostprocessConfig:
+    data = expect_mapping(value, where)
+    check_keys(data, _POSTPROCESS_KEYS, where)
+    defaults = PostprocessConfig()
+    return PostprocessConfig(
+        prune=_optional(data, "prune", where, expect_bool, defaults.prune),
+        smooth=_optional(data, "smooth", where, expect_bool, defaults.smooth),
+        spacing_m=_optional(data, "spacing", where, _positive, None),
+        max_waypoints=_optional(data, "max_waypoints", where, _positive_integer, None),
+        adaptive=_optional(data, "adaptive", where, expect_bool, defaults.adaptive),
+        strict=_optional(data, "strict", where, expect_bool, defaults.strict),
+    )
+
+
+def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
+    """Validate parsed YAML ``data`` of the mission file ``source``."""
+    root = Where(os.fspath(source))
+    if data is None:  # an empty file: every default
+        data = {}
+    if not isinstance(data, Mapping):
+        root.fail(f"expected a mapping of mission settings, got {type(data).__name__}")
+    data = expect_mapping(data, root)
+    check_keys(data, _TOP_KEYS, root)
+    defaults = MissionConfig()
+
+    world = None
+    if data.get("world") is not None:
+        world_text = expect_string(data["world"], root / "world")
+        if not world_text.strip():
+            (root / "world").fail("must not be empty")
+        world = source.parent / world_text
+
+    return MissionConfig(
+        source=source,
+        world=world,
+        home=_optional(data, "home", root, _home, defaults.home),
+        include_takeoff=_optional(data, "takeoff", root, expect_bool, defaults.include_takeoff),
+        takeoff_alt_m=_optional(data, "takeoff_alt", root, _positive, None),
+        cruise_speed=_optional(data, "cruise_speed", root, _positive, defaults.cruise_speed),
+        hover_speed=_optional(data, "hover_speed", root, _positive, defaults.hover_speed),
+        finish=_optional(data, "finish", root,
+                         lambda v, w: expect_choice(v, FINISHES, w), defaults.finish),
+        firmware=_optional(data, "firmware", root,
+                           lambda v, w: expect_choice(v, FIRMWARES, w), defaults.firmware),
+        acceptance_radius_m=_optional(data, "acceptance_radius", root, _non_negative,
+                                      defaults.acceptance_radius_m),
+        planner=_optional(data, "planner", root, _planner, PlannerConfig()),
+        postprocess=_optional(data, "postprocess", root, _postprocess, PostprocessConfig()),
+    )
+
+
+def load_mission_config(path: str | os.PathLike[str]) -> MissionConfig:
+    """Load and validate a mission YAML file; InputError (one line) on anything wrong."""
+    source = Path(path)
+    text = read_text_file(source)
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no arbitrary objects
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        Where(os.fspath(source)).fail(f"not valid YAML: {problem}{where}")
+    return mission_config_from_data(data, source)

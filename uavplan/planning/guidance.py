@@ -1,0 +1,92 @@
+"""Guidance: how X_rand is bent before steering. APF guidance (section 4.3, eq. 10-20).
+
+X_guided = X_rand + η·F_total (eq. 10), applied only when X_rand is not the tree's target.
+Attraction toward the target: U_att = ½ K_att ρ_g², F_att = K_att (q_g − q) (eq. 11, 14; the
+paper's eq. 11 drops the square that its eq. 14 implies). Improved repulsion (eq. 17-20):
+
+    U_rep = ½ K_rep (1/ρ − 1/ρ0)² ρ_g^t                  for ρ ≤ ρ0, else 0
+    F_rep1 = K_rep (1/ρ − 1/ρ0) ρ_g^t / ρ² · n̂            (obstacle → sample)
+    F_rep2 = (t/2) K_rep (1/ρ − 1/ρ0)² ρ_g^(t−1) · ĝ      (sample → target)
+
+where ρ is the clearance from the obstacle's nearest surface point (exact for spheres,
+capped cylinders and boxes; the paper's eq. 24 approximates above a cylinder by its top
+centre), n̂ the outward normal there, ρ_g the distance to the target. The paper's eq. 17
+omits the ρ_g^t factor that its eq. 19-20 differentiate; it is restored here, so F = −∇U.
+
+The paper's constants are for a 10 m world; distances enter in units of world.scale / 10
+so the same constants work at any scale.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavplan.geometry import nearest_surface_points
+
+
+@dataclass(frozen=True)
+class NoGuidance:
+    def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
+        return point
+
+
+@dataclass(frozen=True)
+class APFGuidance:
+    """Artificial-potential-field guidance; lengths (``influence``, ``max_shift``) in metres."""
+
+    k_att: float = 0.2
+    k_rep: float = 0.06
+    eta: float = 0.7
+    influence: float = 1.0  # ρ0
+    exponent: int = 2  # t
+    unit: float = 1.0  # metres per paper unit (world.scale / 10)
+    max_shift: float = 2.0  # cap on |η F| so a sample grazing a surface is not flung away
+
+    def _terms(self, world, point: np.ndarray, target: np.ndarray):
+        """Per-obstacle clearance ρ, normal n̂ (M, 3), and ρ_g, ĝ, all in paper units."""
+        nearest, distance = nearest_surface_points(world, point[None, :])
+        offset = point - nearest[0]  # (M, 3)
+        length = np.linalg.norm(offset, axis=1, keepdims=True)
+        # Outward normal: away from the surface outside, toward it from inside.
+        normal = np.sign(distance[0])[:, None] * offset / np.where(length > 0, length, 1.0)
+        rho = (distance[0] - world.margin) / self.unit
+        to_target = (target - point) / self.unit
+        rho_g = float(np.linalg.norm(to_target))
+        unit_g = to_target / rho_g if rho_g > 0 else np.zeros(3)
+        return rho, normal, rho_g, unit_g
+
+    def potential(self, world, point: np.ndarray, target: np.ndarray) -> float:
+        """U_total at ``point`` (paper units), for tests of F = −∇U."""
+        rho, _, rho_g, _ = self._terms(world, point, target)
+        rho0 = self.influence / self.unit
+        active = (rho > 0) & (rho <= rho0)
+        excess = 1.0 / rho[active] - 1.0 / rho0
+        return 0.5 * self.k_att * rho_g**2 + float(
+            np.sum(0.5 * self.k_rep * excess**2 * rho_g**self.exponent)
+        )
+
+    def force(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """F_total (3,) at ``point`` (paper units): attraction plus improved repulsion."""
+        rho, normal, rho_g, unit_g = self._terms(world, point, target)
+        rho0 = self.influence / self.unit
+        total = self.k_att * rho_g * unit_g  # eq. 14
+        # Inside the margin the clearance is clamped: the sample is pushed out, not to infinity.
+        floor = 1e-3 * rho0
+        near = rho <= rho0
+        if near.any():
+            r = np.maximum(rho[near], floor)
+            excess = 1.0 / r - 1.0 / rho0
+            t = self.exponent
+            rep1 = (self.k_rep * excess * rho_g**t / r**2)[:, None] * normal[near]  # eq. 19
+            rep2 = 0.5 * t * self.k_rep * excess**2 * rho_g ** (t - 1)  # eq. 20
+            total = total + rep1.sum(axis=0) + rep2.sum() * unit_g
+        return total
+
+    def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
+        shift = self.eta * self.force(world, point, target) * self.unit  # eq. 10, in metres
+        length = float(np.linalg.norm(shift))
+        if length > self.max_shift:
+            shift *= self.max_shift / length
+        return np.clip(point + shift, world.bounds_min, world.bounds_max)

@@ -1,0 +1,54 @@
+"""The middle point of the four-tree search (section 4.1, Fig. 8).
+
+The midpoint P of start-goal, if free. Otherwise, in the plane γ through P perpendicular to
+start-goal, the nearest point Q where γ leaves the obstacles (overlapping obstacles included:
+Q is where a ray from P first reaches free space and stays there), moved on by a clearance
+ΔPQ: the middle point is P + (PQ + ΔPQ) along that ray. When no ray reaches free space within
+the bounds, there is no middle point and the caller falls back to the two-tree search.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavplan.geometry import points_free, signed_distance
+from uavplan.world import World
+
+_RAYS = 72
+_MARCHES = 200
+
+
+def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | None, str]:
+    """(middle point or None, a note saying what was done)."""
+    start, goal = world.start, world.goal
+    midpoint = 0.5 * (start + goal)
+    if points_free(world, midpoint)[0]:
+        return midpoint, "middle point: the start-goal midpoint"
+    axis = (goal - start) / np.linalg.norm(goal - start)
+    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    angles = np.linspace(0.0, 2.0 * np.pi, _RAYS, endpoint=False)
+    directions = np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v  # (R, 3)
+    # March outward on every ray by the depth inside the margin-inflated obstacles: inside a
+    # union of obstacles the deepest one must be left first, so that depth never overshoots
+    # the ray's first exit (overlapping obstacles included, Fig. 8). Rays converge on their
+    # exits from below; the nearest exit over all rays is Q.
+    tolerance = 1e-7 * world.scale
+    radius = np.zeros(_RAYS)
+    for _ in range(_MARCHES):
+        depth = world.margin - signed_distance(world, midpoint + radius[:, None] * directions)
+        out = depth <= tolerance
+        if out.any() and radius[out].min() <= radius[~out].min(initial=np.inf):
+            break
+        radius = np.where(out, radius, radius + depth + tolerance)
+    order = np.argsort(np.where(out, radius, np.inf))
+    for ray in order[: int(out.sum())]:
+        candidate = midpoint + (radius[ray] + clearance) * directions[ray]
+        if points_free(world, candidate)[0]:
+            return candidate, (
+                f"middle point: moved {radius[ray] + clearance:.3g} m from the blocked midpoint "
+                "within the bisecting plane"
+            )
+    return None, "no free middle point in the bisecting plane: fell back to two trees"

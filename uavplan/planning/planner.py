@@ -1,0 +1,119 @@
+"""Plan a path: a preset, its parameters, a budget and a seed in; a SearchResult out.
+
+Time is counted from the world in memory to the path. One-time set-up that does not depend on
+the world (tabulating the fuzzy surface) is timed apart as ``setup_s``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavplan.geometry import points_free, segment_free
+from uavplan.kinematics import pitch_within
+from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
+from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
+from uavplan.planning.search import (
+    Budget,
+    FirstSolution,
+    PlannerStatus,
+    Search,
+    SearchPair,
+    SearchResult,
+)
+from uavplan.world import World
+
+
+@dataclass(frozen=True)
+class Setup:
+    """World-independent set-up, built once and reusable across runs (e.g. in a benchmark)."""
+
+    fuzzy_table: FuzzyStepTable | None
+    setup_s: float
+
+    @classmethod
+    def for_preset(cls, preset: Preset) -> Setup:
+        started = time.perf_counter()
+        table = build_fuzzy_step_table() if preset.fuzzy else None
+        return cls(table, time.perf_counter() - started)
+
+
+def plan(
+    world: World,
+    preset: Preset,
+    params: PlannerParameters,
+    budget: Budget,
+    seed: int,
+    setup: Setup | None = None,
+) -> tuple[SearchResult, float]:
+    """Run ``preset`` on ``world``. Returns (result, setup_s)."""
+    setup = setup or Setup.for_preset(preset)
+    rng = np.random.default_rng(seed)
+    started = time.perf_counter()
+    for name, point, status in (
+        ("start", world.start, PlannerStatus.INVALID_START),
+        ("goal", world.goal, PlannerStatus.INVALID_GOAL),
+    ):
+        if not points_free(world, point)[0]:
+            return _unsolved(status, started, notes=(f"{name} is not free",)), setup.setup_s
+    strategy = build_strategy(preset, params, world, setup.fuzzy_table)
+    # A visible goal needs no tree: the straight line is optimal, whatever the preset.
+    if segment_free(world, world.start, world.goal) and pitch_within(
+        world.start[None], world.goal[None], strategy.limits
+    )[0]:
+        path = np.vstack([world.start, world.goal])
+        length = float(np.linalg.norm(world.goal - world.start))
+        elapsed = time.perf_counter() - started
+        return (
+            SearchResult(
+                PlannerStatus.SOLVED, path, length, 0, elapsed, FirstSolution(0, elapsed, length),
+                2, (), None, ("the goal is in plain sight of the start",), ((0, elapsed, length),),
+            ),
+            setup.setup_s,
+        )
+    resolved = params.resolved(world)
+    notes: list[str] = []
+    middle = None
+    if strategy.trees == 4:
+        middle, note = choose_middle_point(world, resolved.middle_clearance)
+        notes.append(note)
+        if middle is None:
+            strategy = dataclasses.replace(strategy, trees=2)
+    if middle is not None:
+        pairs = [
+            SearchPair(world, world.start, middle, ("T_s", "T_m1")),
+            SearchPair(world, middle, world.goal, ("T_m2", "T_g")),
+        ]
+    else:
+        pairs = [SearchPair(world, world.start, world.goal, ("T_s", "T_g"))]
+    search = Search(world, strategy, pairs, rng)
+    samples, first, history = search.run(budget, started)
+    elapsed = time.perf_counter() - started
+    trees = tuple(
+        (name, tree.edges()) for pair in pairs for name, tree in zip(pair.names, pair.trees)
+    )
+    nodes = sum(tree.size for pair in pairs for tree in pair.trees)
+    if not all(pair.solved for pair in pairs):
+        result = SearchResult(
+            PlannerStatus.NO_PATH, None, math.inf, samples, elapsed, None, nodes, trees, middle,
+            tuple(notes), tuple(history),
+        )
+        return result, setup.setup_s
+    path = np.vstack([pairs[0].best_path()] + [pair.best_path()[1:] for pair in pairs[1:]])
+    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    result = SearchResult(
+        PlannerStatus.SOLVED, path, length, samples, elapsed, first, nodes, trees, middle,
+        tuple(notes), tuple(history),
+    )
+    return result, setup.setup_s
+
+
+def _unsolved(status: PlannerStatus, started: float, notes: tuple[str, ...]) -> SearchResult:
+    return SearchResult(
+        status, None, math.inf, 0, time.perf_counter() - started, None, 0, (), None, notes
+    )

@@ -1,0 +1,211 @@
+"""Planner presets: every baseline and ablation of the paper is a configuration of one engine.
+
+| preset                       | trees | sampler           | guidance | step  | after first path      |
+|------------------------------|-------|-------------------|----------|-------|-----------------------|
+| rrt-star                     | 1     | uniform           | none     | fixed | uniform               |
+| bi-rrt-star (BR)             | 2     | uniform           | none     | fixed | uniform               |
+| informed-rrt-star (IR)       | 1     | uniform           | none     | fixed | ellipsoid             |
+| bi-informed-rrt-star (BIR)   | 2     | uniform           | none     | fixed | ellipsoid             |
+| bd-informed-rrt-star         | 4     | uniform           | none     | fixed | ellipsoid             |
+| bpd-informed-rrt-star        | 4     | partition-biased  | none     | fixed | ellipsoid + partition |
+| bpd-apf-informed-rrt-star    | 4     | partition-biased  | APF      | fixed | ellipsoid + partition |
+| baifr (BPD-APF-Informed-FARRT*) | 4  | partition-biased  | APF      | fuzzy | ellipsoid + partition |
+
+Every length parameter defaults to a multiple of ``world.scale`` (10 in the paper's 10 m
+cube), so the paper's values come out in its world and scale with any other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from uavplan.errors import InputError
+from uavplan.kinematics import KinematicLimits
+from uavplan.planning.fuzzy import FuzzyStepTable
+from uavplan.planning.guidance import APFGuidance, NoGuidance
+from uavplan.planning.samplers import PartitionSampler, UniformSampler
+from uavplan.planning.search import Strategy
+from uavplan.planning.steps import FixedStep, FuzzyStep
+from uavplan.world import World
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    summary: str
+    trees: int
+    partition: bool = False
+    informed: bool = False
+    apf: bool = False
+    fuzzy: bool = False
+
+
+PRESETS: dict[str, Preset] = {
+    p.name: p
+    for p in (
+        Preset("rrt-star", "RRT*: one tree, uniform sampling, fixed step", 1),
+        Preset("bi-rrt-star", "Bi-RRT* (BR): two trees grown alternately, uniform sampling", 2),
+        Preset(
+            "informed-rrt-star",
+            "Informed-RRT* (IR): one tree, ellipsoid sampling after the first path",
+            1,
+            informed=True,
+        ),
+        Preset(
+            "bi-informed-rrt-star",
+            "Bi-Informed-RRT* (BIR): two trees, ellipsoid sampling after the first path",
+            2,
+            informed=True,
+        ),
+        Preset(
+            "bd-informed-rrt-star",
+            "BD-Informed-RRT*: four trees through a middle point (section 4.1)",
+            4,
+            informed=True,
+        ),
+        Preset(
+            "bpd-informed-rrt-star",
+            "BPD-Informed-RRT*: four trees + partition-biased sampling (4.2)",
+            4,
+            partition=True,
+            informed=True,
+        ),
+        Preset(
+            "bpd-apf-informed-rrt-star",
+            "BPD-APF-Informed-RRT*: four trees + partition sampling + APF guidance (4.3)",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+        ),
+        Preset(
+            "baifr",
+            "BPD-APF-Informed-FARRT* (BAIFR): all of the above + fuzzy adaptive step (4.4)",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+            fuzzy=True,
+        ),
+    )
+}
+
+MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
+
+
+@dataclass(frozen=True)
+class PlannerParameters:
+    """The paper's parameters. Lengths in metres; ``None`` means "scaled to the world"
+    (the multiple of world.scale in the comment, which gives the paper's value at scale 10)."""
+
+    step: float | None = None  # 0.1: the baselines' fixed step, 1 m in the paper
+    min_step: float | None = None  # 0.03: fuzzy step's lower clamp
+    max_step: float | None = None  # 0.2: fuzzy step's upper clamp
+    sensing_radius: float | None = None  # = max_step: ObsDensity's neighbourhood
+    rewire_radius: float | None = None  # 0.2: r_max of the RRT* neighbourhood
+    r1: float | None = None  # 0.2: centre-cylinder radius while searching (2 m)
+    p1: float = 0.7  # eq. 7: probability of the centre region
+    p2: float = 0.3  # eq. 7: probability of a random point (else the target)
+    radius_coefficient: float = 0.5  # λ: centre-cylinder radius λ·r2 while optimising
+    k_att: float = 0.2
+    k_rep: float = 0.06
+    eta: float = 0.7
+    influence: float | None = None  # 0.1: ρ0, the obstacles' influence distance
+    exponent: int = 2  # t, the improved repulsion's adjustment factor
+    max_guidance: float | None = None  # 0.2: cap on the APF shift of a sample
+    middle_clearance: float | None = None  # 0.05: ΔPQ, clearance of a moved middle point
+    max_yaw_deg: float = 90.0  # ψ_max (π/2 in the paper)
+    max_climb_deg: float = 90.0  # θ_max (π/2 in the paper)
+    max_descent_deg: float = 90.0
+
+    def resolved(self, world: World) -> PlannerParameters:
+        """A copy with every scaled default filled in for ``world``."""
+        s = world.scale
+        max_step = self.max_step if self.max_step is not None else 0.2 * s
+        filled = {
+            "step": 0.1 * s,
+            "min_step": 0.03 * s,
+            "max_step": max_step,
+            "sensing_radius": max_step,
+            "rewire_radius": 0.2 * s,
+            "r1": 0.2 * s,
+            "influence": 0.1 * s,
+            "max_guidance": 0.2 * s,
+            "middle_clearance": 0.05 * s,
+        }
+        return dataclasses.replace(
+            self, **{k: v for k, v in filled.items() if getattr(self, k) is None}
+        )
+
+    @property
+    def limits(self) -> KinematicLimits:
+        return KinematicLimits(self.max_yaw_deg, self.max_climb_deg, self.max_descent_deg)
+
+
+_PROBABILITIES = {"p1", "p2", "radius_coefficient"}
+_ANGLES = {"max_yaw_deg", "max_climb_deg", "max_descent_deg"}
+
+
+def parameters_from_mapping(values: dict[str, Any], source: str) -> PlannerParameters:
+    """Validated parameters from ``{name: number}`` (CLI ``--param`` or a YAML file)."""
+    known = {f.name: f for f in dataclasses.fields(PlannerParameters)}
+    chosen: dict[str, Any] = {}
+    for name, value in values.items():
+        key = name.replace("-", "_")
+        if key not in known:
+            raise InputError(
+                f"{source}: {name}: unknown planner parameter (known: {', '.join(sorted(known))})"
+            )
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{source}: {name}: must be a number, got {value!r}")
+        number = float(value)
+        if not number == number or number in (float("inf"), float("-inf")):
+            raise InputError(f"{source}: {name}: must be finite, got {value}")
+        if key in _PROBABILITIES and not 0.0 <= number <= 1.0:
+            raise InputError(f"{source}: {name}: must lie in [0, 1], got {number:g}")
+        elif key in _ANGLES and not 0.0 < number <= 180.0:
+            raise InputError(f"{source}: {name}: must lie in (0, 180] degrees, got {number:g}")
+        elif key == "exponent":
+            if number < 1 or number != int(number):
+                raise InputError(f"{source}: {name}: must be a positive integer, got {value}")
+            number = int(number)
+        elif key not in _PROBABILITIES and key not in _ANGLES and number < 0:
+            raise InputError(f"{source}: {name}: must be >= 0, got {number:g}")
+        elif key in {"step", "max_step", "rewire_radius", "sensing_radius"} and number == 0:
+            raise InputError(f"{source}: {name}: must be > 0")
+        chosen[key] = number
+    return PlannerParameters(**chosen)
+
+
+def get_preset(name: str) -> Preset:
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise InputError(
+            f"--planner: unknown planner {name!r} (known: {', '.join(PRESETS)})"
+        ) from None
+
+
+def build_strategy(
+    preset: Preset, params: PlannerParameters, world: World, fuzzy_table: FuzzyStepTable | None
+) -> Strategy:
+    """The strategy objects for ``preset`` with resolved ``params``."""
+    p = params.resolved(world)
+    if preset.partition:
+        sampler = PartitionSampler(p.p1, p.p2, p.r1, p.radius_coefficient, informed=preset.informed)
+    else:
+        sampler = UniformSampler(informed=preset.informed)
+    guidance = (
+        APFGuidance(p.k_att, p.k_rep, p.eta, p.influence, p.exponent, world.scale / 10.0, p.max_guidance)
+        if preset.apf
+        else NoGuidance()
+    )
+    if preset.fuzzy:
+        if fuzzy_table is None:
+            raise ValueError("the fuzzy step needs its table")
+        step = FuzzyStep(fuzzy_table, p.min_step, p.max_step, p.sensing_radius)
+    else:
+        step = FixedStep(p.step)
+    return Strategy(preset.trees, sampler, guidance, step, p.rewire_radius, p.limits)

@@ -1,0 +1,157 @@
+"""Samplers: where the next X_rand comes from.
+
+Each sampler answers ``sample(rng, pair) -> (point (3,), is_target)``. ``pair`` is the
+:class:`~uavplan.planning.search.SearchPair` the growing tree belongs to; it carries the roots,
+the tree's target (the root of the opposite tree), C_min, C_best and the ellipsoid frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from uavplan.geometry import points_free
+
+if TYPE_CHECKING:
+    from uavplan.planning.search import SearchPair
+    from uavplan.world import World
+
+# Candidates drawn at once when rejecting points inside obstacles; several rounds are tried.
+_BATCH = 8
+_ROUNDS = 8
+
+
+class Sampler(Protocol):
+    def sample(self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray) -> tuple[np.ndarray, bool]:
+        ...
+
+
+def unit_ball(rng: np.random.Generator, count: int) -> np.ndarray:
+    """(count, 3) points uniform in the unit ball."""
+    direction = rng.standard_normal((count, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    return direction * rng.random((count, 1)) ** (1.0 / 3.0)
+
+
+def ellipsoid_points(rng: np.random.Generator, pair: SearchPair, count: int) -> np.ndarray:
+    """(count, 3) points uniform in the informed prolate spheroid of ``pair``.
+
+    Foci at the pair's roots, transverse diameter C_best, conjugate diameters
+    sqrt(C_best² − C_min²) (section 3.3, Fig. 6). The paper's eq. 8 puts the full axis
+    lengths where semi-axes belong; here the semi-axes are C_best/2 and sqrt(C_best² − C_min²)/2.
+    """
+    c_best, c_min = pair.best_cost, pair.c_min
+    semi = np.array([c_best / 2.0, *(2 * [np.sqrt(max(c_best**2 - c_min**2, 0.0)) / 2.0])])
+    return pair.centre + (unit_ball(rng, count) * semi) @ pair.frame.T
+
+
+def inside_ellipsoid(points: np.ndarray, pair: SearchPair) -> np.ndarray:
+    """(N,) True where the sum of distances to the foci is at most C_best."""
+    return (
+        np.linalg.norm(points - pair.root_a, axis=-1) + np.linalg.norm(points - pair.root_b, axis=-1)
+        <= pair.best_cost + 1e-12
+    )
+
+
+def _first_free(world: World, candidates: np.ndarray) -> np.ndarray | None:
+    free = np.flatnonzero(points_free(world, candidates))
+    return candidates[free[0]] if len(free) else None
+
+
+def _rejection(world: World, draw) -> np.ndarray:
+    """The first free candidate of a few batches from ``draw(count)``.
+
+    If none is free (a region buried in obstacles), the last candidate drawn is returned and
+    the steering step rejects it; if the region yielded no candidate in the bounds at all, the
+    centre of the bounds stands in.
+    """
+    last = None
+    for _ in range(_ROUNDS):
+        candidates = draw(_BATCH)
+        if len(candidates) == 0:
+            continue
+        point = _first_free(world, candidates)
+        if point is not None:
+            return point
+        last = candidates[-1]
+    return last if last is not None else 0.5 * (world.bounds_min + world.bounds_max)
+
+
+@dataclass(frozen=True)
+class UniformSampler:
+    """Uniform over free space; inside the informed ellipsoid once a path exists (if informed)."""
+
+    informed: bool = False
+
+    def sample(self, rng, pair, target):
+        world = pair.world
+        if self.informed and pair.solved:
+            return _rejection(world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))), False
+        return _rejection(world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))), False
+
+
+def _clip_to_bounds(world: World, points: np.ndarray) -> np.ndarray:
+    # The ellipsoid may reach outside the bounds; those candidates are rejected, not clipped,
+    # so as not to heap samples on the walls.
+    return points[world.contains(points)] if len(points) else points
+
+
+@dataclass(frozen=True)
+class PartitionSampler:
+    """Partition-biased sampling (section 4.2, eq. 7).
+
+    The centre region A2 is a cylinder around the segment between the pair's roots: radius
+    ``r1`` while searching, ``λ·r2`` inside the informed ellipsoid while optimising, where r2 is
+    the ellipsoid's cross-section radius at a focus. The edge region A1 is the rest (of the
+    bounds, or of the ellipsoid). With probability P1 the region is A2, else A1; then with
+    probability P2 a free random point of that region, otherwise the tree's target itself.
+    """
+
+    p1: float
+    p2: float
+    r1: float
+    radius_coefficient: float
+    informed: bool = True
+
+    def sample(self, rng, pair, target):
+        centre_region = rng.random() <= self.p1
+        if rng.random() > self.p2:
+            return target, True
+        optimising = self.informed and pair.solved
+        radius = self._cylinder_radius(pair) if optimising else self.r1
+        world = pair.world
+        if centre_region:
+            return _rejection(world, lambda n: self._in_cylinder(rng, pair, radius, n)), False
+
+        def edge(n):
+            if optimising:
+                points = _clip_to_bounds(world, ellipsoid_points(rng, pair, 4 * n))
+            else:
+                points = rng.uniform(world.bounds_min, world.bounds_max, (4 * n, 3))
+            return points[~_in_axis_cylinder(points, pair, radius)][:n]
+
+        return _rejection(world, edge), False
+
+    def _cylinder_radius(self, pair) -> float:
+        # Eq. 9 solved with semi-axes a = C_best/2, b = sqrt(C_best² − C_min²)/2: the
+        # cross-section at a focus has radius b²/a = (C_best² − C_min²) / (2 C_best). The
+        # paper's eq. 9, derived from full axis lengths, overstates it.
+        c_best, c_min = pair.best_cost, pair.c_min
+        return self.radius_coefficient * (c_best**2 - c_min**2) / (2.0 * c_best)
+
+    @staticmethod
+    def _in_cylinder(rng, pair, radius: float, count: int) -> np.ndarray:
+        along = rng.random(count) * pair.c_min
+        spread = radius * np.sqrt(rng.random(count))
+        angle = rng.random(count) * 2.0 * np.pi
+        local = np.column_stack([along, spread * np.cos(angle), spread * np.sin(angle)])
+        points = pair.root_a + local @ pair.frame.T
+        return points[pair.world.contains(points)]
+
+
+def _in_axis_cylinder(points: np.ndarray, pair, radius: float) -> np.ndarray:
+    """(N,) True where points lie in the cylinder of ``radius`` around segment root_a→root_b."""
+    local = (points - pair.root_a) @ pair.frame
+    return (local[:, 0] >= 0) & (local[:, 0] <= pair.c_min) & (np.hypot(local[:, 1], local[:, 2]) <= radius)

@@ -1,0 +1,65 @@
+"""Steps: how far X_new goes from X_nearest toward X_guided."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavplan.geometry import signed_distances
+from uavplan.planning.fuzzy import (
+    FuzzyStepTable,
+    normalise_density,
+    normalise_distance,
+    proximity_weight,
+)
+
+
+def _toward(origin: np.ndarray, goal: np.ndarray, length: float) -> np.ndarray:
+    offset = goal - origin
+    distance = float(np.linalg.norm(offset))
+    if distance <= length:
+        return goal.copy()
+    return origin + offset * (length / distance)
+
+
+@dataclass(frozen=True)
+class FixedStep:
+    """The baselines' step: at most ``length`` metres toward X_guided."""
+
+    length: float
+
+    @property
+    def max_length(self) -> float:
+        return self.length
+
+    def steer(self, world, nearest: np.ndarray, guided: np.ndarray, target, c_min) -> np.ndarray:
+        return _toward(nearest, guided, self.length)
+
+
+@dataclass(frozen=True)
+class FuzzyStep:
+    """The fuzzy adaptive step (section 4.4): X_new = X_nearest + μ·(X_guided − X_nearest).
+
+    μ comes from the Table 1 controller (``FuzzyStepTable``) with ObsDensity = the obstacles
+    within ``sensing_radius`` of X_nearest, each weighted by closeness (saturating at 5), and
+    PointDist = 10·|X_nearest − target| / C_min (10 at the tree's root, 0 at its target). The
+    step length is then clamped to [min_length, max_length] (never past X_guided).
+    """
+
+    table: FuzzyStepTable
+    min_length: float
+    max_length: float
+    sensing_radius: float
+
+    def coefficient(self, world, nearest: np.ndarray, target: np.ndarray, c_min: float) -> float:
+        gaps = signed_distances(world, nearest[None, :])[0] - world.margin
+        density = float(normalise_density(proximity_weight(np.maximum(gaps, 0.0), self.sensing_radius).sum()))
+        distance = float(normalise_distance(np.linalg.norm(nearest - target), c_min))
+        return self.table.mu_scalar(density, distance)
+
+    def steer(self, world, nearest: np.ndarray, guided: np.ndarray, target, c_min) -> np.ndarray:
+        mu = self.coefficient(world, nearest, target, c_min)
+        span = float(np.linalg.norm(guided - nearest))
+        length = min(max(mu * span, self.min_length), self.max_length)
+        return _toward(nearest, guided, length)

@@ -1,0 +1,87 @@
+"""A search tree held in preallocated arrays: positions, parent, cost and children."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Tree:
+    """An RRT* tree rooted at ``root``.
+
+    ``positions`` (capacity, 3), ``parent`` (capacity,) with -1 at the root, ``cost``
+    (capacity,) = path length from the root. Only the first ``size`` rows are live; the
+    arrays double when full. Children are kept as lists so a rewire can push its cost change
+    down the subtree.
+    """
+
+    def __init__(self, root: np.ndarray, capacity: int = 256):
+        self.positions = np.empty((capacity, 3))
+        self.parent = np.full(capacity, -1, dtype=np.int64)
+        self.cost = np.zeros(capacity)
+        self.children: list[list[int]] = [[]]
+        self.positions[0] = root
+        self.size = 1
+
+    @property
+    def root(self) -> np.ndarray:
+        return self.positions[0]
+
+    @property
+    def live(self) -> np.ndarray:
+        """(size, 3) positions of the live nodes (a view)."""
+        return self.positions[: self.size]
+
+    def squared_distances(self, point: np.ndarray) -> np.ndarray:
+        """(size,) squared distance from every node to ``point``."""
+        offset = self.positions[: self.size] - point
+        return np.einsum("ij,ij->i", offset, offset)
+
+    def nearest(self, point: np.ndarray) -> int:
+        return int(np.argmin(self.squared_distances(point)))
+
+    def add(self, point: np.ndarray, parent: int, cost: float) -> int:
+        if self.size == len(self.cost):
+            self._grow()
+        index = self.size
+        self.positions[index] = point
+        self.parent[index] = parent
+        self.cost[index] = cost
+        self.children.append([])
+        self.children[parent].append(index)
+        self.size += 1
+        return index
+
+    def rewire(self, node: int, new_parent: int, new_cost: float) -> None:
+        """Give ``node`` a new parent and cost; its whole subtree's costs follow."""
+        self.children[int(self.parent[node])].remove(node)
+        self.children[new_parent].append(node)
+        self.parent[node] = new_parent
+        change = new_cost - self.cost[node]
+        stack = [node]
+        while stack:
+            current = stack.pop()
+            self.cost[current] += change
+            stack.extend(self.children[current])
+
+    def path_from_root(self, node: int) -> np.ndarray:
+        """(K, 3) positions from the root to ``node``."""
+        chain = []
+        while node >= 0:
+            chain.append(node)
+            node = int(self.parent[node])
+        return self.positions[chain[::-1]].copy()
+
+    def edges(self) -> np.ndarray:
+        """(size - 1, 2, 3) every branch as (parent position, child position)."""
+        nodes = np.arange(1, self.size)
+        return np.stack([self.positions[self.parent[nodes]], self.positions[nodes]], axis=1)
+
+    def _grow(self) -> None:
+        capacity = 2 * len(self.cost)
+        positions = np.empty((capacity, 3))
+        positions[: self.size] = self.positions[: self.size]
+        parent = np.full(capacity, -1, dtype=np.int64)
+        parent[: self.size] = self.parent[: self.size]
+        cost = np.zeros(capacity)
+        cost[: self.size] = self.cost[: self.size]
+        self.positions, self.parent, self.cost = positions, parent, cost
