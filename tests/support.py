@@ -22,7 +22,12 @@ def random_world(rng: np.random.Generator, margin: float | None = None, count: i
         kind = rng.integers(3)
         if kind == 0:
             obstacles.append(
-                {"sphere": {"center": rng.uniform(2, 8, 3).tolist(), "radius": float(rng.uniform(0.3, 1.5))}}
+                {
+                    "sphere": {
+                        "center": rng.uniform(2, 8, 3).tolist(),
+                        "radius": float(rng.uniform(0.3, 1.5)),
+                    }
+                }
             )
         elif kind == 1:
             z_min = float(rng.uniform(0, 5))

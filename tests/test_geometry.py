@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from support import random_world
+
 from uavplan import geometry
 from uavplan.world import world_from_data
 
@@ -61,14 +61,24 @@ def test_signed_distance_matches_sampled_surface(seed):
 
 def _sample_surface(world, index, rng, count=6000):
     """Points on obstacle ``index``'s surface: dense points projected onto it by the exact map."""
-    lows = np.concatenate([world.spheres.centers - world.spheres.radii[:, None],
-                           np.column_stack([world.cylinders.centers - world.cylinders.radii[:, None],
-                                            world.cylinders.z_min]),
-                           world.boxes.mins])
-    highs = np.concatenate([world.spheres.centers + world.spheres.radii[:, None],
-                            np.column_stack([world.cylinders.centers + world.cylinders.radii[:, None],
-                                             world.cylinders.z_max]),
-                            world.boxes.maxs])
+    lows = np.concatenate(
+        [
+            world.spheres.centers - world.spheres.radii[:, None],
+            np.column_stack(
+                [world.cylinders.centers - world.cylinders.radii[:, None], world.cylinders.z_min]
+            ),
+            world.boxes.mins,
+        ]
+    )
+    highs = np.concatenate(
+        [
+            world.spheres.centers + world.spheres.radii[:, None],
+            np.column_stack(
+                [world.cylinders.centers + world.cylinders.radii[:, None], world.cylinders.z_max]
+            ),
+            world.boxes.maxs,
+        ]
+    )
     cloud = rng.uniform(lows[index] - 0.5, highs[index] + 0.5, (count, 3))
     nearest, _ = geometry.nearest_surface_points(world, cloud)
     return nearest[:, index]
@@ -135,9 +145,17 @@ def test_segment_passing_a_cylinder_rim(nudge, collides):
     a, b = closest - 2 * along, closest + 2 * along
     assert geometry.segment_free(world, a, b) is not collides
     # The radially widened and vertically stretched cylinders alone miss it.
-    assert geometry._pairs_enter_open_cylinder(
-        a[None], (b - a)[None], np.zeros((1, 2)), np.array([1 + margin]), np.array([0.0]), np.array([2.0])
-    ).item() is False
+    assert (
+        geometry._pairs_enter_open_cylinder(
+            a[None],
+            (b - a)[None],
+            np.zeros((1, 2)),
+            np.array([1 + margin]),
+            np.array([0.0]),
+            np.array([2.0]),
+        ).item()
+        is False
+    )
 
 
 @pytest.mark.parametrize("nudge, collides", [(1e-6, False), (-1e-6, True)])

@@ -6,8 +6,8 @@ import copy
 
 import numpy as np
 import pytest
-
 from support import BUNDLED_WORLDS
+
 from uavplan.errors import InputError
 from uavplan.world import load_world
 
@@ -79,24 +79,60 @@ def _delete(path):
 REJECTIONS = [
     ("missing key", _delete(["goal"]), "goal: missing"),
     ("unknown key", _set(["colour"], "red"), "colour: unknown key"),
-    ("unknown field", _set(["obstacles", 0, "sphere", "colour"], 1), "obstacles[0].sphere.colour: unknown key"),
+    (
+        "unknown field",
+        _set(["obstacles", 0, "sphere", "colour"], 1),
+        "obstacles[0].sphere.colour: unknown key",
+    ),
     ("unknown shape", _set(["obstacles", 0], {"cone": {}}), "obstacles[0].cone: unknown shape"),
-    ("two shapes", _set(["obstacles", 0], {"sphere": {}, "box": {}}), "obstacles[0]: must be a mapping with exactly one shape"),
+    (
+        "two shapes",
+        _set(["obstacles", 0], {"sphere": {}, "box": {}}),
+        "obstacles[0]: must be a mapping with exactly one shape",
+    ),
     ("wrong type", _set(["start"], "origin"), "start: must be a list of 3 numbers"),
     ("wrong length", _set(["start"], [0, 0]), "start: must have 3 numbers, got 2"),
     ("bool", _set(["safety_margin"], True), "safety_margin: must be a number"),
     ("nan", _set(["goal"], [10, float("nan"), 5]), "goal[1]: must be finite"),
-    ("inf", _set(["obstacles", 0, "sphere", "radius"], float("inf")), "obstacles[0].sphere.radius: must be finite"),
-    ("radius zero", _set(["obstacles", 0, "sphere", "radius"], 0), "obstacles[0].sphere.radius: must be > 0"),
-    ("radius negative", _set(["obstacles", 1, "cylinder", "radius"], -1), "obstacles[1].cylinder.radius: must be > 0"),
-    ("z order", _set(["obstacles", 1, "cylinder", "z_min"], 8), "obstacles[1].cylinder.z_max: must exceed z_min"),
-    ("box order", _set(["obstacles", 2, "box", "max"], [7, 1, 6]), "obstacles[2].box.max[1]: must exceed min[1]"),
-    ("empty bounds", _set(["bounds", "max"], [10, 0, 10]), "bounds.max[1]: must exceed bounds.min[1]"),
+    (
+        "inf",
+        _set(["obstacles", 0, "sphere", "radius"], float("inf")),
+        "obstacles[0].sphere.radius: must be finite",
+    ),
+    (
+        "radius zero",
+        _set(["obstacles", 0, "sphere", "radius"], 0),
+        "obstacles[0].sphere.radius: must be > 0",
+    ),
+    (
+        "radius negative",
+        _set(["obstacles", 1, "cylinder", "radius"], -1),
+        "obstacles[1].cylinder.radius: must be > 0",
+    ),
+    (
+        "z order",
+        _set(["obstacles", 1, "cylinder", "z_min"], 8),
+        "obstacles[1].cylinder.z_max: must exceed z_min",
+    ),
+    (
+        "box order",
+        _set(["obstacles", 2, "box", "max"], [7, 1, 6]),
+        "obstacles[2].box.max[1]: must exceed min[1]",
+    ),
+    (
+        "empty bounds",
+        _set(["bounds", "max"], [10, 0, 10]),
+        "bounds.max[1]: must exceed bounds.min[1]",
+    ),
     ("negative margin", _set(["safety_margin"], -0.5), "safety_margin: must be >= 0"),
     ("start outside", _set(["start"], [0, 0, -1]), "start: (0, 0, -1) lies outside the bounds"),
     ("goal outside", _set(["goal"], [11, 10, 5]), "goal: (11, 10, 5) lies outside the bounds"),
     ("start inside", _set(["start"], [3, 3, 3]), "start: (3, 3, 3) lies inside an obstacle"),
-    ("goal in margin", _set(["goal"], [3, 3, 4.05]), "goal: (3, 3, 4.05) lies within the safety margin"),
+    (
+        "goal in margin",
+        _set(["goal"], [3, 3, 4.05]),
+        "goal: (3, 3, 4.05) lies within the safety margin",
+    ),
     ("obstacles not a list", _set(["obstacles"], {"sphere": {}}), "obstacles: must be a list"),
     ("bounds not mapping", _set(["bounds"], [0, 10]), "bounds: must be a mapping"),
     ("start equals goal", _set(["goal"], [0, 0, 2]), "goal: equals start"),

@@ -115,9 +115,7 @@ def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray
 def _nearest_on_cylinders(p: np.ndarray, c) -> tuple[np.ndarray, np.ndarray]:
     offset = p[:, None, :2] - c.centers[None]  # (N, C, 2)
     rho = np.linalg.norm(offset, axis=-1)
-    unit = np.where(
-        rho[..., None] > 0, offset / np.where(rho > 0, rho, 1.0)[..., None], [1.0, 0.0]
-    )
+    unit = np.where(rho[..., None] > 0, offset / np.where(rho > 0, rho, 1.0)[..., None], [1.0, 0.0])
     z = np.broadcast_to(p[:, None, 2], rho.shape)
     radial = rho - c.radii
     vertical = np.maximum(c.z_min - z, z - c.z_max)
@@ -130,7 +128,9 @@ def _nearest_on_cylinders(p: np.ndarray, c) -> tuple[np.ndarray, np.ndarray]:
     to_bottom = z - c.z_min
     to_top = c.z_max - z
     side_wins = (to_side <= to_bottom) & (to_side <= to_top)
-    xy_in = np.where(side_wins[..., None], c.centers[None] + unit * c.radii[None, :, None], p[:, None, :2])
+    xy_in = np.where(
+        side_wins[..., None], c.centers[None] + unit * c.radii[None, :, None], p[:, None, :2]
+    )
     z_in = np.where(side_wins, z, np.where(to_bottom < to_top, c.z_min, c.z_max))
     inside = distance < 0
     xy = np.where(inside[..., None], xy_in, xy_out)
@@ -214,7 +214,9 @@ class SegmentChecker:
         gap = _segment_center_gap2(a, d, self.bound_centers)
         near = gap < np.square(self.bound_radii)
         spheres = self.sphere_count
-        hit[:, :spheres] = near[:, :spheres] & (gap[:, :spheres] < np.square(self.exact_radii[:spheres]))
+        hit[:, :spheres] = near[:, :spheres] & (
+            gap[:, :spheres] < np.square(self.exact_radii[:spheres])
+        )
         first_box = spheres + self.cylinder_count
         k, m = np.nonzero(near[:, spheres:first_box])
         if len(k):
@@ -298,7 +300,9 @@ def _pairs_enter_open_cylinder(a, d, centers, radius, z_low, z_high) -> np.ndarr
 def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np.ndarray:
     if delta <= 0:
         # The set closer than a non-positive inflation is the cylinder shrunk by |delta|.
-        return _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min - delta, z_max + delta)
+        return _pairs_enter_open_cylinder(
+            a, d, centers, radii + delta, z_min - delta, z_max + delta
+        )
     # The inflated capped cylinder is the union of the radially widened cylinder, the
     # vertically stretched one, and two solid tori around the rims.
     hit = _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)

@@ -27,7 +27,11 @@ class KinematicLimits:
 
     @property
     def unlimited(self) -> bool:
-        return self.max_yaw_deg >= 180.0 and self.max_climb_deg >= 90.0 and self.max_descent_deg >= 90.0
+        return (
+            self.max_yaw_deg >= 180.0
+            and self.max_climb_deg >= 90.0
+            and self.max_descent_deg >= 90.0
+        )
 
 
 def turn_angles(previous: np.ndarray, here: np.ndarray, following: np.ndarray) -> np.ndarray:
@@ -58,4 +62,3 @@ def pitch_within(a: np.ndarray, b: np.ndarray, limits: KinematicLimits) -> np.nd
 def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
     """(N,) True where the turn at ``here`` is within the yaw limit."""
     return turn_angles(previous, here, following) <= limits.max_yaw_deg + 1e-9
-

@@ -199,7 +199,9 @@ class FieldChecker:
         self.source = str(source)
 
     def fail(self, where: str, problem: str) -> InputError:
-        return InputError(f"{self.source}: {where}: {problem}" if where else f"{self.source}: {problem}")
+        return InputError(
+            f"{self.source}: {where}: {problem}" if where else f"{self.source}: {problem}"
+        )
 
     def mapping(self, value: Any, where: str, required: set[str], optional: set[str]) -> dict:
         if not isinstance(value, dict):
@@ -332,11 +334,14 @@ def _obstacles(check: FieldChecker, items: Any) -> tuple[Spheres, Cylinders, Box
         if not isinstance(item, dict) or len(item) != 1:
             count = f"{len(item)} keys" if isinstance(item, dict) else _describe(item)
             raise check.fail(
-                where, f"must be a mapping with exactly one shape (sphere, cylinder or box), got {count}"
+                where,
+                f"must be a mapping with exactly one shape (sphere, cylinder or box), got {count}",
             )
         ((kind, body),) = item.items()
         if kind not in shapes:
-            raise check.fail(_join(where, str(kind)), "unknown shape (allowed: box, cylinder, sphere)")
+            raise check.fail(
+                _join(where, str(kind)), "unknown shape (allowed: box, cylinder, sphere)"
+            )
         where = _join(where, kind)
         if kind == "sphere":
             fields = check.mapping(body, where, {"center", "radius"}, set())

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from support import BUNDLED_WORLDS, dense_path_clearance, random_world
+
 from uavplan.kinematics import pitch_angles, turn_angles
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
 from uavplan.planning.search import Budget, PlannerStatus
+from uavplan.postprocess import PostprocessOptions, postprocess
 from uavplan.world import load_world, world_from_data
 
 WORLDS = {path.stem: load_world(path) for path in BUNDLED_WORLDS}
@@ -36,7 +37,13 @@ def test_every_preset_over_30_seeds(name, world_name):
         assert result.solved, (name, seed)
         check_path(world, result.path)
         assert result.first_solution.samples == result.samples
-        assert result.length_m == pytest.approx(np.linalg.norm(np.diff(result.path, axis=0), axis=1).sum())
+        assert result.length_m == pytest.approx(
+            np.linalg.norm(np.diff(result.path, axis=0), axis=1).sum()
+        )
+        # The whole chain to waypoints: the legs the vehicle flies stay clear too (issue 4).
+        processed = postprocess(world, result.path, PostprocessOptions())
+        check_path(world, processed.waypoints)
+        assert processed.report.ok or processed.report.violations
 
 
 @pytest.mark.parametrize("name", ["rrt-star", "bi-informed-rrt-star", "baifr"])
@@ -78,17 +85,33 @@ def test_same_seed_same_path_and_other_seeds_differ():
 
 def test_sealed_goal_ends_within_budget():
     # The goal's corner of the world walled off on every open side.
-    shell = [{"box": {"min": [6.5, 6.5, 3], "max": [10, 10, 3.5]}}, {"box": {"min": [6.5, 6.5, 6.5], "max": [10, 10, 7]}},
-             {"box": {"min": [6.5, 6.5, 3], "max": [7, 10, 7]}}, {"box": {"min": [6.5, 6.5, 3], "max": [10, 7, 7]}}]
-    world = world_from_data({"bounds": {"min": [0, 0, 0], "max": [10, 10, 10]}, "start": [0, 0, 2],
-                             "goal": [9, 9, 5], "obstacles": shell})
+    shell = [
+        {"box": {"min": [6.5, 6.5, 3], "max": [10, 10, 3.5]}},
+        {"box": {"min": [6.5, 6.5, 6.5], "max": [10, 10, 7]}},
+        {"box": {"min": [6.5, 6.5, 3], "max": [7, 10, 7]}},
+        {"box": {"min": [6.5, 6.5, 3], "max": [10, 7, 7]}},
+    ]
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 2],
+            "goal": [9, 9, 5],
+            "obstacles": shell,
+        }
+    )
     result = run(world, "baifr", 0, Budget(300, 5.0))
     assert result.status is PlannerStatus.NO_PATH and result.samples == 300 and result.path is None
 
 
 def test_invalid_start_reported():
-    world = world_from_data({"bounds": {"min": [0, 0, 0], "max": [10, 10, 10]}, "start": [0, 0, 2], "goal": [9, 9, 5],
-                             "obstacles": []})
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 2],
+            "goal": [9, 9, 5],
+            "obstacles": [],
+        }
+    )
     import dataclasses
 
     moved = dataclasses.replace(world, start=np.array([0.0, 0.0, -1.0]))

@@ -63,16 +63,26 @@ def plan(
             return _unsolved(status, started, notes=(f"{name} is not free",)), setup.setup_s
     strategy = build_strategy(preset, params, world, setup.fuzzy_table)
     # A visible goal needs no tree: the straight line is optimal, whatever the preset.
-    if segment_free(world, world.start, world.goal) and pitch_within(
-        world.start[None], world.goal[None], strategy.limits
-    )[0]:
+    if (
+        segment_free(world, world.start, world.goal)
+        and pitch_within(world.start[None], world.goal[None], strategy.limits)[0]
+    ):
         path = np.vstack([world.start, world.goal])
         length = float(np.linalg.norm(world.goal - world.start))
         elapsed = time.perf_counter() - started
         return (
             SearchResult(
-                PlannerStatus.SOLVED, path, length, 0, elapsed, FirstSolution(0, elapsed, length),
-                2, (), None, ("the goal is in plain sight of the start",), ((0, elapsed, length),),
+                PlannerStatus.SOLVED,
+                path,
+                length,
+                0,
+                elapsed,
+                FirstSolution(0, elapsed, length),
+                2,
+                (),
+                None,
+                ("the goal is in plain sight of the start",),
+                ((0, elapsed, length),),
             ),
             setup.setup_s,
         )
@@ -100,15 +110,33 @@ def plan(
     nodes = sum(tree.size for pair in pairs for tree in pair.trees)
     if not all(pair.solved for pair in pairs):
         result = SearchResult(
-            PlannerStatus.NO_PATH, None, math.inf, samples, elapsed, None, nodes, trees, middle,
-            tuple(notes), tuple(history),
+            PlannerStatus.NO_PATH,
+            None,
+            math.inf,
+            samples,
+            elapsed,
+            None,
+            nodes,
+            trees,
+            middle,
+            tuple(notes),
+            tuple(history),
         )
         return result, setup.setup_s
     path = np.vstack([pairs[0].best_path()] + [pair.best_path()[1:] for pair in pairs[1:]])
     length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     result = SearchResult(
-        PlannerStatus.SOLVED, path, length, samples, elapsed, first, nodes, trees, middle,
-        tuple(notes), tuple(history),
+        PlannerStatus.SOLVED,
+        path,
+        length,
+        samples,
+        elapsed,
+        first,
+        nodes,
+        trees,
+        middle,
+        tuple(notes),
+        tuple(history),
     )
     return result, setup.setup_s
 

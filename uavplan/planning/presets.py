@@ -198,7 +198,9 @@ def build_strategy(
     else:
         sampler = UniformSampler(informed=preset.informed)
     guidance = (
-        APFGuidance(p.k_att, p.k_rep, p.eta, p.influence, p.exponent, world.scale / 10.0, p.max_guidance)
+        APFGuidance(
+            p.k_att, p.k_rep, p.eta, p.influence, p.exponent, world.scale / 10.0, p.max_guidance
+        )
         if preset.apf
         else NoGuidance()
     )

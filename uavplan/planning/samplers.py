@@ -24,8 +24,9 @@ _ROUNDS = 8
 
 
 class Sampler(Protocol):
-    def sample(self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray) -> tuple[np.ndarray, bool]:
-        ...
+    def sample(
+        self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray
+    ) -> tuple[np.ndarray, bool]: ...
 
 
 def unit_ball(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -50,7 +51,8 @@ def ellipsoid_points(rng: np.random.Generator, pair: SearchPair, count: int) -> 
 def inside_ellipsoid(points: np.ndarray, pair: SearchPair) -> np.ndarray:
     """(N,) True where the sum of distances to the foci is at most C_best."""
     return (
-        np.linalg.norm(points - pair.root_a, axis=-1) + np.linalg.norm(points - pair.root_b, axis=-1)
+        np.linalg.norm(points - pair.root_a, axis=-1)
+        + np.linalg.norm(points - pair.root_b, axis=-1)
         <= pair.best_cost + 1e-12
     )
 
@@ -88,8 +90,12 @@ class UniformSampler:
     def sample(self, rng, pair, target):
         world = pair.world
         if self.informed and pair.solved:
-            return _rejection(world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))), False
-        return _rejection(world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))), False
+            return _rejection(
+                world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))
+            ), False
+        return _rejection(
+            world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))
+        ), False
 
 
 def _clip_to_bounds(world: World, points: np.ndarray) -> np.ndarray:
@@ -154,4 +160,8 @@ class PartitionSampler:
 def _in_axis_cylinder(points: np.ndarray, pair, radius: float) -> np.ndarray:
     """(N,) True where points lie in the cylinder of ``radius`` around segment root_a→root_b."""
     local = (points - pair.root_a) @ pair.frame
-    return (local[:, 0] >= 0) & (local[:, 0] <= pair.c_min) & (np.hypot(local[:, 1], local[:, 2]) <= radius)
+    return (
+        (local[:, 0] >= 0)
+        & (local[:, 0] <= pair.c_min)
+        & (np.hypot(local[:, 1], local[:, 2]) <= radius)
+    )

@@ -90,7 +90,9 @@ class SearchResult:
 class SearchPair:
     """Two trees between ``root_a`` and ``root_b``, their links, and the informed frame."""
 
-    def __init__(self, world: World, root_a: np.ndarray, root_b: np.ndarray, names: tuple[str, str]):
+    def __init__(
+        self, world: World, root_a: np.ndarray, root_b: np.ndarray, names: tuple[str, str]
+    ):
         self.world = world
         self.root_a = np.asarray(root_a, float)
         self.root_b = np.asarray(root_b, float)
@@ -149,7 +151,9 @@ def _frame_along(axis: np.ndarray) -> np.ndarray:
 class Search:
     """One run of the engine over a set of pairs."""
 
-    def __init__(self, world: World, strategy: Strategy, pairs: list[SearchPair], rng: np.random.Generator):
+    def __init__(
+        self, world: World, strategy: Strategy, pairs: list[SearchPair], rng: np.random.Generator
+    ):
         self.world = world
         self.strategy = strategy
         self.pairs = pairs
@@ -158,7 +162,9 @@ class Search:
         self.connect_distance = strategy.step.max_length
         # γ of RRT* (Karaman & Frazzoli) from the volume of the bounds, with a 10% margin.
         volume = float(np.prod(world.extent))
-        self.gamma = 1.1 * 2.0 * (4.0 / 3.0) ** (1 / 3) * (volume / (4.0 / 3.0 * math.pi)) ** (1 / 3)
+        self.gamma = (
+            1.1 * 2.0 * (4.0 / 3.0) ** (1 / 3) * (volume / (4.0 / 3.0 * math.pi)) ** (1 / 3)
+        )
         self.tiny = 1e-9 * world.scale
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
@@ -189,13 +195,19 @@ class Search:
         if new is not None:
             self._link(pair, side, new)
 
-    def _edges_ok(self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray) -> np.ndarray:
+    def _edges_ok(
+        self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray
+    ) -> np.ndarray:
         """(K,) may ``child`` hang below each of ``parents`` (kinematics only)?"""
         limits = self.strategy.limits
         positions = tree.positions[parents]
         children = np.broadcast_to(child, positions.shape)
         # Tree b is flown toward its root: its edges run child → parent.
-        ok = pitch_within(positions, children, limits) if side == 0 else pitch_within(children, positions, limits)
+        ok = (
+            pitch_within(positions, children, limits)
+            if side == 0
+            else pitch_within(children, positions, limits)
+        )
         grand = tree.parent[parents]
         has_grand = grand >= 0
         if has_grand.any():
@@ -233,9 +245,12 @@ class Search:
         if not pitch_within(a[None], b[None], limits)[0]:
             return
         parent_of_new = int(tree.parent[new])
-        if parent_of_new >= 0 and not turn_within(
-            tree.positions[parent_of_new][None], x_new[None], x_node[None], limits
-        )[0]:
+        if (
+            parent_of_new >= 0
+            and not turn_within(
+                tree.positions[parent_of_new][None], x_new[None], x_node[None], limits
+            )[0]
+        ):
             return
         # The turn at the rewired node toward each child (and link partner) must stay flyable.
         onward = [tree.positions[c] for c in tree.children[node]]
@@ -244,7 +259,10 @@ class Search:
             onward = np.array(onward)
             count = len(onward)
             if not turn_within(
-                np.broadcast_to(x_new, (count, 3)), np.broadcast_to(x_node, (count, 3)), onward, limits
+                np.broadcast_to(x_new, (count, 3)),
+                np.broadcast_to(x_node, (count, 3)),
+                onward,
+                limits,
             ).all():
                 return
         tree.rewire(node, new, cost)
@@ -276,7 +294,9 @@ class Search:
         ok = pitch_within(starts, ends, limits) if side == 0 else pitch_within(ends, starts, limits)
         parent_new = int(tree.parent[new])
         if parent_new >= 0:
-            ok &= turn_within(np.broadcast_to(tree.positions[parent_new], ends.shape), starts, ends, limits)
+            ok &= turn_within(
+                np.broadcast_to(tree.positions[parent_new], ends.shape), starts, ends, limits
+            )
         beyond = other.parent[reach]
         has = beyond >= 0
         if has.any():

@@ -54,7 +54,9 @@ class FuzzyStep:
 
     def coefficient(self, world, nearest: np.ndarray, target: np.ndarray, c_min: float) -> float:
         gaps = signed_distances(world, nearest[None, :])[0] - world.margin
-        density = float(normalise_density(proximity_weight(np.maximum(gaps, 0.0), self.sensing_radius).sum()))
+        density = float(
+            normalise_density(proximity_weight(np.maximum(gaps, 0.0), self.sensing_radius).sum())
+        )
         distance = float(normalise_distance(np.linalg.norm(nearest - target), c_min))
         return self.table.mu_scalar(density, distance)
 
