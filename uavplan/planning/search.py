@@ -275,39 +275,53 @@ class Search:
         return []
 
     def _link(self, pair: SearchPair, side: int, new: int) -> None:
-        """Try to join X_new to the opposite tree: the cheapest flyable links within reach."""
+        """Try to join X_new to the opposite tree, then, from the node it reached, choose the
+        cheapest way back into this tree (choose-parent applied to the link itself)."""
+        reached = self._links_from(pair, side, new, self.connect_distance)
+        if reached is not None:
+            self._links_from(pair, 1 - side, reached, self.connect_distance)
+        pair.refresh_best()
+
+    def _links_from(self, pair: SearchPair, side: int, node: int, reach: float) -> int | None:
+        """Add every free, flyable link from ``node`` of tree ``side`` to the other tree within
+        ``reach``; return the other tree's end of the cheapest one (None if none)."""
         tree, other = pair.trees[side], pair.trees[1 - side]
-        x_new = tree.positions[new]
-        squared = other.squared_distances(x_new)
-        reach = np.flatnonzero(squared <= self.connect_distance**2)
-        if len(reach) == 0:
-            return
-        length = np.sqrt(squared[reach])
-        free = self.checker.free(other.positions[reach], np.broadcast_to(x_new, (len(reach), 3)))
+        x_node = tree.positions[node]
+        squared = other.squared_distances(x_node)
+        ends_index = np.flatnonzero(squared <= reach * reach)
+        if len(ends_index) == 0:
+            return None
+        length = np.sqrt(squared[ends_index])
+        free = self.checker.free(
+            other.positions[ends_index], np.broadcast_to(x_node, (len(ends_index), 3))
+        )
         if not free.any():
-            return
-        reach, length = reach[free], length[free]
+            return None
+        ends_index, length = ends_index[free], length[free]
         limits = self.strategy.limits
-        ends = other.positions[reach]
-        starts = np.broadcast_to(x_new, ends.shape)
+        ends = other.positions[ends_index]
+        starts = np.broadcast_to(x_node, ends.shape)
         # Flight runs from the a side to the b side.
         ok = pitch_within(starts, ends, limits) if side == 0 else pitch_within(ends, starts, limits)
-        parent_new = int(tree.parent[new])
-        if parent_new >= 0:
+        parent = int(tree.parent[node])
+        if parent >= 0:
             ok &= turn_within(
-                np.broadcast_to(tree.positions[parent_new], ends.shape), starts, ends, limits
+                np.broadcast_to(tree.positions[parent], ends.shape), starts, ends, limits
             )
-        beyond = other.parent[reach]
+        beyond = other.parent[ends_index]
         has = beyond >= 0
         if has.any():
             ok[has] &= turn_within(starts[has], ends[has], other.positions[beyond[has]], limits)
+        if not ok.any():
+            return None
         for index in np.flatnonzero(ok):
-            node = int(reach[index])
+            end = int(ends_index[index])
             if side == 0:
-                pair.add_link(new, node, float(length[index]))
+                pair.add_link(node, end, float(length[index]))
             else:
-                pair.add_link(node, new, float(length[index]))
-        pair.refresh_best()
+                pair.add_link(end, node, float(length[index]))
+        through = np.where(ok, other.cost[ends_index] + length, np.inf)
+        return int(ends_index[int(np.argmin(through))])
 
     def run(self, budget: Budget, clock_start: float) -> tuple[int, FirstSolution | None, list]:
         """Grow until the budget ends. Returns samples drawn, the first solution, the history."""

@@ -1,0 +1,142 @@
+"""The strategies by property: eq. 7 frequencies, informed ellipsoid, APF = −∇U, middle point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from support import BUNDLED_WORLDS, random_world
+from uavplan.geometry import points_free
+from uavplan.planning.guidance import APFGuidance
+from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.samplers import PartitionSampler, ellipsoid_points, inside_ellipsoid
+from uavplan.planning.search import SearchPair
+from uavplan.world import load_world, world_from_data
+
+EMPTY = world_from_data(
+    {"bounds": {"min": [0, 0, 0], "max": [10, 10, 10]}, "start": [0, 0, 2], "goal": [10, 10, 5]}
+)
+
+
+def pair_with_cost(world, cost=None):
+    pair = SearchPair(world, world.start, world.goal, ("a", "b"))
+    if cost is not None:
+        pair.best_cost = cost
+    return pair
+
+
+@pytest.mark.parametrize("p1, p2", [(0.7, 0.3), (0.5, 0.8), (0.9, 0.1)])
+def test_partition_frequencies_match_p1_and_p2(p1, p2):
+    rng = np.random.default_rng(1)
+    pair = pair_with_cost(EMPTY)
+    sampler = PartitionSampler(p1, p2, r1=2.0, radius_coefficient=0.5)
+    count = 6000
+    targets, central = 0, 0
+    for _ in range(count):
+        point, is_target = sampler.sample(rng, pair, pair.root_b)
+        if is_target:
+            targets += 1
+            continue
+        local = (point - pair.root_a) @ pair.frame
+        central += (0 <= local[0] <= pair.c_min) and np.hypot(local[1], local[2]) <= 2.0
+    sigma = np.sqrt(count * p2 * (1 - p2))
+    assert abs((count - targets) - count * p2) < 4 * sigma
+    random_points = count - targets
+    # Among random points, the centre region's share is P1 (the edge region is the rest).
+    share_sigma = np.sqrt(p1 * (1 - p1) / random_points)
+    assert abs(central / random_points - p1) < 4 * share_sigma
+
+
+def test_optimising_cylinder_sits_inside_the_ellipsoid():
+    rng = np.random.default_rng(2)
+    pair = pair_with_cost(EMPTY, cost=1.1 * np.linalg.norm(EMPTY.goal - EMPTY.start))
+    sampler = PartitionSampler(1.0, 1.0, r1=2.0, radius_coefficient=0.9)
+    points = np.array([sampler.sample(rng, pair, pair.root_b)[0] for _ in range(2000)])
+    assert inside_ellipsoid(points, pair).all()
+
+
+def test_ellipsoid_samples_lie_inside_and_are_uniform():
+    rng = np.random.default_rng(3)
+    c_min = np.linalg.norm(EMPTY.goal - EMPTY.start)
+    pair = pair_with_cost(EMPTY, cost=1.2 * c_min)
+    points = ellipsoid_points(rng, pair, 40000)
+    assert inside_ellipsoid(points, pair).all()
+    # Uniform: in the ellipsoid's own frame, scaled to the unit ball, the radius³ is uniform
+    # and the octants are equally filled.
+    semi = np.array([pair.best_cost / 2, *2 * [np.sqrt(pair.best_cost**2 - c_min**2) / 2]])
+    unit = ((points - pair.centre) @ pair.frame) / semi
+    cubed = np.linalg.norm(unit, axis=1) ** 3
+    histogram, _ = np.histogram(cubed, bins=10, range=(0, 1))
+    assert np.all(np.abs(histogram - 4000) < 4 * np.sqrt(4000))
+    octants = np.unique((unit > 0) @ np.array([1, 2, 4]), return_counts=True)[1]
+    assert np.all(np.abs(octants - 5000) < 4 * np.sqrt(5000))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_apf_force_is_the_negative_gradient_of_its_potential(seed):
+    rng = np.random.default_rng(seed)
+    world = random_world(rng)
+    guidance = APFGuidance(influence=1.5, exponent=int(rng.integers(1, 4)))
+    checked = 0
+    while checked < 25:
+        point = rng.uniform(0, 10, 3)
+        target = rng.uniform(0, 10, 3)
+        from uavplan.geometry import signed_distances
+
+        clearance = signed_distances(world, point[None])[0] - world.margin
+        # Away from kinks of the distance field (inside, or at the influence boundary).
+        if clearance.min() < 0.05 or np.any(np.abs(clearance - 1.5) < 0.01):
+            continue
+        h = 1e-6
+        gradient = np.array(
+            [
+                (
+                    guidance.potential(world, point + h * e, target)
+                    - guidance.potential(world, point - h * e, target)
+                )
+                / (2 * h)
+                for e in np.eye(3)
+            ]
+        )
+        force = guidance.force(world, point, target)
+        assert np.allclose(force, -gradient, rtol=1e-4, atol=1e-6), (point, target)
+        checked += 1
+
+
+@pytest.mark.parametrize("path", BUNDLED_WORLDS, ids=lambda p: p.stem)
+def test_middle_point_is_free_and_in_the_bisecting_plane(path):
+    world = load_world(path)
+    middle, note = choose_middle_point(world, clearance=0.5)
+    assert middle is not None, note
+    axis = world.goal - world.start
+    assert abs(np.dot(middle - 0.5 * (world.start + world.goal), axis)) < 1e-9 * np.linalg.norm(
+        axis
+    )
+    assert points_free(world, middle)[0]
+
+
+def test_middle_point_through_overlapping_obstacles_and_fallback():
+    overlapping = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 5],
+            "goal": [10, 0, 5],
+            "obstacles": [
+                {"sphere": {"center": [5, 0, 5], "radius": 1.5}},
+                {"sphere": {"center": [5, 1.8, 5], "radius": 1.2}},
+            ],
+        }
+    )
+    middle, _ = choose_middle_point(overlapping, clearance=0.1)
+    assert middle is not None and points_free(overlapping, middle)[0]
+    assert abs(middle[0] - 5.0) < 1e-9
+    walled = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 5, 5],
+            "goal": [10, 5, 5],
+            "obstacles": [{"box": {"min": [4, -1, -1], "max": [6, 11, 11]}}],
+        }
+    )
+    middle, note = choose_middle_point(walled, clearance=0.1)
+    assert middle is None and "fell back to two trees" in note
