@@ -39,15 +39,11 @@ def _funnel(callback):
 
 
 def _register_commands() -> None:
+    from uavplan.commands import mavlink_commands
     from uavplan.commands import plan as plan_commands
 
     plan_commands.register(app)
-    try:
-        from uavplan.commands import mavlink_commands
-    except ImportError:  # pragma: no cover - during development only
-        mavlink_commands = None
-    if mavlink_commands is not None:
-        mavlink_commands.register(app)
+    mavlink_commands.register(app)
     for info in app.registered_commands:
         info.callback = _funnel(info.callback)
 

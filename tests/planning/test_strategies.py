@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from support import BUNDLED_WORLDS, random_world
+
 from uavplan.geometry import points_free
 from uavplan.planning.guidance import APFGuidance
 from uavplan.planning.middle import choose_middle_point

@@ -1,0 +1,620 @@
+"""The MAVLink commands: ``upload``, ``download``, ``clear`` and ``vehicle``.
+
+Each command parses options, calls the library in :mod:`uavplan.mavlink` and formats the
+result; failures are raised as uavplan errors for the CLI's funnel (exit 1 refused, 2 bad
+input, 3 link). pymavlink is imported only when a command runs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from contextlib import ExitStack
+from dataclasses import asdict
+from enum import Enum
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from uavplan.errors import InputError
+from uavplan.fileio import atomic_write_text
+
+if TYPE_CHECKING:
+    from uavplan.mavlink.link import ConnectOptions, VehicleInfo
+    from uavplan.mavlink.transfer import TransferOptions, TransferStats, UploadReport
+    from uavplan.mission.items import Mission
+
+MISSION_SUFFIXES = (".plan", ".waypoints", ".json")
+
+
+class FirmwareChoice(str, Enum):
+    auto = "auto"
+    ardupilot = "ardupilot"
+    px4 = "px4"
+
+
+class VehicleFirmware(str, Enum):
+    ardupilot = "ardupilot"
+    px4 = "px4"
+
+
+class RejectPoint(str, Enum):
+    count = "count"
+    item = "item"
+    download = "download"
+    clear = "clear"
+
+
+# -- options shared by upload, download and clear ----------------------------------------------
+
+Connection = Annotated[
+    str,
+    typer.Option(
+        "--connection",
+        "-c",
+        help="pymavlink connection: udpin:0.0.0.0:14550, udpout:127.0.0.1:14550, "
+        "tcp:127.0.0.1:5760 or a serial device (with --baud).",
+    ),
+]
+Baud = Annotated[int, typer.Option(help="Baud rate for a serial device.")]
+TargetSystem = Annotated[
+    int | None, typer.Option(help="The vehicle's system id, to choose among several.")
+]
+TargetComponent = Annotated[int | None, typer.Option(help="The vehicle's component id.")]
+Firmware = Annotated[
+    FirmwareChoice,
+    typer.Option(
+        "--firmware",
+        "--autopilot",
+        help="Firmware policy; auto follows the heartbeat (ArduPilot keeps home at seq 0).",
+    ),
+]
+HeartbeatTimeout = Annotated[
+    float, typer.Option(help="Seconds to wait for the vehicle's heartbeat.")
+]
+Timeout = Annotated[
+    float,
+    typer.Option(
+        help="Seconds before resending MISSION_COUNT, REQUEST_LIST, CLEAR_ALL or an item."
+    ),
+]
+ItemTimeout = Annotated[
+    float, typer.Option(help="Seconds before re-requesting an item while downloading.")
+]
+Retries = Annotated[int, typer.Option(help="Resends of one message before giving up.")]
+JsonOutput = Annotated[bool, typer.Option("--json", help="Print one JSON object; no progress.")]
+LogFile = Annotated[
+    Path | None, typer.Option("--log", help="Write every MAVLink message exchanged to this file.")
+]
+SourceSystem = Annotated[int, typer.Option(help="Our own (ground station) system id.")]
+
+
+def _connect_options(
+    baud: int,
+    heartbeat_timeout: float,
+    target_system: int | None,
+    target_component: int | None,
+    firmware: FirmwareChoice,
+    source_system: int,
+) -> ConnectOptions:
+    from uavplan.mavlink.link import ConnectOptions
+
+    return ConnectOptions(
+        baud=baud,
+        heartbeat_timeout=heartbeat_timeout,
+        target_system=target_system,
+        target_component=target_component,
+        firmware=None if firmware is FirmwareChoice.auto else firmware.value,
+        source_system=source_system,
+    )
+
+
+def _transfer_options(timeout: float, item_timeout: float, retries: int) -> TransferOptions:
+    from uavplan.mavlink.transfer import TransferOptions
+
+    return TransferOptions(timeout=timeout, item_timeout=item_timeout, retries=retries)
+
+
+def _open_log(stack: ExitStack, path: Path | None) -> Any:
+    if path is None:
+        return None
+    try:
+        stream: IO[str] = stack.enter_context(open(path, "w", encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"--log {path}: {exc.strerror or exc}") from exc
+
+    def trace(line: str) -> None:
+        stream.write(line + "\n")
+
+    return trace
+
+
+# -- mission files ------------------------------------------------------------------------------
+
+
+def _check_suffix(path: Path, what: str) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in MISSION_SUFFIXES:
+        raise InputError(
+            f"{path}: {what} must be a .plan, .waypoints or .json file, "
+            f"not {suffix or 'no suffix'!r}"
+        )
+    return suffix
+
+
+def load_mission(path: Path) -> Mission:
+    """A mission from a .plan, a .waypoints or a plan result / mission .json file."""
+    suffix = _check_suffix(path, "the mission")
+    if suffix == ".json":
+        from uavplan.mission._validate import read_text_file
+        from uavplan.mission.serialize import mission_from_dict
+
+        try:
+            data = json.loads(read_text_file(path))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{path}: not JSON: {exc.msg} at line {exc.lineno}") from exc
+        if isinstance(data, dict) and "mission" in data:
+            data = data["mission"]  # a plan result: {"mission": mission_to_dict(...), ...}
+        return mission_from_dict(data, source=str(path))
+    try:
+        from uavplan.mission.files import read_mission
+    except ImportError as exc:  # pragma: no cover - until the file readers land
+        raise InputError(f"{path}: reading {suffix} files is not available yet") from exc
+    return read_mission(path)
+
+
+def save_mission(path: Path, mission: Mission) -> None:
+    suffix = _check_suffix(path, "--output")
+    if suffix == ".json":
+        from uavplan.mission.serialize import mission_to_dict
+
+        text = json.dumps({"mission": mission_to_dict(mission)}, indent=2, allow_nan=False)
+        try:
+            atomic_write_text(path, text + "\n")
+        except OSError as exc:
+            raise InputError(f"--output {path}: {exc.strerror or exc}") from exc
+        return
+    try:
+        from uavplan.mission.files import write_mission
+    except ImportError as exc:  # pragma: no cover - until the file writers land
+        raise InputError(f"{path}: writing {suffix} files is not available yet") from exc
+    write_mission(path, mission)
+
+
+# -- output -------------------------------------------------------------------------------------
+
+
+class ProgressLine:
+    """``label [#####.....] 123/500`` on stderr, redrawn in place, only on a terminal."""
+
+    def __init__(self, label: str, stream: IO[str] | None = None) -> None:
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last = 0.0
+        self._drawn = False
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if done < total and now - self._last < 0.05:
+            return
+        self._last = now
+        width = 30
+        filled = width if total == 0 else int(width * done / total)
+        bar = "#" * filled + "." * (width - filled)
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{total}")
+        self.stream.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        if self._drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._drawn = False
+
+
+def _vehicle_dict(vehicle: VehicleInfo) -> dict[str, Any]:
+    return {
+        "system": vehicle.system,
+        "component": vehicle.component,
+        "autopilot": vehicle.autopilot_name,
+        "firmware": vehicle.firmware,
+        "firmware_overridden": vehicle.firmware_overridden,
+    }
+
+
+def _stats_dict(stats: TransferStats) -> dict[str, Any]:
+    return {
+        key: (round(value, 6) if isinstance(value, float) else value)
+        for key, value in asdict(stats).items()
+    }
+
+
+def _describe(vehicle: VehicleInfo) -> str:
+    return (
+        f"system {vehicle.system}/{vehicle.component} "
+        f"({vehicle.autopilot_name}, {vehicle.firmware} policy)"
+    )
+
+
+def _emit_json(payload: dict[str, Any]) -> None:
+    typer.echo(json.dumps(payload, allow_nan=False))
+
+
+def _print_upload(report: UploadReport) -> None:
+    home = " + home at seq 0" if report.home_at_seq0 else ""
+    typer.echo(
+        f"uploaded {report.mission_items} mission items{home} to {_describe(report.vehicle)} "
+        f"in {report.stats.elapsed_s:.3f} s ({report.stats.resends} resends, "
+        f"{report.stats.repeated_requests} repeated requests)"
+    )
+    if report.verify is not None:
+        note = " (seq 0, the vehicle's home, not compared)" if report.verify.skipped_seq0 else ""
+        typer.echo(
+            f"verified: the vehicle holds the same {report.verify.compared} items{note} "
+            f"({report.verify.stats.elapsed_s:.3f} s)"
+        )
+    else:
+        typer.echo("not verified (--no-verify)")
+
+
+def upload_from_plan(
+    mission: Mission,
+    connection: str,
+    *,
+    quiet: bool = False,
+    verify: bool = True,
+    connect_options: ConnectOptions | None = None,
+    transfer: TransferOptions | None = None,
+) -> UploadReport:
+    """``uavplan plan ... --upload CONN``: upload (and verify) with the spec's defaults.
+
+    Prints the upload summary on stdout and a progress line on a terminal, unless ``quiet``
+    (``plan --json`` keeps stdout to its one JSON object). Raises uavplan errors.
+    """
+    from uavplan.mavlink.transfer import upload_mission
+
+    progress = ProgressLine("upload")
+    progress.enabled = progress.enabled and not quiet
+    try:
+        report = upload_mission(
+            mission,
+            connection,
+            connect_options=connect_options,
+            transfer=transfer,
+            verify=verify,
+            on_progress=progress,
+        )
+    finally:
+        progress.close()
+    if not quiet:
+        _print_upload(report)
+    return report
+
+
+# -- commands -------------------------------------------------------------------------------------
+
+
+def upload(
+    mission_file: Annotated[
+        Path, typer.Argument(metavar="MISSION", help="A .plan, .waypoints or plan result .json.")
+    ],
+    connection: Connection,
+    verify: Annotated[
+        bool, typer.Option("--verify/--no-verify", help="Download the mission back and compare.")
+    ] = True,
+    firmware: Firmware = FirmwareChoice.auto,
+    target_system: TargetSystem = None,
+    target_component: TargetComponent = None,
+    baud: Baud = 57600,
+    heartbeat_timeout: HeartbeatTimeout = 5.0,
+    timeout: Timeout = 1.5,
+    item_timeout: ItemTimeout = 0.25,
+    retries: Retries = 5,
+    source_system: SourceSystem = 255,
+    json_output: JsonOutput = False,
+    log: LogFile = None,
+) -> None:
+    """Upload a mission to a vehicle, then read it back and compare (unless --no-verify)."""
+    from uavplan.mavlink.transfer import upload_mission
+
+    connect_options = _connect_options(
+        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
+    )
+    transfer = _transfer_options(timeout, item_timeout, retries)
+    mission = load_mission(mission_file)
+    progress = ProgressLine("upload")
+    progress.enabled = progress.enabled and not json_output
+    with ExitStack() as stack:
+        trace = _open_log(stack, log)
+        stack.callback(progress.close)
+        report = upload_mission(
+            mission,
+            connection,
+            connect_options=connect_options,
+            transfer=transfer,
+            verify=verify,
+            on_progress=progress,
+            trace=trace,
+        )
+    if json_output:
+        _emit_json(
+            {
+                "command": "upload",
+                "ok": True,
+                "mission": str(mission_file),
+                "connection": connection,
+                "vehicle": _vehicle_dict(report.vehicle),
+                "firmware": report.firmware,
+                "mission_items": report.mission_items,
+                "wire_items": report.wire_items,
+                "home_at_seq0": report.home_at_seq0,
+                "upload": _stats_dict(report.stats),
+                "verify": None
+                if report.verify is None
+                else {
+                    "compared": report.verify.compared,
+                    "skipped_seq0": report.verify.skipped_seq0,
+                    **_stats_dict(report.verify.stats),
+                },
+            }
+        )
+        return
+    _print_upload(report)
+
+
+def download(
+    connection: Connection,
+    output: Annotated[
+        Path,
+        typer.Option("--output", "-o", help="Write the mission to a .plan, .waypoints or .json."),
+    ],
+    firmware: Firmware = FirmwareChoice.auto,
+    target_system: TargetSystem = None,
+    target_component: TargetComponent = None,
+    baud: Baud = 57600,
+    heartbeat_timeout: HeartbeatTimeout = 5.0,
+    timeout: Timeout = 1.5,
+    item_timeout: ItemTimeout = 0.25,
+    retries: Retries = 5,
+    source_system: SourceSystem = 255,
+    json_output: JsonOutput = False,
+    log: LogFile = None,
+) -> None:
+    """Download the vehicle's mission into a file."""
+    from uavplan.mavlink.transfer import download_mission
+
+    _check_suffix(output, "--output")
+    connect_options = _connect_options(
+        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
+    )
+    transfer = _transfer_options(timeout, item_timeout, retries)
+    progress = ProgressLine("download")
+    progress.enabled = progress.enabled and not json_output
+    with ExitStack() as stack:
+        trace = _open_log(stack, log)
+        stack.callback(progress.close)
+        report = download_mission(
+            connection,
+            connect_options=connect_options,
+            transfer=transfer,
+            on_progress=progress,
+            trace=trace,
+        )
+    save_mission(output, report.mission)
+    if json_output:
+        _emit_json(
+            {
+                "command": "download",
+                "ok": True,
+                "output": str(output),
+                "connection": connection,
+                "vehicle": _vehicle_dict(report.vehicle),
+                "firmware": report.firmware,
+                "wire_items": len(report.wire_items),
+                "mission_items": len(report.mission.items),
+                "home_source": report.home_source,
+                "download": _stats_dict(report.stats),
+            }
+        )
+        return
+    home = {
+        "seq0": "home from seq 0",
+        "HOME_POSITION": "home from HOME_POSITION",
+        "default": "the vehicle sent no home; the file has uavplan's default home",
+    }[report.home_source]
+    typer.echo(
+        f"downloaded {len(report.mission.items)} mission items from {_describe(report.vehicle)} "
+        f"to {output} ({home})"
+    )
+
+
+def clear(
+    connection: Connection,
+    firmware: Firmware = FirmwareChoice.auto,
+    target_system: TargetSystem = None,
+    target_component: TargetComponent = None,
+    baud: Baud = 57600,
+    heartbeat_timeout: HeartbeatTimeout = 5.0,
+    timeout: Timeout = 1.5,
+    retries: Retries = 5,
+    source_system: SourceSystem = 255,
+    json_output: JsonOutput = False,
+    log: LogFile = None,
+) -> None:
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
+    from uavplan.mavlink.transfer import TransferOptions, clear_mission
+
+    connect_options = _connect_options(
+        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
+    )
+    transfer = TransferOptions(timeout=timeout, retries=retries)
+    with ExitStack() as stack:
+        trace = _open_log(stack, log)
+        report = clear_mission(
+            connection, connect_options=connect_options, transfer=transfer, trace=trace
+        )
+    if json_output:
+        _emit_json(
+            {
+                "command": "clear",
+                "ok": True,
+                "connection": connection,
+                "vehicle": _vehicle_dict(report.vehicle),
+                "clear": _stats_dict(report.stats),
+            }
+        )
+        return
+    typer.echo(f"cleared the mission on {_describe(report.vehicle)}")
+
+
+def parse_result(text: str) -> int:
+    """A MAV_MISSION_RESULT from 'NO_SPACE', 'MAV_MISSION_NO_SPACE' or '4'."""
+    from uavplan.mavlink.transfer import mission_result_name
+
+    if text.strip().isdigit():
+        return int(text)
+    wanted = text.strip().upper()
+    if not wanted.startswith("MAV_MISSION_"):
+        wanted = "MAV_MISSION_" + wanted
+    for code in range(1, 64):
+        if mission_result_name(code) == wanted:
+            return code
+    raise InputError(
+        f"--reject {text!r} is not a MAV_MISSION_RESULT (e.g. NO_SPACE, DENIED, ERROR)"
+    )
+
+
+def parse_home(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        lat, lon, alt = (float(part) for part in parts)
+    except ValueError as exc:
+        raise InputError(
+            f"--home {text!r} must be LAT,LON,ALT_AMSL (degrees, degrees, metres)"
+        ) from exc
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180 and math.isfinite(alt)):
+        raise InputError(f"--home {text!r} is not a position on Earth")
+    return lat, lon, alt
+
+
+def vehicle(
+    listen: Annotated[
+        str,
+        typer.Option(
+            help="Where the vehicle listens (udpin:127.0.0.1:14550) or sends (udpout:HOST:PORT)."
+        ),
+    ] = "udpin:127.0.0.1:14550",
+    firmware: Annotated[VehicleFirmware, typer.Option(help="Which autopilot to behave as.")] = (
+        VehicleFirmware.ardupilot
+    ),
+    system_id: Annotated[int, typer.Option(help="The vehicle's system id.")] = 1,
+    home: Annotated[
+        str | None, typer.Option(help="Its home as LAT,LON,ALT_AMSL (ArduPilot SITL's by default).")
+    ] = None,
+    max_items: Annotated[int, typer.Option(help="Refuse larger uploads with NO_SPACE.")] = 1000,
+    item_timeout: Annotated[
+        float | None, typer.Option(help="Re-request interval (firmware's own by default).")
+    ] = None,
+    loss_up: Annotated[
+        float, typer.Option(help="Probability of losing a message to the vehicle.")
+    ] = 0.0,
+    loss_down: Annotated[
+        float, typer.Option(help="Probability of losing a message from the vehicle.")
+    ] = 0.0,
+    duplicate: Annotated[float, typer.Option(help="Probability of duplicating a message.")] = 0.0,
+    delay: Annotated[
+        float, typer.Option(help="Probability of delaying (reordering) a message.")
+    ] = 0.0,
+    reject: Annotated[
+        str | None, typer.Option(help="Refuse with this MAV_MISSION_RESULT (NO_SPACE, DENIED...).")
+    ] = None,
+    reject_on: Annotated[RejectPoint, typer.Option(help="Where to refuse.")] = RejectPoint.count,
+    reject_seq: Annotated[int, typer.Option(help="With --reject-on item: which seq.")] = 0,
+    silent: Annotated[
+        bool, typer.Option(help="Answer no mission message (heartbeats go on).")
+    ] = False,
+    no_heartbeat: Annotated[bool, typer.Option(help="Send no heartbeat either.")] = False,
+    restart_after: Annotated[
+        int | None, typer.Option(help="Restart once after receiving this many items.")
+    ] = None,
+    corrupt_seq: Annotated[
+        int | None, typer.Option(help="Store this seq's latitude 1e-7 degree off.")
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the fault generator.")] = 0,
+    duration: Annotated[
+        float | None, typer.Option(help="Stop after this many seconds (default: until Ctrl-C).")
+    ] = None,
+    json_output: JsonOutput = False,
+    log: LogFile = None,
+) -> None:
+    """Run an emulated vehicle (the vehicle side of the mission protocol, with faults)."""
+    from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, Rejection, VehicleOptions
+    from uavplan.mission.items import DEFAULT_HOME, Home
+
+    rejection = None
+    if reject is not None:
+        rejection = Rejection(result=parse_result(reject), on=reject_on.value, seq=reject_seq)
+    faults = Faults(
+        loss_to_vehicle=loss_up,
+        loss_to_gcs=loss_down,
+        duplicate=duplicate,
+        delay=delay,
+        reject=rejection,
+        silent=silent,
+        no_heartbeat=no_heartbeat,
+        restart_after_items=restart_after,
+        corrupt_seq=corrupt_seq,
+        seed=seed,
+    )
+    options = VehicleOptions(
+        firmware=firmware.value,
+        system=system_id,
+        home=DEFAULT_HOME if home is None else Home.from_degrees(*parse_home(home)),
+        max_items=max_items,
+        item_timeout=item_timeout,
+        faults=faults,
+    )
+
+    def show(event: Any) -> None:
+        if not json_output:
+            typer.echo(f"{event.time_s:9.3f} {event.kind}: {event.detail}")
+
+    with ExitStack() as stack:
+        trace = _open_log(stack, log)
+        emulated = EmulatedVehicle(listen, options, on_event=show, trace=trace)
+        if not json_output:
+            typer.echo(
+                f"emulated {firmware.value} vehicle, system {system_id}, on {listen}"
+                f"{'' if duration else '; Ctrl-C to stop'}",
+                err=True,
+            )
+        try:
+            emulated.run(duration)
+        except KeyboardInterrupt:
+            emulated.stop()
+    if json_output:
+        _emit_json(
+            {
+                "command": "vehicle",
+                "ok": True,
+                "listen": listen,
+                "firmware": firmware.value,
+                "events": [asdict(event) for event in emulated.events],
+                "faults": emulated.counts,
+                "mission_items": len(emulated.mission),
+            }
+        )
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``upload``, ``download``, ``clear`` and ``vehicle`` to ``app``."""
+    app.command("upload")(upload)
+    app.command("download")(download)
+    app.command("clear")(clear)
+    app.command("vehicle")(vehicle)

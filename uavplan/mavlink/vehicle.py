@@ -1,0 +1,651 @@
+"""An emulated vehicle: the vehicle side of the MAVLink mission protocol, with faults.
+
+It speaks over any pymavlink connection (tests use ``udpin:127.0.0.1:0``, a free port) and
+answers as ArduPilot or PX4 do where they differ, following their source:
+
+* ArduPilot (``GCS_MAVLink/MissionItemProtocol.cpp``): heartbeat autopilot 3; seq 0 is home
+  (a download always starts with it, an upload's seq 0 does not replace it, a clear leaves
+  it); it asks for items with the legacy MISSION_REQUEST and re-asks every second; an item it
+  did not ask for gets MAV_MISSION_INVALID_SEQUENCE and the transfer goes on; an item that
+  arrives when no upload is running is ignored; a repeated MISSION_COUNT from the same
+  ground station restarts the upload.
+* PX4 (``mavlink/mavlink_mission.cpp``): heartbeat autopilot 12; no home item; it asks with
+  MISSION_REQUEST_INT and re-asks every 0.25 s; an unexpected item is ignored; the last item
+  repeated after the upload completed is answered with MISSION_ACK accepted again (how a
+  lost final ACK is recovered); any other item outside an upload gets MAV_MISSION_ERROR.
+
+Both store a mission only once every item has arrived (an upload that fails leaves the old
+mission; real ArduPilot is not that careful, see the spec), and answer download requests for
+any seq in range.
+
+Faults (:class:`Faults`) act on mission-protocol messages only, so that finding the vehicle
+stays deterministic: loss in each direction, duplicates, delays (which reorder), a refusal
+with a chosen MAV_MISSION_RESULT, silence, no heartbeat at all, one restart after the N-th
+item received, and one item stored wrongly. Every random choice comes from one
+``random.Random(seed)``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import random
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from types import TracebackType
+from typing import Any
+
+from uavplan.errors import InputError
+from uavplan.mavlink.link import MAV_COMP_ID_MISSIONPLANNER, Link, Trace
+from uavplan.mavlink.transfer import (
+    MAV_CMD_REQUEST_MESSAGE,
+    MAV_MISSION_ACCEPTED,
+    MAV_MISSION_DENIED,
+    MAV_MISSION_ERROR,
+    MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_NO_SPACE,
+    MAV_MISSION_OPERATION_CANCELLED,
+    MAV_MISSION_TYPE_MISSION,
+    MAVLINK_MSG_ID_HOME_POSITION,
+    home_item,
+    item_from_message,
+    normalise_frame,
+    wire_frame,
+)
+from uavplan.mission.items import (
+    ARDUPILOT,
+    DEFAULT_HOME,
+    FIRMWARES,
+    MAV_AUTOPILOT_ARDUPILOTMEGA,
+    MAV_AUTOPILOT_PX4,
+    MAV_TYPE_QUADROTOR,
+    Home,
+    MissionItem,
+)
+
+MAV_STATE_STANDBY = 3
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+MAV_RESULT_ACCEPTED = 0
+
+REJECT_POINTS = ("count", "item", "download", "clear")
+
+# Firmware defaults: (re-request interval, give-up time) in seconds.
+_TIMING = {ARDUPILOT: (1.0, 8.0), "px4": (0.25, 5.0)}
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """Answer MAV_MISSION_RESULT ``result`` at ``on``: the MISSION_COUNT of an upload, item
+    ``seq`` of an upload, a download's MISSION_REQUEST_LIST, or a MISSION_CLEAR_ALL."""
+
+    result: int
+    on: str = "count"
+    seq: int = 0
+
+    def __post_init__(self) -> None:
+        if self.on not in REJECT_POINTS:
+            raise InputError(
+                f"a rejection applies to one of {', '.join(REJECT_POINTS)}, not {self.on!r}"
+            )
+        if not 1 <= self.result <= 255:
+            raise InputError(
+                f"a rejection needs a MAV_MISSION_RESULT other than accepted, not {self.result}"
+            )
+        if self.seq < 0:
+            raise InputError(f"rejection seq must be >= 0, not {self.seq}")
+
+
+@dataclass(frozen=True)
+class Faults:
+    """What goes wrong. Probabilities apply to each mission-protocol message."""
+
+    loss_to_vehicle: float = 0.0
+    loss_to_gcs: float = 0.0
+    duplicate: float = 0.0
+    delay: float = 0.0
+    delay_s: tuple[float, float] = (0.002, 0.03)
+    reject: Rejection | None = None
+    silent: bool = False
+    no_heartbeat: bool = False
+    restart_after_items: int | None = None
+    restart_downtime_s: float = 0.2
+    corrupt_seq: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("loss_to_vehicle", "loss_to_gcs", "duplicate", "delay"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 <= value < 1.0):
+                raise InputError(f"fault {name} must be a probability in [0, 1), not {value!r}")
+        low, high = self.delay_s
+        if not 0.0 <= low <= high:
+            raise InputError(f"fault delay range must be 0 <= low <= high, not {self.delay_s}")
+        if self.restart_after_items is not None and self.restart_after_items < 1:
+            raise InputError("restart_after_items must be at least 1")
+        if self.restart_downtime_s < 0:
+            raise InputError("restart_downtime_s must be >= 0")
+
+
+@dataclass(frozen=True)
+class VehicleOptions:
+    """The emulated vehicle. ``None`` timings take the firmware's own (ArduPilot re-asks for an
+    item every 1 s and gives up after 8 s; PX4 every 0.25 s and after 5 s)."""
+
+    firmware: str = ARDUPILOT
+    system: int = 1
+    component: int = 1
+    home: Home = DEFAULT_HOME
+    max_items: int = 1000
+    item_timeout: float | None = None
+    transfer_timeout: float | None = None
+    legacy_requests: bool | None = None
+    heartbeat_interval: float = 1.0
+    faults: Faults = field(default_factory=Faults)
+
+    def __post_init__(self) -> None:
+        if self.firmware not in FIRMWARES:
+            raise InputError(
+                f"--firmware must be one of {', '.join(FIRMWARES)}, not {self.firmware!r}"
+            )
+        if not 1 <= self.system <= 255 or not 1 <= self.component <= 255:
+            raise InputError("vehicle system and component ids must be 1..255")
+        if self.max_items < 0:
+            raise InputError("max_items must be >= 0")
+        for name in ("item_timeout", "transfer_timeout"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise InputError(f"{name} must be positive")
+        if not self.heartbeat_interval > 0:
+            raise InputError("heartbeat_interval must be positive")
+
+    @property
+    def ardupilot(self) -> bool:
+        return self.firmware == ARDUPILOT
+
+    @property
+    def request_interval(self) -> float:
+        return self.item_timeout if self.item_timeout is not None else _TIMING[self.firmware][0]
+
+    @property
+    def give_up_after(self) -> float:
+        if self.transfer_timeout is not None:
+            return self.transfer_timeout
+        return _TIMING[self.firmware][1]
+
+    @property
+    def uses_legacy_requests(self) -> bool:
+        return self.ardupilot if self.legacy_requests is None else self.legacy_requests
+
+
+@dataclass(frozen=True)
+class VehicleEvent:
+    """Something the vehicle did, for a log line or a test."""
+
+    time_s: float
+    kind: str  # upload, upload-failed, download, clear, refused, restart
+    detail: str
+
+
+@dataclass
+class _Receive:
+    partner: tuple[int, int]
+    count: int
+    buffer: list[MissionItem]
+    last_request: float
+    last_item: float
+
+    @property
+    def expected(self) -> int:
+        return len(self.buffer)
+
+
+class EmulatedVehicle:
+    """The vehicle side of the mission protocol on ``connection``.
+
+    ``start()`` runs it in a background thread (``with EmulatedVehicle(...) as v:`` does too);
+    ``run()`` runs it in the calling thread. ``mission`` is what it holds, as a ground
+    station would download it (for ArduPilot, seq 0 is its home).
+    """
+
+    def __init__(
+        self,
+        connection: str,
+        options: VehicleOptions | None = None,
+        *,
+        on_event: Callable[[VehicleEvent], None] | None = None,
+        trace: Trace | None = None,
+    ) -> None:
+        self.options = options or VehicleOptions()
+        self.faults = self.options.faults
+        self._rng = random.Random(self.faults.seed)
+        self._on_event = on_event
+        self._lock = threading.RLock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._t0 = time.monotonic()
+        self.link = Link(
+            connection,
+            source_system=self.options.system,
+            source_component=self.options.component,
+            heartbeat_interval=None,
+            trace=trace,
+        )
+        self._stored: list[MissionItem] = self._empty_mission()
+        self._rx: _Receive | None = None
+        self._last_completed: tuple[tuple[int, int], int] | None = None
+        self._items_received = 0
+        self._restarted = False
+        self._down_until = 0.0
+        self._next_heartbeat = 0.0
+        self._delayed: list[tuple[float, int, str, Any]] = []
+        self._order = itertools.count()
+        self._received: tuple[MissionItem, ...] = ()
+        self.events: list[VehicleEvent] = []
+        self.counts = {"dropped_in": 0, "dropped_out": 0, "duplicated": 0, "delayed": 0}
+
+    # -- what tests look at ---------------------------------------------------------------
+
+    @property
+    def port(self) -> int | None:
+        return self.link.port
+
+    @property
+    def mission(self) -> tuple[MissionItem, ...]:
+        with self._lock:
+            return tuple(self._stored)
+
+    @property
+    def received(self) -> tuple[MissionItem, ...]:
+        """The items of the last completed upload as they arrived (before seq 0 was set to
+        the vehicle's home, and before any ``corrupt_seq`` fault)."""
+        with self._lock:
+            return self._received
+
+    def set_mission(self, items: tuple[MissionItem, ...]) -> None:
+        """Replace what the vehicle holds (ArduPilot's seq 0 is set to its home)."""
+        with self._lock:
+            stored = list(items)
+            if self.options.ardupilot:
+                stored = (
+                    [home_item(self.options.home), *stored[1:]] if stored else self._empty_mission()
+                )
+            self._stored = stored
+
+    def events_of(self, kind: str) -> list[VehicleEvent]:
+        with self._lock:
+            return [event for event in self.events if event.kind == kind]
+
+    # -- running ----------------------------------------------------------------------------
+
+    def start(self) -> EmulatedVehicle:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._loop, name="uavplan-vehicle", daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        self.link.close()
+
+    def run(self, duration: float | None = None) -> None:
+        """Serve in this thread until ``stop()`` is called or ``duration`` seconds pass."""
+        self._loop(duration)
+        self.link.close()
+
+    def __enter__(self) -> EmulatedVehicle:
+        return self.start()
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+    def _loop(self, duration: float | None = None) -> None:
+        end = math.inf if duration is None else time.monotonic() + duration
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= end:
+                break
+            with self._lock:
+                wake = self._tick(now)
+            msg = self.link.recv(max(0.0, min(wake, end) - time.monotonic()))
+            if msg is not None:
+                with self._lock:
+                    self._inbound(msg, time.monotonic())
+
+    # -- time ---------------------------------------------------------------------------------
+
+    def _event(self, kind: str, detail: str) -> None:
+        event = VehicleEvent(time.monotonic() - self._t0, kind, detail)
+        self.events.append(event)
+        if self._on_event is not None:
+            self._on_event(event)
+
+    def _down(self, now: float) -> bool:
+        return now < self._down_until
+
+    def _tick(self, now: float) -> float:
+        """Heartbeat, delayed packets, re-requests; returns when to look again."""
+        wake = now + 0.05
+        while self._delayed and self._delayed[0][0] <= now:
+            _, _, direction, msg = heapq.heappop(self._delayed)
+            if self._down(now):
+                continue
+            if direction == "in":
+                self._handle(msg, now)
+            else:
+                self.link.send(msg)
+        if self._delayed:
+            wake = min(wake, self._delayed[0][0])
+        if not self._down(now) and not self.faults.no_heartbeat:
+            if now >= self._next_heartbeat:
+                self._send_heartbeat()
+                self._next_heartbeat = now + self.options.heartbeat_interval
+            wake = min(wake, self._next_heartbeat)
+        rx = self._rx
+        if rx is not None and not self._down(now):
+            if now - rx.last_item > self.options.give_up_after:
+                self._rx = None
+                self._event(
+                    "upload-failed", f"gave up waiting for item {rx.expected} of {rx.count}"
+                )
+                if self.options.ardupilot:
+                    self._ack(rx.partner, MAV_MISSION_OPERATION_CANCELLED, now)
+            elif now - rx.last_request >= self.options.request_interval:
+                self._request(rx, now)
+            if self._rx is not None:
+                wake = min(wake, self._rx.last_request + self.options.request_interval)
+        return wake
+
+    def _send_heartbeat(self) -> None:
+        autopilot = MAV_AUTOPILOT_ARDUPILOTMEGA if self.options.ardupilot else MAV_AUTOPILOT_PX4
+        self.link.send(
+            self.link.dialect.MAVLink_heartbeat_message(
+                MAV_TYPE_QUADROTOR,
+                autopilot,
+                MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                0,
+                MAV_STATE_STANDBY,
+                3,
+            )
+        )
+
+    def _restart(self, now: float) -> None:
+        self._restarted = True
+        self._down_until = now + self.faults.restart_downtime_s
+        self._rx = None
+        self._last_completed = None
+        self._delayed.clear()
+        self._event("restart", f"restarted after item {self._items_received}")
+
+    # -- faults -------------------------------------------------------------------------------
+
+    def _inbound(self, msg: Any, now: float) -> None:
+        if self._down(now):
+            return
+        if not msg.get_type().startswith("MISSION_"):
+            self._handle_other(msg, now)
+            return
+        if self._rng.random() < self.faults.loss_to_vehicle:
+            self.counts["dropped_in"] += 1
+            return
+        copies = 1
+        if self._rng.random() < self.faults.duplicate:
+            copies = 2
+            self.counts["duplicated"] += 1
+        for _ in range(copies):
+            if self._rng.random() < self.faults.delay:
+                self.counts["delayed"] += 1
+                self._schedule(now, "in", msg)
+            else:
+                self._handle(msg, now)
+
+    def _emit(self, msg: Any, now: float) -> None:
+        if self._down(now):
+            return
+        if self._rng.random() < self.faults.loss_to_gcs:
+            self.counts["dropped_out"] += 1
+            return
+        copies = 1
+        if self._rng.random() < self.faults.duplicate:
+            copies = 2
+            self.counts["duplicated"] += 1
+        for _ in range(copies):
+            if self._rng.random() < self.faults.delay:
+                self.counts["delayed"] += 1
+                self._schedule(now, "out", msg)
+            else:
+                self.link.send(msg)
+
+    def _schedule(self, now: float, direction: str, msg: Any) -> None:
+        low, high = self.faults.delay_s
+        due = now + self._rng.uniform(low, high)
+        heapq.heappush(self._delayed, (due, next(self._order), direction, msg))
+
+    # -- the protocol ---------------------------------------------------------------------------
+
+    def _for_us(self, msg: Any) -> bool:
+        if getattr(msg, "target_system", self.options.system) != self.options.system:
+            return False
+        component = getattr(msg, "target_component", self.options.component)
+        return component in (0, self.options.component, MAV_COMP_ID_MISSIONPLANNER)
+
+    def _ack(self, partner: tuple[int, int], code: int, now: float) -> None:
+        self._emit(
+            self.link.dialect.MAVLink_mission_ack_message(
+                partner[0], partner[1], code, MAV_MISSION_TYPE_MISSION
+            ),
+            now,
+        )
+
+    def _refuse(self, partner: tuple[int, int], code: int, now: float, what: str) -> None:
+        self._event("refused", f"{what}: answered MAV_MISSION_RESULT {code}")
+        self._ack(partner, code, now)
+
+    def _request(self, rx: _Receive, now: float) -> None:
+        dialect = self.link.dialect
+        make = (
+            dialect.MAVLink_mission_request_message
+            if self.options.uses_legacy_requests
+            else dialect.MAVLink_mission_request_int_message
+        )
+        rx.last_request = now
+        self._emit(make(rx.partner[0], rx.partner[1], rx.expected, MAV_MISSION_TYPE_MISSION), now)
+
+    def _empty_mission(self) -> list[MissionItem]:
+        return [home_item(self.options.home)] if self.options.ardupilot else []
+
+    def _handle(self, msg: Any, now: float) -> None:
+        if self.faults.silent or not self._for_us(msg):
+            return
+        if getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION) != MAV_MISSION_TYPE_MISSION:
+            return
+        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        kind = msg.get_type()
+        if kind == "MISSION_COUNT":
+            self._on_count(int(msg.count), partner, now)
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            self._on_item(msg, partner, now)
+        elif kind == "MISSION_REQUEST_LIST":
+            self._on_request_list(partner, now)
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            self._on_request(int(msg.seq), partner, now)
+        elif kind == "MISSION_CLEAR_ALL":
+            self._on_clear(partner, now)
+
+    def _on_count(self, count: int, partner: tuple[int, int], now: float) -> None:
+        reject = self.faults.reject
+        if reject is not None and reject.on == "count":
+            self._refuse(partner, reject.result, now, "MISSION_COUNT")
+            return
+        rx = self._rx
+        if rx is not None:
+            if rx.partner != partner:
+                code = MAV_MISSION_DENIED if self.options.ardupilot else MAV_MISSION_ERROR
+                self._ack(partner, code, now)
+                return
+            if not self.options.ardupilot:
+                if rx.expected == 0:
+                    self._request(rx, now)  # PX4: our request was lost, ask again
+                else:
+                    self._ack(partner, MAV_MISSION_ERROR, now)  # PX4: busy
+                return
+            # ArduPilot: the same ground station may start over.
+        if count > self.options.max_items:
+            self._rx = None
+            self._refuse(partner, MAV_MISSION_NO_SPACE, now, f"MISSION_COUNT {count}")
+            return
+        if count == 0:
+            self._rx = None
+            self._stored = self._empty_mission()
+            self._last_completed = (partner, 0)
+            self._event("upload", "0 items (cleared)")
+            self._ack(partner, MAV_MISSION_ACCEPTED, now)
+            return
+        self._rx = _Receive(partner, count, [], now, now)
+        self._request(self._rx, now)
+
+    def _on_item(self, msg: Any, partner: tuple[int, int], now: float) -> None:
+        seq = int(msg.seq)
+        rx = self._rx
+        if rx is None:
+            if not self.options.ardupilot:
+                if self._last_completed is not None and self._last_completed == (partner, seq + 1):
+                    self._ack(partner, MAV_MISSION_ACCEPTED, now)  # the ACK was lost; again
+                else:
+                    self._ack(partner, MAV_MISSION_ERROR, now)  # no transfer
+            return  # ArduPilot ignores items outside an upload
+        if partner != rx.partner:
+            if self.options.ardupilot:
+                self._ack(partner, MAV_MISSION_DENIED, now)
+            return
+        if seq != rx.expected:
+            if self.options.ardupilot:
+                self._ack(partner, MAV_MISSION_INVALID_SEQUENCE, now)
+            return  # PX4 drops it and asks again on its timer
+        reject = self.faults.reject
+        if reject is not None and reject.on == "item" and reject.seq == seq:
+            self._rx = None
+            self._refuse(partner, reject.result, now, f"item {seq}")
+            return
+        rx.buffer.append(item_from_message(msg))
+        rx.last_item = now
+        self._items_received += 1
+        restart_at = self.faults.restart_after_items
+        if restart_at is not None and not self._restarted and self._items_received >= restart_at:
+            self._restart(now)
+            return
+        if rx.expected < rx.count:
+            self._request(rx, now)
+            return
+        self._commit(rx)
+        self._rx = None
+        self._last_completed = (partner, rx.count)
+        self._ack(partner, MAV_MISSION_ACCEPTED, now)
+
+    def _commit(self, rx: _Receive) -> None:
+        self._received = tuple(rx.buffer)
+        stored = list(rx.buffer)
+        if self.options.ardupilot:
+            stored[0] = home_item(self.options.home)  # seq 0 stays the vehicle's own home
+        bad = self.faults.corrupt_seq
+        if bad is not None and 0 <= bad < len(stored):
+            stored[bad] = replace(stored[bad], lat_e7=stored[bad].lat_e7 + 1)
+        self._stored = stored
+        self._event("upload", f"{rx.count} items accepted")
+
+    def _on_request_list(self, partner: tuple[int, int], now: float) -> None:
+        reject = self.faults.reject
+        if reject is not None and reject.on == "download":
+            self._refuse(partner, reject.result, now, "MISSION_REQUEST_LIST")
+            return
+        if self._rx is not None:
+            self._ack(partner, MAV_MISSION_DENIED, now)
+            return
+        self._event("download", f"{len(self._stored)} items")
+        self._emit(
+            self.link.dialect.MAVLink_mission_count_message(
+                partner[0], partner[1], len(self._stored), MAV_MISSION_TYPE_MISSION
+            ),
+            now,
+        )
+
+    def _on_request(self, seq: int, partner: tuple[int, int], now: float) -> None:
+        if self._rx is not None:
+            if self.options.ardupilot:
+                self._ack(partner, MAV_MISSION_DENIED, now)
+            return  # PX4 ignores a download request while it is receiving
+        if seq >= len(self._stored):
+            code = MAV_MISSION_INVALID_SEQUENCE if self.options.ardupilot else MAV_MISSION_ERROR
+            self._ack(partner, code, now)
+            return
+        item = self._stored[seq]
+        # ArduPilot reports the plain global frames; PX4 (in INT mode) the _INT ones.
+        frame = normalise_frame(item.frame) if self.options.ardupilot else wire_frame(item.frame)
+        self._emit(
+            self.link.dialect.MAVLink_mission_item_int_message(
+                partner[0],
+                partner[1],
+                seq,
+                frame,
+                int(item.command),
+                0,
+                1 if item.autocontinue else 0,
+                *item.params,
+                item.lat_e7,
+                item.lon_e7,
+                item.alt_m,
+                MAV_MISSION_TYPE_MISSION,
+            ),
+            now,
+        )
+
+    def _on_clear(self, partner: tuple[int, int], now: float) -> None:
+        reject = self.faults.reject
+        if reject is not None and reject.on == "clear":
+            self._refuse(partner, reject.result, now, "MISSION_CLEAR_ALL")
+            return
+        if self._rx is not None:
+            if self.options.ardupilot:
+                self._ack(partner, MAV_MISSION_ERROR, now)
+            return  # PX4 ignores a clear while busy
+        self._stored = self._empty_mission()
+        self._event("clear", "mission cleared")
+        self._ack(partner, MAV_MISSION_ACCEPTED, now)
+
+    def _handle_other(self, msg: Any, now: float) -> None:
+        """MAV_CMD_REQUEST_MESSAGE(HOME_POSITION): answer it, outside the fault model."""
+        if msg.get_type() != "COMMAND_LONG" or not self._for_us(msg):
+            return
+        if int(msg.command) != MAV_CMD_REQUEST_MESSAGE:
+            return
+        if int(round(msg.param1)) != MAVLINK_MSG_ID_HOME_POSITION:
+            return
+        dialect = self.link.dialect
+        self.link.send(
+            dialect.MAVLink_command_ack_message(MAV_CMD_REQUEST_MESSAGE, MAV_RESULT_ACCEPTED)
+        )
+        home = self.options.home
+        self.link.send(
+            dialect.MAVLink_home_position_message(
+                home.lat_e7,
+                home.lon_e7,
+                int(round(home.alt_amsl_m * 1000)),
+                0.0,
+                0.0,
+                0.0,
+                [1.0, 0.0, 0.0, 0.0],
+                0.0,
+                0.0,
+                0.0,
+            )
+        )
