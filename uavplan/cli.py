@@ -39,10 +39,12 @@ def _funnel(callback):
 
 
 def _register_commands() -> None:
-    from uavplan.commands import mavlink_commands
+    from uavplan.commands import bench, mavlink_commands, plot
     from uavplan.commands import plan as plan_commands
 
     plan_commands.register(app)
+    bench.register(app)
+    plot.register(app)
     mavlink_commands.register(app)
     for info in app.registered_commands:
         info.callback = _funnel(info.callback)

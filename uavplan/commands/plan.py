@@ -253,7 +253,7 @@ def plan_command(
     if plot_file is not None:
         from uavplan.plot import plot_result
 
-        plot_result(world, data, plot_file)
+        plot_result(world, data, plot_file, view="all", trees=True, domains=True)
     if as_json:
         typer.echo(json.dumps(data, allow_nan=False))
     else:

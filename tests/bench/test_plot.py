@@ -1,0 +1,170 @@
+"""Figures: every view writes a real image; bad views, extensions and results are InputErrors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from bench_helpers import make_app
+from typer.testing import CliRunner
+
+from uavplan.bench.tables import summarize
+from uavplan.commands import plot as plot_command
+from uavplan.commands.plan import result_to_dict
+from uavplan.errors import EXIT_BAD_INPUT, InputError
+from uavplan.planning.planner import plan
+from uavplan.planning.presets import PlannerParameters, get_preset
+from uavplan.planning.search import Budget
+from uavplan.plot import PlotData, bench_bar_chart, plot_result, sampling_domains
+from uavplan.world import load_world
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def world(world_b):
+    return load_world(world_b)
+
+
+def planned(world, world_file, planner, iterations=80, seed=2):
+    result, setup_s = plan(
+        world, get_preset(planner), PlannerParameters(), Budget(iterations, 30.0, False), seed
+    )
+    data = result_to_dict(world, world_file, planner, seed, result, setup_s)
+    data["trees"] = [{"name": name, "edges": edges.tolist()} for name, edges in result.trees]
+    return data
+
+
+@pytest.fixture(scope="module")
+def baifr_result(world, world_b):
+    data = planned(world, world_b, "baifr")
+    assert data["success"] and data["middle_point"] is not None
+    path = np.asarray(data["path"])
+    data["pruned_path"] = path[[0, len(path) // 2, -1]].tolist()
+    data["smoothed_path"] = path.tolist()
+    data["waypoints"] = path[::2].tolist()
+    return data
+
+
+def assert_png(path):
+    content = path.read_bytes()
+    assert content.startswith(PNG_SIGNATURE) and len(content) > 10_000
+
+
+@pytest.mark.parametrize("view", ["3d", "top", "front", "all"])
+def test_every_view_writes_a_png(world, baifr_result, tmp_path, view):
+    target = plot_result(world, baifr_result, tmp_path / f"{view}.png", view=view)
+    assert target == tmp_path / f"{view}.png"
+    assert_png(target)
+    assert [p.name for p in tmp_path.iterdir()] == [f"{view}.png"]  # no temporary file left
+
+
+def test_world_alone_and_other_formats(world, tmp_path):
+    assert_png(plot_result(world, None, tmp_path / "world.png", view="top"))
+    assert (tmp_path / "world.svg").exists() is False
+    plot_result(world, None, tmp_path / "world.svg", view="front")
+    assert (tmp_path / "world.svg").read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    plot_result(world, None, tmp_path / "world.pdf", view="top", trees=False, domains=False)
+    assert (tmp_path / "world.pdf").read_bytes().startswith(b"%PDF")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"view": "side"}, "--view"),
+        ({"path": "figure.jpgx"}, "unknown extension"),
+        ({"path": "figure"}, "unknown extension"),
+        ({"path": "no/such/folder/figure.png"}, "no such folder"),
+    ],
+)
+def test_bad_view_extension_or_folder_is_an_input_error(world, tmp_path, kwargs, message):
+    path = tmp_path / kwargs.pop("path", "figure.png")
+    with pytest.raises(InputError, match=message):
+        plot_result(world, None, path, **kwargs)
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("result", "message"),
+    [
+        ({"path": [[0, 0], [1, 1]]}, "path"),
+        ({"path": [[0, 0, "x"]]}, "path"),
+        ({"smoothed_path": [[0, 0, float("nan")]]}, "finite"),
+        ({"trees": [{"name": "T_s", "edges": [[[0, 0, 0]]]}]}, "trees"),
+        ({"trees": "T_s"}, "trees"),
+        ({"middle_point": [1, 2]}, "middle_point"),
+    ],
+)
+def test_a_malformed_result_is_an_input_error(result, message):
+    with pytest.raises(InputError, match=message):
+        PlotData.from_result(result)
+
+
+def test_domains_follow_the_planner_and_split_the_path_at_the_middle(world, world_b, baifr_result):
+    data = PlotData.from_result(baifr_result)
+    domains = sampling_domains(world, data)
+    cylinders = [d for d in domains if d.kind == "cylinder"]
+    ellipsoids = [d for d in domains if d.kind == "ellipsoid"]
+    assert len(cylinders) == 2 and len(ellipsoids) == 2
+    assert all(d.size == pytest.approx(0.2 * world.scale) for d in cylinders)
+    np.testing.assert_allclose(cylinders[0].root_b, data.middle)
+    # C_best of the two pairs add up to the path's length
+    length = float(np.linalg.norm(np.diff(data.path, axis=0), axis=1).sum())
+    assert sum(d.size for d in ellipsoids) == pytest.approx(length)
+    for domain in ellipsoids:  # foci inside: every surface point's focal distances sum to C_best
+        x, y, z = domain.surface()
+        points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+        sums = np.linalg.norm(points - domain.root_a, axis=1) + np.linalg.norm(
+            points - domain.root_b, axis=1
+        )
+        np.testing.assert_allclose(sums, domain.size, rtol=1e-9)
+    assert (
+        sampling_domains(world, PlotData.from_result(planned(world, world_b, "bi-rrt-star"))) == []
+    )
+    informed = planned(world, world_b, "informed-rrt-star", iterations=1500, seed=1)
+    assert informed["success"]
+    kinds = [d.kind for d in sampling_domains(world, PlotData.from_result(informed))]
+    assert kinds == ["ellipsoid"]
+
+
+def test_bench_bar_chart(tiny_bench, tmp_path):
+    assert_png(bench_bar_chart(summarize(tiny_bench.records), tmp_path / "bars.png"))
+    with pytest.raises(InputError, match="--plot"):
+        bench_bar_chart(summarize(tiny_bench.records), tmp_path / "bars.gif")
+
+
+def invoke(*args):
+    return CliRunner().invoke(make_app(plot_command), [str(a) for a in args])
+
+
+def test_cli_plot_reads_the_result_json(world_b, baifr_result, tmp_path):
+    result_file = tmp_path / "result.json"
+    result_file.write_text(json.dumps(baifr_result), encoding="utf-8")
+    out = tmp_path / "fig.png"
+    result = invoke(
+        "plot", world_b, "--result", result_file, "--output", out, "--view", "top", "--no-trees"
+    )
+    assert result.exit_code == 0, result.output
+    assert_png(out)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--view", "iso"], "--view"),
+        (["--output", "x.tiff"], "unknown extension"),
+        (["--result", "missing.json"], "no such file"),
+        (["--result", "bad.json"], "not valid JSON"),
+        (["--result", "list.json"], "JSON object"),
+    ],
+)
+def test_cli_plot_bad_input_exits_2(world_b, tmp_path, args, message):
+    (tmp_path / "bad.json").write_text("{nope", encoding="utf-8")
+    (tmp_path / "list.json").write_text("[1, 2]", encoding="utf-8")
+    args = [tmp_path / a if a.endswith(".json") else a for a in args]
+    if "--output" not in args:
+        args += ["--output", tmp_path / "fig.png"]
+    result = invoke("plot", world_b, *args)
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1

@@ -1,0 +1,361 @@
+"""Run every planner on every world for every budget, many seeded runs each, over the cores.
+
+A benchmark is a grid: worlds × budgets × planners × runs. Run ``i`` uses seed ``seed + i``
+(the same seed for every planner, world and budget), so any run can be replayed alone with
+``uavplan plan WORLD --planner P --seed S`` and the same budget options.
+
+Runs are spread over worker processes (``concurrent.futures.ProcessPoolExecutor``). Each worker
+process loads the worlds and builds each preset's one-time :class:`Setup` once, in the pool's
+initializer, and keeps them for every run it is handed; ``workers=1`` runs everything in the
+calling process with the same context, so both paths time the same thing. The per-world
+segment checker is built before the first run too, so no run pays for another run's set-up.
+
+Times are wall-clock per run (``time.perf_counter`` inside the planner), so on a loaded machine
+they are noisier with more workers than cores: compare planners within one benchmark.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import socket
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any
+
+from uavplan.errors import InputError
+from uavplan.planning.planner import Setup, plan
+from uavplan.planning.presets import PlannerParameters, get_preset
+from uavplan.planning.search import Budget
+from uavplan.world import World, load_world
+
+WARM_UP_SAMPLES = 20  # per world and planner, untimed, in every worker before its first run
+
+
+@dataclass(frozen=True)
+class BenchBudget:
+    """One budget of a benchmark and the label its tables and logs use for it."""
+
+    budget: Budget
+    label: str
+
+    @classmethod
+    def of(cls, budget: Budget) -> BenchBudget:
+        return cls(budget, budget_label(budget))
+
+    @property
+    def first_solution(self) -> bool:
+        return self.budget.first_solution
+
+
+def budget_label(budget: Budget) -> str:
+    """ "first solution", "100 iterations" or "2 s" (the budget that is not a safety cap)."""
+    if budget.first_solution:
+        return "first solution"
+    if budget.iterations is not None:
+        return f"{budget.iterations} iterations"
+    if budget.time_s is not None:
+        return f"{budget.time_s:g} s"
+    return "unbounded"
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """What to run. ``worlds`` are world-file paths as the user gave them."""
+
+    worlds: tuple[str, ...]
+    planners: tuple[str, ...]
+    budgets: tuple[BenchBudget, ...]
+    runs: int = 30
+    seed: int = 0
+    workers: int = 1
+    params: PlannerParameters = field(default_factory=PlannerParameters)
+
+    def __post_init__(self) -> None:
+        if not self.worlds:
+            raise InputError("bench: give at least one world file")
+        if not self.planners:
+            raise InputError("--planners: give at least one planner")
+        if len(set(self.planners)) != len(self.planners):
+            raise InputError(f"--planners: a planner is named twice: {','.join(self.planners)}")
+        for name in self.planners:
+            get_preset(name)  # an unknown name is an InputError naming the known ones
+        if not self.budgets:
+            raise InputError("bench: give at least one budget")
+        if self.runs < 1:
+            raise InputError(f"--runs: must be >= 1, got {self.runs}")
+        if self.workers < 1:
+            raise InputError(f"--workers: must be >= 1, got {self.workers}")
+
+    @property
+    def run_count(self) -> int:
+        return len(self.worlds) * len(self.budgets) * len(self.planners) * self.runs
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One run: which world, planner and budget, with which seed."""
+
+    world: str
+    planner: str
+    budget_index: int
+    run: int
+    seed: int
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """What one run measured. Lengths in metres, times in seconds.
+
+    ``first_*`` describe the first path found (None when none was); ``length_m`` is the final
+    path's length (None when the run failed), ``time_s`` and ``samples`` the whole run's.
+    ``history`` is the best cost over the run: (samples, time_s, length_m) at each improvement.
+    """
+
+    world: str
+    world_name: str
+    planner: str
+    seed: int
+    run: int
+    budget: str
+    budget_iterations: int | None
+    budget_time_s: float | None
+    budget_first_solution: bool
+    success: bool
+    status: str
+    first_time_s: float | None
+    first_samples: int | None
+    first_length_m: float | None
+    length_m: float | None
+    time_s: float
+    samples: int
+    nodes: int
+    path_points: int
+    history: tuple[tuple[int, float, float], ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON record (``bench --json`` writes a list of these)."""
+        return {
+            "world": self.world,
+            "world_name": self.world_name,
+            "planner": self.planner,
+            "seed": self.seed,
+            "run": self.run,
+            "budget": {
+                "label": self.budget,
+                "iterations": self.budget_iterations,
+                "time_s": self.budget_time_s,
+                "first_solution": self.budget_first_solution,
+            },
+            "success": self.success,
+            "status": self.status,
+            "first_time_s": self.first_time_s,
+            "first_samples": self.first_samples,
+            "first_length_m": self.first_length_m,
+            "length_m": self.length_m,
+            "time_s": self.time_s,
+            "samples": self.samples,
+            "nodes": self.nodes,
+            "path_points": self.path_points,
+            "history": [{"samples": s, "time_s": t, "length_m": c} for s, t, c in self.history],
+        }
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """Every run's record (ordered world, budget, planner, run) and how the benchmark ran."""
+
+    config: BenchConfig
+    records: tuple[RunRecord, ...]
+    worlds: dict[str, World]  # by path, as loaded in the parent process
+    started_at: str  # local time, ISO 8601
+    wall_s: float
+    hostname: str
+    cpu_info: str
+
+    @property
+    def world_names(self) -> dict[str, str]:
+        """Each world's name (its ``name:``, else the file's stem), by path."""
+        return {path: world.name or _stem(path) for path, world in self.worlds.items()}
+
+    def records_for(self, world: str, budget: str, planner: str) -> list[RunRecord]:
+        return [
+            r
+            for r in self.records
+            if r.world == world and r.budget == budget and r.planner == planner
+        ]
+
+
+ProgressCallback = Callable[[int, int], None]  # (runs done, runs in all)
+
+
+def run_bench(config: BenchConfig, on_progress: ProgressCallback | None = None) -> BenchResult:
+    """Run the whole grid of ``config``; report progress after every finished run."""
+    worlds = {path: load_world(path) for path in dict.fromkeys(config.worlds)}  # fail early
+    tasks = _tasks(config)
+    started_at = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
+    started = time.perf_counter()
+    done = 0
+    total = len(tasks)
+    if on_progress is not None:
+        on_progress(done, total)
+    records: list[RunRecord] = []
+    if config.workers == 1:
+        context = WorkerContext.build(worlds, config.planners, config.params, config.budgets)
+        for task in tasks:
+            records.append(context.execute(task))
+            done += 1
+            if on_progress is not None:
+                on_progress(done, total)
+    else:
+        with ProcessPoolExecutor(
+            max_workers=min(config.workers, total),
+            initializer=_initialise_worker,
+            initargs=(tuple(worlds), config.planners, config.params, config.budgets),
+        ) as pool:
+            pending: set[Future[RunRecord]] = {pool.submit(_execute_in_worker, t) for t in tasks}
+            try:
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        records.append(future.result())
+                    done += len(finished)
+                    if on_progress is not None:
+                        on_progress(done, total)
+            except BaseException:
+                for future in pending:
+                    future.cancel()
+                raise
+    worlds_order = {w: i for i, w in enumerate(worlds)}
+    budgets_order = {b.label: i for i, b in enumerate(config.budgets)}
+    planners_order = {p: i for i, p in enumerate(config.planners)}
+    records.sort(
+        key=lambda r: (
+            worlds_order[r.world],
+            budgets_order[r.budget],
+            planners_order[r.planner],
+            r.run,
+        )
+    )
+    return BenchResult(
+        config=config,
+        records=tuple(records),
+        worlds=worlds,
+        started_at=started_at,
+        wall_s=time.perf_counter() - started,
+        hostname=socket.gethostname() or "UNKNOWN",
+        cpu_info=_cpu_info(),
+    )
+
+
+def _tasks(config: BenchConfig) -> list[RunTask]:
+    labels = [b.label for b in config.budgets]
+    if len(set(labels)) != len(labels):
+        raise InputError(f"bench: a budget is given twice: {', '.join(labels)}")
+    # Interleaved (run by run, every planner in turn) so that a change in the machine's load
+    # during the benchmark falls on every planner alike; the records are sorted afterwards.
+    return [
+        RunTask(world, planner, budget_index, run, config.seed + run)
+        for world in dict.fromkeys(config.worlds)
+        for budget_index in range(len(config.budgets))
+        for run in range(config.runs)
+        for planner in config.planners
+    ]
+
+
+@dataclass(frozen=True)
+class WorkerContext:
+    """What a worker keeps between runs: the worlds, each preset's Setup, the parameters."""
+
+    worlds: dict[str, World]
+    setups: dict[str, Setup]
+    params: PlannerParameters
+    budgets: tuple[BenchBudget, ...]
+
+    @classmethod
+    def build(
+        cls,
+        worlds: dict[str, World],
+        planners: Sequence[str],
+        params: PlannerParameters,
+        budgets: tuple[BenchBudget, ...],
+    ) -> WorkerContext:
+        setups = {name: Setup.for_preset(get_preset(name)) for name in planners}
+        # Warm up: build each world's segment checker and run each planner a few samples, so
+        # the first timed run pays for no lazy set-up (imports, caches) the others do not.
+        warm_up = Budget(iterations=WARM_UP_SAMPLES, time_s=1.0, first_solution=False)
+        for world in worlds.values():
+            world.segment_checker  # noqa: B018 - built now, not inside the first timed run
+            for name in planners:
+                plan(world, get_preset(name), params, warm_up, 0, setups[name])
+        return cls(worlds, setups, params, budgets)
+
+    def execute(self, task: RunTask) -> RunRecord:
+        world = self.worlds[task.world]
+        bench_budget = self.budgets[task.budget_index]
+        budget = bench_budget.budget
+        preset = get_preset(task.planner)
+        result, _ = plan(world, preset, self.params, budget, task.seed, self.setups[task.planner])
+        first = result.first_solution
+        return RunRecord(
+            world=task.world,
+            world_name=world.name or _stem(task.world),
+            planner=task.planner,
+            seed=task.seed,
+            run=task.run,
+            budget=bench_budget.label,
+            budget_iterations=budget.iterations,
+            budget_time_s=budget.time_s,
+            budget_first_solution=budget.first_solution,
+            success=result.solved,
+            status=result.status.value,
+            first_time_s=None if first is None else first.time_s,
+            first_samples=None if first is None else first.samples,
+            first_length_m=None if first is None else first.length_m,
+            length_m=result.length_m if result.solved and math.isfinite(result.length_m) else None,
+            time_s=result.time_s,
+            samples=result.samples,
+            nodes=result.nodes,
+            path_points=0 if result.path is None else len(result.path),
+            history=tuple((int(s), float(t), float(c)) for s, t, c in result.history),
+        )
+
+
+# The one piece of module state: the context of *this worker process*, set once by the pool's
+# initializer (in the worker, never in the parent) and read by every run the worker executes.
+# A process pool offers no other place to keep per-process set-up between tasks.
+_worker_context: WorkerContext | None = None
+
+
+def _initialise_worker(
+    world_paths: tuple[str, ...],
+    planners: tuple[str, ...],
+    params: PlannerParameters,
+    budgets: tuple[BenchBudget, ...],
+) -> None:
+    global _worker_context
+    worlds = {path: load_world(path) for path in world_paths}
+    _worker_context = WorkerContext.build(worlds, planners, params, budgets)
+
+
+def _execute_in_worker(task: RunTask) -> RunRecord:
+    if _worker_context is None:  # pragma: no cover - the initializer always runs first
+        raise RuntimeError("benchmark worker used before its initializer ran")
+    return _worker_context.execute(task)
+
+
+def _stem(path: str) -> str:
+    name = os.path.basename(path)
+    return name.rsplit(".", 1)[0] if "." in name else name
+
+
+def _cpu_info() -> str:
+    processor = platform.processor() or platform.machine() or "unknown processor"
+    return (
+        f"{processor}, {os.cpu_count() or 1} logical cores; "
+        f"{platform.system()} {platform.release()}; Python {platform.python_version()}"
+    )

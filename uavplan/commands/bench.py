@@ -1,0 +1,233 @@
+"""`uavplan bench`: every planner on every world for every budget, in the paper's tables."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from uavplan.bench.ompl_log import write_ompl_logs
+from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
+from uavplan.bench.tables import format_tables, summarize
+from uavplan.commands.plan import load_parameters, make_budget
+from uavplan.errors import InputError
+from uavplan.fileio import atomic_write_text
+from uavplan.planning.presets import MAIN_PRESETS
+
+DEFAULT_AGAINST = "bi-rrt-star"
+
+
+def register(app: typer.Typer) -> None:
+    app.command("bench")(bench_command)
+
+
+def bench_command(
+    worlds: Annotated[
+        list[Path], typer.Argument(metavar="WORLD.yaml...", help="World files (YAML).")
+    ],
+    planners: Annotated[
+        str | None,
+        typer.Option(
+            "--planners", "-p", help=f"Comma-separated presets (default: {','.join(MAIN_PRESETS)})."
+        ),
+    ] = None,
+    runs: Annotated[
+        int, typer.Option("--runs", "-r", help="Runs per planner, world and budget.")
+    ] = 30,
+    first_solution: Annotated[
+        bool,
+        typer.Option(
+            "--first-solution", help="Stop each run at its first path (Table 2; the default)."
+        ),
+    ] = False,
+    iterations: Annotated[
+        str | None,
+        typer.Option(
+            "--iterations", "-n", help="Sample budgets, comma-separated, e.g. 100,200,300,400."
+        ),
+    ] = None,
+    time_s: Annotated[
+        float | None,
+        typer.Option(
+            "--time",
+            help="Time budget per run in seconds (alone), or the cap on the other budgets.",
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(
+            "--workers", "-j", help="Worker processes (default: the CPU count; 1 runs in-process)."
+        ),
+    ] = None,
+    json_file: Annotated[
+        Path | None, typer.Option("--json", help="Write every run's record to this JSON file.")
+    ] = None,
+    ompl_log: Annotated[
+        Path | None,
+        typer.Option(
+            "--ompl-log",
+            help="Write OMPL benchmark logs (one per world and budget) for Planner Arena.",
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Run i uses seed SEED + i.")] = 0,
+    against: Annotated[
+        str | None,
+        typer.Option(
+            "--against",
+            help=f"Reference planner of the relative changes (default: {DEFAULT_AGAINST}, if run).",
+        ),
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option("--plot", help="Draw the tables as bar charts (.png, .pdf or .svg)."),
+    ] = None,
+    param: Annotated[
+        list[str] | None,
+        typer.Option("--param", help="Planner parameter NAME=VALUE (repeatable)."),
+    ] = None,
+    params_file: Annotated[
+        Path | None,
+        typer.Option("--params", help="YAML file of planner parameters (name: number)."),
+    ] = None,
+) -> None:
+    """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    chosen = _planner_names(planners)
+    reference = _reference(against, chosen)
+    budgets = _budgets(first_solution, iterations, time_s)
+    parameters = load_parameters(params_file, param or [])
+    for option, target in (("--json", json_file), ("--ompl-log", ompl_log)):
+        if target is not None:
+            _check_folder(option, target)
+    if plot is not None:
+        from uavplan.plot import check_figure_path
+
+        check_figure_path(plot, "--plot")
+    config = BenchConfig(
+        worlds=tuple(str(w) for w in worlds),
+        planners=chosen,
+        budgets=budgets,
+        runs=runs,
+        seed=seed,
+        workers=workers if workers is not None else (os.cpu_count() or 1),
+        params=parameters,
+    )
+    progress = _ProgressBar() if sys.stderr.isatty() else None
+    try:
+        result = run_bench(config, on_progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    summary = summarize(result.records)
+    typer.echo(format_tables(summary, reference))
+    typer.echo(
+        f"\n{len(result.records)} runs in {result.wall_s:.1f} s wall time "
+        f"on {config.workers} worker{'s' if config.workers != 1 else ''}"
+    )
+    if json_file is not None:
+        text = json.dumps([r.to_dict() for r in result.records], indent=1, allow_nan=False)
+        _write("--json", json_file, text + "\n")
+        typer.echo(f"wrote {json_file}")
+    if ompl_log is not None:
+        for written in write_ompl_logs(result, ompl_log):
+            typer.echo(f"wrote {written}")
+    if plot is not None:
+        from uavplan.plot import bench_bar_chart
+
+        bench_bar_chart(summary, plot)
+        typer.echo(f"wrote {plot}")
+
+
+def _planner_names(text: str | None) -> tuple[str, ...]:
+    if text is None:
+        return MAIN_PRESETS
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    if not names:
+        raise InputError("--planners: give at least one planner")
+    return names
+
+
+def _reference(against: str | None, planners: tuple[str, ...]) -> str | None:
+    if against is None:
+        return DEFAULT_AGAINST if DEFAULT_AGAINST in planners else None
+    if against not in planners:
+        raise InputError(
+            f"--against: {against!r} is not among the planners run ({', '.join(planners)})"
+        )
+    return against
+
+
+def _budgets(
+    first_solution: bool, iterations: str | None, time_s: float | None
+) -> tuple[BenchBudget, ...]:
+    """--first-solution (the default), --iterations N,M,... or --time S; --time also caps."""
+    counts = _iteration_list(iterations)
+    if not first_solution and not counts and time_s is None:
+        first_solution = True
+    if first_solution:
+        if not counts:
+            return (BenchBudget.of(make_budget(None, time_s, True)),)
+        return tuple(
+            BenchBudget(make_budget(n, time_s, True), f"first solution within {n} iterations")
+            for n in counts
+        )
+    if counts:
+        return tuple(BenchBudget.of(make_budget(n, time_s, False)) for n in counts)
+    return (BenchBudget.of(make_budget(None, time_s, False)),)
+
+
+def _iteration_list(text: str | None) -> list[int]:
+    if text is None:
+        return []
+    counts = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            count = int(part)
+        except ValueError:
+            raise InputError(f"--iterations: not a whole number: {part!r}") from None
+        if count <= 0:
+            raise InputError(f"--iterations: must be > 0, got {count}")
+        counts.append(count)
+    if not counts:
+        raise InputError("--iterations: give at least one number, e.g. 100,200")
+    if len(set(counts)) != len(counts):
+        raise InputError(f"--iterations: a budget is given twice: {text}")
+    return counts
+
+
+def _check_folder(option: str, target: Path) -> None:
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{option}: {target}: no such folder {folder}")
+
+
+def _write(option: str, target: Path, text: str) -> None:
+    try:
+        atomic_write_text(target, text)
+    except OSError as error:
+        raise InputError(f"{option}: {target}: cannot write: {error.strerror}") from None
+
+
+class _ProgressBar:
+    """A one-line progress bar on stderr (only used when stderr is a terminal)."""
+
+    WIDTH = 30
+
+    def __init__(self) -> None:
+        self._shown = False
+
+    def __call__(self, done: int, total: int) -> None:
+        filled = self.WIDTH * done // max(total, 1)
+        bar = "#" * filled + "-" * (self.WIDTH - filled)
+        typer.echo(f"\rbench [{bar}] {done}/{total} runs", err=True, nl=False)
+        self._shown = True
+
+    def close(self) -> None:
+        if self._shown:
+            typer.echo("\r\033[K", err=True, nl=False)

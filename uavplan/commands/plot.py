@@ -1,0 +1,69 @@
+"""`uavplan plot`: draw a world and, optionally, a plan result into a figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from uavplan.errors import InputError
+from uavplan.world import load_world
+
+
+def register(app: typer.Typer) -> None:
+    app.command("plot")(plot_command)
+
+
+def plot_command(
+    world_file: Annotated[Path, typer.Argument(metavar="WORLD.yaml", help="World file (YAML).")],
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="Figure file: .png, .pdf or .svg.")
+    ],
+    result_file: Annotated[
+        Path | None,
+        typer.Option("--result", help="Plan result JSON (uavplan plan --output RESULT.json)."),
+    ] = None,
+    view: Annotated[
+        str, typer.Option("--view", help="3d, top, front, or all (side by side).")
+    ] = "all",
+    trees: Annotated[
+        bool, typer.Option("--trees/--no-trees", help="Draw the trees' branches.")
+    ] = True,
+    domains: Annotated[
+        bool,
+        typer.Option("--domains/--no-domains", help="Draw the sampling cylinders and ellipsoids."),
+    ] = True,
+) -> None:
+    """Draw WORLD's obstacles, start and goal, and a plan result's trees, domains and paths."""
+    from uavplan import plot
+
+    plot.check_view(view)
+    plot.check_figure_path(output)
+    world = load_world(world_file)
+    result = read_result(result_file) if result_file is not None else None
+    plot.plot_result(world, result, output, view=view, trees=trees, domains=domains)
+    typer.echo(f"wrote {output}")
+
+
+def read_result(path: Path) -> dict[str, Any]:
+    """The plan result JSON at ``path``; any problem is one InputError line naming the file."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"--result: {path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"--result: {path}: is a directory, not a file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"--result: {path}: cannot read: {error}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"--result: {path}: not valid JSON "
+            f"(line {error.lineno}, column {error.colno}): {error.msg}"
+        ) from None
+    if not isinstance(data, dict):
+        raise InputError(f"--result: {path}: must be a JSON object (a plan result)")
+    return data

@@ -1,0 +1,759 @@
+"""Figures: a world and a plan result (after the paper's Figures 20-25), and the benchmark's
+bar charts (Figures 22, 24, 26).
+
+The only module of uavplan that imports matplotlib, and only when a figure is drawn (so the
+rest of the CLI starts without it). It uses ``matplotlib.figure.Figure`` directly with the Agg
+renderer — no pyplot, no global backend or figure state — and writes every file atomically.
+
+What a plan figure shows, in the paper's colours where it names them:
+
+* obstacles (brown): spheres, capped vertical cylinders and boxes, as translucent surfaces in 3-D,
+  as circles and rectangles in the top (x-y) and front (x-z) views;
+* start (cyan) and goal (green), and the middle point when the planner used one;
+* the trees' branches, one colour per tree, and their nodes (black dots);
+* the sampling domains: the partition cylinders of radius r1 = 0.2·world.scale (2 m in the
+  paper's 10 m world) around the segment between each pair's roots (presets with
+  partition-biased sampling), and, once there is a path, the informed ellipsoids (informed
+  presets): foci at the pair's roots, C_best = the length of that pair's part of the path,
+  semi-axes C_best/2 and √(C_best² − C_min²)/2. Pair 1 (start side) blue, pair 2 red;
+* the raw (dark red), pruned, smoothed paths and the waypoints, each in its own colour.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from uavplan.errors import InputError
+from uavplan.planning.presets import PRESETS
+from uavplan.world import World
+
+if TYPE_CHECKING:  # pragma: no cover
+    from uavplan.bench.tables import BenchSummary
+
+VIEWS = ("3d", "top", "front", "all")
+FIGURE_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+DPI = 130
+
+OBSTACLE_COLOUR = "#a0522d"
+START_COLOUR = "#00bcd4"
+GOAL_COLOUR = "#2ca02c"
+MIDDLE_COLOUR = "#000000"
+TREE_COLOURS = {"T_s": "#1f77b4", "T_m1": "#9467bd", "T_m2": "#17a589", "T_g": "#7f7f7f"}
+PAIR_COLOURS = ("#1f4fd8", "#d62728")  # the paper's translucent blue and red domains
+# Drawn in this order: the dashed pruned polyline last, so the smoothed curve cannot hide it.
+PATH_STYLES = {
+    "path": ("raw path", "#8b0000", "-", 2.2),
+    "smoothed_path": ("smoothed path", "#d6008f", "-", 2.2),
+    "pruned_path": ("pruned path", "#ff7f0e", "--", 1.5),
+}
+WAYPOINT_COLOUR = "#ffd700"
+PLANNER_COLOURS = ("#8b0000", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#17becf", "#7f7f7f")
+
+
+# ----------------------------------------------------------------------------------------------
+# Arguments
+
+
+def check_view(view: str) -> str:
+    if view not in VIEWS:
+        raise InputError(f"--view: unknown view {view!r} (use one of {', '.join(VIEWS)})")
+    return view
+
+
+def check_figure_path(path: str | os.PathLike[str], option: str = "--output") -> Path:
+    """The figure's path, if its extension is a known format and its folder exists."""
+    target = Path(path)
+    if target.suffix.lower() not in FIGURE_FORMATS:
+        known = ", ".join(FIGURE_FORMATS)
+        raise InputError(f"{option}: {target}: unknown extension {target.suffix!r} (use {known})")
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{option}: {target}: no such folder {folder}")
+    return target
+
+
+# ----------------------------------------------------------------------------------------------
+# The plan result, as plain arrays
+
+
+@dataclass(frozen=True, eq=False)
+class PlotData:
+    """What a plan result contributes to a figure (all optional)."""
+
+    planner: str | None = None
+    seed: int | None = None
+    path: np.ndarray | None = None
+    pruned_path: np.ndarray | None = None
+    smoothed_path: np.ndarray | None = None
+    waypoints: np.ndarray | None = None
+    middle: np.ndarray | None = None
+    trees: tuple[tuple[str, np.ndarray], ...] = ()
+
+    @classmethod
+    def from_result(cls, result: dict[str, Any] | None, source: str = "result") -> PlotData:
+        """Parse the plan result JSON (``uavplan plan --output``); a bad field is an InputError."""
+        if result is None:
+            return cls()
+        if not isinstance(result, dict):
+            raise InputError(f"{source}: must be a JSON object (a plan result)")
+        nested = result.get("postprocess")
+        if isinstance(nested, dict):  # the stages' paths nested under one key
+            result = {**nested, **{k: v for k, v in result.items() if v is not None}}
+        if result.get("path") is None and result.get("raw_path") is not None:
+            result = {**result, "path": result["raw_path"]}
+        planner = result.get("planner")
+        seed = result.get("seed")
+        middle = result.get("middle_point")
+        trees = []
+        raw_trees = result.get("trees") or []
+        if not isinstance(raw_trees, list):
+            raise InputError(f"{source}: trees: must be a list of {{name, edges}}")
+        for index, tree in enumerate(raw_trees):
+            if not isinstance(tree, dict) or "edges" not in tree:
+                raise InputError(f"{source}: trees[{index}]: must be an object with name and edges")
+            edges = _array(tree["edges"], f"{source}: trees[{index}].edges", (-1, 2, 3))
+            trees.append((str(tree.get("name", f"tree {index + 1}")), edges))
+        return cls(
+            planner=planner if isinstance(planner, str) else None,
+            seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
+            path=_points(result, "path", source),
+            pruned_path=_points(result, "pruned_path", source),
+            smoothed_path=_points(result, "smoothed_path", source),
+            waypoints=_points(result, "waypoints", source),
+            middle=None if middle is None else _array(middle, f"{source}: middle_point", (3,)),
+            trees=tuple(trees),
+        )
+
+
+def _points(result: dict[str, Any], key: str, source: str) -> np.ndarray | None:
+    value = result.get(key)
+    if value is None:
+        return None
+    if isinstance(value, dict):  # e.g. {"points": [...]} from a richer result
+        value = value.get("points", value.get("path"))
+        if value is None:
+            return None
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        # waypoints as objects: take their local x, y, z
+        try:
+            value = [[w["x"], w["y"], w["z"]] for w in value]
+        except (KeyError, TypeError):
+            raise InputError(f"{source}: {key}: expected points [x, y, z]") from None
+    points = _array(value, f"{source}: {key}", (-1, 3))
+    return points if len(points) else None
+
+
+def _array(value: Any, where: str, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: expected numbers in the shape {_shape_text(shape)}") from None
+    if array.size == 0 and len(shape) > 1:
+        return np.zeros((0, *shape[1:]))
+    if array.ndim != len(shape) or any(
+        s != -1 and s != a for s, a in zip(shape, array.shape, strict=True)
+    ):
+        raise InputError(
+            f"{where}: expected the shape {_shape_text(shape)}, got {list(array.shape)}"
+        )
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{where}: every coordinate must be finite")
+    return array
+
+
+def _shape_text(shape: tuple[int, ...]) -> str:
+    return "[" + ", ".join("N" if s == -1 else str(s) for s in shape) + "]"
+
+
+# ----------------------------------------------------------------------------------------------
+# Sampling domains
+
+
+@dataclass(frozen=True, eq=False)
+class Domain:
+    """A sampling domain of one pair of roots: a cylinder or an informed ellipsoid."""
+
+    kind: str  # "cylinder" or "ellipsoid"
+    pair: int  # 0: start side, 1: goal side (of the middle point)
+    pair_count: int  # 1 without a middle point, else 2
+    root_a: np.ndarray
+    root_b: np.ndarray
+    size: float  # cylinder: radius; ellipsoid: C_best
+
+    def surface(self, resolution: int = 28) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, z) grids of the domain's surface, for plot_surface and for projections."""
+        axis = self.root_b - self.root_a
+        c_min = float(np.linalg.norm(axis))
+        direction = axis / c_min if c_min > 0 else np.array([1.0, 0.0, 0.0])
+        side, up = _orthonormal_pair(direction)
+        angle = np.linspace(0.0, 2.0 * np.pi, resolution)
+        if self.kind == "cylinder":
+            along = np.linspace(0.0, 1.0, 2)
+            t, a = np.meshgrid(along, angle)
+            ring = self.size * (np.cos(a)[..., None] * side + np.sin(a)[..., None] * up)
+            points = self.root_a + t[..., None] * axis + ring
+            # closing discs at both ends
+            r, a2 = np.meshgrid(np.linspace(0.0, self.size, 2), angle)
+            disc = r[..., None] * (np.cos(a2)[..., None] * side + np.sin(a2)[..., None] * up)
+            points = np.concatenate(
+                [self.root_a + disc[:, ::-1], points, self.root_b + disc], axis=1
+            )
+        else:
+            semi_major = 0.5 * self.size
+            semi_minor = 0.5 * math.sqrt(max(self.size**2 - c_min**2, 0.0))
+            u, v = np.meshgrid(np.linspace(0.0, np.pi, resolution // 2 + 1), angle)
+            centre = 0.5 * (self.root_a + self.root_b)
+            points = (
+                centre
+                + (semi_major * np.cos(u))[..., None] * direction
+                + (semi_minor * np.sin(u) * np.cos(v))[..., None] * side
+                + (semi_minor * np.sin(u) * np.sin(v))[..., None] * up
+            )
+        return points[..., 0], points[..., 1], points[..., 2]
+
+
+def _orthonormal_pair(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    helper = np.eye(3)[int(np.argmin(np.abs(direction)))]
+    side = np.cross(direction, helper)
+    side /= np.linalg.norm(side)
+    return side, np.cross(direction, side)
+
+
+def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> list[Domain]:
+    """The partition cylinders and informed ellipsoids of ``data``'s planner (see the module
+    docstring); an unknown planner gets both kinds. Without a planner: none."""
+    if data.planner is None:
+        return []
+    preset = PRESETS.get(data.planner)
+    partition = preset is None or preset.partition
+    informed = preset is None or preset.informed
+    roots = (
+        [world.start, world.goal] if data.middle is None else [world.start, data.middle, world.goal]
+    )
+    pairs = list(zip(roots[:-1], roots[1:], strict=True))
+    radius = 0.2 * world.scale if r1 is None else r1
+    domains = []
+    if partition:
+        domains += [
+            Domain("cylinder", i, len(pairs), a, b, radius) for i, (a, b) in enumerate(pairs)
+        ]
+    if informed and data.path is not None and len(data.path) >= 2:
+        for i, ((a, b), c_best) in enumerate(
+            zip(pairs, _pair_lengths(data.path, data.middle), strict=True)
+        ):
+            c_best = max(c_best, float(np.linalg.norm(b - a)))
+            domains.append(Domain("ellipsoid", i, len(pairs), a, b, c_best))
+    return domains
+
+
+def _pair_lengths(path: np.ndarray, middle: np.ndarray | None) -> list[float]:
+    """The path's length split at the middle point (its nearest vertex), or whole."""
+    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    if middle is None:
+        return [float(steps.sum())]
+    split = int(np.argmin(np.linalg.norm(path - middle, axis=1)))
+    return [float(steps[:split].sum()), float(steps[split:].sum())]
+
+
+# ----------------------------------------------------------------------------------------------
+# The plan figure
+
+
+def plot_result(
+    world: World,
+    result: dict[str, Any] | None,
+    path: str | os.PathLike[str],
+    view: str = "all",
+    trees: bool = True,
+    domains: bool = True,
+) -> Path:
+    """Draw ``world`` and, if given, a plan result (the JSON of ``uavplan plan``) into ``path``
+    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side."""
+    check_view(view)
+    target = check_figure_path(path)
+    data = PlotData.from_result(result)
+    figure_module, _ = _matplotlib()
+    views = ["3d", "top", "front"] if view == "all" else [view]
+    shown_domains = sampling_domains(world, data) if domains else []
+    # The legend's entries are known only once drawn; size the figure for the most it can hold.
+    entries = _legend_size(world, data, trees, shown_domains)
+    columns = 6 if len(views) == 3 else 3
+    legend_height = 0.25 * math.ceil(entries / columns) + 0.25
+    plot_height = 6.6 if len(views) == 1 else 6.2
+    height = plot_height + legend_height
+    figure = figure_module.Figure(figsize=(8.5 if len(views) == 1 else 20.0, height))
+    legend: dict[str, Any] = {}
+    for index, name in enumerate(views):
+        if name == "3d":
+            axes = figure.add_subplot(1, len(views), index + 1, projection="3d")
+            _draw_3d(axes, world, data, trees, shown_domains, legend)
+        else:
+            axes = figure.add_subplot(1, len(views), index + 1)
+            _draw_plane(axes, world, data, trees, shown_domains, legend, name)
+    figure.suptitle(_figure_title(world, data), fontsize=13)
+    figure.legend(
+        list(legend.values()),
+        list(legend.keys()),
+        loc="lower center",
+        ncol=min(max(len(legend), 1), columns),
+        fontsize=9,
+        frameon=False,
+    )
+    figure.subplots_adjust(
+        left=0.08 if len(views) == 1 else 0.04,
+        right=0.97,
+        top=1.0 - 0.75 / height,
+        bottom=(legend_height + 0.55) / height,
+        wspace=0.22,
+    )
+    _save(figure, target)
+    return target
+
+
+def _legend_size(world: World, data: PlotData, trees: bool, domains: list[Domain]) -> int:
+    """How many entries the legend will have (at most)."""
+    count = (1 if world.obstacle_count else 0) + 2 + (data.middle is not None) + len(domains)
+    count += sum(getattr(data, key) is not None for key in PATH_STYLES)
+    count += data.waypoints is not None
+    if trees:
+        count += sum(1 for _, edges in data.trees if len(edges))
+    return count
+
+
+def _figure_title(world: World, data: PlotData) -> str:
+    title = f"Environment {world.name}" if world.name else "World"
+    if data.planner:
+        title += f" — {data.planner}"
+        if data.seed is not None:
+            title += f" (seed {data.seed})"
+    if data.planner and data.path is None:
+        title += ": no path"
+    if data.path is not None:
+        length = float(np.linalg.norm(np.diff(data.path, axis=0), axis=1).sum())
+        title += f": raw path {length:.3f} m"
+        for key in ("pruned_path", "smoothed_path"):  # the title keeps the pipeline's order
+            points = getattr(data, key)
+            if points is not None:
+                part = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+                title += f", {PATH_STYLES[key][0].split()[0]} {part:.3f} m"
+    return title
+
+
+def _draw_3d(
+    axes, world: World, data: PlotData, trees: bool, domains: list[Domain], legend
+) -> None:
+    from matplotlib.patches import Patch
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    surface = {"color": OBSTACLE_COLOUR, "alpha": 0.35, "linewidth": 0, "shade": True}
+    for centre, radius in zip(world.spheres.centers, world.spheres.radii, strict=True):
+        u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 16))
+        axes.plot_surface(
+            centre[0] + radius * np.cos(u) * np.sin(v),
+            centre[1] + radius * np.sin(u) * np.sin(v),
+            centre[2] + radius * np.cos(v),
+            **surface,
+        )
+    c = world.cylinders
+    for centre, radius, low, high in zip(c.centers, c.radii, c.z_min, c.z_max, strict=True):
+        a, z = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.array([low, high]))
+        axes.plot_surface(
+            centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), z, **surface
+        )
+        a, r = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.array([0.0, radius]))
+        for height in (low, high):
+            axes.plot_surface(
+                centre[0] + r * np.cos(a),
+                centre[1] + r * np.sin(a),
+                np.full_like(a, height),
+                **surface,
+            )
+    for low, high in zip(world.boxes.mins, world.boxes.maxs, strict=True):
+        axes.add_collection3d(
+            Poly3DCollection(
+                _box_faces(low, high),
+                facecolor=OBSTACLE_COLOUR,
+                alpha=0.35,
+                edgecolor="#5a2d0c",
+                linewidth=0.5,
+            )
+        )
+    if world.obstacle_count:
+        legend.setdefault("obstacles", Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5))
+    for domain in domains:
+        x, y, z = domain.surface()
+        colour = PAIR_COLOURS[domain.pair % 2]
+        axes.plot_surface(
+            x,
+            y,
+            z,
+            color=colour,
+            alpha=0.10 if domain.kind == "cylinder" else 0.07,
+            linewidth=0,
+            shade=False,
+        )
+        legend.setdefault(_domain_label(domain, world), Patch(facecolor=colour, alpha=0.25))
+    if trees:
+        for name, edges in data.trees:
+            if len(edges) == 0:
+                continue
+            colour = TREE_COLOURS.get(name, "#1f77b4")
+            axes.add_collection3d(Line3DCollection(edges, colors=colour, linewidths=0.7, alpha=0.8))
+            nodes = edges.reshape(-1, 3)
+            axes.scatter(nodes[:, 0], nodes[:, 1], nodes[:, 2], s=2, c="black", depthshade=False)
+            legend.setdefault(_tree_label(name, len(edges)), _line(colour, 1.2))
+    for key, (label, colour, style, width) in PATH_STYLES.items():
+        points = getattr(data, key)
+        if points is not None:
+            (handle,) = axes.plot(
+                points[:, 0], points[:, 1], points[:, 2], style, color=colour, linewidth=width
+            )
+            legend.setdefault(label, handle)
+    if data.waypoints is not None:
+        w = data.waypoints
+        handle = axes.scatter(
+            w[:, 0],
+            w[:, 1],
+            w[:, 2],
+            s=28,
+            c=WAYPOINT_COLOUR,
+            edgecolors="black",
+            linewidths=0.6,
+            depthshade=False,
+            zorder=5,
+        )
+        legend.setdefault(f"waypoints ({len(w)})", handle)
+    _markers_3d(axes, world, data, legend)
+    lo, hi = world.bounds_min, world.bounds_max
+    axes.set_xlim(lo[0], hi[0])
+    axes.set_ylim(lo[1], hi[1])
+    axes.set_zlim(lo[2], hi[2])
+    axes.set_box_aspect(tuple(np.maximum(world.extent, 1e-9 * world.scale)))
+    axes.set_xlabel("x east (m)")
+    axes.set_ylabel("y north (m)")
+    axes.set_zlabel("z up (m)")
+    axes.set_title("3-D view")
+
+
+def _markers_3d(axes, world: World, data: PlotData, legend) -> None:
+    for point, colour, label, marker in _marker_specs(world, data):
+        handle = axes.scatter(
+            [point[0]],
+            [point[1]],
+            [point[2]],
+            s=70,
+            c=colour,
+            marker=marker,
+            edgecolors="black",
+            linewidths=0.8,
+            depthshade=False,
+            zorder=6,
+        )
+        legend.setdefault(label, handle)
+
+
+def _marker_specs(world: World, data: PlotData):
+    specs = [(world.start, START_COLOUR, "start", "o"), (world.goal, GOAL_COLOUR, "goal", "o")]
+    if data.middle is not None:
+        specs.append((data.middle, MIDDLE_COLOUR, "middle point", "D"))
+    return specs
+
+
+def _draw_plane(
+    axes, world: World, data: PlotData, trees: bool, domains: list[Domain], legend, view: str
+) -> None:
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+    from scipy.spatial import ConvexHull, QhullError
+
+    first, second = (0, 1) if view == "top" else (0, 2)
+    obstacle = {
+        "facecolor": OBSTACLE_COLOUR,
+        "alpha": 0.45,
+        "edgecolor": "#5a2d0c",
+        "linewidth": 0.8,
+    }
+    for centre, radius in zip(world.spheres.centers, world.spheres.radii, strict=True):
+        axes.add_patch(Circle((centre[first], centre[second]), radius, **obstacle))
+    c = world.cylinders
+    for centre, radius, low, high in zip(c.centers, c.radii, c.z_min, c.z_max, strict=True):
+        if view == "top":
+            axes.add_patch(Circle((centre[0], centre[1]), radius, **obstacle))
+        else:
+            axes.add_patch(Rectangle((centre[0] - radius, low), 2 * radius, high - low, **obstacle))
+    for low, high in zip(world.boxes.mins, world.boxes.maxs, strict=True):
+        axes.add_patch(
+            Rectangle(
+                (low[first], low[second]),
+                high[first] - low[first],
+                high[second] - low[second],
+                **obstacle,
+            )
+        )
+    if world.obstacle_count:
+        legend.setdefault("obstacles", Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5))
+    for domain in domains:
+        x, y, z = domain.surface()
+        coordinates = np.column_stack([x.ravel(), y.ravel(), z.ravel()])[:, [first, second]]
+        colour = PAIR_COLOURS[domain.pair % 2]
+        try:
+            hull = ConvexHull(coordinates)
+        except QhullError:  # a flat domain (e.g. an ellipsoid of a straight path)
+            continue
+        outline = coordinates[hull.vertices]
+        axes.add_patch(Polygon(outline, closed=True, facecolor=colour, alpha=0.10, linewidth=0))
+        # The outline above the trees, so a dense tree cannot hide the domain.
+        axes.add_patch(
+            Polygon(
+                outline,
+                closed=True,
+                fill=False,
+                edgecolor=colour,
+                alpha=0.7,
+                linewidth=1.1,
+                linestyle="-" if domain.kind == "cylinder" else "--",
+                zorder=3.5,
+            )
+        )
+        legend.setdefault(_domain_label(domain, world), Patch(facecolor=colour, alpha=0.25))
+    if trees:
+        for name, edges in data.trees:
+            if len(edges) == 0:
+                continue
+            colour = TREE_COLOURS.get(name, "#1f77b4")
+            axes.add_collection(
+                LineCollection(
+                    edges[:, :, [first, second]], colors=colour, linewidths=0.7, alpha=0.8
+                )
+            )
+            nodes = edges.reshape(-1, 3)
+            axes.plot(nodes[:, first], nodes[:, second], ".", color="black", markersize=2)
+            legend.setdefault(_tree_label(name, len(edges)), _line(colour, 1.2))
+    for key, (label, colour, style, width) in PATH_STYLES.items():
+        points = getattr(data, key)
+        if points is not None:
+            (handle,) = axes.plot(
+                points[:, first], points[:, second], style, color=colour, linewidth=width, zorder=4
+            )
+            legend.setdefault(label, handle)
+    if data.waypoints is not None:
+        w = data.waypoints
+        handle = axes.scatter(
+            w[:, first],
+            w[:, second],
+            s=28,
+            c=WAYPOINT_COLOUR,
+            edgecolors="black",
+            linewidths=0.6,
+            zorder=5,
+        )
+        legend.setdefault(f"waypoints ({len(w)})", handle)
+    for point, colour, label, marker in _marker_specs(world, data):
+        handle = axes.scatter(
+            [point[first]],
+            [point[second]],
+            s=70,
+            c=colour,
+            marker=marker,
+            edgecolors="black",
+            linewidths=0.8,
+            zorder=6,
+            clip_on=False,
+        )
+        legend.setdefault(label, handle)
+    lo, hi = world.bounds_min, world.bounds_max
+    axes.set_xlim(lo[first], hi[first])
+    axes.set_ylim(lo[second], hi[second])
+    axes.set_aspect("equal")
+    axes.grid(True, color="#dddddd", linewidth=0.6)
+    axes.set_axisbelow(True)
+    names = ("x east (m)", "y north (m)", "z up (m)")
+    axes.set_xlabel(names[first])
+    axes.set_ylabel(names[second])
+    axes.set_title("top view (x-y)" if view == "top" else "front view (x-z)")
+
+
+def _domain_label(domain: Domain, world: World) -> str:
+    side = f" ({('start', 'goal')[domain.pair % 2]} side)" if domain.pair_count > 1 else ""
+    if domain.kind == "cylinder":
+        return f"partition cylinder, r1 = {domain.size:.3g} m{side}"
+    return f"informed ellipsoid, C_best = {domain.size:.3f} m{side}"
+
+
+def _tree_label(name: str, branches: int) -> str:
+    return f"tree {name} ({branches} branch{'' if branches == 1 else 'es'})"
+
+
+def _box_faces(low: np.ndarray, high: np.ndarray) -> list[np.ndarray]:
+    x0, y0, z0 = low
+    x1, y1, z1 = high
+    corners = np.array(
+        [
+            [x0, y0, z0],
+            [x1, y0, z0],
+            [x1, y1, z0],
+            [x0, y1, z0],
+            [x0, y0, z1],
+            [x1, y0, z1],
+            [x1, y1, z1],
+            [x0, y1, z1],
+        ]
+    )
+    faces = ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (2, 3, 7, 6), (1, 2, 6, 5), (0, 3, 7, 4))
+    return [corners[list(face)] for face in faces]
+
+
+def _line(colour: str, width: float):
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color=colour, linewidth=width)
+
+
+# ----------------------------------------------------------------------------------------------
+# The benchmark's bar charts
+
+
+_BAR_METRICS = (
+    ("length_m", "Average path length (m)"),
+    ("time_ms", "Average running time (ms)"),
+    ("samples", "Average number of samples"),
+    ("nodes", "Average number of tree nodes"),
+)
+
+
+def bench_bar_chart(summary: BenchSummary, path: str | os.PathLike[str]) -> Path:
+    """Bar charts of the benchmark's tables, after the paper's Figures 22, 24 and 26.
+
+    One row per world and kind of budget (first path; fixed budgets), one panel per quantity:
+    average path length, running time, samples (and, for fixed budgets, tree nodes — with an
+    iteration budget every run draws the same number of samples). Bars are grouped by budget,
+    one colour per planner; the whiskers span min to max over the successful runs."""
+    target = check_figure_path(path, "--plot")
+    figure_module, _ = _matplotlib()
+    rows: list[tuple[str, list[str], bool]] = []
+    for world in summary.worlds:
+        budgets = [b for b in summary.budgets if summary.rows_for(world, b)]
+        first = [b for b in budgets if summary.rows_for(world, b)[0].first_solution]
+        fixed = [b for b in budgets if b not in first]
+        if first:
+            rows.append((world, first, True))
+        if fixed:
+            rows.append((world, fixed, False))
+    if not rows:
+        raise InputError("--plot: the benchmark has no results to draw")
+    columns = 4 if any(not is_first for _, _, is_first in rows) else 3
+    height = 3.6 * len(rows) + 1.4
+    figure = figure_module.Figure(figsize=(4.6 * columns, height))
+    planners = list(summary.planners)
+    colours = {p: PLANNER_COLOURS[i % len(PLANNER_COLOURS)] for i, p in enumerate(planners)}
+    for row_index, (world, budgets, is_first) in enumerate(rows):
+        metrics = _BAR_METRICS[:3] if is_first else _BAR_METRICS
+        world_name = summary.rows_for(world, budgets[0])[0].world_name
+        for column, (attribute, label) in enumerate(metrics):
+            axes = figure.add_subplot(len(rows), columns, row_index * columns + column + 1)
+            width = 0.8 / max(len(planners), 1)
+            for p_index, planner in enumerate(planners):
+                averages, low, high, xs = [], [], [], []
+                for b_index, budget in enumerate(budgets):
+                    try:
+                        stat = getattr(summary.row(world, budget, planner), attribute)
+                    except KeyError:
+                        continue
+                    if stat is None:
+                        continue
+                    xs.append(b_index - 0.4 + width * (p_index + 0.5))
+                    averages.append(stat.average)
+                    low.append(stat.average - stat.minimum)
+                    high.append(stat.maximum - stat.average)
+                axes.bar(
+                    xs,
+                    averages,
+                    width * 0.92,
+                    color=colours[planner],
+                    label=planner,
+                    yerr=[low, high],
+                    capsize=2,
+                    error_kw={"linewidth": 0.7, "ecolor": "#333333"},
+                )
+            axes.set_xticks(range(len(budgets)))
+            axes.set_xticklabels(budgets, fontsize=8)
+            axes.set_ylabel(label, fontsize=9)
+            axes.grid(True, axis="y", color="#dddddd", linewidth=0.6)
+            axes.set_axisbelow(True)
+            kind = "first path" if is_first else "fixed budgets"
+            axes.set_title(
+                f"{world_name}, {kind}: {label.split('(')[0].strip().lower()}", fontsize=9
+            )
+    handles = [_patch(colours[p]) for p in planners]
+    labels = [
+        p if any(r.successes for r in summary.rows if r.planner == p) else f"{p} (no path found)"
+        for p in planners
+    ]
+    figure.legend(handles, labels, loc="lower center", ncol=len(planners), frameon=False)
+    figure.subplots_adjust(
+        left=0.07,
+        right=0.98,
+        top=1.0 - 0.75 / height,
+        bottom=0.75 / height,
+        hspace=0.45,
+        wspace=0.32,
+    )
+    figure.suptitle("Benchmark: averages over the successful runs (whiskers: min to max)")
+    _save(figure, target)
+    return target
+
+
+def _patch(colour: str):
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=colour)
+
+
+# ----------------------------------------------------------------------------------------------
+# Files
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            stream.write(data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, target)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _save(figure, target: Path) -> None:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=FIGURE_FORMATS[target.suffix.lower()], dpi=DPI)
+    try:
+        atomic_write_bytes(target, buffer.getvalue())
+    except OSError as error:
+        raise InputError(f"{target}: cannot write: {error.strerror}") from None
+
+
+def _matplotlib():
+    """matplotlib's Figure module (and mplot3d registered), imported on first use."""
+    try:
+        import matplotlib.figure as figure_module
+        import mpl_toolkits.mplot3d as mplot3d
+    except ImportError:  # pragma: no cover - matplotlib is a dependency
+        raise InputError("plotting needs matplotlib: pip install matplotlib") from None
+    return figure_module, mplot3d
