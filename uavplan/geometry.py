@@ -32,27 +32,61 @@ def inflation(world: World) -> float:
 # Points
 
 
+class PointField:
+    """Signed distances of points to every obstacle in one vectorised formula.
+
+    Each obstacle m is a centre c_m, a mixing matrix W_m (3, 3) and half-extents h_m (3,):
+    with d² the squared offsets from the centre, q = sqrt(d² W_m) − h_m and
+    sd = |max(q, 0)| + min(max q, 0). A box has W = I (q per axis); a vertical cylinder has
+    q = (radial − r, |dz| − half height, −∞); a sphere q = (|d| − r, −∞, −∞). One formula for
+    all shapes keeps the per-point cost to a handful of numpy calls however the obstacles mix.
+    """
+
+    _UNUSED = 1e30  # a half-extent that makes its q component −∞ in effect
+
+    def __init__(self, world: World):
+        s, c, b = world.spheres, world.cylinders, world.boxes
+        ns, nc, nb = len(s.radii), len(c.radii), len(b.mins)
+        self.centers = np.concatenate(
+            [
+                s.centers,
+                np.column_stack([c.centers, 0.5 * (c.z_min + c.z_max)]).reshape(-1, 3),
+                0.5 * (b.mins + b.maxs),
+            ]
+        )
+        mixing = np.zeros((ns + nc + nb, 3, 3))
+        mixing[:ns, :, 0] = 1.0
+        mixing[ns : ns + nc, 0, 0] = mixing[ns : ns + nc, 1, 0] = 1.0
+        mixing[ns : ns + nc, 2, 1] = 1.0
+        mixing[ns + nc :] = np.eye(3)
+        self.mixing = mixing
+        unused = self._UNUSED
+        self.half = np.concatenate(
+            [
+                np.column_stack([s.radii, np.full(ns, unused), np.full(ns, unused)]).reshape(-1, 3),
+                np.column_stack([c.radii, 0.5 * (c.z_max - c.z_min), np.full(nc, unused)]).reshape(
+                    -1, 3
+                ),
+                0.5 * (b.maxs - b.mins),
+            ]
+        )
+
+    def signed_distances(self, points: np.ndarray) -> np.ndarray:
+        """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(self.half) == 0:
+            return np.zeros((len(p), 0))
+        offset = p[:, None, :] - self.centers
+        q = np.sqrt(np.einsum("nmj,mjk->nmk", offset * offset, self.mixing)) - self.half
+        positive = np.maximum(q, 0.0)
+        return np.sqrt(np.einsum("nmk,nmk->nm", positive, positive)) + np.minimum(
+            q.max(axis=-1), 0.0
+        )
+
+
 def signed_distances(world: World, points: np.ndarray) -> np.ndarray:
     """(N, M) signed distance from each of the (N, 3) points to each obstacle's surface."""
-    p = np.asarray(points, dtype=float).reshape(-1, 3)
-    s, c, b = world.spheres, world.cylinders, world.boxes
-    parts = []
-    if len(s.radii):
-        offset = p[:, None, :] - s.centers[None]
-        parts.append(np.sqrt(np.einsum("nmj,nmj->nm", offset, offset)) - s.radii)
-    if len(c.radii):
-        offset = p[:, None, :2] - c.centers[None]
-        radial = np.sqrt(np.einsum("nmj,nmj->nm", offset, offset)) - c.radii
-        vertical = np.maximum(c.z_min - p[:, 2:3], p[:, 2:3] - c.z_max)
-        parts.append(_capped_distance(radial, vertical))
-    if len(b.mins):
-        excess = np.maximum(b.mins[None] - p[:, None, :], p[:, None, :] - b.maxs[None])
-        positive = np.maximum(excess, 0.0)
-        outside = np.sqrt(np.einsum("nmj,nmj->nm", positive, positive))
-        parts.append(outside + np.minimum(excess.max(axis=-1), 0.0))
-    if not parts:
-        return np.zeros((len(p), 0))
-    return np.concatenate(parts, axis=1) if len(parts) > 1 else parts[0]
+    return world.point_field.signed_distances(points)
 
 
 def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
@@ -196,6 +230,28 @@ class SegmentChecker:
             )
             + reach
         )
+        # Axis-aligned bounds of every inflated obstacle: tall cylinders and long boxes have
+        # loose bounding spheres, and a segment whose own box misses these needs no exact test.
+        self.box_low = (
+            np.concatenate(
+                [
+                    s.centers - s.radii[:, None],
+                    np.column_stack([c.centers - c.radii[:, None], c.z_min]).reshape(-1, 3),
+                    b.mins,
+                ]
+            )
+            - reach
+        )
+        self.box_high = (
+            np.concatenate(
+                [
+                    s.centers + s.radii[:, None],
+                    np.column_stack([c.centers + c.radii[:, None], c.z_max]).reshape(-1, 3),
+                    b.maxs,
+                ]
+            )
+            + reach
+        )
         # Spheres are their own bounding spheres: the prefilter is their exact test.
         self.exact_radii = self.bound_radii.copy()
         self.exact_radii[: self.sphere_count] = np.maximum(s.radii + self.delta, 0.0)
@@ -212,7 +268,12 @@ class SegmentChecker:
         if self.obstacle_count == 0:
             return hit
         gap = _segment_center_gap2(a, d, self.bound_centers)
-        near = gap < np.square(self.bound_radii)
+        b = a + d
+        overlap = (
+            (np.minimum(a, b)[:, None, :] <= self.box_high)
+            & (np.maximum(a, b)[:, None, :] >= self.box_low)
+        ).all(axis=-1)
+        near = (gap < np.square(self.bound_radii)) & overlap
         spheres = self.sphere_count
         hit[:, :spheres] = near[:, :spheres] & (
             gap[:, :spheres] < np.square(self.exact_radii[:spheres])

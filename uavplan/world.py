@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from uavplan.errors import InputError
-from uavplan.geometry import SegmentChecker, signed_distance
+from uavplan.geometry import PointField, SegmentChecker, signed_distance
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +106,11 @@ class World:
         hand-tuned steps.
         """
         return float(np.linalg.norm(self.extent) / math.sqrt(3.0))
+
+    @cached_property
+    def point_field(self) -> PointField:
+        """The world's point-distance formula, with its per-world arrays built once."""
+        return PointField(self)
 
     @cached_property
     def segment_checker(self) -> SegmentChecker:

@@ -21,7 +21,7 @@ EMPTY = world_from_data(
 def pair_with_cost(world, cost=None):
     pair = SearchPair(world, world.start, world.goal, ("a", "b"))
     if cost is not None:
-        pair.best_cost = cost
+        pair.bound = cost
     return pair
 
 

@@ -430,6 +430,10 @@ class Machine:
     def _hold_refusal(self, code: int, now: float) -> None:
         if self.refusal is None:
             self.refusal_at = now
+        # PX4 answers a late duplicate of a refused item with the generic MAV_MISSION_ERROR:
+        # it must not hide the specific reason already held.
+        elif code == MAV_MISSION_ERROR and self.refusal != MAV_MISSION_ERROR:
+            return
         self.refusal = code
 
     def _carried_on(self) -> None:

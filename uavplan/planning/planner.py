@@ -123,7 +123,7 @@ def plan(
             tuple(history),
         )
         return result, setup.setup_s
-    path = np.vstack([pairs[0].best_path()] + [pair.best_path()[1:] for pair in pairs[1:]])
+    path = search.best_path()
     length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     result = SearchResult(
         PlannerStatus.SOLVED,

@@ -104,10 +104,11 @@ class PlannerParameters:
     min_step: float | None = None  # 0.03: fuzzy step's lower clamp
     max_step: float | None = None  # 0.2: fuzzy step's upper clamp
     sensing_radius: float | None = None  # = max_step: ObsDensity's neighbourhood
-    rewire_radius: float | None = None  # 0.2: r_max of the RRT* neighbourhood
+    rewire_radius: float | None = None  # 0.4: r_max of the RRT* neighbourhood, every preset
     r1: float | None = None  # 0.2: centre-cylinder radius while searching (2 m)
     p1: float = 0.7  # eq. 7: probability of the centre region
     p2: float = 0.3  # eq. 7: probability of a random point (else the target)
+    p2_optimising: float | None = None  # P2 after the first path (None: the same as p2)
     radius_coefficient: float = 0.5  # λ: centre-cylinder radius λ·r2 while optimising
     k_att: float = 0.2
     k_rep: float = 0.06
@@ -115,7 +116,7 @@ class PlannerParameters:
     influence: float | None = None  # 0.1: ρ0, the obstacles' influence distance
     exponent: int = 2  # t, the improved repulsion's adjustment factor
     max_guidance: float | None = None  # 0.2: cap on the APF shift of a sample
-    middle_clearance: float | None = None  # 0.05: ΔPQ, clearance of a moved middle point
+    middle_clearance: float | None = None  # 0.02: ΔPQ, clearance of a moved middle point
     max_yaw_deg: float = 90.0  # ψ_max (π/2 in the paper)
     max_climb_deg: float = 90.0  # θ_max (π/2 in the paper)
     max_descent_deg: float = 90.0
@@ -129,11 +130,11 @@ class PlannerParameters:
             "min_step": 0.03 * s,
             "max_step": max_step,
             "sensing_radius": max_step,
-            "rewire_radius": 0.2 * s,
+            "rewire_radius": 0.4 * s,
             "r1": 0.2 * s,
             "influence": 0.1 * s,
             "max_guidance": 0.2 * s,
-            "middle_clearance": 0.05 * s,
+            "middle_clearance": 0.02 * s,
         }
         return dataclasses.replace(
             self, **{k: v for k, v in filled.items() if getattr(self, k) is None}
@@ -144,7 +145,7 @@ class PlannerParameters:
         return KinematicLimits(self.max_yaw_deg, self.max_climb_deg, self.max_descent_deg)
 
 
-_PROBABILITIES = {"p1", "p2", "radius_coefficient"}
+_PROBABILITIES = {"p1", "p2", "p2_optimising", "radius_coefficient"}
 _ANGLES = {"max_yaw_deg", "max_climb_deg", "max_descent_deg"}
 
 
@@ -194,7 +195,9 @@ def build_strategy(
     """The strategy objects for ``preset`` with resolved ``params``."""
     p = params.resolved(world)
     if preset.partition:
-        sampler = PartitionSampler(p.p1, p.p2, p.r1, p.radius_coefficient, informed=preset.informed)
+        sampler = PartitionSampler(
+            p.p1, p.p2, p.r1, p.radius_coefficient, preset.informed, p.p2_optimising
+        )
     else:
         sampler = UniformSampler(informed=preset.informed)
     guidance = (

@@ -120,12 +120,14 @@ class PartitionSampler:
     r1: float
     radius_coefficient: float
     informed: bool = True
+    p2_optimising: float | None = None  # P2 once a path exists; None: the same P2
 
     def sample(self, rng, pair, target):
-        centre_region = rng.random() <= self.p1
-        if rng.random() > self.p2:
-            return target, True
         optimising = self.informed and pair.solved
+        p2 = self.p2 if not optimising or self.p2_optimising is None else self.p2_optimising
+        centre_region = rng.random() <= self.p1
+        if rng.random() > p2:
+            return target, True
         radius = self._cylinder_radius(pair) if optimising else self.r1
         world = pair.world
         if centre_region:

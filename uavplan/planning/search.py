@@ -22,7 +22,7 @@ from enum import Enum
 
 import numpy as np
 
-from uavplan.geometry import points_free
+from uavplan.geometry import inflation, signed_distances
 from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
 from uavplan.planning.tree import Tree
 from uavplan.world import World
@@ -91,46 +91,72 @@ class SearchPair:
     """Two trees between ``root_a`` and ``root_b``, their links, and the informed frame."""
 
     def __init__(
-        self, world: World, root_a: np.ndarray, root_b: np.ndarray, names: tuple[str, str]
+        self,
+        world: World,
+        root_a: np.ndarray,
+        root_b: np.ndarray,
+        names: tuple[str, str],
+        trees: tuple[Tree, Tree] | None = None,
     ):
         self.world = world
         self.root_a = np.asarray(root_a, float)
         self.root_b = np.asarray(root_b, float)
         self.names = names
-        self.trees = (Tree(self.root_a), Tree(self.root_b))
+        if trees is None:
+            distances = signed_distances(world, np.vstack([self.root_a, self.root_b]))
+            trees = (Tree(self.root_a, distances[0]), Tree(self.root_b, distances[1]))
+        self.trees = trees
         axis = self.root_b - self.root_a
         self.c_min = float(np.linalg.norm(axis))
         self.centre = 0.5 * (self.root_a + self.root_b)
         self.frame = _frame_along(axis / self.c_min)
-        self._link_a: list[int] = []
-        self._link_b: list[int] = []
-        self._link_length: list[float] = []
-        # Partners of linked nodes, per tree, so a rewire never breaks a link's yaw limit.
-        self.partners: tuple[dict[int, list[np.ndarray]], dict[int, list[np.ndarray]]] = ({}, {})
-        self.best_cost = math.inf
+        # Links as growing arrays: node in tree a, node in tree b, segment length.
+        self._link_a = np.empty(64, dtype=np.int64)
+        self._link_b = np.empty(64, dtype=np.int64)
+        self._link_length = np.empty(64)
+        self.link_count = 0
+        self.link_cost = math.inf  # the cheapest path over this pair's own links
+        self.bound = math.inf  # a path found otherwise (the four-tree incumbent), for C_best
+
+    @property
+    def best_cost(self) -> float:
+        """C_best: the cheapest known path between the roots."""
+        return min(self.link_cost, self.bound)
 
     @property
     def solved(self) -> bool:
         return self.best_cost < math.inf
 
     def add_link(self, index_a: int, index_b: int, length: float) -> None:
-        self._link_a.append(index_a)
-        self._link_b.append(index_b)
-        self._link_length.append(length)
+        if self.link_count == len(self._link_length):
+            grow = len(self._link_length)
+            self._link_a = np.concatenate([self._link_a, np.empty(grow, dtype=np.int64)])
+            self._link_b = np.concatenate([self._link_b, np.empty(grow, dtype=np.int64)])
+            self._link_length = np.concatenate([self._link_length, np.empty(grow)])
+        count = self.link_count
+        self._link_a[count], self._link_b[count], self._link_length[count] = (
+            index_a,
+            index_b,
+            length,
+        )
+        self.link_count += 1
         tree_a, tree_b = self.trees
-        self.partners[0].setdefault(index_a, []).append(tree_b.positions[index_b].copy())
-        self.partners[1].setdefault(index_b, []).append(tree_a.positions[index_a].copy())
+        tree_a.partners.setdefault(index_a, []).append(tree_b.positions[index_b].copy())
+        tree_b.partners.setdefault(index_b, []).append(tree_a.positions[index_a].copy())
 
     def refresh_best(self) -> None:
         """Recompute C_best over all links (rewiring lowers tree costs, never raises them)."""
-        if not self._link_a:
+        count = self.link_count
+        if count == 0:
             return
         tree_a, tree_b = self.trees
         costs = (
-            tree_a.cost[self._link_a] + np.asarray(self._link_length) + tree_b.cost[self._link_b]
+            tree_a.cost[self._link_a[:count]]
+            + self._link_length[:count]
+            + tree_b.cost[self._link_b[:count]]
         )
         self._best_link = int(np.argmin(costs))
-        self.best_cost = min(self.best_cost, float(costs[self._best_link]))
+        self.link_cost = min(self.link_cost, float(costs[self._best_link]))
 
     def best_path(self) -> np.ndarray:
         """(K, 3) from root a to root b over the cheapest link."""
@@ -166,17 +192,55 @@ class Search:
             1.1 * 2.0 * (4.0 / 3.0) ** (1 / 3) * (volume / (4.0 / 3.0 * math.pi)) ** (1 / 3)
         )
         self.tiny = 1e-9 * world.scale
+        self.inflation = inflation(world)
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
         self.growers = [(pair, side) for pair in pairs for side in sides]
+        # After the four-tree search's first path: T_s and T_g as one start-goal pair.
+        self.cross: SearchPair | None = None
 
     def radius(self, size: int) -> float:
         n = size + 1
         return min(self.gamma * (math.log(n) / n) ** (1 / 3), self.strategy.rewire_radius)
 
     @property
-    def best_cost(self) -> float:
+    def chained_cost(self) -> float:
+        """The best path through the pairs in turn (through the middle point for four trees)."""
         return sum(pair.best_cost for pair in self.pairs)
+
+    @property
+    def best_cost(self) -> float:
+        return self.chained_cost if self.cross is None else self.cross.best_cost
+
+    def best_path(self) -> np.ndarray:
+        """(K, 3) the cheapest path found, start to goal."""
+        if self.cross is not None and self.cross.link_cost < self.chained_cost:
+            return self.cross.best_path()
+        return np.vstack([self.pairs[0].best_path()] + [p.best_path()[1:] for p in self.pairs[1:]])
+
+    def _open_cross_pair(self) -> None:
+        """Optimise the four-tree path without its middle point.
+
+        The middle point only serves to find a first path fast (section 4.1); kept as a waypoint
+        it caps how short the path can get (measured: 15.05 m against 14.68 m on envs/A after
+        30 s). So once both halves are joined, T_s and T_g continue as one bidirectional,
+        informed pair between start and goal — the ellipsoid and the partition cylinder now span
+        start-goal, bounded by the incumbent through the middle — and links between them may
+        bypass the middle. T_m1 and T_m2 stop growing; the incumbent stays, so the cost never
+        rises.
+        """
+        first, last = self.pairs[0], self.pairs[-1]
+        self.cross = SearchPair(
+            self.world,
+            first.root_a,
+            last.root_b,
+            (first.names[0], last.names[1]),
+            trees=(first.trees[0], last.trees[1]),
+        )
+        self.cross.bound = self.chained_cost
+        self.growers = [(self.cross, 0), (self.cross, 1)]
+        for tree in self.cross.trees:
+            tree.blocked_toward_target.clear()  # their target is now the far root
 
     def grow(self, pair: SearchPair, side: int) -> None:
         """One growth step of tree ``side`` of ``pair`` (one sample)."""
@@ -187,11 +251,24 @@ class Search:
         x_rand, is_target = strategy.sampler.sample(self.rng, pair, target)
         x_guided = x_rand if is_target else strategy.guidance.guide(world, x_rand, target)
         nearest = tree.nearest(x_guided)
-        x_nearest = tree.positions[nearest]
-        x_new = strategy.step.steer(world, x_nearest, x_guided, target, pair.c_min)
-        if np.linalg.norm(x_new - x_nearest) <= self.tiny or not points_free(world, x_new)[0]:
+        # Steering from a node toward the target is deterministic: once it has landed in an
+        # obstacle it always will, so the sample is counted but not recomputed.
+        if is_target and nearest in tree.blocked_toward_target:
             return
-        new = self._insert(tree, side, x_new, nearest)
+        x_nearest = tree.positions[nearest]
+        x_new = strategy.step.steer(
+            world, x_nearest, tree.distances[nearest], x_guided, target, pair.c_min
+        )
+        distances = signed_distances(world, x_new)[0]
+        if (
+            np.dot(x_new - x_nearest, x_new - x_nearest) <= self.tiny**2
+            or not world.contains(x_new)
+            or (len(distances) and distances.min() < self.inflation)
+        ):
+            if is_target:
+                tree.blocked_toward_target.add(nearest)
+            return
+        new = self._insert(tree, side, x_new, distances, nearest)
         if new is not None:
             self._link(pair, side, new)
 
@@ -216,7 +293,9 @@ class Search:
             )
         return ok
 
-    def _insert(self, tree: Tree, side: int, x_new: np.ndarray, nearest: int) -> int | None:
+    def _insert(
+        self, tree: Tree, side: int, x_new: np.ndarray, distances: np.ndarray, nearest: int
+    ) -> int | None:
         squared = tree.squared_distances(x_new)
         radius = self.radius(tree.size)
         near = np.flatnonzero(squared <= radius * radius)
@@ -229,50 +308,54 @@ class Search:
             return None
         through = np.where(valid, tree.cost[near] + distance, np.inf)
         best = int(np.argmin(through))
-        new = tree.add(x_new, int(near[best]), float(through[best]))
+        new = tree.add(x_new, distances, int(near[best]), float(through[best]))
         # Rewire: neighbours that get cheaper through X_new, over a free, flyable edge.
         cost_new = tree.cost[new]
         cheaper = free & (cost_new + distance < tree.cost[near] - self.tiny)
         cheaper[best] = False
-        for index in np.flatnonzero(cheaper):
-            self._try_rewire(tree, side, int(near[index]), new, cost_new + float(distance[index]))
+        if cheaper.any():
+            self._rewire(tree, side, new, near[cheaper], cost_new + distance[cheaper])
         return new
 
-    def _try_rewire(self, tree: Tree, side: int, node: int, new: int, cost: float) -> None:
+    def _rewire(
+        self, tree: Tree, side: int, new: int, nodes: np.ndarray, costs: np.ndarray
+    ) -> None:
+        """Hang each of ``nodes`` below ``new`` at ``costs`` where that is still cheaper and the
+        edge new→node, the turn at new and the turns onward from each node stay flyable."""
         limits = self.strategy.limits
-        x_new, x_node = tree.positions[new], tree.positions[node]
-        a, b = (x_new, x_node) if side == 0 else (x_node, x_new)
-        if not pitch_within(a[None], b[None], limits)[0]:
-            return
+        x_new = tree.positions[new]
+        x_nodes = tree.positions[nodes]
+        starts = np.broadcast_to(x_new, x_nodes.shape)
+        ok = (
+            pitch_within(starts, x_nodes, limits)
+            if side == 0
+            else pitch_within(x_nodes, starts, limits)
+        )
         parent_of_new = int(tree.parent[new])
-        if (
-            parent_of_new >= 0
-            and not turn_within(
-                tree.positions[parent_of_new][None], x_new[None], x_node[None], limits
-            )[0]
-        ):
-            return
-        # The turn at the rewired node toward each child (and link partner) must stay flyable.
-        onward = [tree.positions[c] for c in tree.children[node]]
-        onward += self._partners_of(tree, node)
-        if onward:
-            onward = np.array(onward)
-            count = len(onward)
-            if not turn_within(
-                np.broadcast_to(x_new, (count, 3)),
-                np.broadcast_to(x_node, (count, 3)),
-                onward,
+        if parent_of_new >= 0:
+            ok &= turn_within(
+                np.broadcast_to(tree.positions[parent_of_new], x_nodes.shape),
+                starts,
+                x_nodes,
                 limits,
-            ).all():
-                return
-        tree.rewire(node, new, cost)
-
-    def _partners_of(self, tree: Tree, node: int) -> list[np.ndarray]:
-        for pair in self.pairs:
-            for side in (0, 1):
-                if pair.trees[side] is tree:
-                    return pair.partners[side].get(node, [])
-        return []
+            )
+        for index in np.flatnonzero(ok):
+            node = int(nodes[index])
+            # An earlier rewire in this loop may already have made the node cheaper.
+            if costs[index] >= tree.cost[node] - self.tiny:
+                continue
+            onward = [tree.positions[c] for c in tree.children[node]] + tree.partners.get(node, [])
+            if onward:
+                onward = np.array(onward)
+                count = len(onward)
+                if not turn_within(
+                    np.broadcast_to(x_new, (count, 3)),
+                    np.broadcast_to(x_nodes[index], (count, 3)),
+                    onward,
+                    limits,
+                ).all():
+                    continue
+            tree.rewire(node, new, float(costs[index]))
 
     def _link(self, pair: SearchPair, side: int, new: int) -> None:
         """Try to join X_new to the opposite tree, then, from the node it reached, choose the
@@ -341,8 +424,13 @@ class Search:
             turn += 1
             self.grow(pair, side)
             samples += 1
+            # Only the grown tree changed (new node, rewires); refresh the pairs that hold it.
             for other in self.pairs:
-                other.refresh_best()
+                if pair.trees[side] in other.trees:
+                    other.refresh_best()
+            if self.cross is not None:
+                self.cross.bound = self.chained_cost
+                self.cross.refresh_best()
             cost = self.best_cost
             if cost < best:
                 best = cost
@@ -352,4 +440,6 @@ class Search:
                     first = FirstSolution(samples, elapsed, cost)
                     if budget.first_solution:
                         break
+                    if len(self.pairs) > 1:
+                        self._open_cross_pair()
         return samples, first, history

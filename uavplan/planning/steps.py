@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.geometry import signed_distances
 from uavplan.planning.fuzzy import (
     FuzzyStepTable,
     normalise_density,
@@ -33,7 +32,7 @@ class FixedStep:
     def max_length(self) -> float:
         return self.length
 
-    def steer(self, world, nearest: np.ndarray, guided: np.ndarray, target, c_min) -> np.ndarray:
+    def steer(self, world, nearest, nearest_distances, guided, target, c_min) -> np.ndarray:
         return _toward(nearest, guided, self.length)
 
 
@@ -52,16 +51,20 @@ class FuzzyStep:
     max_length: float
     sensing_radius: float
 
-    def coefficient(self, world, nearest: np.ndarray, target: np.ndarray, c_min: float) -> float:
-        gaps = signed_distances(world, nearest[None, :])[0] - world.margin
+    def coefficient(
+        self, world, nearest: np.ndarray, nearest_distances: np.ndarray, target, c_min: float
+    ) -> float:
+        """μ at X_nearest, whose (M,) signed distances to the obstacles are given."""
+        gaps = nearest_distances - world.margin
         density = float(
             normalise_density(proximity_weight(np.maximum(gaps, 0.0), self.sensing_radius).sum())
         )
         distance = float(normalise_distance(np.linalg.norm(nearest - target), c_min))
         return self.table.mu_scalar(density, distance)
 
-    def steer(self, world, nearest: np.ndarray, guided: np.ndarray, target, c_min) -> np.ndarray:
-        mu = self.coefficient(world, nearest, target, c_min)
+    def steer(self, world, nearest, nearest_distances, guided, target, c_min) -> np.ndarray:
+        """X_new from X_nearest (3,) with its (M,) obstacle distances, toward X_guided."""
+        mu = self.coefficient(world, nearest, nearest_distances, target, c_min)
         span = float(np.linalg.norm(guided - nearest))
         length = min(max(mu * span, self.min_length), self.max_length)
         return _toward(nearest, guided, length)

@@ -1,4 +1,5 @@
-"""A search tree held in preallocated arrays: positions, parent, cost and children."""
+"""A search tree held in preallocated arrays: positions, parent, cost, children
+and each node's distances to the obstacles."""
 
 from __future__ import annotations
 
@@ -14,11 +15,20 @@ class Tree:
     down the subtree.
     """
 
-    def __init__(self, root: np.ndarray, capacity: int = 256):
+    def __init__(self, root: np.ndarray, root_distances: np.ndarray, capacity: int = 256):
         self.positions = np.empty((capacity, 3))
+        # (capacity, M) each node's signed distance to every obstacle, computed once when the
+        # node's freedom is checked and reused by strategies (the fuzzy step's ObsDensity).
+        self.distances = np.empty((capacity, len(root_distances)))
+        self.distances[0] = root_distances
         self.parent = np.full(capacity, -1, dtype=np.int64)
         self.cost = np.zeros(capacity)
         self.children: list[list[int]] = [[]]
+        # Positions each node is linked to in an opposite tree: a rewire must keep those
+        # turns flyable too.
+        self.partners: dict[int, list[np.ndarray]] = {}
+        # Nodes whose step toward the tree's target lands in an obstacle (it always will).
+        self.blocked_toward_target: set[int] = set()
         self.positions[0] = root
         self.size = 1
 
@@ -39,11 +49,12 @@ class Tree:
     def nearest(self, point: np.ndarray) -> int:
         return int(np.argmin(self.squared_distances(point)))
 
-    def add(self, point: np.ndarray, parent: int, cost: float) -> int:
+    def add(self, point: np.ndarray, distances: np.ndarray, parent: int, cost: float) -> int:
         if self.size == len(self.cost):
             self._grow()
         index = self.size
         self.positions[index] = point
+        self.distances[index] = distances
         self.parent[index] = parent
         self.cost[index] = cost
         self.children.append([])
@@ -84,4 +95,7 @@ class Tree:
         parent[: self.size] = self.parent[: self.size]
         cost = np.zeros(capacity)
         cost[: self.size] = self.cost[: self.size]
+        distances = np.empty((capacity, self.distances.shape[1]))
+        distances[: self.size] = self.distances[: self.size]
         self.positions, self.parent, self.cost = positions, parent, cost
+        self.distances = distances
