@@ -96,3 +96,19 @@ def test_export_refuses_a_broken_result(tmp_path):
     broken.write_text('{"planner": 1}')
     result = runner.invoke(app, ["export", str(broken), "--output", str(tmp_path / "x.plan")])
     assert result.exit_code == 2 and "mission: missing" in result.stderr
+
+
+STRICT_CASE = ["plan", WORLD_A, "--seed", "9", "--iterations", "300", "--no-prune", "--no-smooth",
+               "--param", "max_yaw_deg=25"]
+
+
+def test_a_yaw_violation_is_reported_and_strict_makes_it_exit_1():
+    # Seed 9 is a run whose path turns 34 degrees where the four-tree search joins its halves
+    # at the middle point, a turn no parent choice constrains; the report must say so.
+    reported = runner.invoke(app, [*STRICT_CASE, "--json"])
+    assert reported.exit_code == 0, reported.output
+    violations = json.loads(reported.stdout)["constraints"]["violations"]
+    assert violations and violations[0]["kind"] == "yaw" and violations[0]["angle_deg"] > 25.0
+    strict = runner.invoke(app, [*STRICT_CASE, "--strict"])
+    assert strict.exit_code == 1
+    assert "--strict" in strict.stderr and "yaw" in strict.stderr

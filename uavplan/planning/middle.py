@@ -14,7 +14,7 @@ import numpy as np
 from uavplan.geometry import points_free, signed_distance
 from uavplan.world import World
 
-_RAYS = 72
+_RAYS = 36
 _MARCHES = 200
 
 
