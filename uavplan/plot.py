@@ -235,9 +235,12 @@ def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> l
     preset = PRESETS.get(data.planner)
     partition = preset is None or preset.partition
     informed = preset is None or preset.informed
-    roots = (
-        [world.start, world.goal] if data.middle is None else [world.start, data.middle, world.goal]
+    # Once the four-tree search has released its middle point (the optimisation phase), the
+    # path no longer runs through it and one start-goal pair holds the domains.
+    through_middle = data.middle is not None and (
+        data.path is None or np.min(np.linalg.norm(data.path - data.middle, axis=1)) <= 1e-9
     )
+    roots = [world.start, data.middle, world.goal] if through_middle else [world.start, world.goal]
     pairs = list(zip(roots[:-1], roots[1:], strict=True))
     radius = 0.2 * world.scale if r1 is None else r1
     domains = []
@@ -247,7 +250,11 @@ def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> l
         ]
     if informed and data.path is not None and len(data.path) >= 2:
         for i, ((a, b), c_best) in enumerate(
-            zip(pairs, _pair_lengths(data.path, data.middle), strict=True)
+            zip(
+                pairs,
+                _pair_lengths(data.path, data.middle if through_middle else None),
+                strict=True,
+            )
         ):
             c_best = max(c_best, float(np.linalg.norm(b - a)))
             domains.append(Domain("ellipsoid", i, len(pairs), a, b, c_best))

@@ -138,6 +138,7 @@ def result_to_dict(
         "middle_point": None if result.middle is None else result.middle.tolist(),
         "notes": list(result.notes),
         "history": [{"samples": s, "time_s": t, "length_m": c} for s, t, c in result.history],
+        "trees": [{"name": name, "edges": edges.tolist()} for name, edges in result.trees],
     }
 
 
