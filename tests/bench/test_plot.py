@@ -27,9 +27,13 @@ def world(world_b):
     return load_world(world_b)
 
 
-def planned(world, world_file, planner, iterations=80, seed=2):
+def planned(world, world_file, planner, iterations=80, seed=2, first_solution=False):
     result, setup_s = plan(
-        world, get_preset(planner), PlannerParameters(), Budget(iterations, 30.0, False), seed
+        world,
+        get_preset(planner),
+        PlannerParameters(),
+        Budget(iterations, 30.0, first_solution),
+        seed,
     )
     data = result_to_dict(world, world_file, planner, seed, result, setup_s)
     data["trees"] = [{"name": name, "edges": edges.tolist()} for name, edges in result.trees]
@@ -102,7 +106,10 @@ def test_a_malformed_result_is_an_input_error(result, message):
 
 
 def test_domains_follow_the_planner_and_split_the_path_at_the_middle(world, world_b, baifr_result):
-    data = PlotData.from_result(baifr_result)
+    # The first path runs through the middle point: two pairs, two domains of each kind.
+    data = PlotData.from_result(
+        planned(world, world_b, "baifr", iterations=2000, first_solution=True)
+    )
     domains = sampling_domains(world, data)
     cylinders = [d for d in domains if d.kind == "cylinder"]
     ellipsoids = [d for d in domains if d.kind == "ellipsoid"]
@@ -119,6 +126,10 @@ def test_domains_follow_the_planner_and_split_the_path_at_the_middle(world, worl
             points - domain.root_b, axis=1
         )
         np.testing.assert_allclose(sums, domain.size, rtol=1e-9)
+    # Optimising releases the middle point; a path that bypasses it has one start-goal pair.
+    optimised = PlotData.from_result(baifr_result)
+    if np.min(np.linalg.norm(optimised.path - optimised.middle, axis=1)) > 1e-9:
+        assert len([d for d in sampling_domains(world, optimised) if d.kind == "ellipsoid"]) == 1
     assert (
         sampling_domains(world, PlotData.from_result(planned(world, world_b, "bi-rrt-star"))) == []
     )
