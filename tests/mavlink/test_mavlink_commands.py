@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import io
 import json
 import math
@@ -14,10 +13,10 @@ import time
 from pathlib import Path
 
 import pytest
-import typer
 from mavlink_helpers import CONNECT, FAST, VEHICLE_HOME, address, make_mission
 from typer.testing import CliRunner
 
+from uavplan.cli import app
 from uavplan.commands import mavlink_commands
 from uavplan.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_LINK, UavplanError
 from uavplan.mavlink.transfer import MAV_MISSION_NO_SPACE, compare_items
@@ -28,29 +27,8 @@ from uavplan.mission.serialize import mission_to_dict
 FAST_ARGS = ["--timeout", "0.1", "--item-timeout", "0.01", "--heartbeat-timeout", "3"]
 
 
-def make_app() -> typer.Typer:
-    """A fresh app with the commands, behind the same error funnel as uavplan.cli."""
-    app = typer.Typer(add_completion=False, pretty_exceptions_enable=False)
-    mavlink_commands.register(app)
-
-    def funnel(callback):
-        @functools.wraps(callback)
-        def run(*args, **kwargs):
-            try:
-                return callback(*args, **kwargs)
-            except UavplanError as error:
-                typer.echo(f"uavplan: {error}", err=True)
-                raise typer.Exit(error.exit_code) from None
-
-        return run
-
-    for info in app.registered_commands:
-        info.callback = funnel(info.callback)
-    return app
-
-
 def invoke(*args: str):
-    return CliRunner().invoke(make_app(), [str(arg) for arg in args])
+    return CliRunner().invoke(app, [str(arg) for arg in args])
 
 
 def write_json_mission(path: Path, count: int, firmware: str = ARDUPILOT):

@@ -70,22 +70,19 @@ def plan(
         path = np.vstack([world.start, world.goal])
         length = float(np.linalg.norm(world.goal - world.start))
         elapsed = time.perf_counter() - started
-        return (
-            SearchResult(
-                PlannerStatus.SOLVED,
-                path,
-                length,
-                0,
-                elapsed,
-                FirstSolution(0, elapsed, length),
-                2,
-                (),
-                None,
-                ("the goal is in plain sight of the start",),
-                ((0, elapsed, length),),
-            ),
-            setup.setup_s,
+        result = SearchResult(
+            status=PlannerStatus.SOLVED,
+            path=path,
+            length_m=length,
+            samples=0,
+            time_s=elapsed,
+            first_solution=FirstSolution(0, elapsed, length),
+            nodes=2,
+            trees=(),
+            notes=("the goal is in plain sight of the start",),
+            history=((0, elapsed, length),),
         )
+        return result, setup.setup_s
     resolved = params.resolved(world)
     notes: list[str] = []
     middle = None
@@ -108,35 +105,20 @@ def plan(
         (name, tree.edges()) for pair in pairs for name, tree in zip(pair.names, pair.trees)
     )
     nodes = sum(tree.size for pair in pairs for tree in pair.trees)
-    if not all(pair.solved for pair in pairs):
-        result = SearchResult(
-            PlannerStatus.NO_PATH,
-            None,
-            math.inf,
-            samples,
-            elapsed,
-            None,
-            nodes,
-            trees,
-            middle,
-            tuple(notes),
-            tuple(history),
-        )
-        return result, setup.setup_s
-    path = search.best_path()
-    length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    solved = all(pair.solved for pair in pairs)
+    path = search.best_path() if solved else None
     result = SearchResult(
-        PlannerStatus.SOLVED,
-        path,
-        length,
-        samples,
-        elapsed,
-        first,
-        nodes,
-        trees,
-        middle,
-        tuple(notes),
-        tuple(history),
+        status=PlannerStatus.SOLVED if solved else PlannerStatus.NO_PATH,
+        path=path,
+        length_m=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if solved else math.inf,
+        samples=samples,
+        time_s=elapsed,
+        first_solution=first,
+        nodes=nodes,
+        trees=trees,
+        middle=middle,
+        notes=tuple(notes),
+        history=tuple(history),
     )
     return result, setup.setup_s
 
