@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.geometry import nearest_surface_points
+from uavplan.geometry import nearest_surface_points, signed_distances
 
 
 @dataclass(frozen=True)
@@ -69,20 +69,24 @@ class APFGuidance:
 
     def force(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
         """F_total (3,) at ``point`` (paper units): attraction plus improved repulsion."""
-        rho, normal, rho_g, unit_g = self._terms(world, point, target)
-        rho0 = self.influence / self.unit
+        to_target = (target - point) / self.unit
+        rho_g = float(np.linalg.norm(to_target))
+        unit_g = to_target / rho_g if rho_g > 0 else np.zeros(3)
         total = self.k_att * rho_g * unit_g  # eq. 14
+        rho0 = self.influence / self.unit
+        # Cheap distances first: the nearest surface points are needed only within ρ0.
+        if not np.any((signed_distances(world, point)[0] - world.margin) / self.unit <= rho0):
+            return total
+        rho, normal, _, _ = self._terms(world, point, target)
         # Inside the margin the clearance is clamped: the sample is pushed out, not to infinity.
         floor = 1e-3 * rho0
         near = rho <= rho0
-        if near.any():
-            r = np.maximum(rho[near], floor)
-            excess = 1.0 / r - 1.0 / rho0
-            t = self.exponent
-            rep1 = (self.k_rep * excess * rho_g**t / r**2)[:, None] * normal[near]  # eq. 19
-            rep2 = 0.5 * t * self.k_rep * excess**2 * rho_g ** (t - 1)  # eq. 20
-            total = total + rep1.sum(axis=0) + rep2.sum() * unit_g
-        return total
+        r = np.maximum(rho[near], floor)
+        excess = 1.0 / r - 1.0 / rho0
+        t = self.exponent
+        rep1 = (self.k_rep * excess * rho_g**t / r**2)[:, None] * normal[near]  # eq. 19
+        rep2 = 0.5 * t * self.k_rep * excess**2 * rho_g ** (t - 1)  # eq. 20
+        return total + rep1.sum(axis=0) + rep2.sum() * unit_g
 
     def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
         shift = self.eta * self.force(world, point, target) * self.unit  # eq. 10, in metres
