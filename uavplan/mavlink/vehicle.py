@@ -395,25 +395,19 @@ class EmulatedVehicle:
         if not msg.get_type().startswith("MISSION_"):
             self._handle_other(msg, now)
             return
-        if self._rng.random() < self.faults.loss_to_vehicle:
-            self.counts["dropped_in"] += 1
-            return
-        copies = 1
-        if self._rng.random() < self.faults.duplicate:
-            copies = 2
-            self.counts["duplicated"] += 1
-        for _ in range(copies):
-            if self._rng.random() < self.faults.delay:
-                self.counts["delayed"] += 1
-                self._schedule(now, "in", msg)
-            else:
-                self._handle(msg, now)
+        self._through_faults(msg, now, "in", lambda: self._handle(msg, now))
 
     def _emit(self, msg: Any, now: float) -> None:
         if self._down(now):
             return
-        if self._rng.random() < self.faults.loss_to_gcs:
-            self.counts["dropped_out"] += 1
+        self._through_faults(msg, now, "out", lambda: self.link.send(msg))
+
+    def _through_faults(self, msg: Any, now: float, direction: str, deliver) -> None:
+        """Loss, duplication and delay for one message going ``direction`` ("in" to the
+        vehicle, "out" to the ground station); ``deliver()`` passes it on at once."""
+        loss = self.faults.loss_to_vehicle if direction == "in" else self.faults.loss_to_gcs
+        if self._rng.random() < loss:
+            self.counts["dropped_in" if direction == "in" else "dropped_out"] += 1
             return
         copies = 1
         if self._rng.random() < self.faults.duplicate:
@@ -422,9 +416,9 @@ class EmulatedVehicle:
         for _ in range(copies):
             if self._rng.random() < self.faults.delay:
                 self.counts["delayed"] += 1
-                self._schedule(now, "out", msg)
+                self._schedule(now, direction, msg)
             else:
-                self.link.send(msg)
+                deliver()
 
     def _schedule(self, now: float, direction: str, msg: Any) -> None:
         low, high = self.faults.delay_s
