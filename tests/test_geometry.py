@@ -182,3 +182,40 @@ def test_points_free_respects_margin_and_bounds():
     points = np.array([[0, 0, 1.4], [0, 0, 1.6], [0, 0, 11.0]])
     assert geometry.points_free(world, points).tolist() == [False, True, False]
     assert geometry.clearance(world, points[:2]) == pytest.approx([-0.1, 0.1])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_normals_point_from_the_nearest_surface_point(seed):
+    # sd's gradient is the unit vector from the exact nearest surface point (away from it
+    # inside): point − sd·normal must land on that point, for every shape, inside and out.
+    rng = np.random.default_rng(200 + seed)
+    world = random_world(rng)
+    field = world.point_field
+    points = rng.uniform(-1, 11, (300, 3))
+    nearest, distance = geometry.nearest_surface_points(world, points)
+    every = np.arange(distance.shape[1])
+    inside = 0
+    for k, point in enumerate(points):
+        normals = field.normals(point, every)
+        assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+        assert np.allclose(point - distance[k][:, None] * normals, nearest[k], atol=1e-9)
+        inside += int((distance[k] < 0).any())
+    assert inside > 0  # the inside branch was exercised
+    # A subset of obstacles gives the same rows.
+    some = every[::2]
+    assert np.array_equal(field.normals(points[0], some), field.normals(points[0], every)[some])
+
+
+def test_normal_at_a_sphere_centre_is_defined():
+    world = one_obstacle(SPHERE)
+    assert np.array_equal(world.point_field.normals(np.zeros(3), np.array([0])), [[0, 0, 1]])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_orthonormal_frame_is_a_rotation_along_the_axis(seed):
+    rng = np.random.default_rng(seed)
+    axes = np.vstack([rng.normal(size=(200, 3)), np.eye(3), -np.eye(3)])
+    for axis in axes / np.linalg.norm(axes, axis=1, keepdims=True):
+        frame = geometry.orthonormal_frame(axis)
+        assert np.allclose(frame.T @ frame, np.eye(3), atol=1e-12)
+        assert np.allclose(frame[:, 0], axis) and np.linalg.det(frame) > 0

@@ -13,6 +13,7 @@ To make that robust against rounding, every test uses the margin less a toleranc
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -70,18 +71,77 @@ class PointField:
                 0.5 * (b.maxs - b.mins),
             ]
         )
+        # The same arrays coordinate-major, for signed_distances: centres (3, M), mixing
+        # (3 j, 3 k, M) and half-extents (3 k, M).
+        self._centers_t = np.ascontiguousarray(self.centers.T)
+        self._mixing_t = np.ascontiguousarray(self.mixing.transpose(1, 2, 0))
+        self._half_t = np.ascontiguousarray(self.half.T)
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
-        offset = p[:, None, :] - self.centers
-        q = np.sqrt(np.einsum("nmj,mjk->nmk", offset * offset, self.mixing)) - self.half
-        positive = np.maximum(q, 0.0)
-        return np.sqrt(np.einsum("nmk,nmk->nm", positive, positive)) + np.minimum(
-            q.max(axis=-1), 0.0
+        # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3.
+        offset = p.T[:, :, None] - self._centers_t[:, None, :]
+        squared = offset * offset
+        mixing = self._mixing_t
+        q = (
+            np.sqrt(
+                squared[0] * mixing[0, :, None, :]
+                + squared[1] * mixing[1, :, None, :]
+                + squared[2] * mixing[2, :, None, :]
+            )
+            - self._half_t[:, None, :]
         )
+        positive = np.maximum(q, 0.0)
+        positive *= positive
+        return np.sqrt(positive[0] + positive[1] + positive[2]) + np.minimum(
+            np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0
+        )
+
+    def normals(self, point: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+        """(K, 3) unit gradient of the signed distance at one (3,) point for each of the (K,)
+        obstacle indices: the outward normal at the obstacle's nearest surface point.
+
+        The signed distance is exact and Euclidean, so its gradient is the unit vector from
+        the nearest surface point toward ``point`` (away from it when inside), and that
+        nearest point is ``point − sd · normal``. Outside, ∇sd = Σ_k (q⁺_k / |q⁺|) ∇q_k;
+        inside, ∇sd = ∇q_k of the largest q_k; with s_k = sqrt(Σ_j d_j² W_jk),
+        ∂q_k/∂p_j = W_jk d_j / s_k. Where it is undefined (a sphere's centre), +z.
+        """
+        offset = np.asarray(point, dtype=float) - self.centers[obstacles]  # (K, 3)
+        mixing = self.mixing[obstacles]  # (K, 3, 3)
+        root = np.sqrt(np.einsum("kj,kjm->km", offset * offset, mixing))  # s, (K, 3)
+        q = root - self.half[obstacles]
+        largest = q.max(axis=1, keepdims=True)
+        # Weights up to a positive factor per obstacle, which the final normalisation removes.
+        weight = np.where(largest > 0, np.maximum(q, 0.0), q == largest)
+        per_root = np.divide(weight, root, out=np.zeros_like(root), where=root > 0)
+        gradient = offset * np.einsum("kjm,km->kj", mixing, per_root)
+        norm = np.sqrt(np.einsum("kj,kj->k", gradient, gradient))[:, None]
+        return np.where(norm > 0, gradient / np.where(norm > 0, norm, 1.0), _UP)
+
+
+_UP = np.array([0.0, 0.0, 1.0])
+
+
+def orthonormal_frame(axis: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation whose first column is the unit (3,) ``axis``; the other two span the
+    plane perpendicular to it (written out: numpy's cross costs ~20 µs a call)."""
+    ax, ay, az = (float(v) for v in axis)
+    # Cross with the basis vector least aligned with the axis, for a well-conditioned frame.
+    smallest = min(range(3), key=lambda i: abs((ax, ay, az)[i]))
+    if smallest == 0:
+        second = (0.0, az, -ay)
+    elif smallest == 1:
+        second = (-az, 0.0, ax)
+    else:
+        second = (ay, -ax, 0.0)
+    norm = math.sqrt(second[0] ** 2 + second[1] ** 2 + second[2] ** 2)
+    sx, sy, sz = (v / norm for v in second)
+    third = (ay * sz - az * sy, az * sx - ax * sz, ax * sy - ay * sx)
+    return np.array([[ax, sx, third[0]], [ay, sy, third[1]], [az, sz, third[2]]])
 
 
 def signed_distances(world: World, points: np.ndarray) -> np.ndarray:

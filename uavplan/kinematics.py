@@ -62,3 +62,14 @@ def pitch_within(a: np.ndarray, b: np.ndarray, limits: KinematicLimits) -> np.nd
 def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
     """(N,) True where the turn at ``here`` is within the yaw limit."""
     return turn_angles(previous, here, following) <= limits.max_yaw_deg + 1e-9
+
+
+def path_within(path: np.ndarray, limits: KinematicLimits) -> bool:
+    """True when every leg of the (N, 3) polyline pitches, and every vertex turns, within
+    the limits."""
+    path = np.asarray(path, float).reshape(-1, 3)
+    if len(path) < 2 or limits.unlimited:
+        return True
+    if not pitch_within(path[:-1], path[1:], limits).all():
+        return False
+    return bool(len(path) < 3 or turn_within(path[:-2], path[1:-1], path[2:], limits).all())

@@ -32,6 +32,7 @@ import numpy as np
 
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_bytes
+from uavplan.geometry import orthonormal_frame
 from uavplan.planning.presets import PRESETS
 from uavplan.world import World
 
@@ -193,7 +194,7 @@ class Domain:
         axis = self.root_b - self.root_a
         c_min = float(np.linalg.norm(axis))
         direction = axis / c_min if c_min > 0 else np.array([1.0, 0.0, 0.0])
-        side, up = _orthonormal_pair(direction)
+        _, side, up = orthonormal_frame(direction).T
         angle = np.linspace(0.0, 2.0 * np.pi, resolution)
         if self.kind == "cylinder":
             along = np.linspace(0.0, 1.0, 2)
@@ -218,13 +219,6 @@ class Domain:
                 + (semi_minor * np.sin(u) * np.sin(v))[..., None] * up
             )
         return points[..., 0], points[..., 1], points[..., 2]
-
-
-def _orthonormal_pair(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    helper = np.eye(3)[int(np.argmin(np.abs(direction)))]
-    side = np.cross(direction, helper)
-    side /= np.linalg.norm(side)
-    return side, np.cross(direction, side)
 
 
 def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> list[Domain]:

@@ -98,7 +98,7 @@ class World:
         """(3,) side lengths of the bounds."""
         return self.bounds_max - self.bounds_min
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """A length that sizes the world (the bounds' diagonal / √3: 10 for the paper's 10 m cube).
 

@@ -11,6 +11,7 @@ from uavplan.kinematics import pitch_angles, turn_angles
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
 from uavplan.planning.search import Budget, PlannerStatus
+from uavplan.polyline import path_length, prune_path
 from uavplan.postprocess import PostprocessOptions, postprocess
 from uavplan.world import load_world, world_from_data
 
@@ -116,3 +117,44 @@ def test_invalid_start_reported():
 
     moved = dataclasses.replace(world, start=np.array([0.0, 0.0, -1.0]))
     assert run(moved, "rrt-star", 0, Budget(10)).status is PlannerStatus.INVALID_START
+
+
+@pytest.mark.parametrize("world_name", sorted(WORLDS))
+def test_baifr_returns_its_trees_first_path_pruned(world_name):
+    # Pruning draws no random number, so to its first path baifr grows the same trees as
+    # baifr-unpruned; its first path is that path pruned (section 4.5) whenever the pruned
+    # path is flyable, and never longer.
+    world = WORLDS[world_name]
+    budget = Budget(5000, 20.0, first_solution=True)
+    shorter = 0
+    for seed in range(30):
+        raw = run(world, "baifr-unpruned", seed, budget)
+        pruned = run(world, "baifr", seed, budget)
+        assert pruned.samples == raw.samples
+        expected = prune_path(world, raw.path)
+        assert np.array_equal(pruned.path, expected)
+        assert pruned.first_solution.length_m == pytest.approx(path_length(expected))
+        assert pruned.length_m <= raw.length_m + 1e-9
+        shorter += pruned.length_m < raw.length_m - 1e-6
+    assert shorter >= 25
+
+
+def test_pruned_paths_stay_within_tight_limits():
+    # With tight limits a pruned path that would turn too sharply is refused, not returned.
+    params = PlannerParameters(max_yaw_deg=35.0, max_climb_deg=30.0, max_descent_deg=30.0)
+    world = WORLDS["A"]
+    checked = 0
+    for seed in range(15):
+        result = run(world, "baifr", seed, Budget(3000, 20.0), params)
+        if not result.solved:
+            continue
+        checked += 1
+        path = result.path
+        pitch = pitch_angles(path[:-1], path[1:])
+        assert pitch.max() <= 30.0 + 1e-6 and -pitch.min() <= 30.0 + 1e-6
+        # The turn at the middle point is not constrained (it joins two halves); every other
+        # turn is, and pruning may not add one.
+        turns = turn_angles(path[:-2], path[1:-1], path[2:])
+        middle = [k for k, p in enumerate(path[1:-1]) if np.array_equal(p, result.middle)]
+        assert np.delete(turns, middle).max(initial=0.0) <= 35.0 + 1e-6
+    assert checked >= 10

@@ -8,12 +8,8 @@ from pp_helpers import SEEDS, bundled_case, corner_world, random_case
 from support import BUNDLED_WORLDS, dense_path_clearance
 
 from uavplan.geometry import path_free, segments_free
-from uavplan.postprocess.prune import (
-    drop_repeated_points,
-    min_clearance_along,
-    path_length,
-    prune_path,
-)
+from uavplan.polyline import drop_repeated_points, path_length, prune_path
+from uavplan.postprocess.prune import min_clearance_along
 
 
 def _check_pruned(world, raw, pruned):

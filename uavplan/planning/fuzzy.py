@@ -396,7 +396,10 @@ def proximity_weight(gap: ArrayLike, sensing_radius: float) -> NDArray[np.float6
     """
     if not sensing_radius > 0:
         raise ValueError(f"sensing_radius must be > 0, got {sensing_radius}")
-    return np.clip(1.0 - np.asarray(gap, dtype=np.float64) / sensing_radius, 0.0, 1.0)
+    # minimum/maximum rather than np.clip: the same values at a third of the call overhead.
+    return np.minimum(
+        np.maximum(1.0 - np.asarray(gap, dtype=np.float64) / sensing_radius, 0.0), 1.0
+    )
 
 
 def normalise_density(weight_sum: ArrayLike, saturation: float = 5.0) -> NDArray[np.float64]:
@@ -409,8 +412,7 @@ def normalise_density(weight_sum: ArrayLike, saturation: float = 5.0) -> NDArray
     if not saturation > 0:
         raise ValueError(f"saturation must be > 0, got {saturation}")
     high = DENSITY_RANGE[1]
-    ratio = np.asarray(weight_sum, dtype=np.float64) / saturation
-    return high * np.clip(ratio, 0.0, 1.0)
+    return _clamped_fraction(weight_sum, saturation, high)
 
 
 def normalise_distance(distance: ArrayLike, reference_length: float) -> NDArray[np.float64]:
@@ -423,5 +425,12 @@ def normalise_distance(distance: ArrayLike, reference_length: float) -> NDArray[
     if not reference_length > 0:
         raise ValueError(f"reference_length must be > 0, got {reference_length}")
     high = DISTANCE_RANGE[1]
-    ratio = np.asarray(distance, dtype=np.float64) / reference_length
-    return high * np.clip(ratio, 0.0, 1.0)
+    return _clamped_fraction(distance, reference_length, high)
+
+
+def _clamped_fraction(value: ArrayLike, reference: float, high: float):
+    """``high * clip(value / reference, 0, 1)``; a Python float stays a float (the per-step
+    path, where numpy's scalar overhead would dominate)."""
+    if isinstance(value, float):
+        return high * min(max(value / reference, 0.0), 1.0)
+    return high * np.clip(np.asarray(value, dtype=np.float64) / reference, 0.0, 1.0)

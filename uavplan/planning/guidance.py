@@ -19,11 +19,10 @@ so the same constants work at any scale.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from uavplan.geometry import nearest_surface_points, signed_distances
 
 
 @dataclass(frozen=True)
@@ -45,21 +44,15 @@ class APFGuidance:
     max_shift: float = 2.0  # cap on |η F| so a sample grazing a surface is not flung away
 
     def _terms(self, world, point: np.ndarray, target: np.ndarray):
-        """Per-obstacle clearance ρ, normal n̂ (M, 3), and ρ_g, ĝ, all in paper units."""
-        nearest, distance = nearest_surface_points(world, point[None, :])
-        offset = point - nearest[0]  # (M, 3)
-        length = np.linalg.norm(offset, axis=1, keepdims=True)
-        # Outward normal: away from the surface outside, toward it from inside.
-        normal = np.sign(distance[0])[:, None] * offset / np.where(length > 0, length, 1.0)
-        rho = (distance[0] - world.margin) / self.unit
-        to_target = (target - point) / self.unit
-        rho_g = float(np.linalg.norm(to_target))
-        unit_g = to_target / rho_g if rho_g > 0 else np.zeros(3)
-        return rho, normal, rho_g, unit_g
+        """Per-obstacle clearance ρ (M,) and ρ_g, ĝ, all in paper units."""
+        rho = (world.point_field.signed_distances(point)[0] - world.margin) / self.unit
+        distance = math.dist(target, point)
+        unit_g = (target - point) / distance if distance > 0 else np.zeros(3)
+        return rho, distance / self.unit, unit_g
 
     def potential(self, world, point: np.ndarray, target: np.ndarray) -> float:
         """U_total at ``point`` (paper units), for tests of F = −∇U."""
-        rho, _, rho_g, _ = self._terms(world, point, target)
+        rho, rho_g, _ = self._terms(world, point, target)
         rho0 = self.influence / self.unit
         active = (rho > 0) & (rho <= rho0)
         excess = 1.0 / rho[active] - 1.0 / rho0
@@ -69,28 +62,25 @@ class APFGuidance:
 
     def force(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
         """F_total (3,) at ``point`` (paper units): attraction plus improved repulsion."""
-        to_target = (target - point) / self.unit
-        rho_g = float(np.linalg.norm(to_target))
-        unit_g = to_target / rho_g if rho_g > 0 else np.zeros(3)
+        rho, rho_g, unit_g = self._terms(world, point, target)
         total = self.k_att * rho_g * unit_g  # eq. 14
         rho0 = self.influence / self.unit
-        # Cheap distances first: the nearest surface points are needed only within ρ0.
-        if not np.any((signed_distances(world, point)[0] - world.margin) / self.unit <= rho0):
+        near = np.flatnonzero(rho <= rho0)
+        if len(near) == 0:
             return total
-        rho, normal, _, _ = self._terms(world, point, target)
+        # n̂: the outward normal at each near obstacle's exact nearest surface point.
+        normal = world.point_field.normals(point, near)
         # Inside the margin the clearance is clamped: the sample is pushed out, not to infinity.
-        floor = 1e-3 * rho0
-        near = rho <= rho0
-        r = np.maximum(rho[near], floor)
+        r = np.maximum(rho[near], 1e-3 * rho0)
         excess = 1.0 / r - 1.0 / rho0
         t = self.exponent
-        rep1 = (self.k_rep * excess * rho_g**t / r**2)[:, None] * normal[near]  # eq. 19
+        rep1 = (self.k_rep * excess * rho_g**t / r**2)[:, None] * normal  # eq. 19
         rep2 = 0.5 * t * self.k_rep * excess**2 * rho_g ** (t - 1)  # eq. 20
         return total + rep1.sum(axis=0) + rep2.sum() * unit_g
 
     def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
         shift = self.eta * self.force(world, point, target) * self.unit  # eq. 10, in metres
-        length = float(np.linalg.norm(shift))
+        length = math.sqrt(float(shift @ shift))
         if length > self.max_shift:
             shift *= self.max_shift / length
         return np.clip(point + shift, world.bounds_min, world.bounds_max)

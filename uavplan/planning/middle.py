@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavplan.geometry import points_free, signed_distance
+from uavplan.geometry import inflation, orthonormal_frame, points_free, signed_distance
 from uavplan.world import World
 
 _RAYS = 36
@@ -22,13 +22,11 @@ def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | No
     """(middle point or None, a note saying what was done)."""
     start, goal = world.start, world.goal
     midpoint = 0.5 * (start + goal)
-    if points_free(world, midpoint)[0]:
+    # The midpoint lies in the (convex) bounds: it is free when it keeps the margin.
+    midpoint_distance = float(signed_distance(world, midpoint)[0])
+    if midpoint_distance >= inflation(world):
         return midpoint, "middle point: the start-goal midpoint"
-    axis = (goal - start) / np.linalg.norm(goal - start)
-    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
-    u = np.cross(axis, helper)
-    u /= np.linalg.norm(u)
-    v = np.cross(axis, u)
+    _, u, v = orthonormal_frame((goal - start) / np.linalg.norm(goal - start)).T
     angles = np.linspace(0.0, 2.0 * np.pi, _RAYS, endpoint=False)
     directions = np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v  # (R, 3)
     # March outward on every ray by the depth inside the margin-inflated obstacles: inside a
@@ -37,12 +35,13 @@ def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | No
     # exits from below; the nearest exit over all rays is Q.
     tolerance = 1e-7 * world.scale
     radius = np.zeros(_RAYS)
+    depth = np.full(_RAYS, world.margin - midpoint_distance)  # every ray starts at the midpoint
     for _ in range(_MARCHES):
-        depth = world.margin - signed_distance(world, midpoint + radius[:, None] * directions)
         out = depth <= tolerance
         if out.any() and radius[out].min() <= radius[~out].min(initial=np.inf):
             break
         radius = np.where(out, radius, radius + depth + tolerance)
+        depth = world.margin - signed_distance(world, midpoint + radius[:, None] * directions)
     order = np.argsort(np.where(out, radius, np.inf))
     for ray in order[: int(out.sum())]:
         candidate = midpoint + (radius[ray] + clearance) * directions[ray]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.geometry import points_free, segment_free
+from uavplan.geometry import points_free, segment_free, signed_distances
 from uavplan.kinematics import pitch_within
 from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
 from uavplan.planning.middle import choose_middle_point
@@ -26,6 +26,7 @@ from uavplan.planning.search import (
     SearchPair,
     SearchResult,
 )
+from uavplan.planning.tree import Tree
 from uavplan.world import World
 
 
@@ -55,13 +56,15 @@ def plan(
     setup = setup or Setup.for_preset(preset)
     rng = np.random.default_rng(seed)
     started = time.perf_counter()
-    for name, point, status in (
-        ("start", world.start, PlannerStatus.INVALID_START),
-        ("goal", world.goal, PlannerStatus.INVALID_GOAL),
+    ends_free = points_free(world, np.vstack([world.start, world.goal]))
+    for name, free, status in (
+        ("start", ends_free[0], PlannerStatus.INVALID_START),
+        ("goal", ends_free[1], PlannerStatus.INVALID_GOAL),
     ):
-        if not points_free(world, point)[0]:
+        if not free:
             return _unsolved(status, started, notes=(f"{name} is not free",)), setup.setup_s
-    strategy = build_strategy(preset, params, world, setup.fuzzy_table)
+    resolved = params.resolved(world)
+    strategy = build_strategy(preset, resolved, world, setup.fuzzy_table)
     # A visible goal needs no tree: the straight line is optimal, whatever the preset.
     if (
         segment_free(world, world.start, world.goal)
@@ -83,7 +86,6 @@ def plan(
             history=((0, elapsed, length),),
         )
         return result, setup.setup_s
-    resolved = params.resolved(world)
     notes: list[str] = []
     middle = None
     if strategy.trees == 4:
@@ -92,9 +94,23 @@ def plan(
         if middle is None:
             strategy = dataclasses.replace(strategy, trees=2)
     if middle is not None:
+        # T_m1 and T_m2 share their root: its obstacle distances are computed once.
+        distances = signed_distances(world, np.vstack([world.start, middle, world.goal]))
         pairs = [
-            SearchPair(world, world.start, middle, ("T_s", "T_m1")),
-            SearchPair(world, middle, world.goal, ("T_m2", "T_g")),
+            SearchPair(
+                world,
+                world.start,
+                middle,
+                ("T_s", "T_m1"),
+                (Tree(world.start, distances[0]), Tree(middle, distances[1])),
+            ),
+            SearchPair(
+                world,
+                middle,
+                world.goal,
+                ("T_m2", "T_g"),
+                (Tree(middle, distances[1]), Tree(world.goal, distances[2])),
+            ),
         ]
     else:
         pairs = [SearchPair(world, world.start, world.goal, ("T_s", "T_g"))]

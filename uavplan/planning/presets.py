@@ -9,7 +9,13 @@
 | bd-informed-rrt-star         | 4     | uniform           | none     | fixed | ellipsoid             |
 | bpd-informed-rrt-star        | 4     | partition-biased  | none     | fixed | ellipsoid + partition |
 | bpd-apf-informed-rrt-star    | 4     | partition-biased  | APF      | fixed | ellipsoid + partition |
+| baifr-unpruned               | 4     | partition-biased  | APF      | fuzzy | ellipsoid + partition |
 | baifr (BPD-APF-Informed-FARRT*) | 4  | partition-biased  | APF      | fuzzy | ellipsoid + partition |
+
+``baifr`` also prunes each path it finds by the triangle inequality (section 4.5, part of the
+paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned path as its
+incumbent, so C_best, the first-path length and the returned path are the pruned ones.
+``baifr-unpruned`` is the same planner without it (sections 4.1-4.4 only).
 
 Every length parameter defaults to a multiple of ``world.scale`` (10 in the paper's 10 m
 cube), so the paper's values come out in its world and scale with any other.
@@ -40,6 +46,7 @@ class Preset:
     informed: bool = False
     apf: bool = False
     fuzzy: bool = False
+    prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
 
 
 PRESETS: dict[str, Preset] = {
@@ -81,13 +88,23 @@ PRESETS: dict[str, Preset] = {
             apf=True,
         ),
         Preset(
-            "baifr",
-            "BPD-APF-Informed-FARRT* (BAIFR): all of the above + fuzzy adaptive step (4.4)",
+            "baifr-unpruned",
+            "BAIFR without pruning its paths: four trees, partition, APF, fuzzy step (4.1-4.4)",
             4,
             partition=True,
             informed=True,
             apf=True,
             fuzzy=True,
+        ),
+        Preset(
+            "baifr",
+            "BPD-APF-Informed-FARRT* (BAIFR): all of the above + pruning of each path (4.5)",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+            fuzzy=True,
+            prune=True,
         ),
     )
 }
@@ -136,9 +153,8 @@ class PlannerParameters:
             "max_guidance": 0.2 * s,
             "middle_clearance": 0.02 * s,
         }
-        return dataclasses.replace(
-            self, **{k: v for k, v in filled.items() if getattr(self, k) is None}
-        )
+        missing = {k: v for k, v in filled.items() if getattr(self, k) is None}
+        return dataclasses.replace(self, **missing) if missing else self
 
     @property
     def limits(self) -> KinematicLimits:
@@ -213,4 +229,6 @@ def build_strategy(
         step = FuzzyStep(fuzzy_table, p.min_step, p.max_step, p.sensing_radius)
     else:
         step = FixedStep(p.step)
-    return Strategy(preset.trees, sampler, guidance, step, p.rewire_radius, p.limits)
+    return Strategy(
+        preset.trees, sampler, guidance, step, p.rewire_radius, p.limits, prune=preset.prune
+    )

@@ -151,11 +151,11 @@ class PartitionSampler:
 
     @staticmethod
     def _in_cylinder(rng, pair, radius: float, count: int) -> np.ndarray:
-        along = rng.random(count) * pair.c_min
-        spread = radius * np.sqrt(rng.random(count))
-        angle = rng.random(count) * 2.0 * np.pi
-        local = np.column_stack([along, spread * np.cos(angle), spread * np.sin(angle)])
-        points = pair.root_a + local @ pair.frame.T
+        along, spread, angle = rng.random((3, count))
+        spread = radius * np.sqrt(spread)  # uniform over the disc's area
+        angle *= 2.0 * np.pi
+        local = np.stack([along * pair.c_min, spread * np.cos(angle), spread * np.sin(angle)])
+        points = pair.root_a + (pair.frame @ local).T
         return points[pair.world.contains(points)]
 
 

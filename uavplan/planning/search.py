@@ -22,9 +22,10 @@ from enum import Enum
 
 import numpy as np
 
-from uavplan.geometry import inflation, signed_distances
-from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
+from uavplan.geometry import inflation, orthonormal_frame, signed_distances
+from uavplan.kinematics import KinematicLimits, path_within, pitch_within, turn_within
 from uavplan.planning.tree import Tree
+from uavplan.polyline import path_length, prune_path
 from uavplan.world import World
 
 
@@ -57,6 +58,7 @@ class Strategy:
     step: object
     rewire_radius: float  # r_max
     limits: KinematicLimits = KinematicLimits()
+    prune: bool = False  # prune each new path by the triangle inequality (section 4.5)
 
 
 @dataclass(frozen=True)
@@ -109,7 +111,7 @@ class SearchPair:
         axis = self.root_b - self.root_a
         self.c_min = float(np.linalg.norm(axis))
         self.centre = 0.5 * (self.root_a + self.root_b)
-        self.frame = _frame_along(axis / self.c_min)
+        self.frame = orthonormal_frame(axis / self.c_min)  # the informed ellipsoid's frame
         # Links as growing arrays: node in tree a, node in tree b, segment length.
         self._link_a = np.empty(64, dtype=np.int64)
         self._link_b = np.empty(64, dtype=np.int64)
@@ -166,14 +168,6 @@ class SearchPair:
         return np.vstack([a_side, b_side])
 
 
-def _frame_along(axis: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation whose first column is ``axis`` (the informed ellipsoid's frame)."""
-    helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
-    second = np.cross(axis, helper)
-    second /= np.linalg.norm(second)
-    return np.column_stack([axis, second, np.cross(axis, second)])
-
-
 class Search:
     """One run of the engine over a set of pairs."""
 
@@ -198,6 +192,9 @@ class Search:
         self.growers = [(pair, side) for pair in pairs for side in sides]
         # After the four-tree search's first path: T_s and T_g as one start-goal pair.
         self.cross: SearchPair | None = None
+        # A pruned path (strategy.prune) cheaper than any in the trees: (K, 3) and its length.
+        self.incumbent: np.ndarray | None = None
+        self.incumbent_cost = math.inf
 
     def radius(self, size: int) -> float:
         n = size + 1
@@ -209,14 +206,44 @@ class Search:
         return sum(pair.best_cost for pair in self.pairs)
 
     @property
-    def best_cost(self) -> float:
+    def tree_cost(self) -> float:
+        """The cheapest path held in the trees."""
         return self.chained_cost if self.cross is None else self.cross.best_cost
 
-    def best_path(self) -> np.ndarray:
-        """(K, 3) the cheapest path found, start to goal."""
+    @property
+    def best_cost(self) -> float:
+        return min(self.tree_cost, self.incumbent_cost)
+
+    def tree_path(self) -> np.ndarray:
+        """(K, 3) the cheapest path held in the trees, start to goal."""
         if self.cross is not None and self.cross.link_cost < self.chained_cost:
             return self.cross.best_path()
         return np.vstack([self.pairs[0].best_path()] + [p.best_path()[1:] for p in self.pairs[1:]])
+
+    def best_path(self) -> np.ndarray:
+        """(K, 3) the cheapest path found, start to goal."""
+        # A tie (pruning dropped only collinear points) goes to the pruned path: fewer points.
+        if self.incumbent is not None and self.incumbent_cost <= self.tree_cost + self.tiny:
+            return self.incumbent.copy()
+        return self.tree_path()
+
+    def _prune_tree_path(self) -> None:
+        """Prune the trees' new best path (section 4.5) and keep it if it is the shortest yet.
+
+        A pruned path is kept only if it is still flyable: a jump can turn more sharply than
+        the legs it replaces. Its length bounds C_best of the pair now growing, so the informed
+        ellipsoid shrinks to it.
+        """
+        path = prune_path(self.world, self.tree_path())
+        cost = path_length(path)
+        if cost >= self.incumbent_cost or not path_within(path, self.strategy.limits):
+            return
+        self.incumbent, self.incumbent_cost = path, cost
+        # The four-tree halves keep their own C_best until the cross pair opens (bounded then).
+        if self.cross is not None:
+            self.cross.bound = min(self.cross.bound, cost)
+        elif len(self.pairs) == 1:
+            self.pairs[0].bound = min(self.pairs[0].bound, cost)
 
     def _open_cross_pair(self) -> None:
         """Optimise the four-tree path without its middle point.
@@ -237,7 +264,7 @@ class Search:
             (first.names[0], last.names[1]),
             trees=(first.trees[0], last.trees[1]),
         )
-        self.cross.bound = self.chained_cost
+        self.cross.bound = min(self.chained_cost, self.incumbent_cost)
         self.growers = [(self.cross, 0), (self.cross, 1)]
         for tree in self.cross.trees:
             tree.blocked_toward_target.clear()  # their target is now the far root
@@ -268,9 +295,13 @@ class Search:
             if is_target:
                 tree.blocked_toward_target.add(nearest)
             return
-        new = self._insert(tree, side, x_new, distances, nearest)
+        # The links X_new may make to the opposite tree are tested with its parent edges, in
+        # one batched call: each call's fixed cost is that of dozens of segments.
+        squared = other.squared_distances(x_new)
+        ends = np.flatnonzero(squared <= self.connect_distance**2)
+        new, ends_free = self._insert(tree, side, x_new, distances, nearest, other.positions[ends])
         if new is not None:
-            self._link(pair, side, new)
+            self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
 
     def _edges_ok(
         self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray
@@ -294,18 +325,28 @@ class Search:
         return ok
 
     def _insert(
-        self, tree: Tree, side: int, x_new: np.ndarray, distances: np.ndarray, nearest: int
-    ) -> int | None:
+        self,
+        tree: Tree,
+        side: int,
+        x_new: np.ndarray,
+        distances: np.ndarray,
+        nearest: int,
+        also: np.ndarray,
+    ) -> tuple[int | None, np.ndarray]:
+        """Add X_new below its cheapest valid parent and rewire. Returns the new node's index
+        (None if no parent is valid) and whether each segment X_new→``also`` (L, 3) is free."""
         squared = tree.squared_distances(x_new)
         radius = self.radius(tree.size)
         near = np.flatnonzero(squared <= radius * radius)
         if nearest not in near:
             near = np.append(near, nearest)
         distance = np.sqrt(squared[near])
-        free = self.checker.free(tree.positions[near], np.broadcast_to(x_new, (len(near), 3)))
+        ends = np.vstack([tree.positions[near], also])
+        free_all = self.checker.free(ends, np.broadcast_to(x_new, ends.shape))
+        free, also_free = free_all[: len(near)], free_all[len(near) :]
         valid = free & self._edges_ok(tree, side, near, x_new)
         if not valid.any():
-            return None
+            return None, also_free
         through = np.where(valid, tree.cost[near] + distance, np.inf)
         best = int(np.argmin(through))
         new = tree.add(x_new, distances, int(near[best]), float(through[best]))
@@ -315,7 +356,7 @@ class Search:
         cheaper[best] = False
         if cheaper.any():
             self._rewire(tree, side, new, near[cheaper], cost_new + distance[cheaper])
-        return new
+        return new, also_free
 
     def _rewire(
         self, tree: Tree, side: int, new: int, nodes: np.ndarray, costs: np.ndarray
@@ -357,27 +398,42 @@ class Search:
                     continue
             tree.rewire(node, new, float(costs[index]))
 
-    def _link(self, pair: SearchPair, side: int, new: int) -> None:
-        """Try to join X_new to the opposite tree, then, from the node it reached, choose the
+    def _link(
+        self, pair: SearchPair, side: int, new: int, candidates: tuple[np.ndarray, ...]
+    ) -> None:
+        """Try to join X_new to the opposite tree (``candidates``: the opposite nodes within
+        reach, their distances and free flags), then, from the node it reached, choose the
         cheapest way back into this tree (choose-parent applied to the link itself)."""
-        reached = self._links_from(pair, side, new, self.connect_distance)
+        reached = self._links_from(pair, side, new, candidates)
         if reached is not None:
-            self._links_from(pair, 1 - side, reached, self.connect_distance)
+            self._links_from(pair, 1 - side, reached)
         pair.refresh_best()
 
-    def _links_from(self, pair: SearchPair, side: int, node: int, reach: float) -> int | None:
+    def _links_from(
+        self,
+        pair: SearchPair,
+        side: int,
+        node: int,
+        candidates: tuple[np.ndarray, ...] | None = None,
+    ) -> int | None:
         """Add every free, flyable link from ``node`` of tree ``side`` to the other tree within
-        ``reach``; return the other tree's end of the cheapest one (None if none)."""
+        the connect distance; return the other tree's end of the cheapest one (None if none).
+        ``candidates`` = (ends (L,), lengths (L,), free (L,)) when already tested."""
         tree, other = pair.trees[side], pair.trees[1 - side]
         x_node = tree.positions[node]
-        squared = other.squared_distances(x_node)
-        ends_index = np.flatnonzero(squared <= reach * reach)
-        if len(ends_index) == 0:
-            return None
-        length = np.sqrt(squared[ends_index])
-        free = self.checker.free(
-            other.positions[ends_index], np.broadcast_to(x_node, (len(ends_index), 3))
-        )
+        if candidates is None:
+            squared = other.squared_distances(x_node)
+            ends_index = np.flatnonzero(squared <= self.connect_distance**2)
+            if len(ends_index) == 0:
+                return None
+            length = np.sqrt(squared[ends_index])
+            free = self.checker.free(
+                other.positions[ends_index], np.broadcast_to(x_node, (len(ends_index), 3))
+            )
+        else:
+            ends_index, length, free = candidates
+            if len(ends_index) == 0:
+                return None
         if not free.any():
             return None
         ends_index, length = ends_index[free], length[free]
@@ -412,6 +468,7 @@ class Search:
         first: FirstSolution | None = None
         history: list[tuple[int, float, float]] = []
         best = math.inf
+        best_in_trees = math.inf
         turn = 0
         limit = budget.iterations
         deadline = None if budget.time_s is None else clock_start + budget.time_s
@@ -429,8 +486,11 @@ class Search:
                 if pair.trees[side] in other.trees:
                     other.refresh_best()
             if self.cross is not None:
-                self.cross.bound = self.chained_cost
+                self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
+            if self.strategy.prune and self.tree_cost < best_in_trees:
+                best_in_trees = self.tree_cost
+                self._prune_tree_path()
             cost = self.best_cost
             if cost < best:
                 best = cost

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,11 +16,10 @@ from uavplan.planning.fuzzy import (
 
 
 def _toward(origin: np.ndarray, goal: np.ndarray, length: float) -> np.ndarray:
-    offset = goal - origin
-    distance = float(np.linalg.norm(offset))
+    distance = math.dist(origin, goal)
     if distance <= length:
         return goal.copy()
-    return origin + offset * (length / distance)
+    return origin + (goal - origin) * (length / distance)
 
 
 @dataclass(frozen=True)
@@ -55,16 +55,14 @@ class FuzzyStep:
         self, world, nearest: np.ndarray, nearest_distances: np.ndarray, target, c_min: float
     ) -> float:
         """μ at X_nearest, whose (M,) signed distances to the obstacles are given."""
-        gaps = nearest_distances - world.margin
-        density = float(
-            normalise_density(proximity_weight(np.maximum(gaps, 0.0), self.sensing_radius).sum())
-        )
-        distance = float(normalise_distance(np.linalg.norm(nearest - target), c_min))
+        gaps = np.maximum(nearest_distances - world.margin, 0.0)
+        density = normalise_density(float(proximity_weight(gaps, self.sensing_radius).sum()))
+        distance = normalise_distance(math.dist(nearest, target), c_min)
         return self.table.mu_scalar(density, distance)
 
     def steer(self, world, nearest, nearest_distances, guided, target, c_min) -> np.ndarray:
         """X_new from X_nearest (3,) with its (M,) obstacle distances, toward X_guided."""
         mu = self.coefficient(world, nearest, nearest_distances, target, c_min)
-        span = float(np.linalg.norm(guided - nearest))
+        span = math.dist(guided, nearest)
         length = min(max(mu * span, self.min_length), self.max_length)
         return _toward(nearest, guided, length)

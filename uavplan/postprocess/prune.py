@@ -1,61 +1,24 @@
-"""Triangle-inequality pruning of a collision-free path (paper section 4.5).
+"""The pruning stage (paper section 4.5) and polyline measures used by the later stages.
 
-From the last kept point, jump straight to the farthest later point it can see — the segment
-between them keeps the world's margin from every obstacle, by the exact closed-form test — and
-drop the points between. By the triangle inequality the straight jump is never longer than the
-stretch of path it replaces, so the pruned path is never longer than the input; every kept leg
-was tested, so it is never invalid. The exact start and goal are kept.
+Pruning itself is ``uavplan.polyline.prune_path`` (shared with the planners that prune their
+own incumbents); it is re-exported here as the stage's entry point.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from uavplan.geometry import clearance, segments_free
+from uavplan.geometry import clearance
+from uavplan.polyline import drop_repeated_points, path_length, prune_path
 from uavplan.world import World
 
-
-def drop_repeated_points(path: np.ndarray) -> np.ndarray:
-    """The (N, 3) path without consecutive repeats (zero-length legs); the ends are kept."""
-    path = np.asarray(path, dtype=float).reshape(-1, 3)
-    if len(path) < 2:
-        return path.copy()
-    moves = np.any(path[1:] != path[:-1], axis=1)
-    keep = np.concatenate([[True], moves])
-    kept = path[keep]
-    if len(kept) == 1:  # every point the same: keep both ends of the "path"
-        return path[[0, -1]].copy()
-    kept[-1] = path[-1]
-    return kept
-
-
-def prune_path(world: World, path: np.ndarray) -> np.ndarray:
-    """The (K, 3) pruned path, K ≤ N, of a collision-free (N, 3) path; first and last kept exact.
-
-    Each step is one batched exact segment test from the last kept point to every later point,
-    so a path of N points with K kept costs K vectorised calls, not N² single tests.
-    """
-    path = drop_repeated_points(path)
-    if len(path) <= 2:
-        return path.copy()
-    kept = [0]
-    here = 0
-    last = len(path) - 1
-    while here < last:
-        later = path[here + 1 :]
-        visible = segments_free(world, np.broadcast_to(path[here], later.shape), later)
-        # The next point of the path is always visible from here (its leg is part of the input);
-        # should rounding ever say otherwise, stepping to it keeps the input's own leg.
-        seen = np.flatnonzero(visible)
-        here = here + 1 + (int(seen[-1]) if len(seen) else 0)
-        kept.append(here)
-    return path[kept].copy()
-
-
-def path_length(path: np.ndarray) -> float:
-    """Total length in metres of an (N, 3) polyline."""
-    path = np.asarray(path, dtype=float).reshape(-1, 3)
-    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+__all__ = [
+    "drop_repeated_points",
+    "min_clearance_along",
+    "path_length",
+    "prune_path",
+    "sample_polyline",
+]
 
 
 # Accuracy of the least-clearance measure, as a multiple of world.scale (1 mm in a 10 m world).

@@ -1,0 +1,77 @@
+"""Polylines in a world: length, repeated points, and triangle-inequality pruning (section 4.5).
+
+Pruning: from the last kept point, jump straight to the farthest later point it can see — the
+segment between them keeps the world's margin from every obstacle, by the exact closed-form
+test — and drop the points between. By the triangle inequality the straight jump is never
+longer than the stretch of path it replaces, so the pruned path is never longer than the input;
+every kept leg was tested, so it is never invalid. The exact start and goal are kept.
+
+Shared by the planners that prune their own incumbents (baifr) and the post-processing stage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavplan.geometry import segments_free
+from uavplan.world import World
+
+
+def drop_repeated_points(path: np.ndarray) -> np.ndarray:
+    """The (N, 3) path without consecutive repeats (zero-length legs); the ends are kept."""
+    path = np.asarray(path, dtype=float).reshape(-1, 3)
+    if len(path) < 2:
+        return path.copy()
+    moves = np.any(path[1:] != path[:-1], axis=1)
+    keep = np.concatenate([[True], moves])
+    kept = path[keep]
+    if len(kept) == 1:  # every point the same: keep both ends of the "path"
+        return path[[0, -1]].copy()
+    kept[-1] = path[-1]
+    return kept
+
+
+# Up to this many point pairs, one batched test of every pair costs less than one call per
+# kept point: a call's fixed cost is that of a few dozen segments.
+_ALL_PAIRS_LIMIT = 66  # a path of 12 points
+
+
+def prune_path(world: World, path: np.ndarray) -> np.ndarray:
+    """The (K, 3) pruned path, K ≤ N, of a collision-free (N, 3) path; first and last kept exact.
+
+    A short path tests all its point pairs in one batched call; a longer one makes one batched
+    call per kept point (from it to every later point), so N points cost K vectorised calls,
+    not N² single tests. Either way each jump goes to the farthest point visible.
+    """
+    path = drop_repeated_points(path)
+    count = len(path)
+    if count <= 2:
+        return path.copy()
+    if count * (count - 1) // 2 <= _ALL_PAIRS_LIMIT:
+        rows, columns = np.triu_indices(count, 1)
+        visible = np.zeros((count, count), dtype=bool)
+        visible[rows, columns] = segments_free(world, path[rows], path[columns])
+
+        def sight(here: int) -> np.ndarray:
+            return visible[here, here + 1 :]
+    else:
+
+        def sight(here: int) -> np.ndarray:
+            later = path[here + 1 :]
+            return segments_free(world, np.broadcast_to(path[here], later.shape), later)
+
+    kept = [0]
+    here = 0
+    while here < count - 1:
+        # The next point of the path is always visible from here (its leg is part of the input);
+        # should rounding ever say otherwise, stepping to it keeps the input's own leg.
+        seen = np.flatnonzero(sight(here))
+        here = here + 1 + (int(seen[-1]) if len(seen) else 0)
+        kept.append(here)
+    return path[kept].copy()
+
+
+def path_length(path: np.ndarray) -> float:
+    """Total length in metres of an (N, 3) polyline."""
+    path = np.asarray(path, dtype=float).reshape(-1, 3)
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
