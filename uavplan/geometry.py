@@ -171,8 +171,15 @@ def clearance(world: World, points: np.ndarray) -> np.ndarray:
 
 def points_free(world: World, points: np.ndarray) -> np.ndarray:
     """(N,) True where a point lies inside the bounds and keeps the margin from every obstacle."""
+    return points_free_and_distances(world, points)[0]
+
+
+def points_free_and_distances(world: World, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``points_free`` (N,) and the (N, M) signed distances it was judged by."""
     p = np.asarray(points, dtype=float).reshape(-1, 3)
-    return world.contains(p) & (signed_distance(world, p) >= inflation(world))
+    distances = signed_distances(world, p)
+    nearest = distances.min(axis=1) if distances.shape[1] else np.full(len(p), np.inf)
+    return world.contains(p) & (nearest >= inflation(world)), distances
 
 
 def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

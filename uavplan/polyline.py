@@ -48,7 +48,8 @@ def prune_path(world: World, path: np.ndarray) -> np.ndarray:
     if count <= 2:
         return path.copy()
     if count * (count - 1) // 2 <= _ALL_PAIRS_LIMIT:
-        rows, columns = np.triu_indices(count, 1)
+        order = np.arange(count)
+        rows, columns = np.nonzero(order[:, None] < order)  # every pair i < j
         visible = np.zeros((count, count), dtype=bool)
         visible[rows, columns] = segments_free(world, path[rows], path[columns])
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from support import BUNDLED_WORLDS, random_world
 
-from uavplan.geometry import points_free
+from uavplan.geometry import points_free, signed_distances
 from uavplan.planning.guidance import APFGuidance
 from uavplan.planning.middle import choose_middle_point
 from uavplan.planning.samplers import PartitionSampler, ellipsoid_points, inside_ellipsoid
@@ -33,7 +33,7 @@ def test_partition_frequencies_match_p1_and_p2(p1, p2):
     count = 6000
     targets, central = 0, 0
     for _ in range(count):
-        point, is_target = sampler.sample(rng, pair, pair.root_b)
+        point, is_target, _ = sampler.sample(rng, pair, pair.root_b)
         if is_target:
             targets += 1
             continue
@@ -140,3 +140,17 @@ def test_middle_point_through_overlapping_obstacles_and_fallback():
     )
     middle, note = choose_middle_point(walled, clearance=0.1)
     assert middle is None and "fell back to two trees" in note
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_apf_with_known_distances_matches_apf_computing_them(seed):
+    # The sampler hands its free point's distances to the guidance: same answer either way.
+    rng = np.random.default_rng(seed)
+    world = random_world(rng)
+    guidance = APFGuidance(influence=1.5, max_shift=2.0)
+    for point in rng.uniform(0, 10, (50, 3)):
+        distances = signed_distances(world, point)[0]
+        assert np.array_equal(
+            guidance.guide(world, point, world.goal, distances),
+            guidance.guide(world, point, world.goal),
+        )

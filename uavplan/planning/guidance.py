@@ -27,7 +27,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class NoGuidance:
-    def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
+    def guide(self, world, point: np.ndarray, target: np.ndarray, distances=None) -> np.ndarray:
         return point
 
 
@@ -43,9 +43,12 @@ class APFGuidance:
     unit: float = 1.0  # metres per paper unit (world.scale / 10)
     max_shift: float = 2.0  # cap on |η F| so a sample grazing a surface is not flung away
 
-    def _terms(self, world, point: np.ndarray, target: np.ndarray):
-        """Per-obstacle clearance ρ (M,) and ρ_g, ĝ, all in paper units."""
-        rho = (world.point_field.signed_distances(point)[0] - world.margin) / self.unit
+    def _terms(self, world, point: np.ndarray, target: np.ndarray, distances=None):
+        """Per-obstacle clearance ρ (M,) and ρ_g, ĝ, all in paper units. ``distances``: the
+        point's (M,) signed distances to the obstacles, if already known."""
+        if distances is None:
+            distances = world.point_field.signed_distances(point)[0]
+        rho = (distances - world.margin) / self.unit
         distance = math.dist(target, point)
         unit_g = (target - point) / distance if distance > 0 else np.zeros(3)
         return rho, distance / self.unit, unit_g
@@ -60,9 +63,9 @@ class APFGuidance:
             np.sum(0.5 * self.k_rep * excess**2 * rho_g**self.exponent)
         )
 
-    def force(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
+    def force(self, world, point: np.ndarray, target: np.ndarray, distances=None) -> np.ndarray:
         """F_total (3,) at ``point`` (paper units): attraction plus improved repulsion."""
-        rho, rho_g, unit_g = self._terms(world, point, target)
+        rho, rho_g, unit_g = self._terms(world, point, target, distances)
         total = self.k_att * rho_g * unit_g  # eq. 14
         rho0 = self.influence / self.unit
         near = np.flatnonzero(rho <= rho0)
@@ -78,8 +81,11 @@ class APFGuidance:
         rep2 = 0.5 * t * self.k_rep * excess**2 * rho_g ** (t - 1)  # eq. 20
         return total + rep1.sum(axis=0) + rep2.sum() * unit_g
 
-    def guide(self, world, point: np.ndarray, target: np.ndarray) -> np.ndarray:
-        shift = self.eta * self.force(world, point, target) * self.unit  # eq. 10, in metres
+    def guide(self, world, point: np.ndarray, target: np.ndarray, distances=None) -> np.ndarray:
+        """X_guided (3,) for X_rand = ``point`` (eq. 10), kept in the bounds."""
+        shift = (
+            self.eta * self.force(world, point, target, distances) * self.unit
+        )  # eq. 10, in metres
         length = math.sqrt(float(shift @ shift))
         if length > self.max_shift:
             shift *= self.max_shift / length

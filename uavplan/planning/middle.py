@@ -16,6 +16,10 @@ from uavplan.world import World
 
 _RAYS = 36
 _MARCHES = 200
+# (R, 2) the rays' directions as (cos, sin) of evenly spaced angles, in the plane's own axes.
+_CIRCLE = np.column_stack(
+    [np.cos(2.0 * np.pi * np.arange(_RAYS) / _RAYS), np.sin(2.0 * np.pi * np.arange(_RAYS) / _RAYS)]
+)
 
 
 def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | None, str]:
@@ -26,9 +30,8 @@ def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | No
     midpoint_distance = float(signed_distance(world, midpoint)[0])
     if midpoint_distance >= inflation(world):
         return midpoint, "middle point: the start-goal midpoint"
-    _, u, v = orthonormal_frame((goal - start) / np.linalg.norm(goal - start)).T
-    angles = np.linspace(0.0, 2.0 * np.pi, _RAYS, endpoint=False)
-    directions = np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v  # (R, 3)
+    in_plane = orthonormal_frame((goal - start) / np.linalg.norm(goal - start))[:, 1:]
+    directions = _CIRCLE @ in_plane.T  # (R, 3) unit rays in the bisecting plane
     # March outward on every ray by the depth inside the margin-inflated obstacles: inside a
     # union of obstacles the deepest one must be left first, so that depth never overshoots
     # the ray's first exit (overlapping obstacles included, Fig. 8). Rays converge on their

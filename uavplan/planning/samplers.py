@@ -1,6 +1,6 @@
 """Samplers: where the next X_rand comes from.
 
-Each sampler answers ``sample(rng, pair) -> (point (3,), is_target)``. ``pair`` is the
+Each sampler answers ``sample(rng, pair, target) -> Sample``. ``pair`` is the
 :class:`~uavplan.planning.search.SearchPair` the growing tree belongs to; it carries the roots,
 the tree's target (the root of the opposite tree), C_min, C_best and the ellipsoid frame.
 """
@@ -8,11 +8,11 @@ the tree's target (the root of the opposite tree), C_min, C_best and the ellipso
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
-from uavplan.geometry import points_free
+from uavplan.geometry import points_free_and_distances
 
 if TYPE_CHECKING:
     from uavplan.planning.search import SearchPair
@@ -23,10 +23,17 @@ _BATCH = 8
 _ROUNDS = 8
 
 
+class Sample(NamedTuple):
+    """X_rand (3,); whether it is the tree's target; its (M,) signed distances to the
+    obstacles when the sampler computed them (a free random point), else None."""
+
+    point: np.ndarray
+    is_target: bool
+    distances: np.ndarray | None = None
+
+
 class Sampler(Protocol):
-    def sample(
-        self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray
-    ) -> tuple[np.ndarray, bool]: ...
+    def sample(self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray) -> Sample: ...
 
 
 def unit_ball(rng: np.random.Generator, count: int) -> np.ndarray:
@@ -57,13 +64,8 @@ def inside_ellipsoid(points: np.ndarray, pair: SearchPair) -> np.ndarray:
     )
 
 
-def _first_free(world: World, candidates: np.ndarray) -> np.ndarray | None:
-    free = np.flatnonzero(points_free(world, candidates))
-    return candidates[free[0]] if len(free) else None
-
-
-def _rejection(world: World, draw) -> np.ndarray:
-    """The first free candidate of a few batches from ``draw(count)``.
+def _rejection(world: World, draw) -> Sample:
+    """The first free candidate of a few batches from ``draw(count)``, with its distances.
 
     If none is free (a region buried in obstacles), the last candidate drawn is returned and
     the steering step rejects it; if the region yielded no candidate in the bounds at all, the
@@ -74,11 +76,12 @@ def _rejection(world: World, draw) -> np.ndarray:
         candidates = draw(_BATCH)
         if len(candidates) == 0:
             continue
-        point = _first_free(world, candidates)
-        if point is not None:
-            return point
+        free, distances = points_free_and_distances(world, candidates)
+        index = np.flatnonzero(free)
+        if len(index):
+            return Sample(candidates[index[0]], False, distances[index[0]])
         last = candidates[-1]
-    return last if last is not None else 0.5 * (world.bounds_min + world.bounds_max)
+    return Sample(last if last is not None else 0.5 * (world.bounds_min + world.bounds_max), False)
 
 
 @dataclass(frozen=True)
@@ -92,10 +95,8 @@ class UniformSampler:
         if self.informed and pair.solved:
             return _rejection(
                 world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))
-            ), False
-        return _rejection(
-            world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))
-        ), False
+            )
+        return _rejection(world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3)))
 
 
 def _clip_to_bounds(world: World, points: np.ndarray) -> np.ndarray:
@@ -127,11 +128,11 @@ class PartitionSampler:
         p2 = self.p2 if not optimising or self.p2_optimising is None else self.p2_optimising
         centre_region = rng.random() <= self.p1
         if rng.random() > p2:
-            return target, True
+            return Sample(target, True)
         radius = self._cylinder_radius(pair) if optimising else self.r1
         world = pair.world
         if centre_region:
-            return _rejection(world, lambda n: self._in_cylinder(rng, pair, radius, n)), False
+            return _rejection(world, lambda n: self._in_cylinder(rng, pair, radius, n))
 
         def edge(n):
             if optimising:
@@ -140,7 +141,7 @@ class PartitionSampler:
                 points = rng.uniform(world.bounds_min, world.bounds_max, (4 * n, 3))
             return points[~_in_axis_cylinder(points, pair, radius)][:n]
 
-        return _rejection(world, edge), False
+        return _rejection(world, edge)
 
     def _cylinder_radius(self, pair) -> float:
         # Eq. 9 solved with semi-axes a = C_best/2, b = sqrt(C_best² − C_min²)/2: the

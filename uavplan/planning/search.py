@@ -275,8 +275,10 @@ class Search:
         world = self.world
         tree, other = pair.trees[side], pair.trees[1 - side]
         target = other.root
-        x_rand, is_target = strategy.sampler.sample(self.rng, pair, target)
-        x_guided = x_rand if is_target else strategy.guidance.guide(world, x_rand, target)
+        x_rand, is_target, rand_distances = strategy.sampler.sample(self.rng, pair, target)
+        x_guided = (
+            x_rand if is_target else strategy.guidance.guide(world, x_rand, target, rand_distances)
+        )
         nearest = tree.nearest(x_guided)
         # Steering from a node toward the target is deterministic: once it has landed in an
         # obstacle it always will, so the sample is counted but not recomputed.
