@@ -98,14 +98,15 @@ def test_export_refuses_a_broken_result(tmp_path):
     assert result.exit_code == 2 and "mission: missing" in result.stderr
 
 
-STRICT_CASE = ["plan", WORLD_A, "--planner", "baifr-unpruned", "--seed", "9", "--iterations",
-               "300", "--no-prune", "--no-smooth", "--param", "max_yaw_deg=25"]
+STRICT_CASE = ["plan", WORLD_A, "--planner", "baifr-unpruned", "--seed", "7", "--first-solution",
+               "--no-prune", "--no-smooth", "--param", "max_yaw_deg=25"]
 
 
 def test_a_yaw_violation_is_reported_and_strict_makes_it_exit_1():
-    # Seed 9 is a run whose path turns 34 degrees where the four-tree search joins its halves
-    # at the middle point, a turn no parent choice constrains; the report must say so. (baifr
-    # itself would prune that corner away: only flyable pruned paths replace the trees' path.)
+    # Seed 7's first path turns 37 degrees where the four-tree search joins its halves at the
+    # middle point (A's start sees the middle point: that half is one straight link), a turn no
+    # parent choice constrains; the report must say so. (baifr itself would prune that corner
+    # away: only flyable pruned paths replace the trees' path.)
     reported = runner.invoke(app, [*STRICT_CASE, "--json"])
     assert reported.exit_code == 0, reported.output
     violations = json.loads(reported.stdout)["constraints"]["violations"]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from support import BUNDLED_WORLDS, dense_path_clearance, random_world
 
+from uavplan.geometry import segment_free
 from uavplan.kinematics import pitch_angles, turn_angles
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
@@ -126,7 +127,7 @@ def test_baifr_returns_its_trees_first_path_pruned(world_name):
     # path is flyable, and never longer.
     world = WORLDS[world_name]
     budget = Budget(5000, 20.0, first_solution=True)
-    shorter = 0
+    shorter = bent = 0
     for seed in range(30):
         raw = run(world, "baifr-unpruned", seed, budget)
         pruned = run(world, "baifr", seed, budget)
@@ -136,7 +137,8 @@ def test_baifr_returns_its_trees_first_path_pruned(world_name):
         assert pruned.first_solution.length_m == pytest.approx(path_length(expected))
         assert pruned.length_m <= raw.length_m + 1e-9
         shorter += pruned.length_m < raw.length_m - 1e-6
-    assert shorter >= 25
+        bent += len(raw.path) > 3  # more than two straight halves through the middle point
+    assert shorter >= 0.8 * bent  # (B: both halves are in plain sight, nothing to prune)
 
 
 def test_pruned_paths_stay_within_tight_limits():
@@ -158,3 +160,28 @@ def test_pruned_paths_stay_within_tight_limits():
         middle = [k for k, p in enumerate(path[1:-1]) if np.array_equal(p, result.middle)]
         assert np.delete(turns, middle).max(initial=0.0) <= 35.0 + 1e-6
     assert checked >= 10
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_a_half_in_plain_sight_is_one_straight_link(seed):
+    # A pair of the four-tree search whose roots see each other is solved before any sample
+    # by the straight link, as a visible goal is for the whole problem.
+    world = random_world(np.random.default_rng(300 + seed))
+    result = run(world, "bd-informed-rrt-star", seed, Budget(5000, 20.0, first_solution=True))
+    if not result.solved or result.middle is None:
+        pytest.skip("no path, or no middle point")
+    path, middle = result.path, result.middle
+    at_middle = next(k for k, point in enumerate(path) if np.array_equal(point, middle))
+    halves = ((world.start, middle, path[: at_middle + 1]), (middle, world.goal, path[at_middle:]))
+    for a, b, half in halves:
+        if segment_free(world, a, b):
+            assert len(half) == 2
+    check_path(world, path)
+
+
+def test_both_halves_in_plain_sight_need_no_sample():
+    world = WORLDS["B"]  # the start and the goal both see B's middle point
+    result = run(world, "baifr", 0, Budget(5000, 20.0, first_solution=True))
+    assert result.samples == 0 and result.first_solution.samples == 0
+    assert not segment_free(world, world.start, world.goal)
+    assert np.array_equal(result.path, [world.start, result.middle, world.goal])

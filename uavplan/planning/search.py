@@ -464,6 +464,18 @@ class Search:
         through = np.where(ok, other.cost[ends_index] + length, np.inf)
         return int(ends_index[int(np.argmin(through))])
 
+    def _link_visible_roots(self) -> None:
+        """Solve every pair whose roots see each other by the straight link between them,
+        before any sample: a half of the four-tree search may lie in plain sight, as the whole
+        start-goal line may (which ``plan`` answers without any tree)."""
+        a = np.vstack([pair.root_a for pair in self.pairs])
+        b = np.vstack([pair.root_b for pair in self.pairs])
+        visible = self.checker.free(a, b) & pitch_within(a, b, self.strategy.limits)
+        for pair, seen in zip(self.pairs, visible):
+            if seen:
+                pair.add_link(0, 0, pair.c_min)
+                pair.refresh_best()
+
     def run(self, budget: Budget, clock_start: float) -> tuple[int, FirstSolution | None, list]:
         """Grow until the budget ends. Returns samples drawn, the first solution, the history."""
         samples = 0
@@ -474,7 +486,25 @@ class Search:
         turn = 0
         limit = budget.iterations
         deadline = None if budget.time_s is None else clock_start + budget.time_s
-        while limit is None or samples < limit:
+        if len(self.pairs) > 1:
+            self._link_visible_roots()
+        while True:
+            if self.strategy.prune and self.tree_cost < best_in_trees:
+                best_in_trees = self.tree_cost
+                self._prune_tree_path()
+            cost = self.best_cost
+            if cost < best:
+                best = cost
+                elapsed = time.perf_counter() - clock_start
+                history.append((samples, elapsed, cost))
+                if first is None:
+                    first = FirstSolution(samples, elapsed, cost)
+                    if budget.first_solution:
+                        break
+                    if len(self.pairs) > 1:
+                        self._open_cross_pair()
+            if limit is not None and samples >= limit:
+                break
             if deadline is not None and time.perf_counter() >= deadline:
                 break
             # While searching, only unsolved pairs grow (the dual-path balance of section 4.1).
@@ -490,18 +520,4 @@ class Search:
             if self.cross is not None:
                 self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
-            if self.strategy.prune and self.tree_cost < best_in_trees:
-                best_in_trees = self.tree_cost
-                self._prune_tree_path()
-            cost = self.best_cost
-            if cost < best:
-                best = cost
-                elapsed = time.perf_counter() - clock_start
-                history.append((samples, elapsed, cost))
-                if first is None:
-                    first = FirstSolution(samples, elapsed, cost)
-                    if budget.first_solution:
-                        break
-                    if len(self.pairs) > 1:
-                        self._open_cross_pair()
         return samples, first, history
