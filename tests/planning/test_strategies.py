@@ -115,6 +115,39 @@ def test_middle_point_is_free_and_in_the_bisecting_plane(path):
     assert points_free(world, middle)[0]
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_middle_point_keeps_its_clearance_from_every_obstacle(seed):
+    rng = np.random.default_rng(400 + seed)
+    world = random_world(rng, count=12)
+    clearance = float(rng.uniform(0.05, 0.4))
+    middle, note = choose_middle_point(world, clearance)
+    if middle is None:
+        assert "fell back to two trees" in note
+        return
+    midpoint = 0.5 * (world.start + world.goal)
+    axis = (world.goal - world.start) / np.linalg.norm(world.goal - world.start)
+    assert abs(np.dot(middle - midpoint, axis)) < 1e-9
+    assert points_free(world, middle)[0]
+    assert signed_distances(world, middle).min() >= world.margin + clearance - 1e-6
+    if signed_distances(world, midpoint).min() >= world.margin + clearance:
+        assert np.array_equal(middle, midpoint)
+
+
+def test_a_midpoint_grazing_an_obstacle_is_moved_off_it():
+    # Free, but 1 cm from a sphere: both trees would start by hugging it.
+    grazing = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 5, 5],
+            "goal": [10, 5, 5],
+            "obstacles": [{"sphere": {"center": [5, 6.51, 5], "radius": 1.5}}],
+        }
+    )
+    middle, note = choose_middle_point(grazing, clearance=0.2)
+    assert "moved" in note and signed_distances(grazing, middle).min() >= 0.2 - 1e-6
+    assert np.linalg.norm(middle - [5, 5, 5]) < 0.25  # the nearest such point of the plane
+
+
 def test_middle_point_through_overlapping_obstacles_and_fallback():
     overlapping = world_from_data(
         {

@@ -133,7 +133,7 @@ class PlannerParameters:
     influence: float | None = None  # 0.1: ρ0, the obstacles' influence distance
     exponent: int = 2  # t, the improved repulsion's adjustment factor
     max_guidance: float | None = None  # 0.2: cap on the APF shift of a sample
-    middle_clearance: float | None = None  # 0.02: ΔPQ, clearance of a moved middle point
+    middle_clearance: float | None = None  # 0.02: ΔPQ, the middle point's clearance
     max_yaw_deg: float = 90.0  # ψ_max (π/2 in the paper)
     max_climb_deg: float = 90.0  # θ_max (π/2 in the paper)
     max_descent_deg: float = 90.0
