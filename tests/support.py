@@ -13,6 +13,7 @@ from uavplan.world import World, world_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 BUNDLED_WORLDS = sorted((ROOT / "envs").glob("*.yaml"))
+PAPER_LIKE_WORLDS = sorted((ROOT / "envs" / "paper-like").glob("*.yaml"))
 
 
 def random_world(rng: np.random.Generator, margin: float | None = None, count: int = 8) -> World:

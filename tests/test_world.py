@@ -6,9 +6,10 @@ import copy
 
 import numpy as np
 import pytest
-from support import BUNDLED_WORLDS
+from support import BUNDLED_WORLDS, PAPER_LIKE_WORLDS
 
 from uavplan.errors import InputError
+from uavplan.geometry import points_free, segment_free
 from uavplan.world import load_world
 
 GOOD = {
@@ -54,6 +55,16 @@ def test_good_world_loads(tmp_path):
 def test_bundled_worlds_load(path):
     world = load_world(path)
     assert world.obstacle_count > 0
+
+
+@pytest.mark.parametrize("path", PAPER_LIKE_WORLDS, ids=lambda p: p.name)
+def test_paper_like_worlds_are_what_they_say(path):
+    # Seven spheres and two cylinders in the paper's cube, start and goal free, line blocked.
+    world = load_world(path)
+    assert len(world.spheres.radii) == 7 and len(world.cylinders.radii) == 2
+    assert np.array_equal(world.start, [0, 0, 2]) and np.array_equal(world.goal, [10, 10, 5])
+    assert points_free(world, np.vstack([world.start, world.goal])).all()
+    assert not segment_free(world, world.start, world.goal)
 
 
 def _set(path, value):

@@ -5,8 +5,8 @@ world's margin). Otherwise, in the plane γ through P perpendicular to start-goa
 point Q that does: Q is where a ray from P first leaves the obstacles inflated by ΔPQ and stays
 out (overlapping obstacles included). The paper moves only a midpoint inside an obstacle, to
 the plane's nearest free point plus ΔPQ; a midpoint just outside a surface is as poor a place
-for two trees to start from (measured on a random paper-like world: 78.5 median samples to a
-first path with the midpoint 2 cm from a sphere, 51 with it moved), so the clearance is asked
+for two trees to start from (measured on envs/paper-like/8.yaml, its midpoint 2.5 cm from a
+sphere: 74 median samples to baifr's first path, 51 with it moved), so the clearance is asked
 of every middle point. When no ray reaches such a point within the bounds, there is no middle
 point and the caller falls back to the two-tree search.
 """
