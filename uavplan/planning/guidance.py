@@ -83,9 +83,8 @@ class APFGuidance:
 
     def guide(self, world, point: np.ndarray, target: np.ndarray, distances=None) -> np.ndarray:
         """X_guided (3,) for X_rand = ``point`` (eq. 10), kept in the bounds."""
-        shift = (
-            self.eta * self.force(world, point, target, distances) * self.unit
-        )  # eq. 10, in metres
+        # Eq. 10, the shift in metres.
+        shift = self.eta * self.force(world, point, target, distances) * self.unit
         length = math.sqrt(float(shift @ shift))
         if length > self.max_shift:
             shift *= self.max_shift / length

@@ -11,6 +11,10 @@ X_rand from the sampler → X_guided by the guidance (not when X_rand is the tar
 the step from X_nearest → choose-parent among the neighbours within the RRT* radius
 r = min(γ (log n / n)^(1/3), r_max) → rewire → try to link X_new to the opposite tree.
 Yaw and pitch limits (eq. 3-6) are enforced on every edge chosen or rewired, and on links.
+
+Before the first sample, a pair whose roots see each other is solved by the straight link
+between them. With ``Strategy.prune`` (baifr), every time the trees hold a shorter path it is
+pruned by the triangle inequality (section 4.5) and, if still flyable, kept as the incumbent.
 """
 
 from __future__ import annotations
