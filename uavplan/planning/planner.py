@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.geometry import points_free, segment_free, signed_distances
+from uavplan.geometry import points_free, segment_free
 from uavplan.kinematics import pitch_within
 from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
 from uavplan.planning.middle import choose_middle_point
@@ -26,7 +26,6 @@ from uavplan.planning.search import (
     SearchPair,
     SearchResult,
 )
-from uavplan.planning.tree import Tree
 from uavplan.world import World
 
 
@@ -94,23 +93,9 @@ def plan(
         if middle is None:
             strategy = dataclasses.replace(strategy, trees=2)
     if middle is not None:
-        # T_m1 and T_m2 share their root: its obstacle distances are computed once.
-        distances = signed_distances(world, np.vstack([world.start, middle, world.goal]))
         pairs = [
-            SearchPair(
-                world,
-                world.start,
-                middle,
-                ("T_s", "T_m1"),
-                (Tree(world.start, distances[0]), Tree(middle, distances[1])),
-            ),
-            SearchPair(
-                world,
-                middle,
-                world.goal,
-                ("T_m2", "T_g"),
-                (Tree(middle, distances[1]), Tree(world.goal, distances[2])),
-            ),
+            SearchPair(world, world.start, middle, ("T_s", "T_m1")),
+            SearchPair(world, middle, world.goal, ("T_m2", "T_g")),
         ]
     else:
         pairs = [SearchPair(world, world.start, world.goal, ("T_s", "T_g"))]
