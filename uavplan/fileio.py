@@ -1,10 +1,13 @@
-"""Writing output files atomically: a reader sees the old file or the new one, never half."""
+"""Files: output written atomically (a reader sees the old file or the new one, never half),
+and input read as text with one clear error line."""
 
 from __future__ import annotations
 
 import os
 import tempfile
 from pathlib import Path
+
+from uavplan.errors import InputError
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
@@ -29,3 +32,20 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def read_text_file(path: str | os.PathLike[str], label: str = "") -> str:
+    """A whole UTF-8 text file (a Windows BOM tolerated), or one InputError line naming it:
+    ``{label}{path}: cannot read: no such file`` and the like. ``label``: e.g. ``"--result: "``."""
+    where = f"{label}{os.fspath(path)}"
+    try:
+        with open(path, encoding="utf-8-sig") as stream:
+            return stream.read()
+    except FileNotFoundError:
+        raise InputError(f"{where}: cannot read: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{where}: cannot read: is a directory, not a file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{where}: not UTF-8 text") from None
+    except OSError as error:
+        raise InputError(f"{where}: cannot read: {error.strerror or error}") from None

@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 
 from uavplan.errors import InputError
+from uavplan.fileio import read_text_file
 from uavplan.geometry import PointField, SegmentChecker, signed_distance
 
 
@@ -180,14 +181,7 @@ _StrictSafeLoader.add_constructor(
 def parse_yaml_file(path: str | Path) -> Any:
     """Read and parse a YAML file safely; any failure is one InputError line naming the file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"{path}: cannot read: {error}") from None
+    text = read_text_file(path)
     try:
         return yaml.load(text, Loader=_StrictSafeLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as error:

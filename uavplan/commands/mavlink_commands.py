@@ -20,7 +20,7 @@ from typing import IO, TYPE_CHECKING, Annotated, Any
 import typer
 
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text
+from uavplan.fileio import atomic_write_text, read_text_file
 
 if TYPE_CHECKING:
     from uavplan.mavlink.link import ConnectOptions, VehicleInfo
@@ -149,7 +149,6 @@ def load_mission(path: Path) -> Mission:
     """A mission from a .plan, a .waypoints or a plan result / mission .json file."""
     suffix = _check_suffix(path, "the mission")
     if suffix == ".json":
-        from uavplan.mission._validate import read_text_file
         from uavplan.mission.serialize import mission_from_dict
 
         try:

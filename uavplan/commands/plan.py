@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from uavplan.errors import InputError, NoPathError
-from uavplan.fileio import atomic_write_text
+from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.build import build_mission
 from uavplan.mission.config import MissionConfig, load_mission_config
 from uavplan.mission.files import write_mission
@@ -49,11 +49,10 @@ def export_command(
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
     kind = output_kind(output)
+    text = read_text_file(result_file)
     try:
-        data = json.loads(result_file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{result_file}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
         raise InputError(f"{result_file}: not a plan result (JSON): {error}") from None
     if not isinstance(data, dict) or "mission" not in data:
         raise InputError(f"{result_file}: mission: missing (was the plan solved?)")

@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from uavplan.errors import InputError
+from uavplan.fileio import read_text_file
 from uavplan.world import load_world
 
 
@@ -49,14 +50,7 @@ def plot_command(
 
 def read_result(path: Path) -> dict[str, Any]:
     """The plan result JSON at ``path``; any problem is one InputError line naming the file."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"--result: {path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"--result: {path}: is a directory, not a file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f"--result: {path}: cannot read: {error}") from None
+    text = read_text_file(path, "--result: ")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:

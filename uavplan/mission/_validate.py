@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NoReturn
@@ -131,14 +130,3 @@ def check_longitude(value: float, where: Where) -> float:
     if not -180.0 <= value <= 180.0:
         where.fail(f"longitude {value!r} is outside [-180, 180]")
     return value
-
-
-def read_text_file(path: str | os.PathLike[str]) -> str:
-    """A whole UTF-8 text file, or an InputError naming it."""
-    try:
-        with open(path, encoding="utf-8-sig") as stream:  # -sig: tolerate a Windows BOM
-            return stream.read()
-    except UnicodeDecodeError:
-        raise InputError(f"{os.fspath(path)}: not UTF-8 text") from None
-    except OSError as error:
-        raise InputError(f"{os.fspath(path)}: cannot read: {error.strerror or error}") from None

@@ -31,6 +31,7 @@ from typing import Any
 
 import yaml
 
+from uavplan.fileio import read_text_file
 from uavplan.mission._validate import (
     Where,
     check_keys,
@@ -42,7 +43,6 @@ from uavplan.mission._validate import (
     expect_mapping,
     expect_number,
     expect_string,
-    read_text_file,
 )
 from uavplan.mission.build import FINISH_LAND, FINISHES, MissionSettings
 from uavplan.mission.items import ARDUPILOT, DEFAULT_HOME, FIRMWARES, Home

@@ -41,7 +41,7 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-from uavplan.fileio import atomic_write_text
+from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission._validate import (
     Where,
     check_latitude,
@@ -53,7 +53,6 @@ from uavplan.mission._validate import (
     expect_mapping,
     expect_number,
     expect_string,
-    read_text_file,
 )
 from uavplan.mission.items import (
     ARDUPILOT,

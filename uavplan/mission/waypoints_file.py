@@ -30,8 +30,7 @@ import math
 import os
 
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text
-from uavplan.mission._validate import read_text_file
+from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.items import (
     ARDUPILOT,
     FIRMWARES,
