@@ -5,6 +5,7 @@ Imported as ``from support import ...`` (not from conftest: each test folder may
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -70,3 +71,26 @@ def dense_path_clearance(world: World, path: np.ndarray, spacing: float = 0.002)
         points = a + np.linspace(0, 1, count)[:, None] * (b - a)
         worst = min(worst, float(signed_distance(world, points).min()) - world.margin)
     return worst
+
+
+# The planner keeps every turn and climb of its path within the limits (the join at the middle
+# point included); smoothing can still exceed them slightly. These runs do (searched for once;
+# the first that still violates is used, and at least one must).
+STRICT_CASES = [
+    ["envs/paper-like/3.yaml", "--planner", "bi-rrt-star", "--seed", "3", "--param", "max_yaw_deg=20"],
+    ["envs/paper-like/5.yaml", "--planner", "bi-rrt-star", "--seed", "3", "--param", "max_yaw_deg=20"],
+    ["envs/C.yaml", "--planner", "bi-rrt-star", "--seed", "1", "--param", "max_climb_deg=15",
+     "--param", "max_descent_deg=10"],
+]
+
+
+def violating_plan_args(runner, app) -> list[str]:
+    """``plan`` arguments whose mission breaks a yaw or pitch limit, found among STRICT_CASES
+    by running them through ``app`` (the uavplan Typer app) with ``runner``."""
+    for case in STRICT_CASES:
+        args = ["plan", str(ROOT / case[0]), *case[1:], "--iterations", "400"]
+        reported = runner.invoke(app, [*args, "--json"])
+        assert reported.exit_code == 0, reported.output
+        if json.loads(reported.stdout)["constraints"]["violations"]:
+            return args
+    raise AssertionError("no STRICT_CASES run violates its limits any more: find a new one")

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 import pytest
-from support import ROOT, dense_path_clearance
+from support import ROOT, dense_path_clearance, violating_plan_args
 from typer.testing import CliRunner
 
 from uavplan.cli import app
@@ -98,19 +98,12 @@ def test_export_refuses_a_broken_result(tmp_path):
     assert result.exit_code == 2 and "mission: missing" in result.stderr
 
 
-STRICT_CASE = ["plan", WORLD_A, "--planner", "baifr-unpruned", "--seed", "7", "--first-solution",
-               "--no-prune", "--no-smooth", "--param", "max_yaw_deg=25"]
-
-
-def test_a_yaw_violation_is_reported_and_strict_makes_it_exit_1():
-    # Seed 7's first path turns 37 degrees where the four-tree search joins its halves at the
-    # middle point (A's start sees the middle point: that half is one straight link), a turn no
-    # parent choice constrains; the report must say so. (baifr itself would prune that corner
-    # away: only flyable pruned paths replace the trees' path.)
-    reported = runner.invoke(app, [*STRICT_CASE, "--json"])
-    assert reported.exit_code == 0, reported.output
-    violations = json.loads(reported.stdout)["constraints"]["violations"]
-    assert violations and violations[0]["kind"] == "yaw" and violations[0]["angle_deg"] > 25.0
-    strict = runner.invoke(app, [*STRICT_CASE, "--strict"])
+def test_a_violation_is_reported_and_strict_makes_it_exit_1(tmp_path):
+    args = violating_plan_args(runner, app)
+    violations = json.loads(runner.invoke(app, [*args, "--json"]).stdout)["constraints"]["violations"]
+    assert violations[0]["angle_deg"] > violations[0]["limit_deg"]
+    plan_file = tmp_path / "m.plan"
+    strict = runner.invoke(app, [*args, "--strict", "--output", str(plan_file)])
     assert strict.exit_code == 1
-    assert "--strict" in strict.stderr and "yaw" in strict.stderr
+    assert "--strict" in strict.stderr and "no mission file was written" in strict.stderr
+    assert not plan_file.exists()

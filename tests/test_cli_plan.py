@@ -78,6 +78,10 @@ def test_planners_lists_every_preset():
         (["--param", "colour=1"], "colour: unknown planner parameter"),
         (["--param", "p1"], "expected NAME=VALUE"),
         (["--output", "x.txt"], "unknown extension '.txt'"),
+        (["--plot", "fig.jpg"], "--plot: fig.jpg: unknown extension '.jpg'"),
+        (["--param", "min_step=5", "--param", "max_step=1"], "min_step (5) must not exceed max_step (1)"),
+        # A's max_step defaults to 0.2 x scale = 2 m: a larger min_step is out of order too.
+        (["--param", "min_step=5"], "min_step (5 m) must not exceed max_step (2 m, its default"),
     ],
 )
 def test_bad_options_exit_2_with_one_line(arguments, message):
@@ -111,3 +115,23 @@ def test_no_path_exits_1_in_bounded_time(tmp_path):
     assert result.exit_code == 1
     assert strict_json(result.stdout)["success"] is False
     assert "no path within the budget" in result.stderr
+
+
+def test_the_result_records_parameters_and_budget_and_replays(tmp_path):
+    saved = tmp_path / "result.json"
+    args = ["plan", WORLD_A, "--seed", "4", "-n", "150", "--param", "p2=0.45"]
+    result = runner.invoke(app, [*args, "--param", "max_step=1.5", "--output", str(saved)])
+    assert result.exit_code == 0, result.output
+    data = strict_json(saved.read_text())
+    assert data["parameters"]["p2"] == 0.45 and data["parameters"]["max_step"] == 1.5
+    assert data["parameters"]["r1"] == pytest.approx(0.2 * load_world(WORLD_A).scale)
+    assert data["budget"] == {"iterations": 150, "time_s": 30.0, "first_solution": False}
+    assert data["world_digest"] == load_world(WORLD_A).digest
+    # The file replays the run: its parameters (all of them, resolved) give the same path.
+    replay = runner.invoke(
+        app, ["plan", WORLD_A, "--seed", "4", "-n", "150", "--params", str(saved), "--json"]
+    )
+    assert replay.exit_code == 0, replay.output
+    assert strict_json(replay.stdout)["path"] == data["path"]
+    other = runner.invoke(app, ["plan", WORLD_A, "--seed", "4", "-n", "150", "--json"])
+    assert strict_json(other.stdout)["path"] != data["path"]

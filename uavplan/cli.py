@@ -1,17 +1,23 @@
 """The uavplan command line: assembles the commands and funnels every error to one line.
 
 Exit codes: 0 done, 1 no path found or the vehicle refused, 2 bad input or usage,
-3 link failure.
+3 link failure, 4 a bug in uavplan (an unexpected exception: one line, and the traceback in a
+file, or on stderr with ``--debug``).
 """
 
 from __future__ import annotations
 
 import functools
+import os
 import sys
+import tempfile
+import time
+import traceback
 
 import typer
+from typer._click.globals import get_current_context  # typer vendors click (pyproject: >= 0.29)
 
-from uavplan.errors import UavplanError
+from uavplan.errors import EXIT_BUG, UavplanError
 
 app = typer.Typer(
     no_args_is_help=True,
@@ -21,8 +27,22 @@ app = typer.Typer(
 )
 
 
+DEBUG_KEY = "uavplan.debug"
+
+
+@app.callback()
+def _options(
+    context: typer.Context,
+    debug: bool = typer.Option(
+        False, "--debug", help="On an internal error, print the full traceback to stderr."
+    ),
+) -> None:
+    context.meta[DEBUG_KEY] = debug
+
+
 def _funnel(callback):
-    """Turn a UavplanError into its one line on stderr and its exit code, no traceback."""
+    """Turn a UavplanError into its one line on stderr and its exit code, no traceback; any
+    other exception is a bug in uavplan: one line too, the traceback in a file (exit 4)."""
 
     @functools.wraps(callback)
     def run(*args, **kwargs):
@@ -34,8 +54,35 @@ def _funnel(callback):
         except KeyboardInterrupt:
             typer.echo("uavplan: interrupted", err=True)
             raise typer.Exit(130) from None
+        except (typer.Exit, typer.Abort, typer.TyperException):
+            raise  # Typer's own usage errors and exits
+        except Exception as error:  # noqa: BLE001 - the last line of defence
+            typer.echo(_report_bug(callback.__name__, error), err=True)
+            raise typer.Exit(EXIT_BUG) from None
 
     return run
+
+
+def _report_bug(command: str, error: Exception) -> str:
+    """The one line for an unexpected exception; its traceback goes to stderr (--debug) or to
+    a file in the temporary directory, which the line names."""
+    text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
+    frame = traceback.extract_tb(error.__traceback__)[-1]
+    where = f"{os.path.basename(frame.filename)}:{frame.lineno}"
+    name = command.removesuffix("_command").replace("_", " ")
+    line = f"uavplan: a bug in uavplan: `{name}` failed with {type(error).__name__}: {error} (at {where})"
+    context = get_current_context(silent=True)
+    if context is not None and context.find_root().meta.get(DEBUG_KEY):
+        return f"{text.rstrip()}\n{line}"
+    try:
+        handle, report = tempfile.mkstemp(
+            prefix=f"uavplan-bug-{time.strftime('%Y%m%dT%H%M%S')}-", suffix=".txt"
+        )
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(f"uavplan {' '.join(sys.argv[1:])}\n\n{text}")
+    except OSError:
+        return f"{line}; run it again with --debug for the traceback"
+    return f"{line}; the traceback is in {report} (or run with --debug to print it)"
 
 
 def _register_commands() -> None:

@@ -1,7 +1,8 @@
 """The error vocabulary of uavplan and the exit code each one maps to.
 
 Every module raises one of these; only the CLI turns them into a message line and an exit code
-(0 done, 1 no path or the vehicle refused, 2 bad input or usage, 3 link failure).
+(0 done, 1 no path or the vehicle refused, 2 bad input or usage, 3 link failure; 4 is left for
+an unexpected exception, a bug in uavplan, which the CLI reports as one).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_LINK = 3
+EXIT_BUG = 4
 
 
 class UavplanError(Exception):

@@ -11,7 +11,7 @@ What a plan figure shows, in the paper's colours where it names them:
   as circles and rectangles in the top (x-y) and front (x-z) views;
 * start (cyan) and goal (green), and the middle point when the planner used one;
 * the trees' branches, one colour per tree, and their nodes (black dots);
-* the sampling domains: the partition cylinders of radius r1 = 0.2·world.scale (2 m in the
+* the sampling domains: the partition cylinders of radius r1 (the result's, or 0.2·world.scale, 2 m in the
   paper's 10 m world) around the segment between each pair's roots (presets with
   partition-biased sampling), and, once there is a path, the informed ellipsoids (informed
   presets): foci at the pair's roots, C_best = the length of that pair's part of the path,
@@ -33,7 +33,7 @@ import numpy as np
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_bytes
 from uavplan.geometry import orthonormal_frame
-from uavplan.planning.presets import PRESETS
+from uavplan.planning.presets import PRESETS, PlannerParameters
 from uavplan.world import World
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -97,6 +97,7 @@ class PlotData:
     waypoints: np.ndarray | None = None
     middle: np.ndarray | None = None
     trees: tuple[tuple[str, np.ndarray], ...] = ()
+    r1: float | None = None  # the partition cylinder's radius, as the result recorded it
 
     @classmethod
     def from_result(cls, result: dict[str, Any] | None, source: str = "result") -> PlotData:
@@ -122,7 +123,14 @@ class PlotData:
                 raise InputError(f"{source}: trees[{index}]: must be an object with name and edges")
             edges = _array(tree["edges"], f"{source}: trees[{index}].edges", (-1, 2, 3))
             trees.append((str(tree.get("name", f"tree {index + 1}")), edges))
+        parameters = result.get("parameters")
+        r1 = parameters.get("r1") if isinstance(parameters, dict) else None
+        if r1 is not None and (
+            isinstance(r1, bool) or not isinstance(r1, (int, float)) or not r1 > 0
+        ):
+            raise InputError(f"{source}: parameters.r1: must be a positive number, got {r1!r}")
         return cls(
+            r1=None if r1 is None else float(r1),
             planner=planner if isinstance(planner, str) else None,
             seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
             path=_points(result, "path", source),
@@ -236,7 +244,10 @@ def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> l
     )
     roots = [world.start, data.middle, world.goal] if through_middle else [world.start, world.goal]
     pairs = list(zip(roots[:-1], roots[1:], strict=True))
-    radius = 0.2 * world.scale if r1 is None else r1
+    # The radius the run used (recorded in its result), else the planners' default for world.
+    if r1 is None:
+        r1 = data.r1 if data.r1 is not None else PlannerParameters().resolved(world).r1
+    radius = r1
     domains = []
     if partition:
         domains += [
@@ -275,11 +286,13 @@ def plot_result(
     view: str = "all",
     trees: bool = True,
     domains: bool = True,
+    option: str = "--output",
 ) -> Path:
     """Draw ``world`` and, if given, a plan result (the JSON of ``uavplan plan``) into ``path``
-    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side."""
+    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side. ``option`` names
+    the path in error messages."""
     check_view(view)
-    target = check_figure_path(path)
+    target = check_figure_path(path, option)
     data = PlotData.from_result(result)
     figure_module, _ = _matplotlib()
     views = ["3d", "top", "front"] if view == "all" else [view]
@@ -672,8 +685,9 @@ def bench_bar_chart(summary: BenchSummary, path: str | os.PathLike[str]) -> Path
                         continue
                     xs.append(b_index - 0.4 + width * (p_index + 0.5))
                     averages.append(stat.average)
-                    low.append(stat.average - stat.minimum)
-                    high.append(stat.maximum - stat.average)
+                    # Whiskers are lengths: never negative, whatever the rounding.
+                    low.append(max(stat.average - stat.minimum, 0.0))
+                    high.append(max(stat.maximum - stat.average, 0.0))
                 axes.bar(
                     xs,
                     averages,

@@ -19,6 +19,8 @@ Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wro
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -122,6 +124,14 @@ class World:
         """(N,) True where the (N, 3) points lie inside the bounds (inclusive)."""
         points = np.asarray(points, dtype=float)
         return ((points >= self.bounds_min) & (points <= self.bounds_max)).all(axis=-1)
+
+    @cached_property
+    def digest(self) -> str:
+        """A fingerprint of the world's content (bounds, start, goal, margin, obstacles; not its
+        name or file), so a result can tell which world it was planned on."""
+        content = {k: v for k, v in self.to_dict().items() if k != "name"}
+        text = json.dumps(content, sort_keys=True, separators=(",", ":"))
+        return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
     def to_dict(self) -> dict[str, Any]:
         """The world in the world-file format (plain lists), for results and plots."""

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 from bench_helpers import make_app
 from typer.testing import CliRunner
 
-from uavplan.bench.tables import summarize
+from uavplan.bench.tables import Stat, summarize
 from uavplan.commands import plot as plot_command
 from uavplan.commands.plan import result_to_dict
 from uavplan.errors import EXIT_BAD_INPUT, InputError
@@ -149,6 +150,27 @@ def invoke(*args):
     return CliRunner().invoke(make_app(plot_command), [str(a) for a in args])
 
 
+@pytest.mark.parametrize("runs", [5, 10, 20])
+def test_bench_plot_with_equal_runs_and_failed_runs(world_b, tmp_path, runs):
+    # On B every baifr run is the same straight pair of halves (0 samples), so its lengths are
+    # all equal, and their mean once rounded below their minimum (a matplotlib ValueError);
+    # rrt-star with 3 samples fails every run and draws no bar.
+    chart = tmp_path / "bars.png"
+    result = invoke(
+        "bench", world_b, "--planners", "baifr,rrt-star", "--iterations", "3",
+        "--runs", str(runs), "--workers", "1", "--plot", chart,
+    )
+    assert result.exit_code == 0, result.output
+    assert_png(chart)
+
+
+def test_a_stat_of_equal_values_is_exact():
+    for value in (14.577, 0.1, 1e-3 / 3, 123.456789):
+        for count in (3, 5, 10, 20, 49):
+            stat = Stat.of([value] * count)
+            assert stat.minimum <= stat.average <= stat.maximum
+
+
 def test_cli_plot_reads_the_result_json(world_b, baifr_result, tmp_path):
     result_file = tmp_path / "result.json"
     result_file.write_text(json.dumps(baifr_result), encoding="utf-8")
@@ -168,14 +190,48 @@ def test_cli_plot_reads_the_result_json(world_b, baifr_result, tmp_path):
         (["--result", "missing.json"], "no such file"),
         (["--result", "bad.json"], "not valid JSON"),
         (["--result", "list.json"], "JSON object"),
+        (["--result", "other.json"], "not a plan result"),
     ],
 )
 def test_cli_plot_bad_input_exits_2(world_b, tmp_path, args, message):
     (tmp_path / "bad.json").write_text("{nope", encoding="utf-8")
     (tmp_path / "list.json").write_text("[1, 2]", encoding="utf-8")
+    (tmp_path / "other.json").write_text('{"ok": true, "command": "upload"}', encoding="utf-8")
     args = [tmp_path / a if a.endswith(".json") else a for a in args]
     if "--output" not in args:
         args += ["--output", tmp_path / "fig.png"]
     result = invoke("plot", world_b, *args)
     assert result.exit_code == EXIT_BAD_INPUT, result.output
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_cli_plot_says_when_the_result_is_of_another_world(world_b, tmp_path):
+    # A's result drawn in C: said on stderr, by content (a copy of A under another name and
+    # file is the same world, and draws without a word).
+    root = Path(world_b).parent
+    saved = tmp_path / "a.json"
+    planned_a = CliRunner().invoke(
+        make_app(), ["plan", str(root / "A.yaml"), "-n", "50", "--output", str(saved)]
+    )
+    assert planned_a.exit_code == 0, planned_a.output
+    other = invoke("plot", root / "C.yaml", "--result", saved, "--output", tmp_path / "c.png")
+    assert other.exit_code == 0 and "planned on another world (A)" in other.stderr
+    renamed = tmp_path / "copy-of-a.yaml"
+    renamed.write_text(
+        (root / "A.yaml").read_text(encoding="utf-8").replace("name: A", "name: copy"),
+        encoding="utf-8",
+    )
+    same = invoke("plot", renamed, "--result", saved, "--output", tmp_path / "a.png")
+    assert same.exit_code == 0 and "another world" not in same.stderr
+
+
+def test_plot_uses_the_recorded_partition_radius(world, baifr_result):
+    data = PlotData.from_result({**baifr_result, "parameters": {"r1": 1.25}})
+    cylinders = [d for d in sampling_domains(world, data) if d.kind == "cylinder"]
+    assert cylinders and all(d.size == 1.25 for d in cylinders)
+    default = PlotData.from_result(baifr_result)
+    assert all(
+        d.size == pytest.approx(0.2 * world.scale)
+        for d in sampling_domains(world, default)
+        if d.kind == "cylinder"
+    )

@@ -281,3 +281,21 @@ def test_plan_upload_through_the_uavplan_cli(make_vehicle, tmp_path):
     assert "verified: the vehicle holds the same" in result.stdout
     saved = json.loads(out.read_text(encoding="utf-8"))["mission"]["items"]
     assert len(vehicle.mission) == len(saved) + 1  # + ArduPilot's home at seq 0
+
+
+def test_plan_strict_never_uploads_a_violating_mission(make_vehicle, tmp_path):
+    """`plan --strict --upload`: a mission outside the limits is refused before the upload."""
+    from support import violating_plan_args
+
+    from uavplan.cli import app as cli_app
+
+    args = violating_plan_args(CliRunner(), cli_app)
+    vehicle = make_vehicle(ARDUPILOT)
+    result = CliRunner().invoke(cli_app, [*args, "--strict", "--upload", address(vehicle)])
+    assert result.exit_code == EXIT_FAILED
+    assert "--strict" in result.stderr and "nothing was uploaded" in result.stderr
+    assert vehicle.events_of("upload") == [] and len(vehicle.mission) <= 1  # ArduPilot's home only
+    # Without --strict the same mission is uploaded: the vehicle side of the test can see one.
+    uploaded = CliRunner().invoke(cli_app, [*args, "--upload", address(vehicle)])
+    assert uploaded.exit_code == 0, uploaded.output
+    assert vehicle.events_of("upload") and len(vehicle.mission) > 1

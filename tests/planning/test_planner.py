@@ -154,12 +154,31 @@ def test_pruned_paths_stay_within_tight_limits():
         path = result.path
         pitch = pitch_angles(path[:-1], path[1:])
         assert pitch.max() <= 30.0 + 1e-6 and -pitch.min() <= 30.0 + 1e-6
-        # The turn at the middle point is not constrained (it joins two halves); every other
-        # turn is, and pruning may not add one.
-        turns = turn_angles(path[:-2], path[1:-1], path[2:])
-        middle = [k for k, p in enumerate(path[1:-1]) if np.array_equal(p, result.middle)]
-        assert np.delete(turns, middle).max(initial=0.0) <= 35.0 + 1e-6
+        # Every turn is limited, the one at the middle point where the halves join included,
+        # and pruning may not add one.
+        assert turn_angles(path[:-2], path[1:-1], path[2:]).max(initial=0.0) <= 35.0 + 1e-6
     assert checked >= 10
+
+
+@pytest.mark.parametrize("preset", ["baifr", "baifr-unpruned", "bd-informed-rrt-star"])
+def test_four_tree_first_paths_turn_within_the_limit_at_the_middle_point(preset):
+    # The first path joins two halves at the middle point; that turn is limited like any other
+    # (it was once only reported). Tight limits on several worlds make a sharp join likely.
+    params = PlannerParameters(max_yaw_deg=25.0)
+    checked = at_middle = 0
+    for seed in range(12):
+        world = WORLDS["A"] if seed % 2 else random_world(np.random.default_rng(500 + seed))
+        result = run(world, preset, seed, Budget(4000, 20.0, first_solution=True), params)
+        if not result.solved:
+            continue
+        checked += 1
+        path = result.path
+        assert turn_angles(path[:-2], path[1:-1], path[2:]).max(initial=0.0) <= 25.0 + 1e-6
+        at_middle += result.middle is not None and any(
+            np.array_equal(point, result.middle) for point in path[1:-1]
+        )
+        check_path(world, path)
+    assert checked >= 8 and at_middle >= 4
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -175,7 +194,9 @@ def test_a_half_in_plain_sight_is_one_straight_link(seed):
     halves = ((world.start, middle, path[: at_middle + 1]), (middle, world.goal, path[at_middle:]))
     for a, b, half in halves:
         if segment_free(world, a, b):
-            assert len(half) == 2
+            # Straight (a join too sharp at the middle may keep the search going, and nodes
+            # then grown on that line tie with the link in length).
+            assert path_length(half) == pytest.approx(np.linalg.norm(b - a), abs=1e-9)
     check_path(world, path)
 
 

@@ -43,7 +43,10 @@ class Stat:
         kept = [float(v) for v in values if v is not None and math.isfinite(float(v))]
         if not kept:
             return None
-        return cls(max(kept), sum(kept) / len(kept), min(kept), len(kept))
+        low, high = min(kept), max(kept)
+        # The mean of equal values can round below their minimum (14.577 m × 10 on envs/B did);
+        # it lies within [min, max], so hold it there.
+        return cls(high, min(max(math.fsum(kept) / len(kept), low), high), low, len(kept))
 
     def to_dict(self) -> dict[str, float | int]:
         return {

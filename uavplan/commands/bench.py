@@ -17,6 +17,7 @@ from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text
 from uavplan.planning.presets import MAIN_PRESETS
+from uavplan.world import load_world
 
 DEFAULT_AGAINST = "bi-rrt-star"
 
@@ -99,6 +100,8 @@ def bench_command(
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
     parameters = load_parameters(params_file, param or [])
+    for world_file in worlds:  # ordered pairs (min_step <= max_step) with each world's defaults
+        parameters.resolved(load_world(world_file))
     for option, target in (("--json", json_file), ("--ompl-log", ompl_log)):
         if target is not None:
             _check_folder(option, target)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -92,6 +93,11 @@ def load_parameters(
             data = {}
         if not isinstance(data, dict):
             raise InputError(f"{params_file}: must be a mapping of parameter: number")
+        if "planner" in data and "parameters" in data:  # a saved plan result: replay its run
+            data = data["parameters"]
+            if not isinstance(data, dict):
+                raise InputError(f"{params_file}: parameters: must be a mapping (a plan result's)")
+            data = {name: value for name, value in data.items() if value is not None}  # unset
         parameters_from_mapping(data, str(params_file))  # names and values checked here
         values.update(data)
     cli_values = parse_param_options(options)
@@ -113,15 +119,29 @@ def make_budget(iterations: int | None, time_s: float | None, first_solution: bo
 
 
 def result_to_dict(
-    world: World, world_path: str, planner: str, seed: int, result: SearchResult, setup_s: float
+    world: World,
+    world_path: str,
+    planner: str,
+    seed: int,
+    result: SearchResult,
+    setup_s: float,
+    parameters: PlannerParameters | None = None,
+    budget: Budget | None = None,
 ) -> dict[str, Any]:
-    """The JSON plan result (the contract other tools and `uavplan export` read)."""
+    """The JSON plan result (the contract other tools and `uavplan export` read). With the
+    planner ``parameters`` (resolved for the world) and the ``budget`` it records how to replay
+    the run: ``uavplan plan WORLD --planner P --seed S --params RESULT.json`` and the budget."""
     first = result.first_solution
     return {
         "world": world_path,
         "world_name": world.name,
+        "world_digest": world.digest,
         "planner": planner,
         "seed": seed,
+        "parameters": None
+        if parameters is None
+        else dataclasses.asdict(parameters.resolved(world)),
+        "budget": None if budget is None else dataclasses.asdict(budget),
         "success": result.solved,
         "status": result.status.value,
         "path": None if result.path is None else result.path.tolist(),
@@ -239,21 +259,31 @@ def plan_command(
     )
     strict = (post.strict if mission_file is not None else False) if strict is None else strict
     kind = output_kind(output)
+    if plot_file is not None:
+        from uavplan.plot import check_figure_path
+
+        check_figure_path(plot_file, "--plot")
     world = load_world(world_file)
+    parameters.resolved(world)  # pairs that must be ordered, with this world's defaults
     result, setup_s = plan(world, preset, parameters, budget, seed)
-    data = result_to_dict(world, str(world_file), planner, seed, result, setup_s)
+    data = result_to_dict(
+        world, str(world_file), planner, seed, result, setup_s, parameters, budget
+    )
     mission = None
     processed = None
     if result.solved:
         processed = postprocess(world, result.path, options)
         mission = build_mission(processed.waypoints, config.mission_settings())
         data.update(mission_result_fields(processed, mission))
-    if output is not None and mission is not None or kind == "json":
+    # Under --strict a mission outside the yaw/pitch limits is refused before it can be flown:
+    # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
+    refusal = _strict_refusal(world_file, processed, upload, kind) if strict and mission else None
+    if output is not None and mission is not None and refusal is None or kind == "json":
         write_output(output, kind, data, mission)
     if plot_file is not None:
         from uavplan.plot import plot_result
 
-        plot_result(world, data, plot_file, view="all", trees=True, domains=True)
+        plot_result(world, data, plot_file, view="all", trees=True, domains=True, option="--plot")
     if as_json:
         typer.echo(json.dumps(data, allow_nan=False))
     else:
@@ -262,16 +292,31 @@ def plan_command(
         raise NoPathError(
             f"{world_file}: {planner}: {result.status.value} ({result.samples} samples, {result.time_s:.2f} s)"
         )
+    if refusal is not None:
+        raise NoPathError(refusal)
     if upload is not None:
         from uavplan.commands.mavlink_commands import upload_from_plan
 
         upload_from_plan(mission, upload, quiet=as_json)
-    if strict and not processed.report.ok:
-        first = processed.report.violations[0]
-        raise NoPathError(
-            f"{world_file}: --strict: {len(processed.report.violations)} yaw/pitch violation(s), first at "
-            f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
-        )
+
+
+def _strict_refusal(
+    world_file, processed: PostprocessResult, upload: str | None, kind: str | None
+) -> str | None:
+    """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
+    or None if it has none."""
+    report = processed.report
+    if report.ok:
+        return None
+    first = report.violations[0]
+    withheld = (["nothing was uploaded"] if upload is not None else []) + (
+        ["no mission file was written"] if kind in ("plan", "waypoints") else []
+    )
+    return (
+        f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
+        f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
+        + "".join(f"; {part}" for part in withheld)
+    )
 
 
 def postprocess_options(**values) -> PostprocessOptions:

@@ -106,7 +106,8 @@ def plan(
         (name, tree.edges()) for pair in pairs for name, tree in zip(pair.names, pair.trees)
     )
     nodes = sum(tree.size for pair in pairs for tree in pair.trees)
-    solved = all(pair.solved for pair in pairs)
+    # Both halves joined is not enough: their turn at the middle point must be flyable too.
+    solved = search.best_cost < math.inf
     path = search.best_path() if solved else None
     result = SearchResult(
         status=PlannerStatus.SOLVED if solved else PlannerStatus.NO_PATH,

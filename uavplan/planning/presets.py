@@ -154,7 +154,15 @@ class PlannerParameters:
             "middle_clearance": 0.02 * s,
         }
         missing = {k: v for k, v in filled.items() if getattr(self, k) is None}
-        return dataclasses.replace(self, **missing) if missing else self
+        resolved = dataclasses.replace(self, **missing) if missing else self
+        for low, high in ORDERED_PARAMETERS:
+            if getattr(resolved, low) > getattr(resolved, high):
+                given = [name for name in (low, high) if getattr(self, name) is not None]
+                raise InputError(
+                    f"--param: {low} ({getattr(resolved, low):g} m) must not exceed {high} "
+                    f"({getattr(resolved, high):g} m{'' if high in given else ', its default in this world'})"
+                )
+        return resolved
 
     @property
     def limits(self) -> KinematicLimits:
@@ -162,6 +170,8 @@ class PlannerParameters:
 
 
 _PROBABILITIES = {"p1", "p2", "p2_optimising", "radius_coefficient"}
+# Parameters that must come in order (low <= high), checked like single ones.
+ORDERED_PARAMETERS = (("min_step", "max_step"),)
 _ANGLES = {"max_yaw_deg", "max_climb_deg", "max_descent_deg"}
 
 
@@ -193,6 +203,11 @@ def parameters_from_mapping(values: dict[str, Any], source: str) -> PlannerParam
         elif key in {"step", "max_step", "rewire_radius", "sensing_radius"} and number == 0:
             raise InputError(f"{source}: {name}: must be > 0")
         chosen[key] = number
+    for low, high in ORDERED_PARAMETERS:
+        if low in chosen and high in chosen and chosen[low] > chosen[high]:
+            raise InputError(
+                f"{source}: {low} ({chosen[low]:g}) must not exceed {high} ({chosen[high]:g})"
+            )
     return PlannerParameters(**chosen)
 
 

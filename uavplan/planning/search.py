@@ -32,6 +32,10 @@ from uavplan.planning.tree import Tree
 from uavplan.polyline import path_length, prune_path
 from uavplan.world import World
 
+# Links of each half of the four-tree search paired when their cheapest ones turn too sharply
+# at the middle point.
+CHAIN_CANDIDATES = 64
+
 
 class PlannerStatus(str, Enum):
     """How a search ended (after OMPL's PlannerStatus)."""
@@ -152,24 +156,48 @@ class SearchPair:
 
     def refresh_best(self) -> None:
         """Recompute C_best over all links (rewiring lowers tree costs, never raises them)."""
-        count = self.link_count
-        if count == 0:
+        if self.link_count == 0:
             return
-        tree_a, tree_b = self.trees
-        costs = (
-            tree_a.cost[self._link_a[:count]]
-            + self._link_length[:count]
-            + tree_b.cost[self._link_b[:count]]
-        )
+        costs = self.link_costs()
         self._best_link = int(np.argmin(costs))
         self.link_cost = min(self.link_cost, float(costs[self._best_link]))
 
     def best_path(self) -> np.ndarray:
         """(K, 3) from root a to root b over the cheapest link."""
+        return self.path_over(self._best_link)
+
+    def path_over(self, link: int) -> np.ndarray:
+        """(K, 3) from root a to root b over link number ``link``."""
         tree_a, tree_b = self.trees
-        a_side = tree_a.path_from_root(self._link_a[self._best_link])
-        b_side = tree_b.path_from_root(self._link_b[self._best_link])[::-1]
+        a_side = tree_a.path_from_root(self._link_a[link])
+        b_side = tree_b.path_from_root(self._link_b[link])[::-1]
         return np.vstack([a_side, b_side])
+
+    def link_costs(self) -> np.ndarray:
+        """(L,) the length of the path from root a to root b over each link."""
+        count = self.link_count
+        tree_a, tree_b = self.trees
+        return (
+            tree_a.cost[self._link_a[:count]]
+            + self._link_length[:count]
+            + tree_b.cost[self._link_b[:count]]
+        )
+
+    def next_to_root(self, links: np.ndarray, side: int) -> np.ndarray:
+        """(L, 3) the point that the path over each of ``links`` visits right after root a
+        (``side`` 0) or right before root b (``side`` 1): where it turns at that root."""
+        tree, other = self.trees[side], self.trees[1 - side]
+        own = (self._link_a, self._link_b)[side][links]
+        far = (self._link_b, self._link_a)[side][links]
+        points = np.empty((len(links), 3))
+        for row, (node, beyond) in enumerate(zip(own.tolist(), far.tolist())):
+            if node == 0:  # the link leaves the root itself
+                points[row] = other.positions[beyond]
+                continue
+            while tree.parent[node] > 0:
+                node = int(tree.parent[node])
+            points[row] = tree.positions[node]
+        return points
 
 
 class Search:
@@ -199,6 +227,9 @@ class Search:
         # A pruned path (strategy.prune) cheaper than any in the trees: (K, 3) and its length.
         self.incumbent: np.ndarray | None = None
         self.incumbent_cost = math.inf
+        self._chain_key: tuple | None = None
+        self._join_ok: tuple | None = None
+        self._chain_value: tuple[float, tuple[int, ...] | None] = (math.inf, None)
 
     def radius(self, size: int) -> float:
         n = size + 1
@@ -206,8 +237,56 @@ class Search:
 
     @property
     def chained_cost(self) -> float:
-        """The best path through the pairs in turn (through the middle point for four trees)."""
-        return sum(pair.best_cost for pair in self.pairs)
+        """The best flyable path through the pairs in turn (through the middle point for four
+        trees): its turn at each join must be within the yaw limit, like every other turn."""
+        return self._chain()[0]
+
+    def _chain(self) -> tuple[float, tuple[int, ...] | None]:
+        """(cost, the link of each pair) of the cheapest path through the pairs whose turns at
+        the joins are within the limit; (inf, None) when there is none yet. ``None`` links
+        for a single pair: its own best (which may be a bound, not a link)."""
+        if len(self.pairs) == 1:
+            return self.pairs[0].best_cost, None
+        if not all(pair.link_count for pair in self.pairs):
+            return math.inf, None
+        first, second = self.pairs
+        cheapest = (first._best_link, second._best_link)
+        # The turn at the middle depends on the links and on the middle's own trees only.
+        join_key = (first.link_count, second.link_count, first.trees[1].size, second.trees[0].size)
+        if (join_key, cheapest) == self._join_ok:  # the cheapest links, known to join well
+            return first.link_cost + second.link_cost, cheapest
+        # Only a new node (and the rewires it brings) or a new link changes the answer.
+        key = tuple((p.link_count, p.trees[0].size, p.trees[1].size) for p in self.pairs)
+        if key != self._chain_key:
+            self._chain_key, self._chain_value = key, self._best_chain()
+            if self._chain_value[1] == cheapest:
+                self._join_ok = (join_key, cheapest)
+        return self._chain_value
+
+    def _best_chain(self) -> tuple[float, tuple[int, ...] | None]:
+        """The cheapest flyable join of the two halves of the four-tree search. The cheapest
+        link of each half is tried first; if they turn too sharply at the middle point, the
+        cheapest ``CHAIN_CANDIDATES`` links of each half are paired (a conservative search:
+        a join it misses is only a longer path found later, never an unflyable one)."""
+        first, second = self.pairs
+        links = (np.array([first._best_link]), np.array([second._best_link]))
+        costs = (first.link_costs(), second.link_costs())
+        if self.strategy.limits.max_yaw_deg >= 180.0:  # any turn is flyable
+            return first.link_cost + second.link_cost, (first._best_link, second._best_link)
+        for attempt in range(2):
+            if attempt == 1:
+                links = tuple(np.argsort(c, kind="stable")[:CHAIN_CANDIDATES] for c in costs)
+            before = first.next_to_root(links[0], side=1)
+            after = second.next_to_root(links[1], side=0)
+            ok = turn_within(
+                before[:, None, :], first.root_b[None, None, :], after[None, :, :],
+                self.strategy.limits,
+            )
+            total = np.where(ok, costs[0][links[0]][:, None] + costs[1][links[1]][None, :], np.inf)
+            row, column = np.unravel_index(int(np.argmin(total)), total.shape)
+            if np.isfinite(total[row, column]):
+                return float(total[row, column]), (int(links[0][row]), int(links[1][column]))
+        return math.inf, None
 
     @property
     def tree_cost(self) -> float:
@@ -222,7 +301,11 @@ class Search:
         """(K, 3) the cheapest path held in the trees, start to goal."""
         if self.cross is not None and self.cross.link_cost < self.chained_cost:
             return self.cross.best_path()
-        return np.vstack([self.pairs[0].best_path()] + [p.best_path()[1:] for p in self.pairs[1:]])
+        _, links = self._chain()
+        if links is None:
+            return self.pairs[0].best_path()
+        first, second = (pair.path_over(link) for pair, link in zip(self.pairs, links))
+        return np.vstack([first, second[1:]])
 
     def best_path(self) -> np.ndarray:
         """(K, 3) the cheapest path found, start to goal."""
