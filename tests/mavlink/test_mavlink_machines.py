@@ -175,9 +175,15 @@ def test_download_re_requests_on_item_timeout_then_gives_up():
     machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.0)
     (again,) = machine.on_tick(0.25)
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
-    machine.on_tick(0.5)
-    machine.on_tick(0.75)
+    # Re-asked every item_timeout for as long as the retries at timeout would wait:
+    # 3 attempts x 1.0 s / 0.2 s = 15 tries, then it gives up 0.2 s after the last.
+    sent, now = 2, 0.25
+    while machine.error is None:
+        now = machine.wake_at
+        sent += len(machine.on_tick(now))
+    assert sent == 15 and now == pytest.approx(0.25 + 13 * 0.2 + 0.2)
     assert isinstance(machine.error, LinkError) and "seq 0 of 2" in str(machine.error)
+    assert "15 tries 0.2 s apart" in str(machine.error)
 
 
 def test_a_stale_error_during_a_download_does_not_end_it():
@@ -204,13 +210,15 @@ def test_clear_refused_and_clear_timed_out():
     assert isinstance(machine.error, LinkError)
 
 
-def test_items_go_out_as_mission_item_int_with_int_frames():
+def test_items_go_out_as_mission_item_int_with_plain_frames():
     item = MissionItem(
         Command.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, (1, 2, 3, math.nan), 5, 6, 7.5
     )
     msg = wire(item_message(DIALECT, TO_GCS, 0, item))
     assert msg.get_type() == "MISSION_ITEM_INT" and (msg.x, msg.y) == (5, 6)
-    assert msg.frame == wire_frame(Frame.GLOBAL_RELATIVE_ALT) == 6
+    # common.xml: the _INT frames are superseded; QGroundControl sends the plain ones.
+    assert msg.frame == wire_frame(Frame.GLOBAL_RELATIVE_ALT) == 3
+    assert wire_frame(6) == 3 and wire_frame(5) == 0 and wire_frame(11) == 10
     assert normalise_frame(msg.frame) == Frame.GLOBAL_RELATIVE_ALT
     assert msg.current == 1  # seq 0 is the current item
     speed = MissionItem(Command.DO_CHANGE_SPEED, Frame.MISSION, (1, 5, -1, 0))

@@ -4,7 +4,8 @@ MAVSDK (the ``mavsdk`` wheel bundles the C++ library) runs as an autopilot (syst
 component 1) on ``udpin://127.0.0.1:PORT``; uavplan uploads, verifies, downloads and clears
 over UDP with the spec's default timeouts. The items MAVSDK hands its application must be
 exactly the ones sent, numbered 0..n-1, with MISSION_ITEM_INT's integer positions and the
-_INT frames the spec asks for, and MAVSDK must log no protocol complaint.
+plain global frames (common.xml supersedes the _INT ones), and MAVSDK must log no protocol
+complaint.
 """
 
 from __future__ import annotations
@@ -30,14 +31,15 @@ from mavsdk.plugins.mission_raw_server import (  # noqa: E402
 
 from uavplan.mavlink.link import ConnectOptions, Session, connect  # noqa: E402
 from uavplan.mavlink.transfer import (  # noqa: E402
-    MAV_FRAME_GLOBAL_INT,
     clear_mission,
     compare_items,
     download_mission,
     upload_mission,
     wire_frame,
 )
-from uavplan.mission.items import ARDUPILOT, PX4, Mission  # noqa: E402
+from uavplan.mission.items import ARDUPILOT, PX4, Frame, Mission  # noqa: E402
+
+MAV_FRAME_GLOBAL = int(Frame.GLOBAL)
 
 
 @dataclass
@@ -148,7 +150,7 @@ def test_ardupilot_policy_against_mavsdk(mavsdk_vehicle, session):
     report = upload_mission(mission, as_ardupilot)
     assert report.home_at_seq0 and report.verify is not None
     raw = received_items(mavsdk_vehicle)
-    assert len(raw) == 13 and raw[0].frame == MAV_FRAME_GLOBAL_INT
+    assert len(raw) == 13 and raw[0].frame == MAV_FRAME_GLOBAL
     assert (raw[0].x, raw[0].y, _f32(raw[0].z)) == (
         MISSION_HOME.lat_e7,
         MISSION_HOME.lon_e7,

@@ -97,20 +97,15 @@ def test_300_items_upload_and_verify_with_20_percent_loss_each_way(make_vehicle)
     assert report.verify.stats.resends > 0 and report.stats.repeated_requests > 0
 
 
-def test_lossy_ardupilot_upload_is_verified_or_honestly_unconfirmed(make_vehicle):
-    """ArduPilot does not answer a repeated last item, so a lost final ACK cannot be
-    recovered: the only acceptable outcomes are a verified upload or that timeout."""
-    faults = Faults(loss_to_vehicle=0.2, loss_to_gcs=0.2, seed=11)
+@pytest.mark.parametrize("seed", range(4))
+def test_lossy_ardupilot_upload_is_verified(make_vehicle, seed):
+    """ArduPilot does not answer a repeated last item: a lost final ACK is resolved by the
+    read-back, so every lossy upload ends verified."""
+    faults = Faults(loss_to_vehicle=0.2, loss_to_gcs=0.2, seed=11 + seed)
     vehicle = make_vehicle(ARDUPILOT, faults)
-    mission = make_mission(80)
+    mission = make_mission(40)
     patient = TransferOptions(timeout=0.05, item_timeout=0.01, retries=25)
-    try:
-        report = upload_mission(
-            mission, address(vehicle), connect_options=CONNECT, transfer=patient
-        )
-    except LinkError as error:
-        assert "no MISSION_ACK after the last one" in str(error)
-        return
+    report = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=patient)
     assert report.verify is not None
     assert compare_items(mission.items, vehicle.mission[1:]) == ()
 

@@ -14,14 +14,15 @@ answers as ArduPilot or PX4 do where they differ, following their source:
   repeated after the upload completed is answered with MISSION_ACK accepted again (how a
   lost final ACK is recovered); any other item outside an upload gets MAV_MISSION_ERROR.
 
-Both store a mission only once every item has arrived (an upload that fails leaves the old
+Both keep the three mission types apart (mission, fence, rally: one transfer at a time; only
+the mission type has ArduPilot's home at seq 0), and store one only once every item has arrived (an upload that fails leaves the old
 mission; real ArduPilot is not that careful, see the spec), and answer download requests for
 any seq in range.
 
 Faults (:class:`Faults`) act on mission-protocol messages only, so that finding the vehicle
 stays deterministic: loss in each direction, duplicates, delays (which reorder), a refusal
 with a chosen MAV_MISSION_RESULT, silence, no heartbeat at all, one restart after the N-th
-item received, and one item stored wrongly. Every random choice comes from one
+item received, one item stored wrongly, and the final ACK of the first N uploads left out. Every random choice comes from one
 ``random.Random(seed)``.
 """
 
@@ -40,7 +41,8 @@ from typing import Any
 
 from uavplan.errors import InputError
 from uavplan.mavlink.link import MAV_COMP_ID_MISSIONPLANNER, Link, Trace
-from uavplan.mavlink.transfer import (
+from uavplan.mavlink.policy import home_item
+from uavplan.mavlink.protocol import (
     MAV_CMD_REQUEST_MESSAGE,
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_DENIED,
@@ -50,10 +52,11 @@ from uavplan.mavlink.transfer import (
     MAV_MISSION_OPERATION_CANCELLED,
     MAV_MISSION_TYPE_MISSION,
     MAVLINK_MSG_ID_HOME_POSITION,
-    home_item,
+    MISSION_TYPE_NAMES,
+    MISSION_TYPES,
+    int_frame,
     item_from_message,
     normalise_frame,
-    wire_frame,
 )
 from uavplan.mission.items import (
     ARDUPILOT,
@@ -79,11 +82,19 @@ _TIMING = {ARDUPILOT: (1.0, 8.0), "px4": (0.25, 5.0)}
 @dataclass(frozen=True)
 class Rejection:
     """Answer MAV_MISSION_RESULT ``result`` at ``on``: the MISSION_COUNT of an upload, item
-    ``seq`` of an upload, a download's MISSION_REQUEST_LIST, or a MISSION_CLEAR_ALL."""
+    ``seq`` of an upload, a download's MISSION_REQUEST_LIST, or a MISSION_CLEAR_ALL; of the
+    mission type named ``mission_type`` ("mission", "fence", "rally"), or of any when None
+    (a vehicle that refuses a fence: ``Rejection(MAV_MISSION_DENIED, mission_type="fence")``)."""
 
     result: int
     on: str = "count"
     seq: int = 0
+    mission_type: str | None = None
+
+    def applies(self, on: str, mission_type: int, seq: int = 0) -> bool:
+        if self.on != on or (on == "item" and self.seq != seq):
+            return False
+        return self.mission_type is None or MISSION_TYPES[self.mission_type] == mission_type
 
     def __post_init__(self) -> None:
         if self.on not in REJECT_POINTS:
@@ -96,6 +107,11 @@ class Rejection:
             )
         if self.seq < 0:
             raise InputError(f"rejection seq must be >= 0, not {self.seq}")
+        if self.mission_type is not None and self.mission_type not in MISSION_TYPES:
+            raise InputError(
+                f"a rejection's mission type is one of {', '.join(MISSION_TYPES)}, "
+                f"not {self.mission_type!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -113,6 +129,7 @@ class Faults:
     restart_after_items: int | None = None
     restart_downtime_s: float = 0.2
     corrupt_seq: int | None = None
+    drop_final_acks: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -127,6 +144,8 @@ class Faults:
             raise InputError("restart_after_items must be at least 1")
         if self.restart_downtime_s < 0:
             raise InputError("restart_downtime_s must be >= 0")
+        if self.drop_final_acks < 0:
+            raise InputError("drop_final_acks must be >= 0")
 
 
 @dataclass(frozen=True)
@@ -192,6 +211,7 @@ class VehicleEvent:
 @dataclass
 class _Receive:
     partner: tuple[int, int]
+    mission_type: int
     count: int
     buffer: list[MissionItem]
     last_request: float
@@ -233,10 +253,13 @@ class EmulatedVehicle:
             heartbeat_interval=None,
             trace=trace,
         )
-        self._stored: list[MissionItem] = self._empty_mission()
+        self._stored: dict[int, list[MissionItem]] = {
+            mission_type: self._empty(mission_type) for mission_type in MISSION_TYPE_NAMES
+        }
         self._rx: _Receive | None = None
-        self._last_completed: tuple[tuple[int, int], int] | None = None
+        self._last_completed: tuple[tuple[int, int], int, int] | None = None
         self._items_received = 0
+        self._final_acks_dropped = 0
         self._restarted = False
         self._down_until = 0.0
         self._next_heartbeat = 0.0
@@ -254,8 +277,12 @@ class EmulatedVehicle:
 
     @property
     def mission(self) -> tuple[MissionItem, ...]:
+        return self.held("mission")
+
+    def held(self, mission_type: str) -> tuple[MissionItem, ...]:
+        """The items of ``mission_type`` ("mission", "fence", "rally") the vehicle holds."""
         with self._lock:
-            return tuple(self._stored)
+            return tuple(self._stored[MISSION_TYPES[mission_type]])
 
     @property
     def received(self) -> tuple[MissionItem, ...]:
@@ -264,15 +291,14 @@ class EmulatedVehicle:
         with self._lock:
             return self._received
 
-    def set_mission(self, items: tuple[MissionItem, ...]) -> None:
-        """Replace what the vehicle holds (ArduPilot's seq 0 is set to its home)."""
+    def set_mission(self, items: tuple[MissionItem, ...], mission_type: str = "mission") -> None:
+        """Replace what the vehicle holds (ArduPilot's mission seq 0 is set to its home)."""
+        number = MISSION_TYPES[mission_type]
         with self._lock:
             stored = list(items)
-            if self.options.ardupilot:
-                stored = (
-                    [home_item(self.options.home), *stored[1:]] if stored else self._empty_mission()
-                )
-            self._stored = stored
+            if self._has_home(number):
+                stored = [home_item(self.options.home), *stored[1:]] if stored else self._empty(number)
+            self._stored[number] = stored
 
     def events_of(self, kind: str) -> list[VehicleEvent]:
         with self._lock:
@@ -359,7 +385,7 @@ class EmulatedVehicle:
                     "upload-failed", f"gave up waiting for item {rx.expected} of {rx.count}"
                 )
                 if self.options.ardupilot:
-                    self._ack(rx.partner, MAV_MISSION_OPERATION_CANCELLED, now)
+                    self._ack(rx.partner, MAV_MISSION_OPERATION_CANCELLED, now, rx.mission_type)
             elif now - rx.last_request >= self.options.request_interval:
                 self._request(rx, now)
             if self._rx is not None:
@@ -433,17 +459,20 @@ class EmulatedVehicle:
         component = getattr(msg, "target_component", self.options.component)
         return component in (0, self.options.component, MAV_COMP_ID_MISSIONPLANNER)
 
-    def _ack(self, partner: tuple[int, int], code: int, now: float) -> None:
+    def _ack(self, partner: tuple[int, int], code: int, now: float, mission_type: int) -> None:
         self._emit(
             self.link.dialect.MAVLink_mission_ack_message(
-                partner[0], partner[1], code, MAV_MISSION_TYPE_MISSION
+                partner[0], partner[1], code, mission_type
             ),
             now,
         )
 
-    def _refuse(self, partner: tuple[int, int], code: int, now: float, what: str) -> None:
-        self._event("refused", f"{what}: answered MAV_MISSION_RESULT {code}")
-        self._ack(partner, code, now)
+    def _refuse(
+        self, partner: tuple[int, int], code: int, now: float, what: str, mission_type: int
+    ) -> None:
+        name = MISSION_TYPE_NAMES[mission_type]
+        self._event("refused", f"{name} {what}: answered MAV_MISSION_RESULT {code}")
+        self._ack(partner, code, now, mission_type)
 
     def _request(self, rx: _Receive, now: float) -> None:
         dialect = self.link.dialect
@@ -453,83 +482,93 @@ class EmulatedVehicle:
             else dialect.MAVLink_mission_request_int_message
         )
         rx.last_request = now
-        self._emit(make(rx.partner[0], rx.partner[1], rx.expected, MAV_MISSION_TYPE_MISSION), now)
+        self._emit(make(rx.partner[0], rx.partner[1], rx.expected, rx.mission_type), now)
 
-    def _empty_mission(self) -> list[MissionItem]:
-        return [home_item(self.options.home)] if self.options.ardupilot else []
+    def _has_home(self, mission_type: int) -> bool:
+        return self.options.ardupilot and mission_type == MAV_MISSION_TYPE_MISSION
+
+    def _empty(self, mission_type: int) -> list[MissionItem]:
+        return [home_item(self.options.home)] if self._has_home(mission_type) else []
 
     def _handle(self, msg: Any, now: float) -> None:
         if self.faults.silent or not self._for_us(msg):
             return
-        if getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION) != MAV_MISSION_TYPE_MISSION:
+        mission_type = int(getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION))
+        if mission_type not in MISSION_TYPE_NAMES:
             return
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         if kind == "MISSION_COUNT":
-            self._on_count(int(msg.count), partner, now)
+            self._on_count(int(msg.count), partner, now, mission_type)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            self._on_item(msg, partner, now)
+            self._on_item(msg, partner, now, mission_type)
         elif kind == "MISSION_REQUEST_LIST":
-            self._on_request_list(partner, now)
+            self._on_request_list(partner, now, mission_type)
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            self._on_request(int(msg.seq), partner, now)
+            self._on_request(int(msg.seq), partner, now, mission_type)
         elif kind == "MISSION_CLEAR_ALL":
-            self._on_clear(partner, now)
+            self._on_clear(partner, now, mission_type)
 
-    def _on_count(self, count: int, partner: tuple[int, int], now: float) -> None:
+    def _rejects(self, on: str, mission_type: int, seq: int = 0) -> int | None:
         reject = self.faults.reject
-        if reject is not None and reject.on == "count":
-            self._refuse(partner, reject.result, now, "MISSION_COUNT")
+        if reject is not None and reject.applies(on, mission_type, seq):
+            return reject.result
+        return None
+
+    def _on_count(self, count: int, partner: tuple[int, int], now: float, kind: int) -> None:
+        refusal = self._rejects("count", kind)
+        if refusal is not None:
+            self._refuse(partner, refusal, now, "MISSION_COUNT", kind)
             return
         rx = self._rx
         if rx is not None:
-            if rx.partner != partner:
+            if rx.partner != partner or rx.mission_type != kind:
                 code = MAV_MISSION_DENIED if self.options.ardupilot else MAV_MISSION_ERROR
-                self._ack(partner, code, now)
+                self._ack(partner, code, now, kind)
                 return
             if not self.options.ardupilot:
                 if rx.expected == 0:
                     self._request(rx, now)  # PX4: our request was lost, ask again
                 else:
-                    self._ack(partner, MAV_MISSION_ERROR, now)  # PX4: busy
+                    self._ack(partner, MAV_MISSION_ERROR, now, kind)  # PX4: busy
                 return
             # ArduPilot: the same ground station may start over.
         if count > self.options.max_items:
             self._rx = None
-            self._refuse(partner, MAV_MISSION_NO_SPACE, now, f"MISSION_COUNT {count}")
+            self._refuse(partner, MAV_MISSION_NO_SPACE, now, f"MISSION_COUNT {count}", kind)
             return
         if count == 0:
             self._rx = None
-            self._stored = self._empty_mission()
-            self._last_completed = (partner, 0)
-            self._event("upload", "0 items (cleared)")
-            self._ack(partner, MAV_MISSION_ACCEPTED, now)
+            self._stored[kind] = self._empty(kind)
+            self._last_completed = (partner, kind, 0)
+            self._event("upload", f"0 {MISSION_TYPE_NAMES[kind]} items (cleared)")
+            self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
             return
-        self._rx = _Receive(partner, count, [], now, now)
+        self._rx = _Receive(partner, kind, count, [], now, now)
         self._request(self._rx, now)
 
-    def _on_item(self, msg: Any, partner: tuple[int, int], now: float) -> None:
+    def _on_item(self, msg: Any, partner: tuple[int, int], now: float, kind: int) -> None:
         seq = int(msg.seq)
         rx = self._rx
         if rx is None:
             if not self.options.ardupilot:
-                if self._last_completed is not None and self._last_completed == (partner, seq + 1):
-                    self._ack(partner, MAV_MISSION_ACCEPTED, now)  # the ACK was lost; again
+                if self._last_completed == (partner, kind, seq + 1):
+                    self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)  # the ACK was lost
                 else:
-                    self._ack(partner, MAV_MISSION_ERROR, now)  # no transfer
+                    self._ack(partner, MAV_MISSION_ERROR, now, kind)  # no transfer
             return  # ArduPilot ignores items outside an upload
-        if partner != rx.partner:
+        if partner != rx.partner or kind != rx.mission_type:
             if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_DENIED, now)
+                self._ack(partner, MAV_MISSION_DENIED, now, kind)
             return
         if seq != rx.expected:
             if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_INVALID_SEQUENCE, now)
+                self._ack(partner, MAV_MISSION_INVALID_SEQUENCE, now, kind)
             return  # PX4 drops it and asks again on its timer
-        reject = self.faults.reject
-        if reject is not None and reject.on == "item" and reject.seq == seq:
+        refusal = self._rejects("item", kind, seq)
+        if refusal is not None:
             self._rx = None
-            self._refuse(partner, reject.result, now, f"item {seq}")
+            self._refuse(partner, refusal, now, f"item {seq}", kind)
             return
         rx.buffer.append(item_from_message(msg))
         rx.last_item = now
@@ -543,48 +582,57 @@ class EmulatedVehicle:
             return
         self._commit(rx)
         self._rx = None
-        self._last_completed = (partner, rx.count)
-        self._ack(partner, MAV_MISSION_ACCEPTED, now)
+        self._last_completed = (partner, kind, rx.count)
+        if self._final_acks_dropped < self.faults.drop_final_acks:
+            self._final_acks_dropped += 1
+            self._event("ack-dropped", f"the final MISSION_ACK of a {MISSION_TYPE_NAMES[kind]} upload")
+            return
+        self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
 
     def _commit(self, rx: _Receive) -> None:
-        self._received = tuple(rx.buffer)
+        kind = rx.mission_type
+        if kind == MAV_MISSION_TYPE_MISSION:
+            self._received = tuple(rx.buffer)
         stored = list(rx.buffer)
-        if self.options.ardupilot:
+        if self._has_home(kind):
             stored[0] = home_item(self.options.home)  # seq 0 stays the vehicle's own home
         bad = self.faults.corrupt_seq
         if bad is not None and 0 <= bad < len(stored):
             stored[bad] = replace(stored[bad], lat_e7=stored[bad].lat_e7 + 1)
-        self._stored = stored
-        self._event("upload", f"{rx.count} items accepted")
+        self._stored[kind] = stored
+        self._event("upload", f"{rx.count} {MISSION_TYPE_NAMES[kind]} items accepted")
 
-    def _on_request_list(self, partner: tuple[int, int], now: float) -> None:
-        reject = self.faults.reject
-        if reject is not None and reject.on == "download":
-            self._refuse(partner, reject.result, now, "MISSION_REQUEST_LIST")
+    def _on_request_list(self, partner: tuple[int, int], now: float, kind: int) -> None:
+        refusal = self._rejects("download", kind)
+        if refusal is not None:
+            self._refuse(partner, refusal, now, "MISSION_REQUEST_LIST", kind)
             return
         if self._rx is not None:
-            self._ack(partner, MAV_MISSION_DENIED, now)
+            self._ack(partner, MAV_MISSION_DENIED, now, kind)
             return
-        self._event("download", f"{len(self._stored)} items")
+        stored = self._stored[kind]
+        self._event("download", f"{len(stored)} {MISSION_TYPE_NAMES[kind]} items")
         self._emit(
             self.link.dialect.MAVLink_mission_count_message(
-                partner[0], partner[1], len(self._stored), MAV_MISSION_TYPE_MISSION
+                partner[0], partner[1], len(stored), kind
             ),
             now,
         )
 
-    def _on_request(self, seq: int, partner: tuple[int, int], now: float) -> None:
+    def _on_request(self, seq: int, partner: tuple[int, int], now: float, kind: int) -> None:
         if self._rx is not None:
             if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_DENIED, now)
+                self._ack(partner, MAV_MISSION_DENIED, now, kind)
             return  # PX4 ignores a download request while it is receiving
-        if seq >= len(self._stored):
+        stored = self._stored[kind]
+        if seq >= len(stored):
             code = MAV_MISSION_INVALID_SEQUENCE if self.options.ardupilot else MAV_MISSION_ERROR
-            self._ack(partner, code, now)
+            self._ack(partner, code, now, kind)
             return
-        item = self._stored[seq]
-        # ArduPilot reports the plain global frames; PX4 (in INT mode) the _INT ones.
-        frame = normalise_frame(item.frame) if self.options.ardupilot else wire_frame(item.frame)
+        item = stored[seq]
+        # ArduPilot reports the plain global frames; PX4 (in INT mode) the superseded _INT
+        # ones, which readers must still accept.
+        frame = normalise_frame(item.frame) if self.options.ardupilot else int_frame(item.frame)
         self._emit(
             self.link.dialect.MAVLink_mission_item_int_message(
                 partner[0],
@@ -598,23 +646,23 @@ class EmulatedVehicle:
                 item.lat_e7,
                 item.lon_e7,
                 item.alt_m,
-                MAV_MISSION_TYPE_MISSION,
+                kind,
             ),
             now,
         )
 
-    def _on_clear(self, partner: tuple[int, int], now: float) -> None:
-        reject = self.faults.reject
-        if reject is not None and reject.on == "clear":
-            self._refuse(partner, reject.result, now, "MISSION_CLEAR_ALL")
+    def _on_clear(self, partner: tuple[int, int], now: float, kind: int) -> None:
+        refusal = self._rejects("clear", kind)
+        if refusal is not None:
+            self._refuse(partner, refusal, now, "MISSION_CLEAR_ALL", kind)
             return
         if self._rx is not None:
             if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_ERROR, now)
+                self._ack(partner, MAV_MISSION_ERROR, now, kind)
             return  # PX4 ignores a clear while busy
-        self._stored = self._empty_mission()
-        self._event("clear", "mission cleared")
-        self._ack(partner, MAV_MISSION_ACCEPTED, now)
+        self._stored[kind] = self._empty(kind)
+        self._event("clear", f"{MISSION_TYPE_NAMES[kind]} cleared")
+        self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
 
     def _handle_other(self, msg: Any, now: float) -> None:
         """MAV_CMD_REQUEST_MESSAGE(HOME_POSITION): answer it, outside the fault model."""

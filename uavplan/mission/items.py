@@ -21,6 +21,13 @@ class Command(IntEnum):
     NAV_TAKEOFF = 22
     DO_JUMP = 177
     DO_CHANGE_SPEED = 178
+    # Geofence and rally items (mission_type FENCE and RALLY; common.xml).
+    NAV_FENCE_RETURN_POINT = 5000
+    NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001  # param1: vertex count of its polygon
+    NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
+    NAV_FENCE_CIRCLE_INCLUSION = 5003  # param1: radius in metres
+    NAV_FENCE_CIRCLE_EXCLUSION = 5004
+    NAV_RALLY_POINT = 5100
 
 
 class Frame(IntEnum):
@@ -104,8 +111,53 @@ DEFAULT_HOME = Home.from_degrees(-35.363261, 149.165230, 584.0)
 
 
 @dataclass(frozen=True)
+class FencePolygon:
+    """A fence polygon: vertices as (lat_e7, lon_e7), in order, not closed (first != last)."""
+
+    vertices: tuple[tuple[int, int], ...]
+    inclusion: bool = True
+
+
+@dataclass(frozen=True)
+class FenceCircle:
+    """A fence circle: centre (lat_e7, lon_e7) and radius in metres."""
+
+    center: tuple[int, int]
+    radius_m: float
+    inclusion: bool = True
+
+
+@dataclass(frozen=True)
+class GeoFence:
+    """Where the vehicle may fly: inclusion and exclusion polygons and circles.
+
+    ``ceiling_m`` (metres above home) is not a fence item: the fence protocol cannot carry
+    it, the .plan does not hold it; it is the parameter to set (ArduPilot FENCE_ALT_MAX, PX4
+    GF_MAX_VER_DIST), kept here so the commands can say so.
+    """
+
+    polygons: tuple[FencePolygon, ...] = ()
+    circles: tuple[FenceCircle, ...] = ()
+    ceiling_m: float | None = None
+
+    @property
+    def empty(self) -> bool:
+        return not self.polygons and not self.circles
+
+
+@dataclass(frozen=True)
+class RallyPoint:
+    """A rally point: latitude and longitude in degrees x 1e7, altitude above home in metres."""
+
+    lat_e7: int
+    lon_e7: int
+    alt_m: float
+
+
+@dataclass(frozen=True)
 class Mission:
-    """A mission as a ground station holds it: the items, *without* any home item at seq 0.
+    """A mission as a ground station holds it: the items, *without* any home item at seq 0,
+    and the geofence and rally points that go with it (empty when there are none).
 
     Firmware policy (ArduPilot's home at seq 0) is applied by the uploader and the
     .waypoints writer, not stored here.
@@ -117,6 +169,8 @@ class Mission:
     vehicle_type: int = MAV_TYPE_QUADROTOR
     cruise_speed: float = 5.0
     hover_speed: float = 3.0
+    fence: GeoFence = GeoFence()
+    rally: tuple[RallyPoint, ...] = ()
 
 
 def x_y_as_params(item: MissionItem) -> tuple[float, float]:

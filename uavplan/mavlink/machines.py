@@ -1,0 +1,593 @@
+"""The ground side's state machines: upload, download and clear, one mission type each.
+
+The protocol is the MAVLink mission protocol (mavlink-devguide, services/mission.md):
+
+* upload: MISSION_COUNT -> the vehicle asks MISSION_REQUEST_INT(seq) (or the legacy
+  MISSION_REQUEST) -> we answer MISSION_ITEM_INT(seq), for whatever seq it asks, as often
+  as it asks -> MISSION_ACK. Success is only a MISSION_ACK with MAV_MISSION_ACCEPTED after
+  every item has been served; any other result ends the upload and is reported by name
+  (once the vehicle has stopped carrying on: see :class:`Machine`).
+* download: MISSION_REQUEST_LIST -> MISSION_COUNT -> we ask MISSION_REQUEST_INT(0..n-1), one
+  at a time and in order (PX4 aborts a download asked out of order) -> we send MISSION_ACK.
+* clear: MISSION_CLEAR_ALL -> MISSION_ACK.
+
+Every message carries a ``mission_type`` (mission, fence, rally); a machine serves one type
+and ignores the others.
+
+Every message that expects an answer has a timeout and is resent a bounded number of times.
+The defaults are the spec's: 1.5 s (``timeout``, for MISSION_COUNT, MISSION_REQUEST_LIST,
+MISSION_CLEAR_ALL and the vehicle's next request or ACK after an item), 0.25 s
+(``item_timeout``, waiting for an item we asked for) and 5 retries. A download re-asks for an
+item every ``item_timeout`` for as long as ``retries`` resends at ``timeout`` would wait
+(36 tries at the defaults): at 20 % loss each way six tries fail for one item in 450, which
+made a 20-item read-back fail one time in 20.
+
+While uploading, it is the vehicle that re-requests a lost item; we never send an item it
+did not ask for except the one it asked for last, again, after ``timeout`` of silence (the
+spec's "resend on timeout"; PX4 answers a repeated last item with its ACK again).
+ArduPilot and MAVSDK do not answer a repeated last item, so a lost final MISSION_ACK cannot be
+recovered by resending. With ``resolve_lost_ack`` the upload machine stops at the first
+timeout after every item was served and says so (``ack_lost``): the caller reads the mission
+back and decides (:mod:`.transfer`).
+
+The machines are transport-agnostic: ``start(now)``, ``on_message(msg, now)`` and
+``on_tick(now)`` return the messages to send; :func:`run_machine` drives one over a link.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+from uavplan.errors import InputError, LinkError, UavplanError, VehicleRefusedError
+from uavplan.mavlink.link import Link
+from uavplan.mavlink.protocol import (
+    MAV_MISSION_ACCEPTED,
+    MAV_MISSION_ERROR,
+    MAV_MISSION_TYPE_MISSION,
+    MISSION_TYPE_NAMES,
+    Peer,
+    item_from_message,
+    item_message,
+    mission_result_text,
+)
+from uavplan.mission.items import MissionItem
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class TransferOptions:
+    """Timeouts (seconds) and retries; the defaults are the mission protocol spec's."""
+
+    timeout: float = 1.5
+    item_timeout: float = 0.25
+    retries: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("timeout", "item_timeout"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"--{name.replace('_', '-')} must be a positive number of seconds")
+        if not isinstance(self.retries, int) or self.retries < 0:
+            raise InputError(f"--retries must be a whole number >= 0, not {self.retries!r}")
+
+    @property
+    def attempts(self) -> int:
+        """How often one message is sent at most: the first time plus the retries."""
+        return self.retries + 1
+
+
+@dataclass(frozen=True)
+class TransferStats:
+    """What one transfer cost on the link."""
+
+    sent: int
+    received: int
+    resends: int
+    repeated_requests: int
+    ignored: int
+    elapsed_s: float
+
+
+class Step(Enum):
+    SEND_COUNT = "send count"
+    SEND_ITEMS = "send items"
+    REQUEST_LIST = "request list"
+    REQUEST_ITEMS = "request items"
+    CLEAR = "clear"
+    DONE = "done"
+    FAILED = "failed"
+
+
+@dataclass
+class _Counters:
+    sent: int = 0
+    received: int = 0
+    resends: int = 0
+    repeated_requests: int = 0
+    ignored: int = 0
+
+
+class Machine:
+    """Shared plumbing: a deadline, a try counter, a held refusal, counters, the outcome.
+
+    A MISSION_ACK with an error does not end the operation at once. MISSION_ACK names no
+    operation, so an error ACK may be stale (PX4 answers a late duplicate of an upload's
+    item with MAV_MISSION_ERROR after the upload ended) or not final (ArduPilot answers an
+    unexpected item with MAV_MISSION_INVALID_SEQUENCE and goes on; PX4 answers a repeated
+    MISSION_COUNT with MAV_MISSION_ERROR and goes on). The refusal is held for ``timeout``:
+    if the vehicle carries on with the operation it is dropped, otherwise it is what the
+    operation fails with, by name.
+    """
+
+    what = "operation"
+
+    def __init__(
+        self,
+        peer: Peer,
+        options: TransferOptions,
+        dialect: Any,
+        mission_type: int = MAV_MISSION_TYPE_MISSION,
+    ) -> None:
+        self.peer = peer
+        self.options = options
+        self.dialect = dialect
+        self.mission_type = mission_type
+        self.step = Step.DONE
+        self.deadline = math.inf
+        self.tries = 0
+        self.limit = options.attempts
+        self.error: UavplanError | None = None
+        self.counters = _Counters()
+        self.started = 0.0
+        self.finished = 0.0
+        self.refusal: int | None = None
+        self.refusal_at = math.inf
+        self.refusals_dropped = 0
+
+    @property
+    def done(self) -> bool:
+        return self.step in (Step.DONE, Step.FAILED)
+
+    @property
+    def wake_at(self) -> float:
+        """When on_tick next has something to do."""
+        held = self.refusal_at + self.options.timeout if self.refusal is not None else math.inf
+        return min(self.deadline, held)
+
+    def _finish(self, now: float) -> None:
+        self.step = Step.DONE
+        self.finished = now
+        self.deadline = math.inf
+        self.refusal = None
+
+    def _fail(self, now: float, error: UavplanError) -> None:
+        self.step = Step.FAILED
+        self.error = error
+        self.finished = now
+        self.deadline = math.inf
+
+    def _arm(self, now: float, timeout: float, *, first: bool, limit: int | None = None) -> None:
+        """Wait ``timeout`` for an answer; give up after ``limit`` tries (default: attempts)."""
+        self.tries = 1 if first else self.tries + 1
+        self.deadline = now + timeout
+        if first:
+            self.limit = self.options.attempts if limit is None else limit
+
+    def _hold_refusal(self, code: int, now: float) -> None:
+        if self.refusal is None:
+            self.refusal_at = now
+        # PX4 answers a late duplicate of a refused item with the generic MAV_MISSION_ERROR:
+        # it must not hide the specific reason already held.
+        elif code == MAV_MISSION_ERROR and self.refusal != MAV_MISSION_ERROR:
+            return
+        self.refusal = code
+
+    def _carried_on(self) -> None:
+        """The vehicle answered as the operation expects: a held refusal was not final."""
+        if self.refusal is not None:
+            self.refusal = None
+            self.refusals_dropped += 1
+
+    @property
+    def label(self) -> str:
+        """'upload' for the mission, 'fence upload' for the fence, and so on."""
+        if self.mission_type == MAV_MISSION_TYPE_MISSION:
+            return self.what
+        return f"{MISSION_TYPE_NAMES.get(self.mission_type, self.mission_type)} {self.what}"
+
+    def _refused(self) -> VehicleRefusedError:
+        assert self.refusal is not None
+        return VehicleRefusedError(
+            f"vehicle refused the {self.label}: {mission_result_text(self.refusal)}"
+        )
+
+    def on_tick(self, now: float) -> list[Any]:
+        if self.done:
+            return []
+        if self.refusal is not None and now >= self.refusal_at + self.options.timeout:
+            self._fail(now, self._refused())
+            return []
+        if now < self.deadline:
+            return []
+        if self.tries >= self.limit:
+            self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
+            return []
+        self.counters.resends += 1
+        return self._out(*self._resend(now))
+
+    def _resend(self, now: float) -> list[Any]:
+        raise NotImplementedError
+
+    def _timed_out(self) -> UavplanError:
+        raise NotImplementedError
+
+    def stats(self) -> TransferStats:
+        c = self.counters
+        return TransferStats(
+            sent=c.sent,
+            received=c.received,
+            resends=c.resends,
+            repeated_requests=c.repeated_requests,
+            ignored=c.ignored,
+            elapsed_s=max(0.0, self.finished - self.started),
+        )
+
+    def _ack(self, code: int) -> Any:
+        return self.dialect.MAVLink_mission_ack_message(
+            self.peer.target_system, self.peer.target_component, code, self.mission_type
+        )
+
+    def _out(self, *msgs: Any) -> list[Any]:
+        self.counters.sent += len(msgs)
+        return list(msgs)
+
+    def _relevant(self, msg: Any, types: frozenset[str]) -> bool:
+        if msg.get_type() not in types:
+            return False
+        if not self.peer.accepts(msg):
+            self.counters.ignored += 1
+            return False
+        if getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION) != self.mission_type:
+            self.counters.ignored += 1  # about another mission type (fence, rally)
+            return False
+        self.counters.received += 1
+        return True
+
+    def start(self, now: float) -> list[Any]:
+        raise NotImplementedError
+
+    def on_message(self, msg: Any, now: float) -> list[Any]:
+        raise NotImplementedError
+
+
+class UploadMachine(Machine):
+    """The ground side of a mission upload (SEND_COUNT -> SEND_ITEMS -> DONE)."""
+
+    TYPES = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
+    what = "upload"
+
+    def __init__(
+        self,
+        items: Sequence[MissionItem],
+        peer: Peer,
+        options: TransferOptions,
+        dialect: Any,
+        on_progress: Progress | None = None,
+        *,
+        mission_type: int = MAV_MISSION_TYPE_MISSION,
+        resolve_lost_ack: bool = False,
+    ) -> None:
+        super().__init__(peer, options, dialect, mission_type)
+        self.items = tuple(items)
+        self.on_progress = on_progress
+        self.resolve_lost_ack = resolve_lost_ack
+        self.served: set[int] = set()
+        self.last_seq: int | None = None
+        self.last_progress = 0.0
+        self.early_accepts = 0
+        self.ack_lost = False
+
+    @property
+    def all_served(self) -> bool:
+        return len(self.served) == len(self.items)
+
+    def on_tick(self, now: float) -> list[Any]:
+        # Every item served, no ACK for ``timeout`` and no refusal held: with
+        # resolve_lost_ack, stop here and let the caller read the mission back rather than
+        # resend the last item, which ArduPilot and MAVSDK do not answer.
+        if (
+            self.resolve_lost_ack
+            and not self.done
+            and self.step is Step.SEND_ITEMS
+            and self.all_served
+            and self.refusal is None
+            and now >= self.deadline
+        ):
+            self.ack_lost = True
+            self._finish(now)
+            return []
+        return super().on_tick(now)
+
+    def _count(self) -> Any:
+        return self.dialect.MAVLink_mission_count_message(
+            self.peer.target_system,
+            self.peer.target_component,
+            len(self.items),
+            self.mission_type,
+        )
+
+    def _item(self, seq: int) -> Any:
+        return item_message(self.dialect, self.peer, seq, self.items[seq], self.mission_type)
+
+    def start(self, now: float) -> list[Any]:
+        self.started = self.last_progress = now
+        self.step = Step.SEND_COUNT
+        self._arm(now, self.options.timeout, first=True)
+        if self.on_progress is not None:
+            self.on_progress(0, len(self.items))
+        return self._out(self._count())
+
+    def _resend(self, now: float) -> list[Any]:
+        self._arm(now, self.options.timeout, first=False)
+        if self.step is Step.SEND_COUNT:
+            return [self._count()]
+        assert self.last_seq is not None
+        return [self._item(self.last_seq)]  # the item asked for last, asked for again
+
+    def _timed_out(self) -> UavplanError:
+        n = len(self.items)
+        spacing = f"{self.tries} tries {self.options.timeout:g} s apart"
+        if self.step is Step.SEND_COUNT:
+            return LinkError(
+                f"{self.label} timed out: no MISSION_REQUEST from the vehicle after MISSION_COUNT "
+                f"({spacing})"
+            )
+        if len(self.served) == n:
+            return LinkError(
+                f"{self.label} timed out: every item was sent but the vehicle sent no MISSION_ACK "
+                f"after the last one ({spacing}); it may or may not hold the new mission "
+                f"(uavplan download shows what it holds)"
+            )
+        return LinkError(
+            f"{self.label} timed out: the vehicle stopped requesting items after seq {self.last_seq} "
+            f"({len(self.served)}/{n} served; {spacing})"
+        )
+
+    def on_message(self, msg: Any, now: float) -> list[Any]:
+        if self.done or not self._relevant(msg, self.TYPES):
+            return []
+        if msg.get_type() == "MISSION_ACK":
+            return self._on_ack(int(msg.type), now)
+        seq = int(msg.seq)
+        n = len(self.items)
+        if seq >= n:
+            self.counters.ignored += 1  # a request beyond the count we sent: not ours
+            return []
+        self._carried_on()
+        self.step = Step.SEND_ITEMS
+        if seq in self.served:
+            self.counters.repeated_requests += 1
+            stalled = now - self.last_progress
+            if stalled > self.options.attempts * self.options.timeout:
+                self._fail(
+                    now,
+                    LinkError(
+                        f"{self.label} stalled: the vehicle kept re-requesting seq {seq} for "
+                        f"{stalled:.1f} s without accepting it"
+                    ),
+                )
+                return []
+        else:
+            self.served.add(seq)
+            self.last_progress = now
+            if self.on_progress is not None:
+                self.on_progress(len(self.served), n)
+        self.last_seq = seq
+        self._arm(now, self.options.timeout, first=True)
+        return self._out(self._item(seq))
+
+    def _on_ack(self, code: int, now: float) -> list[Any]:
+        if code != MAV_MISSION_ACCEPTED:
+            self._hold_refusal(code, now)
+        elif len(self.served) == len(self.items):
+            self._finish(now)
+        else:
+            # Accepted before every item was asked for: a stale ACK from an earlier
+            # operation, or a vehicle that lost track. Never a success.
+            self.early_accepts += 1
+            self.counters.ignored += 1
+        return []
+
+
+class DownloadMachine(Machine):
+    """The ground side of a mission download (REQUEST_LIST -> REQUEST_ITEMS -> DONE).
+
+    ``serving``: the items of an upload whose final ACK was lost. A vehicle that did not get
+    the last item is still receiving: it refuses the list (ArduPilot MAV_MISSION_DENIED) and
+    re-requests the item. Such a request is answered, the refusal dropped and the list
+    asked for again, so the read-back shows what the vehicle holds once it is done.
+    """
+
+    TYPES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"})
+    REQUESTS = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST"})
+    what = "download"
+
+    def __init__(
+        self,
+        peer: Peer,
+        options: TransferOptions,
+        dialect: Any,
+        on_progress: Progress | None = None,
+        *,
+        mission_type: int = MAV_MISSION_TYPE_MISSION,
+        serving: Sequence[MissionItem] = (),
+    ) -> None:
+        super().__init__(peer, options, dialect, mission_type)
+        self.on_progress = on_progress
+        self.serving = tuple(serving)
+        self.count = 0
+        self.items: list[MissionItem] = []
+        self.legacy_items = 0
+        self.served_requests = 0
+        # Re-ask for an item every item_timeout for as long as the retries at ``timeout``
+        # would wait: loss costs item_timeout per try, not a failure after six.
+        budget = options.attempts * options.timeout / options.item_timeout
+        self.item_limit = max(options.attempts, math.ceil(budget - 1e-9))
+
+    def _list(self) -> Any:
+        return self.dialect.MAVLink_mission_request_list_message(
+            self.peer.target_system, self.peer.target_component, self.mission_type
+        )
+
+    def _request(self) -> Any:
+        return self.dialect.MAVLink_mission_request_int_message(
+            self.peer.target_system,
+            self.peer.target_component,
+            len(self.items),
+            self.mission_type,
+        )
+
+    def start(self, now: float) -> list[Any]:
+        self.started = now
+        self.step = Step.REQUEST_LIST
+        self._arm(now, self.options.timeout, first=True)
+        return self._out(self._list())
+
+    def _resend(self, now: float) -> list[Any]:
+        if self.step is Step.REQUEST_LIST:
+            self._arm(now, self.options.timeout, first=False)
+            return [self._list()]
+        self._arm(now, self.options.item_timeout, first=False)
+        return [self._request()]
+
+    def _timed_out(self) -> UavplanError:
+        if self.step is Step.REQUEST_LIST:
+            what = "no MISSION_COUNT after MISSION_REQUEST_LIST"
+            spacing = self.options.timeout
+        else:
+            what = f"no MISSION_ITEM_INT for seq {len(self.items)} of {self.count}"
+            spacing = self.options.item_timeout
+        return LinkError(f"{self.label} timed out: {what} ({self.tries} tries {spacing:g} s apart)")
+
+    def on_message(self, msg: Any, now: float) -> list[Any]:
+        if msg.get_type() in self.REQUESTS:
+            return self._serve(msg, now)
+        if self.done or not self._relevant(msg, self.TYPES):
+            return []
+        kind = msg.get_type()
+        if kind == "MISSION_ACK":
+            if int(msg.type) == MAV_MISSION_ACCEPTED:
+                self.counters.ignored += 1  # stale, from an earlier operation
+            else:
+                self._hold_refusal(int(msg.type), now)
+            return []
+        if kind == "MISSION_COUNT":
+            if self.step is not Step.REQUEST_LIST:
+                self.counters.ignored += 1
+                return []
+            self._carried_on()
+            self.count = int(msg.count)
+            if self.on_progress is not None:
+                self.on_progress(0, self.count)
+            if self.count == 0:
+                self._finish(now)
+                return self._out(self._ack(MAV_MISSION_ACCEPTED))
+            self.step = Step.REQUEST_ITEMS
+            self._arm(now, self.options.item_timeout, first=True, limit=self.item_limit)
+            return self._out(self._request())
+        # MISSION_ITEM_INT / MISSION_ITEM
+        if self.step is not Step.REQUEST_ITEMS:
+            self.counters.ignored += 1
+            return []
+        seq, expected = int(msg.seq), len(self.items)
+        if seq != expected:
+            self.counters.ignored += 1
+            if seq > expected:  # the spec: re-request the expected item
+                return self._out(self._request())
+            return []  # a duplicate of one we have
+        self._carried_on()
+        if kind == "MISSION_ITEM":
+            self.legacy_items += 1
+        self.items.append(item_from_message(msg))
+        if self.on_progress is not None:
+            self.on_progress(len(self.items), self.count)
+        if len(self.items) == self.count:
+            self._finish(now)
+            return self._out(self._ack(MAV_MISSION_ACCEPTED))
+        self._arm(now, self.options.item_timeout, first=True, limit=self.item_limit)
+        return self._out(self._request())
+
+    def _serve(self, msg: Any, now: float) -> list[Any]:
+        """An upload request while we wait for the list: the vehicle is still receiving."""
+        if self.done or not self.serving or not self._relevant(msg, self.REQUESTS):
+            return []
+        seq = int(msg.seq)
+        if self.step is not Step.REQUEST_LIST or seq >= len(self.serving):
+            self.counters.ignored += 1
+            return []
+        self.served_requests += 1
+        self.counters.repeated_requests += 1
+        self._carried_on()  # its refusal of our list was about the upload it is busy with
+        self._arm(now, self.options.timeout, first=True)
+        return self._out(
+            item_message(self.dialect, self.peer, seq, self.serving[seq], self.mission_type)
+        )
+
+
+class ClearMachine(Machine):
+    """MISSION_CLEAR_ALL -> MISSION_ACK."""
+
+    TYPES = frozenset({"MISSION_ACK"})
+    what = "clear"
+
+    def _clear(self) -> Any:
+        return self.dialect.MAVLink_mission_clear_all_message(
+            self.peer.target_system, self.peer.target_component, self.mission_type
+        )
+
+    def start(self, now: float) -> list[Any]:
+        self.started = now
+        self.step = Step.CLEAR
+        self._arm(now, self.options.timeout, first=True)
+        return self._out(self._clear())
+
+    def _resend(self, now: float) -> list[Any]:
+        self._arm(now, self.options.timeout, first=False)
+        return [self._clear()]
+
+    def _timed_out(self) -> UavplanError:
+        return LinkError(
+            f"{self.label} timed out: no MISSION_ACK after MISSION_CLEAR_ALL "
+            f"({self.tries} tries {self.options.timeout:g} s apart)"
+        )
+
+    def on_message(self, msg: Any, now: float) -> list[Any]:
+        if self.done or not self._relevant(msg, self.TYPES):
+            return []
+        if int(msg.type) == MAV_MISSION_ACCEPTED:
+            self._finish(now)
+        else:
+            self._hold_refusal(int(msg.type), now)
+        return []
+
+
+def run_machine(link: Link, machine: Machine) -> TransferStats:
+    """Drive ``machine`` over ``link`` until it is done; raise its error if it failed."""
+    for msg in machine.start(time.monotonic()):
+        link.send(msg)
+    while not machine.done:
+        msg = link.recv(max(0.0, machine.wake_at - time.monotonic()))
+        now = time.monotonic()
+        out = machine.on_message(msg, now) if msg is not None else []
+        out += machine.on_tick(now)
+        for reply in out:
+            link.send(reply)
+    if machine.error is not None:
+        raise machine.error
+    return machine.stats()

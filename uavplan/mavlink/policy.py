@@ -1,0 +1,91 @@
+"""Firmware policy: what one autopilot does differently from the plain spec.
+
+ArduPilot keeps the home position at seq 0 of the mission type (not of the fence or rally
+types), so the uploader writes a home item there and the verify step does not compare it
+(the vehicle keeps its own home). PX4, and any autopilot that is neither, gets the plain spec.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from uavplan.errors import InputError
+from uavplan.mavlink.protocol import (
+    MAV_MISSION_TYPE_FENCE,
+    MAV_MISSION_TYPE_MISSION,
+    MAV_MISSION_TYPE_RALLY,
+    normalise_frame,
+)
+from uavplan.mission.fence import fence_items, rally_items
+from uavplan.mission.items import (
+    ARDUPILOT,
+    PX4,
+    Command,
+    Frame,
+    Home,
+    Mission,
+    MissionItem,
+)
+
+
+def home_item(home: Home) -> MissionItem:
+    """The item ArduPilot keeps at seq 0: a waypoint at home, altitude AMSL."""
+    return MissionItem(
+        command=Command.NAV_WAYPOINT,
+        frame=Frame.GLOBAL,
+        params=(0.0, 0.0, 0.0, 0.0),
+        lat_e7=home.lat_e7,
+        lon_e7=home.lon_e7,
+        alt_m=float(home.alt_amsl_m),
+        autocontinue=True,
+    )
+
+
+@dataclass(frozen=True)
+class FirmwarePolicy:
+    """What one autopilot does differently from the plain spec."""
+
+    name: str
+    home_at_seq0: bool
+
+    def has_home(self, mission_type: int) -> bool:
+        """Whether seq 0 of ``mission_type`` is the vehicle's home (ArduPilot's mission only)."""
+        return self.home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION
+
+    def wire_items(
+        self, mission: Mission, mission_type: int = MAV_MISSION_TYPE_MISSION
+    ) -> tuple[MissionItem, ...]:
+        """The items of ``mission_type`` as uploaded: ArduPilot gets the mission's home at
+        seq 0 of the mission type, PX4 does not; fence and rally never do."""
+        if mission_type == MAV_MISSION_TYPE_FENCE:
+            return fence_items(mission.fence)
+        if mission_type == MAV_MISSION_TYPE_RALLY:
+            return rally_items(mission.rally)
+        if self.home_at_seq0:
+            return (home_item(mission.home), *mission.items)
+        return tuple(mission.items)
+
+    def split_home(
+        self, wire: Sequence[MissionItem]
+    ) -> tuple[tuple[MissionItem, ...], Home | None]:
+        """The mission items and, for ArduPilot, the home the vehicle holds at seq 0."""
+        if not self.home_at_seq0 or not wire:
+            return tuple(wire), None
+        first = wire[0]
+        home = None
+        if (first.lat_e7, first.lon_e7) != (0, 0) and normalise_frame(first.frame) == Frame.GLOBAL:
+            home = Home(first.lat_e7, first.lon_e7, float(first.alt_m))
+        return tuple(wire[1:]), home
+
+
+ARDUPILOT_POLICY = FirmwarePolicy(ARDUPILOT, home_at_seq0=True)
+PX4_POLICY = FirmwarePolicy(PX4, home_at_seq0=False)
+
+
+def policy_for(firmware: str) -> FirmwarePolicy:
+    if firmware == ARDUPILOT:
+        return ARDUPILOT_POLICY
+    if firmware == PX4:
+        return PX4_POLICY
+    raise InputError(f"unknown firmware {firmware!r}; use ardupilot or px4")

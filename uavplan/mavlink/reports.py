@@ -1,0 +1,113 @@
+"""What an upload, a download or a clear did: one part per mission type (mission, fence,
+rally), and the whole."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from uavplan.mavlink.link import VehicleInfo
+from uavplan.mavlink.machines import TransferStats
+from uavplan.mission.items import Mission, MissionItem
+
+# How an upload's final MISSION_ACK went.
+FINAL_ACK_RECEIVED = "received"
+FINAL_ACK_LOST = "lost"  # and the read-back showed the vehicle holds exactly what was sent
+
+
+@dataclass(frozen=True)
+class VerifyReport:
+    compared: int
+    skipped_seq0: bool
+    stats: TransferStats
+
+
+@dataclass(frozen=True)
+class PartUpload:
+    """The upload of one mission type."""
+
+    mission_type: str  # "mission", "fence" or "rally"
+    wire_items: int
+    home_at_seq0: bool
+    stats: TransferStats
+    verify: VerifyReport | None
+    final_ack: str = FINAL_ACK_RECEIVED
+
+    @property
+    def ack_lost(self) -> bool:
+        return self.final_ack == FINAL_ACK_LOST
+
+
+@dataclass(frozen=True)
+class UploadReport:
+    vehicle: VehicleInfo
+    firmware: str
+    mission_items: int
+    parts: tuple[PartUpload, ...]
+
+    @property
+    def main(self) -> PartUpload:
+        """The mission type's part, or the first one when the mission was not uploaded."""
+        for part in self.parts:
+            if part.mission_type == "mission":
+                return part
+        return self.parts[0]
+
+    @property
+    def wire_items(self) -> int:
+        return self.main.wire_items
+
+    @property
+    def home_at_seq0(self) -> bool:
+        return self.main.home_at_seq0
+
+    @property
+    def stats(self) -> TransferStats:
+        return self.main.stats
+
+    @property
+    def verify(self) -> VerifyReport | None:
+        return self.main.verify
+
+    def part(self, mission_type: str) -> PartUpload | None:
+        return next((p for p in self.parts if p.mission_type == mission_type), None)
+
+
+@dataclass(frozen=True)
+class PartTransfer:
+    """The download or clear of one mission type."""
+
+    mission_type: str
+    wire_items: tuple[MissionItem, ...]
+    stats: TransferStats
+
+
+@dataclass(frozen=True)
+class DownloadReport:
+    vehicle: VehicleInfo
+    firmware: str
+    mission: Mission
+    home_source: str  # 'seq0', 'HOME_POSITION' or 'default'
+    parts: tuple[PartTransfer, ...]
+
+    def part(self, mission_type: str) -> PartTransfer | None:
+        return next((p for p in self.parts if p.mission_type == mission_type), None)
+
+    @property
+    def wire_items(self) -> tuple[MissionItem, ...]:
+        """The mission type's items as the vehicle sent them (seq 0 first)."""
+        part = self.part("mission")
+        return () if part is None else part.wire_items
+
+    @property
+    def stats(self) -> TransferStats:
+        return (self.part("mission") or self.parts[0]).stats
+
+
+@dataclass(frozen=True)
+class ClearReport:
+    vehicle: VehicleInfo
+    parts: tuple[PartTransfer, ...]
+
+    @property
+    def stats(self) -> TransferStats:
+        return self.parts[0].stats
