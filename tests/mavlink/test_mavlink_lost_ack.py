@@ -39,10 +39,16 @@ def test_a_lost_final_ack_ends_verified_when_the_vehicle_holds_the_mission(
     report = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert vehicle.events_of("ack-dropped")  # the fault happened
     part = report.part("mission")
-    assert part is not None and part.final_ack == FINAL_ACK_LOST and part.ack_lost
+    assert part is not None
+    if firmware == ARDUPILOT:
+        # ArduPilot does not answer the repeated last item: the read-back decides, after
+        # one timeout rather than all the retries.
+        assert part.final_ack == FINAL_ACK_LOST and part.ack_lost
+        assert report.stats.elapsed_s < 2 * FAST.timeout
+    else:
+        # PX4 answers the repeated last item with its ACK again.
+        assert part.final_ack == FINAL_ACK_RECEIVED and report.stats.resends >= 1
     assert report.verify is not None and report.verify.compared == report.wire_items
-    # It read back after one timeout, not after all retries.
-    assert report.stats.resends == 0
     assert compare_items(mission.items, held(vehicle, firmware)) == ()
 
     again = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
@@ -55,7 +61,8 @@ def test_a_lost_final_ack_and_a_different_mission_is_a_failure(make_vehicle, fir
     with pytest.raises(VerifyError) as caught:
         upload_mission(make_mission(12), address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert caught.value.exit_code == EXIT_FAILED
-    assert "final MISSION_ACK did not come and the read-back differs" in str(caught.value)
+    if firmware == ARDUPILOT:
+        assert "final MISSION_ACK did not come and the read-back differs" in str(caught.value)
     (difference,) = caught.value.differences
     assert difference.seq == 5 and difference.field == "lat_e7 (x)"
 
@@ -87,7 +94,7 @@ def test_without_verify_px4_answers_the_repeated_last_item(make_vehicle):
         make_mission(6), address(vehicle), connect_options=CONNECT, transfer=FAST, verify=False
     )
     assert report.verify is None and report.main.final_ack == FINAL_ACK_RECEIVED
-    assert report.stats.resends == 1  # the last item, once
+    assert report.stats.resends >= 1  # the last item, again
 
 
 def test_upload_machine_stops_at_the_first_silent_timeout_after_every_item():
@@ -96,7 +103,8 @@ def test_upload_machine_stops_at_the_first_silent_timeout_after_every_item():
     machine.start(0.0)
     for seq in range(3):
         machine.on_message(request(seq), 0.1)
-    assert machine.on_tick(1.0) == [] and not machine.done  # not yet: 1.0 s after 0.1
+    machine.on_tick(1.0)  # may resend the last item (PX4 answers that), but not done yet
+    assert not machine.done
     assert machine.on_tick(1.11) == [] and machine.done and machine.ack_lost
     assert machine.error is None
 

@@ -172,19 +172,29 @@ def test_download_asks_in_order_and_drops_duplicates():
 def test_download_re_requests_on_item_timeout_then_gives_up():
     machine = DownloadMachine(PEER, OPTIONS, DIALECT)
     machine.start(0.0)
-    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.0)
-    (again,) = machine.on_tick(0.25)
+    # The count comes after 0.1 s: a round trip of 0.1 s, 3 x that is above item_timeout.
+    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.1)
+    (again,) = machine.on_tick(0.31)
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
     # Re-asked every item_timeout for as long as the retries at timeout would wait:
-    # 3 attempts x 1.0 s / 0.2 s = 15 tries, then it gives up 0.2 s after the last.
-    sent, now = 2, 0.25
+    # 3 attempts x 1.0 s after the count, 15 requests in all.
+    requests, now = 2, 0.31
     while machine.error is None:
         now = machine.wake_at
-        sent += len(machine.on_tick(now))
-    assert sent == 15 and now == pytest.approx(0.25 + 13 * 0.2 + 0.2)
+        requests += len(machine.on_tick(now))
+    assert requests == 15 and now == pytest.approx(3.1)
     assert isinstance(machine.error, LinkError) and "seq 0 of 2" in str(machine.error)
-    assert "15 tries 0.2 s apart" in str(machine.error)
+    assert "15 tries in 3 s" in str(machine.error)
 
+
+def test_download_re_requests_sooner_once_round_trips_are_measured():
+    machine = DownloadMachine(PEER, OPTIONS, DIALECT)
+    machine.start(0.0)
+    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.01)
+    # 3 x 10 ms = 30 ms, not the 0.2 s item_timeout; then doubled on each resend.
+    assert machine.wake_at == pytest.approx(0.04)
+    machine.on_tick(0.04)
+    assert machine.wake_at == pytest.approx(0.10)
 
 def test_a_stale_error_during_a_download_does_not_end_it():
     """PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR."""

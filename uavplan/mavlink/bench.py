@@ -2,6 +2,15 @@
 
     python -m uavplan.mavlink.bench                       # 500 items, clean and 20 % loss
     python -m uavplan.mavlink.bench --items 300 --loss 0.1 --json
+    python -m uavplan.mavlink.bench --runs 100 --items 20 --loss 0.2          # reliability
+    python -m uavplan.mavlink.bench --runs 100 --items 20 --loss 0.3 --retries 10
+
+Reliability (``--runs N``): N uploads, each to a fresh emulated vehicle with its own fault
+seed, through loss each way, duplicates and delays (which reorder), with uavplan's default
+options (the spec's timeouts, ``--retries``) and the vehicle's own timings, exactly as
+``uavplan upload`` runs them (verify on). It counts the uploads that ended verified (exit 0),
+the failures by exit code, the lost final ACKs resolved by read-back, and the uploads reported
+verified while the vehicle did *not* hold the mission ("wrong": must be 0).
 
 Each case starts an emulated vehicle on ``udpin:127.0.0.1:0`` (in a thread of this process,
 so both sides share one interpreter: a conservative figure), connects to it with
@@ -21,13 +30,21 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 from uavplan.errors import UavplanError
+from uavplan.mavlink.compare import compare_items
 from uavplan.mavlink.link import ConnectOptions, connect
-from uavplan.mavlink.transfer import TransferOptions, policy_for, upload_items, verify_items
+from uavplan.mavlink.transfer import (
+    TransferOptions,
+    policy_for,
+    upload_items,
+    upload_mission,
+    verify_items,
+)
 from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, VehicleOptions
 from uavplan.mission.items import DEFAULT_HOME, FIRMWARES, PX4, Command, Frame, Mission, MissionItem
 
@@ -165,6 +182,111 @@ def run_transfer_bench(
     )
 
 
+@dataclass(frozen=True)
+class ReliabilityResult:
+    """``runs`` uploads through one fault setting: how they ended, and how long they took."""
+
+    runs: int
+    items: int
+    loss: float
+    duplicate: float
+    delay: float
+    firmware: str
+    retries: int
+    verified: int
+    wrong: int  # reported verified, but the vehicle held something else
+    failed_by_exit: dict[str, int]
+    lost_acks_resolved: int
+    median_s: float
+    max_s: float
+    errors: tuple[str, ...]
+
+
+def run_reliability(
+    runs: int = 100,
+    items: int = 20,
+    loss: float = 0.2,
+    *,
+    duplicate: float = 0.05,
+    delay: float = 0.1,
+    firmware: str = PX4,
+    retries: int = 5,
+    seed: int = 0,
+    vehicle_heartbeat_s: float = 0.05,
+) -> ReliabilityResult:
+    """``runs`` uploads of an ``items`` mission, each to a fresh vehicle (fault seed
+    ``seed + run``), with the default transfer options but ``retries``."""
+    transfer = TransferOptions(retries=retries)
+    mission = bench_mission(items)
+    verified = wrong = lost = 0
+    failed: dict[str, int] = {}
+    times: list[float] = []
+    errors: list[str] = []
+    for run in range(runs):
+        faults = Faults(
+            loss_to_vehicle=loss,
+            loss_to_gcs=loss,
+            duplicate=duplicate,
+            delay=delay,
+            seed=seed + run,
+        )
+        options = VehicleOptions(
+            firmware=firmware, heartbeat_interval=vehicle_heartbeat_s, faults=faults
+        )
+        with EmulatedVehicle("udpin:127.0.0.1:0", options) as vehicle:
+            try:
+                with connect(
+                    f"udpout:127.0.0.1:{vehicle.port}", ConnectOptions(heartbeat_timeout=10.0)
+                ) as session:
+                    started = time.perf_counter()
+                    try:
+                        report = upload_mission(mission, session, transfer=transfer)
+                    finally:
+                        times.append(time.perf_counter() - started)
+            except UavplanError as failure:
+                code = str(failure.exit_code)
+                failed[code] = failed.get(code, 0) + 1
+                errors.append(str(failure))
+                continue
+            held = vehicle.mission[1:] if policy_for(firmware).home_at_seq0 else vehicle.mission
+        if compare_items(mission.items, held):
+            wrong += 1
+        else:
+            verified += 1
+        lost += report.main.ack_lost
+    return ReliabilityResult(
+        runs=runs,
+        items=items,
+        loss=loss,
+        duplicate=duplicate,
+        delay=delay,
+        firmware=firmware,
+        retries=retries,
+        verified=verified,
+        wrong=wrong,
+        failed_by_exit=failed,
+        lost_acks_resolved=lost,
+        median_s=statistics.median(times) if times else math.nan,
+        max_s=max(times) if times else math.nan,
+        errors=tuple(errors),
+    )
+
+
+def format_reliability(result: ReliabilityResult) -> str:
+    r = result
+    failed = ", ".join(f"exit {code}: {n}" for code, n in sorted(r.failed_by_exit.items()))
+    lines = [
+        f"{r.runs} uploads of {r.items} items to an emulated {r.firmware} vehicle, "
+        f"{r.loss:.0%} loss each way, {r.duplicate:.0%} duplicates, {r.delay:.0%} delayed, "
+        f"--retries {r.retries}",
+        f"verified {r.verified}/{r.runs}; wrong {r.wrong}; failed {failed or 'none'}; "
+        f"lost final ACKs resolved by read-back {r.lost_acks_resolved}",
+        f"upload + verify: median {r.median_s:.2f} s, max {r.max_s:.2f} s",
+    ]
+    lines += [f"  FAILED: {error}" for error in r.errors]
+    return "\n".join(lines)
+
+
 def format_results(results: Sequence[BenchResult]) -> str:
     header = (
         f"{'items':>5} {'loss':>5} {'firmware':>9} {'upload s':>9} {'verify s':>9} "
@@ -193,8 +315,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--firmware", choices=FIRMWARES, default=PX4)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--runs", type=int, help="reliability: this many uploads (see above)")
+    parser.add_argument("--retries", type=int, default=5, help="with --runs")
+    parser.add_argument("--duplicate", type=float, default=0.05, help="with --runs")
+    parser.add_argument("--delay", type=float, default=0.1, help="with --runs")
     parser.add_argument("--json", action="store_true", help="one JSON object per case")
     args = parser.parse_args(argv)
+    if args.runs is not None:
+        outcome = run_reliability(
+            args.runs,
+            args.items if args.items != 500 else 20,
+            args.loss[0] if args.loss else 0.2,
+            duplicate=args.duplicate,
+            delay=args.delay,
+            firmware=args.firmware,
+            retries=args.retries,
+            seed=args.seed,
+        )
+        print(json.dumps(asdict(outcome)) if args.json else format_reliability(outcome))
+        return 0 if outcome.wrong == 0 and outcome.verified == outcome.runs else 1
     results = run_transfer_bench(
         args.items,
         tuple(args.loss) if args.loss else (0.0, 0.2),

@@ -37,9 +37,10 @@ The machines are transport-agnostic: ``start(now)``, ``on_message(msg, now)`` an
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
@@ -48,6 +49,7 @@ from uavplan.mavlink.link import Link
 from uavplan.mavlink.protocol import (
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_ERROR,
+    MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_TYPE_MISSION,
     MISSION_TYPE_NAMES,
     Peer,
@@ -58,6 +60,8 @@ from uavplan.mavlink.protocol import (
 from uavplan.mission.items import MissionItem
 
 Progress = Callable[[int, int], None]
+MIN_RTO_S = 0.02  # the shortest resend timeout, whatever the measured round trips
+ROUND_TRIP_WINDOW = 9
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,30 @@ class Step(Enum):
 
 
 @dataclass
+class RoundTrips:
+    """Measured round trips (seconds) and the resend timeout they give; one object can be
+    shared by the machines of one session, so a read-back starts from the upload's.
+
+    The timeout is 3 x the median of the last :data:`ROUND_TRIP_WINDOW` samples, within
+    [MIN_RTO_S, the spec's timeout]. A median, not RFC 6298's smoothed mean: a sample can
+    include the vehicle's own re-request timer (its request lost, the vehicle asking again
+    0.25-1 s later looks like a slow answer), and a mean would carry such outliers.
+    """
+
+    samples: list[float] = field(default_factory=list)
+
+    def add(self, sample: float) -> None:
+        self.samples.append(sample)
+        del self.samples[:-ROUND_TRIP_WINDOW]
+
+    def timeout(self, bound: float) -> float:
+        """The resend timeout; ``bound`` until a round trip is measured."""
+        if not self.samples:
+            return bound
+        return min(bound, max(MIN_RTO_S, 3.0 * statistics.median(self.samples)))
+
+
+@dataclass
 class _Counters:
     sent: int = 0
     received: int = 0
@@ -126,6 +154,9 @@ class Machine:
     """
 
     what = "operation"
+    # Refusals that are never final by themselves: the operation ends by its own timeout and
+    # reports them only then.
+    NOT_FINAL: frozenset[int] = frozenset()
 
     def __init__(
         self,
@@ -133,7 +164,9 @@ class Machine:
         options: TransferOptions,
         dialect: Any,
         mission_type: int = MAV_MISSION_TYPE_MISSION,
+        round_trips: RoundTrips | None = None,
     ) -> None:
+        self.round_trips = round_trips if round_trips is not None else RoundTrips()
         self.peer = peer
         self.options = options
         self.dialect = dialect
@@ -141,7 +174,9 @@ class Machine:
         self.step = Step.DONE
         self.deadline = math.inf
         self.tries = 0
-        self.limit = options.attempts
+        self.give_up_at = math.inf
+        self.budget = 0.0
+        self.sent_at: float | None = None  # first send of what we wait for (Karn: not resends)
         self.error: UavplanError | None = None
         self.counters = _Counters()
         self.started = 0.0
@@ -157,8 +192,12 @@ class Machine:
     @property
     def wake_at(self) -> float:
         """When on_tick next has something to do."""
-        held = self.refusal_at + self.options.timeout if self.refusal is not None else math.inf
+        held = self.refusal_at + self.options.timeout if self._final_refusal else math.inf
         return min(self.deadline, held)
+
+    @property
+    def _final_refusal(self) -> bool:
+        return self.refusal is not None and self.refusal not in self.NOT_FINAL
 
     def _finish(self, now: float) -> None:
         self.step = Step.DONE
@@ -172,12 +211,45 @@ class Machine:
         self.finished = now
         self.deadline = math.inf
 
-    def _arm(self, now: float, timeout: float, *, first: bool, limit: int | None = None) -> None:
-        """Wait ``timeout`` for an answer; give up after ``limit`` tries (default: attempts)."""
-        self.tries = 1 if first else self.tries + 1
-        self.deadline = now + timeout
+    def _arm(
+        self,
+        now: float,
+        timeout: float,
+        *,
+        first: bool,
+        budget: float | None = None,
+        adaptive: bool = True,
+    ) -> None:
+        """Wait for an answer at most ``timeout`` before resending (less once round trips
+        are measured, with ``adaptive``); give up ``budget`` seconds after the first send
+        (default: attempts x timeout, the spec's retries)."""
         if first:
-            self.limit = self.options.attempts if limit is None else limit
+            self.tries = 1
+            self.sent_at = now
+            self.budget = self.options.attempts * timeout if budget is None else budget
+            self.give_up_at = now + self.budget
+        else:
+            self.tries += 1
+            self.sent_at = None
+        # Exponential backoff on each resend of the same message (RFC 6298 5.5), never past
+        # the spec's timeout: a vehicle that is merely slow is not flooded.
+        wait = min(timeout, self._rto(timeout) * 2.0 ** (self.tries - 1)) if adaptive else timeout
+        self.deadline = min(now + wait, self.give_up_at)
+
+    def _rto(self, bound: float) -> float:
+        """The resend timeout from measured round trips (:class:`RoundTrips`), at most
+        ``bound`` (the spec's timeout), which it is until a round trip is measured. On
+        loopback a lost item then costs milliseconds rather than the spec's 0.25 s; on a slow
+        radio link it stays the spec's. Giving up stays time-based (``give_up_at``), so a
+        short timeout never means fewer seconds of patience."""
+        return self.round_trips.timeout(bound)
+
+    def _answered(self, now: float) -> None:
+        """What we waited for came: one round-trip sample, if it answered a first send."""
+        if self.sent_at is None:
+            return
+        self.round_trips.add(max(0.0, now - self.sent_at))
+        self.sent_at = None
 
     def _hold_refusal(self, code: int, now: float) -> None:
         if self.refusal is None:
@@ -210,12 +282,12 @@ class Machine:
     def on_tick(self, now: float) -> list[Any]:
         if self.done:
             return []
-        if self.refusal is not None and now >= self.refusal_at + self.options.timeout:
+        if self._final_refusal and now >= self.refusal_at + self.options.timeout:
             self._fail(now, self._refused())
             return []
         if now < self.deadline:
             return []
-        if self.tries >= self.limit:
+        if now >= self.give_up_at:
             self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
             return []
         self.counters.resends += 1
@@ -271,6 +343,9 @@ class UploadMachine(Machine):
 
     TYPES = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
     what = "upload"
+    # ArduPilot answers a duplicated or resent item it did not ask for with
+    # INVALID_SEQUENCE and goes on: a lost re-request after it must not end the upload.
+    NOT_FINAL = frozenset({MAV_MISSION_INVALID_SEQUENCE})
 
     def __init__(
         self,
@@ -282,8 +357,9 @@ class UploadMachine(Machine):
         *,
         mission_type: int = MAV_MISSION_TYPE_MISSION,
         resolve_lost_ack: bool = False,
+        round_trips: RoundTrips | None = None,
     ) -> None:
-        super().__init__(peer, options, dialect, mission_type)
+        super().__init__(peer, options, dialect, mission_type, round_trips)
         self.items = tuple(items)
         self.on_progress = on_progress
         self.resolve_lost_ack = resolve_lost_ack
@@ -292,6 +368,7 @@ class UploadMachine(Machine):
         self.last_progress = 0.0
         self.early_accepts = 0
         self.ack_lost = False
+        self.served_at = 0.0
 
     @property
     def all_served(self) -> bool:
@@ -306,8 +383,8 @@ class UploadMachine(Machine):
             and not self.done
             and self.step is Step.SEND_ITEMS
             and self.all_served
-            and self.refusal is None
-            and now >= self.deadline
+            and not self._final_refusal
+            and now >= self.served_at + self.options.timeout
         ):
             self.ack_lost = True
             self._finish(now)
@@ -342,7 +419,7 @@ class UploadMachine(Machine):
 
     def _timed_out(self) -> UavplanError:
         n = len(self.items)
-        spacing = f"{self.tries} tries {self.options.timeout:g} s apart"
+        spacing = f"{self.tries} tries in {self.budget:g} s"
         if self.step is Step.SEND_COUNT:
             return LinkError(
                 f"{self.label} timed out: no MISSION_REQUEST from the vehicle after MISSION_COUNT "
@@ -371,7 +448,8 @@ class UploadMachine(Machine):
             return []
         self._carried_on()
         self.step = Step.SEND_ITEMS
-        if seq in self.served:
+        repeated = seq in self.served
+        if repeated:
             self.counters.repeated_requests += 1
             stalled = now - self.last_progress
             if stalled > self.options.attempts * self.options.timeout:
@@ -384,12 +462,18 @@ class UploadMachine(Machine):
                 )
                 return []
         else:
+            self._answered(now)
             self.served.add(seq)
             self.last_progress = now
             if self.on_progress is not None:
                 self.on_progress(len(self.served), n)
         self.last_seq = seq
+        self.served_at = now
         self._arm(now, self.options.timeout, first=True)
+        if repeated:
+            # A re-request comes on the vehicle's own timer (ArduPilot's is 1 s): what follows
+            # it is no round trip to learn from (Karn).
+            self.sent_at = None
         return self._out(self._item(seq))
 
     def _on_ack(self, code: int, now: float) -> list[Any]:
@@ -427,18 +511,19 @@ class DownloadMachine(Machine):
         *,
         mission_type: int = MAV_MISSION_TYPE_MISSION,
         serving: Sequence[MissionItem] = (),
+        round_trips: RoundTrips | None = None,
     ) -> None:
-        super().__init__(peer, options, dialect, mission_type)
+        super().__init__(peer, options, dialect, mission_type, round_trips)
         self.on_progress = on_progress
         self.serving = tuple(serving)
         self.count = 0
         self.items: list[MissionItem] = []
         self.legacy_items = 0
         self.served_requests = 0
-        # Re-ask for an item every item_timeout for as long as the retries at ``timeout``
-        # would wait: loss costs item_timeout per try, not a failure after six.
-        budget = options.attempts * options.timeout / options.item_timeout
-        self.item_limit = max(options.attempts, math.ceil(budget - 1e-9))
+        # Re-ask for an item for as long as the retries at ``timeout`` would wait (at least
+        # ``attempts`` tries): loss costs a resend timeout per try, not a failure after six.
+        self.item_budget = max(options.attempts * options.timeout,
+                               options.attempts * options.item_timeout)
 
     def _list(self) -> Any:
         return self.dialect.MAVLink_mission_request_list_message(
@@ -469,11 +554,9 @@ class DownloadMachine(Machine):
     def _timed_out(self) -> UavplanError:
         if self.step is Step.REQUEST_LIST:
             what = "no MISSION_COUNT after MISSION_REQUEST_LIST"
-            spacing = self.options.timeout
         else:
             what = f"no MISSION_ITEM_INT for seq {len(self.items)} of {self.count}"
-            spacing = self.options.item_timeout
-        return LinkError(f"{self.label} timed out: {what} ({self.tries} tries {spacing:g} s apart)")
+        return LinkError(f"{self.label} timed out: {what} ({self.tries} tries in {self.budget:g} s)")
 
     def on_message(self, msg: Any, now: float) -> list[Any]:
         if msg.get_type() in self.REQUESTS:
@@ -492,6 +575,7 @@ class DownloadMachine(Machine):
                 self.counters.ignored += 1
                 return []
             self._carried_on()
+            self._answered(now)
             self.count = int(msg.count)
             if self.on_progress is not None:
                 self.on_progress(0, self.count)
@@ -499,7 +583,7 @@ class DownloadMachine(Machine):
                 self._finish(now)
                 return self._out(self._ack(MAV_MISSION_ACCEPTED))
             self.step = Step.REQUEST_ITEMS
-            self._arm(now, self.options.item_timeout, first=True, limit=self.item_limit)
+            self._arm(now, self.options.item_timeout, first=True, budget=self.item_budget)
             return self._out(self._request())
         # MISSION_ITEM_INT / MISSION_ITEM
         if self.step is not Step.REQUEST_ITEMS:
@@ -512,6 +596,7 @@ class DownloadMachine(Machine):
                 return self._out(self._request())
             return []  # a duplicate of one we have
         self._carried_on()
+        self._answered(now)
         if kind == "MISSION_ITEM":
             self.legacy_items += 1
         self.items.append(item_from_message(msg))
@@ -520,7 +605,7 @@ class DownloadMachine(Machine):
         if len(self.items) == self.count:
             self._finish(now)
             return self._out(self._ack(MAV_MISSION_ACCEPTED))
-        self._arm(now, self.options.item_timeout, first=True, limit=self.item_limit)
+        self._arm(now, self.options.item_timeout, first=True, budget=self.item_budget)
         return self._out(self._request())
 
     def _serve(self, msg: Any, now: float) -> list[Any]:
@@ -564,7 +649,7 @@ class ClearMachine(Machine):
     def _timed_out(self) -> UavplanError:
         return LinkError(
             f"{self.label} timed out: no MISSION_ACK after MISSION_CLEAR_ALL "
-            f"({self.tries} tries {self.options.timeout:g} s apart)"
+            f"({self.tries} tries in {self.budget:g} s)"
         )
 
     def on_message(self, msg: Any, now: float) -> list[Any]:

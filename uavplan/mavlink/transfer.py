@@ -29,6 +29,7 @@ from uavplan.mavlink.machines import (
     DownloadMachine,
     Machine,
     Progress,
+    RoundTrips,
     Step,
     TransferOptions,
     TransferStats,
@@ -95,7 +96,7 @@ __all__ = [
     "MAV_MISSION_TYPE_MISSION", "MAV_MISSION_TYPE_RALLY", "MAV_MISSION_UNSUPPORTED_FRAME",
     "MISSION_TYPES", "MISSION_TYPE_NAMES", "PX4_POLICY", "ClearMachine", "ClearReport",
     "DownloadMachine", "DownloadReport", "FirmwarePolicy", "ItemDifference", "Machine",
-    "PartTransfer", "PartUpload", "Peer", "Progress", "Step", "TransferOptions",
+    "PartTransfer", "PartUpload", "Peer", "Progress", "RoundTrips", "Step", "TransferOptions",
     "TransferStats", "UploadMachine", "UploadReport", "VerifyError", "VerifyReport",
     "check_items", "clear_items", "clear_mission", "compare_items", "download_items",
     "download_mission", "home_item", "int_frame", "item_from_message", "item_message",
@@ -187,6 +188,7 @@ def download_items(
     mission_type: int = MAV_MISSION_TYPE_MISSION,
     on_progress: Progress | None = None,
     serving: Sequence[MissionItem] = (),
+    round_trips: RoundTrips | None = None,
 ) -> tuple[tuple[MissionItem, ...], TransferStats]:
     """Every item of ``mission_type`` the vehicle holds, seq 0 first, as it sends them."""
     machine = DownloadMachine(
@@ -196,6 +198,7 @@ def download_items(
         on_progress,
         mission_type=mission_type,
         serving=serving,
+        round_trips=round_trips,
     )
     stats = run_machine(session.link, machine)
     return tuple(machine.items), stats
@@ -220,10 +223,13 @@ def verify_items(
     *,
     mission_type: int = MAV_MISSION_TYPE_MISSION,
     serving: Sequence[MissionItem] = (),
+    round_trips: RoundTrips | None = None,
 ) -> VerifyReport:
     """Download ``mission_type`` back and compare it item by item; VerifyError on a difference."""
     skip = policy_for(session.vehicle.firmware).has_home(mission_type)
-    held, stats = download_items(session, options, mission_type=mission_type, serving=serving)
+    held, stats = download_items(
+        session, options, mission_type=mission_type, serving=serving, round_trips=round_trips
+    )
     differences = compare_items(sent, held, skip_seq0=skip)
     if differences:
         shown = "; ".join(str(d) for d in differences[:3])
@@ -243,9 +249,11 @@ def upload_part(
     *,
     verify: bool = True,
     on_progress: Progress | None = None,
+    round_trips: RoundTrips | None = None,
 ) -> PartUpload:
     """Upload one mission type's wire items, verify them, resolve a lost final ACK."""
     what = _what(mission_type)
+    round_trips = round_trips if round_trips is not None else RoundTrips()
     check_items(wire, what)
     machine = UploadMachine(
         wire,
@@ -255,6 +263,7 @@ def upload_part(
         on_progress,
         mission_type=mission_type,
         resolve_lost_ack=verify,
+        round_trips=round_trips,
     )
     stats = run_machine(session.link, machine)
     final_ack = FINAL_ACK_RECEIVED
@@ -262,7 +271,12 @@ def upload_part(
         final_ack = FINAL_ACK_LOST
         try:
             report = verify_items(
-                session, wire, transfer, mission_type=mission_type, serving=wire
+                session,
+                wire,
+                transfer,
+                mission_type=mission_type,
+                serving=wire,
+                round_trips=round_trips,
             )
         except VerifyError as error:
             raise VerifyError(
@@ -276,7 +290,13 @@ def upload_part(
                 f"too ({error}); the vehicle may or may not hold the new {what}"
             ) from None
     else:
-        report = verify_items(session, wire, transfer, mission_type=mission_type) if verify else None
+        report = (
+            verify_items(
+                session, wire, transfer, mission_type=mission_type, round_trips=round_trips
+            )
+            if verify
+            else None
+        )
     return PartUpload(
         mission_type=what,
         wire_items=len(wire),
@@ -314,6 +334,7 @@ def upload_mission(
     try:
         session = opened.session
         policy = policy_for(session.vehicle.firmware)
+        round_trips = RoundTrips()  # shared by every machine of this session
         parts = []
         for name in names:
             mission_type = MISSION_TYPES[name]
@@ -326,6 +347,7 @@ def upload_mission(
                     transfer,
                     verify=verify,
                     on_progress=on_progress if mission_type == MAV_MISSION_TYPE_MISSION else None,
+                    round_trips=round_trips,
                 )
             )
         return UploadReport(
