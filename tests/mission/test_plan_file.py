@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +15,14 @@ from uavplan.mission.build import MissionSettings, build_mission
 from uavplan.mission.items import (
     PX4,
     Command,
+    FenceCircle,
+    FencePolygon,
     Frame,
+    GeoFence,
     Home,
     Mission,
     MissionItem,
+    RallyPoint,
     degrees_to_e7,
 )
 from uavplan.mission.plan_file import (
@@ -195,20 +200,72 @@ def test_legacy_coordinate_sample():
     assert (mount.frame, mount.lat_e7, mount.lon_e7, mount.alt_m) == (2, 0, 0, 2.0)
 
 
-def test_fence_and_rally_are_read_past_with_a_warning():
+def test_the_sample_geofence_is_read():
     messages: list[str] = []
     mission = read_plan(DATA / "qgc_custom_res_geofence_polygons.plan",
                         on_warning=messages.append)
     assert mission.items == () and mission.home.alt_amsl_m == 30
+    inclusion, exclusion = mission.fence.polygons
+    assert inclusion.inclusion and not exclusion.inclusion
+    assert len(inclusion.vertices) == len(exclusion.vertices) == 4
+    assert inclusion.vertices[0] == (387507609, -774973591)  # 38.7507608625056, -77.497359...
+    assert mission.rally == () and messages == []  # its rallyPoints are empty (version 1)
+
+
+def test_fence_and_rally_at_version_1_are_read_past_with_a_warning(tmp_path):
+    document = json.loads((DATA / "qgc_custom_res_geofence_polygons.plan").read_text())
+    document["geoFence"]["version"] = 1
+    document["rallyPoints"] = {"points": [[38.75, -77.49, 20.0]], "version": 1}
+    path = tmp_path / "old.plan"
+    path.write_text(json.dumps(document))
+    messages: list[str] = []
+    mission = read_plan(path, on_warning=messages.append)
+    assert mission.fence.empty and mission.rally == ()
     assert messages == [
-        f"{DATA / 'qgc_custom_res_geofence_polygons.plan'}: geoFence: not read "
-        "(a Mission holds mission items only)"
+        f"{path}: geoFence: version 1 not read (QGroundControl reads version 2 only)",
+        f"{path}: rallyPoints: version 1 not read (QGroundControl reads version 2 only)",
     ]
+    with pytest.warns(MissionFileWarning) as record:  # warnings.warn by default
+        read_plan(path)
+    assert [str(w.message) for w in record] == messages
 
 
-def test_warnings_go_to_python_warnings_by_default():
-    with pytest.warns(MissionFileWarning, match="geoFence"):
-        read_plan(DATA / "qgc_custom_res_geofence_polygons.plan")
+def test_a_fence_and_rally_points_round_trip_through_a_plan(tmp_path):
+    fence = GeoFence(
+        polygons=(
+            FencePolygon(((-353632610, 1491652300), (-353632000, 1491653000),
+                          (-353631000, 1491652000)), inclusion=True),
+            FencePolygon(((-353632400, 1491652400), (-353632300, 1491652500),
+                          (-353632200, 1491652400), (-353632300, 1491652300)), inclusion=False),
+        ),
+        circles=(FenceCircle((-353632500, 1491652600), 2.5, inclusion=False),),
+    )
+    rally = (RallyPoint(-353632000, 1491652100, 15.0),)
+    mission = replace(random_mission(np.random.default_rng(3)), fence=fence, rally=rally)
+    path = tmp_path / "fenced.plan"
+    write_plan(path, mission)
+    document = strict_json(path.read_text(encoding="utf-8"))
+    assert_qgroundcontrol_would_load(document)
+    assert_qgroundcontrol_would_load_fence_and_rally(document)
+    again = read_plan(path)
+    assert again.fence == fence and again.rally == rally
+    assert as_dict(again) == {**as_dict(mission), "fence": {**as_dict(mission)["fence"],
+                                                            "ceiling_m": None}}
+
+
+def assert_qgroundcontrol_would_load_fence_and_rally(document: dict) -> None:
+    """GeoFenceController::load (version 2) with QGCFencePolygon/QGCFenceCircle::loadFromJson
+    and RallyPointController::load, written out as assertions."""
+    fence, rally = document["geoFence"], document["rallyPoints"]
+    for polygon in fence["polygons"]:
+        assert polygon["version"] == 1 and isinstance(polygon["inclusion"], bool)
+        assert len(polygon["polygon"]) >= 3
+        assert all(len(v) == 2 and all(is_number(c) for c in v) for v in polygon["polygon"])
+    for circle in fence["circles"]:
+        assert circle["version"] == 1 and isinstance(circle["inclusion"], bool)
+        assert len(circle["circle"]["center"]) == 2 and is_number(circle["circle"]["radius"])
+    for point in rally["points"]:
+        assert len(point) == 3 and all(is_number(c) for c in point)
 
 
 # ----------------------------------------------------------------------------- ComplexItem

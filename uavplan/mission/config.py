@@ -13,6 +13,18 @@
               params: {step: 1.0}}
     postprocess: {prune: true, smooth: true, spacing: 1.0, max_waypoints: 200,
                   adaptive: false, strict: true}
+    fence:                         # the geofence made from the world (see mission/fence.py)
+      enabled: true                # false: no fence
+      margin: 3                    # m the inclusion polygon reaches beyond the world's bounds
+      polygons:                    # extra zones: world metres (points) or degrees (latlon)
+        - {inclusion: false, points: [[2, 2], [4, 2], [4, 4]]}
+        - {inclusion: false, latlon: [[-35.36326, 149.16523], ...]}
+      circles:
+        - {inclusion: false, center: [5, 5], radius: 1.5}
+        - {inclusion: false, center_latlon: [-35.36326, 149.16523], radius: 2}
+    rally:                         # rally points: [x, y, z] world metres, or lat/lon/alt
+      - [0, 0, 10]                 # (z and alt: metres above home)
+      - {lat: -35.3632, lon: 149.1652, alt: 15}
 
 Every key is optional. Unknown keys, wrong types, NaN/inf, latitudes outside [-90, 90],
 longitudes outside [-180, 180], non-positive speeds, negative radii and unknown choices are
@@ -29,6 +41,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
 import yaml
 
 from uavplan.fileio import read_text_file
@@ -40,12 +53,22 @@ from uavplan.mission._validate import (
     expect_bool,
     expect_choice,
     expect_integer,
+    expect_list,
     expect_mapping,
     expect_number,
     expect_string,
 )
 from uavplan.mission.build import FINISH_LAND, FINISHES, MissionSettings
-from uavplan.mission.items import ARDUPILOT, DEFAULT_HOME, FIRMWARES, Home
+from uavplan.mission.fence import DEFAULT_FENCE_MARGIN_M, FenceSettings, Zone, rally_point
+from uavplan.mission.geo import geodetic_to_enu
+from uavplan.mission.items import (
+    ARDUPILOT,
+    DEFAULT_HOME,
+    FIRMWARES,
+    Home,
+    RallyPoint,
+    degrees_to_e7,
+)
 
 DEFAULT_PLANNER = "baifr"
 
@@ -90,6 +113,8 @@ class MissionConfig:
     acceptance_radius_m: float = 0.5
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     postprocess: PostprocessConfig = field(default_factory=PostprocessConfig)
+    fence: FenceSettings = field(default_factory=FenceSettings)
+    rally: tuple[RallyPoint, ...] = ()
 
     def mission_settings(self) -> MissionSettings:
         """The settings build_mission needs."""
@@ -107,8 +132,12 @@ class MissionConfig:
 
 _TOP_KEYS = (
     "world", "home", "takeoff", "takeoff_alt", "cruise_speed", "hover_speed", "finish",
-    "firmware", "acceptance_radius", "planner", "postprocess",
+    "firmware", "acceptance_radius", "planner", "postprocess", "fence", "rally",
 )
+_FENCE_KEYS = ("enabled", "margin", "polygons", "circles")
+_POLYGON_KEYS = ("inclusion", "points", "latlon")
+_CIRCLE_KEYS = ("inclusion", "center", "center_latlon", "radius")
+_RALLY_KEYS = ("lat", "lon", "alt")
 _HOME_KEYS = ("lat", "lon", "alt")
 _PLANNER_KEYS = ("name", "seed", "iterations", "time", "first_solution", "params")
 _POSTPROCESS_KEYS = ("prune", "smooth", "spacing", "max_waypoints", "adaptive", "strict")
@@ -222,6 +251,98 @@ def _postprocess(value: Any, where: Where) -> PostprocessConfig:
     )
 
 
+def _pair(value: Any, where: Where, latlon: bool) -> tuple[float, float]:
+    pair = expect_list(value, where)
+    if len(pair) != 2:
+        where.fail(f"expected [{'lat, lon' if latlon else 'x, y'}], got {len(pair)} values")
+    a, b = _number(pair[0], where / 0), _number(pair[1], where / 1)
+    if latlon:
+        check_latitude(a, where / 0)
+        check_longitude(b, where / 1)
+    return a, b
+
+
+def _to_world_xy(pairs: list[tuple[float, float]], home: Home) -> np.ndarray:
+    """(N, 2) world metres of (lat, lon) pairs, about ``home``."""
+    geodetic = np.array([[lat, lon, 0.0] for lat, lon in pairs])
+    return geodetic_to_enu(geodetic, home)[:, :2]
+
+
+def _one_of(entry: Mapping[str, Any], keys: tuple[str, str], where: Where) -> str:
+    given = [key for key in keys if key in entry]
+    if len(given) != 1:
+        where.fail(f"give one of {keys[0]} (world metres) or {keys[1]} (degrees)")
+    return given[0]
+
+
+def _zone_polygon(value: Any, where: Where, home: Home) -> Zone:
+    entry = expect_mapping(value, where)
+    check_keys(entry, _POLYGON_KEYS, where)
+    key = _one_of(entry, ("points", "latlon"), where)
+    raw = expect_list(entry[key], where / key)
+    if len(raw) < 3:
+        (where / key).fail(f"a polygon needs 3 or more vertices, got {len(raw)}")
+    pairs = [_pair(p, where / key / i, key == "latlon") for i, p in enumerate(raw)]
+    vertices = _to_world_xy(pairs, home) if key == "latlon" else np.array(pairs, dtype=float)
+    inclusion = _optional(entry, "inclusion", where, expect_bool, False)
+    return Zone(inclusion=inclusion, label=where.path, vertices=vertices)
+
+
+def _zone_circle(value: Any, where: Where, home: Home) -> Zone:
+    entry = expect_mapping(value, where)
+    check_keys(entry, _CIRCLE_KEYS, where)
+    key = _one_of(entry, ("center", "center_latlon"), where)
+    center = _pair(entry[key], where / key, key == "center_latlon")
+    if key == "center_latlon":
+        center = tuple(float(v) for v in _to_world_xy([center], home)[0])
+    if "radius" not in entry:
+        (where / "radius").fail("missing (metres)")
+    radius = _positive(entry["radius"], where / "radius")
+    inclusion = _optional(entry, "inclusion", where, expect_bool, False)
+    return Zone(inclusion=inclusion, label=where.path, center=(center[0], center[1]),
+                radius_m=radius)
+
+
+def _fence(value: Any, where: Where, home: Home) -> FenceSettings:
+    if isinstance(value, bool):  # fence: false / fence: true
+        return FenceSettings(enabled=value)
+    data = expect_mapping(value, where)
+    check_keys(data, _FENCE_KEYS, where)
+    zones = [
+        _zone_polygon(p, where / "polygons" / i, home)
+        for i, p in enumerate(expect_list(data.get("polygons") or [], where / "polygons"))
+    ] + [
+        _zone_circle(c, where / "circles" / i, home)
+        for i, c in enumerate(expect_list(data.get("circles") or [], where / "circles"))
+    ]
+    return FenceSettings(
+        enabled=_optional(data, "enabled", where, expect_bool, True),
+        margin_m=_optional(data, "margin", where, _non_negative, DEFAULT_FENCE_MARGIN_M),
+        zones=tuple(zones),
+    )
+
+
+def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
+    points = []
+    for index, raw in enumerate(expect_list(value, where)):
+        place = where / index
+        if isinstance(raw, list):
+            if len(raw) != 3:
+                place.fail(f"expected [x, y, z] world metres, got {len(raw)} values")
+            points.append(rally_point([_number(v, place / i) for i, v in enumerate(raw)], home))
+            continue
+        entry = expect_mapping(raw, place)
+        check_keys(entry, _RALLY_KEYS, place)
+        for key in _RALLY_KEYS:
+            if key not in entry:
+                (place / key).fail("missing (a rally point needs lat, lon and alt above home)")
+        lat = check_latitude(_number(entry["lat"], place / "lat"), place / "lat")
+        lon = check_longitude(_number(entry["lon"], place / "lon"), place / "lon")
+        points.append(RallyPoint(degrees_to_e7(lat), degrees_to_e7(lon),
+                                 _number(entry["alt"], place / "alt")))
+    return tuple(points)
+
+
 def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
     """Validate parsed YAML ``data`` of the mission file ``source``."""
     root = Where(os.fspath(source))
@@ -240,10 +361,11 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
             (root / "world").fail("must not be empty")
         world = source.parent / world_text
 
+    home = _optional(data, "home", root, _home, defaults.home)
     return MissionConfig(
         source=source,
         world=world,
-        home=_optional(data, "home", root, _home, defaults.home),
+        home=home,
         include_takeoff=_optional(data, "takeoff", root, expect_bool, defaults.include_takeoff),
         takeoff_alt_m=_optional(data, "takeoff_alt", root, _positive, None),
         cruise_speed=_optional(data, "cruise_speed", root, _positive, defaults.cruise_speed),
@@ -256,6 +378,8 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
                                       defaults.acceptance_radius_m),
         planner=_optional(data, "planner", root, _planner, PlannerConfig()),
         postprocess=_optional(data, "postprocess", root, _postprocess, PostprocessConfig()),
+        fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, home), FenceSettings()),
+        rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home), ()),
     )
 
 

@@ -27,9 +27,32 @@ def _extension(path: str | os.PathLike[str]) -> str:
     return extension
 
 
-def write_mission(path: str | os.PathLike[str], mission: Mission) -> None:
-    """Write ``mission`` in the format the extension names, atomically."""
-    text = format_plan(mission) if _extension(path) == PLAN_EXTENSION else format_waypoints(mission)
+def dropped_by_waypoints(mission: Mission) -> str | None:
+    """What a .waypoints file of ``mission`` leaves out (it holds the mission only), or None."""
+    parts = []
+    zones = len(mission.fence.polygons) + len(mission.fence.circles)
+    if zones:
+        parts.append(f"the geofence ({zones} zone{'s' if zones != 1 else ''})")
+    if mission.rally:
+        parts.append(f"{len(mission.rally)} rally point{'s' if len(mission.rally) != 1 else ''}")
+    return " and ".join(parts) or None
+
+
+def write_mission(
+    path: str | os.PathLike[str],
+    mission: Mission,
+    *,
+    on_warning: WarningSink | None = None,
+) -> None:
+    """Write ``mission`` in the format the extension names, atomically. A .waypoints file
+    holds the mission only: ``on_warning`` hears what it leaves out."""
+    plan = _extension(path) == PLAN_EXTENSION
+    if not plan and on_warning is not None:
+        dropped = dropped_by_waypoints(mission)
+        if dropped is not None:
+            on_warning(f"{os.fspath(path)}: a .waypoints file holds the mission only: "
+                       f"{dropped} not written (a .plan keeps them)")
+    text = format_plan(mission) if plan else format_waypoints(mission)
     try:
         atomic_write_text(path, text)
     except OSError as error:

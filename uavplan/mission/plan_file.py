@@ -14,13 +14,17 @@ SimpleMissionItem::load, MissionItem::load, GeoFenceController/RallyPointControl
   written as null (user-needs 11; QGC reads null back as NaN). Items with a position and a
   known altitude also carry ``Altitude``, ``AltitudeMode`` (1 relative, 2 AMSL, 4 terrain)
   and ``AMSLAltAboveTerrain`` null, as QGC writes them; QGC requires all three or none.
-- ``geoFence`` and ``rallyPoints`` are empty at version 2 (QGC ignores version 1).
+- ``geoFence`` at version 2 (QGC ignores version 1): ``polygons`` as
+  ``{"inclusion", "polygon": [[lat, lon], ...], "version": 1}`` and ``circles`` as
+  ``{"circle": {"center": [lat, lon], "radius"}, "inclusion", "version": 1}``
+  (QGCFencePolygon/QGCFenceCircle::saveToJson); ``rallyPoints`` at version 2 with
+  ``points`` as [lat, lon, alt above home]. The fence's ceiling is not part of a .plan.
 - ``json.dumps(..., allow_nan=False, indent=4, sort_keys=True)``: strict JSON in QGC's key order.
 
 The reader takes what QGroundControl writes, old formats included (params as param1..param4
-keys; latitude/longitude/altitude in a ``coordinate`` array; fence and rally at version 1, which
-it ignores). Fences and rally points are not part of a Mission: when a file has some, a
-warning says they were not read.
+keys; latitude/longitude/altitude in a ``coordinate`` array). It reads the fence and rally
+points at version 2 into the Mission; a section at version 1, which QGroundControl itself
+ignores, is read past with a warning.
 
 ComplexItem entries (survey, corridor scan, structure scan, landing patterns) hold *patterns*
 that QGroundControl expands into items only when it uploads; uavplan cannot expand them. A
@@ -61,10 +65,16 @@ from uavplan.mission.items import (
     MAV_TYPE_QUADROTOR,
     PX4,
     Command,
+    FenceCircle,
+    FencePolygon,
     Frame,
+    GeoFence,
     Home,
     Mission,
     MissionItem,
+    RallyPoint,
+    degrees_to_e7,
+    e7_to_degrees,
     x_y_as_params,
     x_y_from_params,
 )
@@ -129,6 +139,42 @@ def _item_to_plan(item: MissionItem, do_jump_id: int) -> dict[str, Any]:
     return entry
 
 
+def _latlon(point: tuple[int, int]) -> list[float]:
+    return [e7_to_degrees(point[0]), e7_to_degrees(point[1])]
+
+
+def fence_to_plan(fence: GeoFence) -> dict[str, Any]:
+    """QGroundControl's ``geoFence`` section (version 2) for ``fence``."""
+    return {
+        "circles": [
+            {
+                "circle": {"center": _latlon(c.center), "radius": float(c.radius_m)},
+                "inclusion": bool(c.inclusion),
+                "version": 1,
+            }
+            for c in fence.circles
+        ],
+        "polygons": [
+            {
+                "inclusion": bool(p.inclusion),
+                "polygon": [_latlon(v) for v in p.vertices],
+                "version": 1,
+            }
+            for p in fence.polygons
+        ],
+        "version": FENCE_RALLY_VERSION,
+    }
+
+
+def rally_to_plan(points: tuple[RallyPoint, ...]) -> dict[str, Any]:
+    """QGroundControl's ``rallyPoints`` section (version 2)."""
+    return {
+        "points": [[e7_to_degrees(p.lat_e7), e7_to_degrees(p.lon_e7), float(p.alt_m)]
+                   for p in points],
+        "version": FENCE_RALLY_VERSION,
+    }
+
+
 def mission_to_plan(mission: Mission) -> dict[str, Any]:
     """The .plan document of ``mission`` as a JSON-ready dict (no NaN left in it)."""
     if mission.firmware not in FIRMWARE_TYPES:
@@ -138,7 +184,7 @@ def mission_to_plan(mission: Mission) -> dict[str, Any]:
     home = mission.home
     return {
         "fileType": PLAN_FILE_TYPE,
-        "geoFence": {"circles": [], "polygons": [], "version": FENCE_RALLY_VERSION},
+        "geoFence": fence_to_plan(mission.fence),
         "groundStation": GROUND_STATION,
         "mission": {
             "cruiseSpeed": float(mission.cruise_speed),
@@ -155,7 +201,7 @@ def mission_to_plan(mission: Mission) -> dict[str, Any]:
             "vehicleType": int(mission.vehicle_type),
             "version": MISSION_VERSION,
         },
-        "rallyPoints": {"points": [], "version": FENCE_RALLY_VERSION},
+        "rallyPoints": rally_to_plan(mission.rally),
         "version": PLAN_FILE_VERSION,
     }
 
@@ -309,14 +355,78 @@ def _read_items(
     return _remap_do_jumps(items, jump_ids, file_indices, where)
 
 
-def _warn_about_fence_and_rally(document: dict[str, Any], root: Where, warn: WarningSink) -> None:
-    sections = (("geoFence", ("circles", "polygons", "polygon")), ("rallyPoints", ("points",)))
-    for key, lists in sections:
-        if key not in document:
-            continue
-        section = expect_mapping(document[key], root / key)
+def _latlon_e7(value: Any, where: Where) -> tuple[int, int]:
+    pair = expect_list(value, where)
+    if len(pair) != 2:
+        where.fail(f"expected [latitude, longitude], got {len(pair)} values")
+    lat = check_latitude(expect_number(pair[0], where / 0), where / 0)
+    lon = check_longitude(expect_number(pair[1], where / 1), where / 1)
+    return degrees_to_e7(lat), degrees_to_e7(lon)
+
+
+def _section_version(document: dict[str, Any], key: str, root: Where, warn: WarningSink
+                     ) -> dict[str, Any] | None:
+    """The section ``key`` if it is at version 2; None (with a warning if it holds anything)
+    when it is absent or at another version, which QGroundControl ignores too."""
+    if key not in document:
+        return None
+    section = dict(expect_mapping(document[key], root / key))
+    version = expect_integer(section.get("version", FENCE_RALLY_VERSION), root / key / "version")
+    if version != FENCE_RALLY_VERSION:
+        lists = ("circles", "polygons", "polygon", "points")
         if any(isinstance(section.get(name), list) and section[name] for name in lists):
-            warn(f"{root.source}: {key}: not read (a Mission holds mission items only)")
+            warn(f"{root.source}: {key}: version {version} not read (QGroundControl reads "
+                 f"version {FENCE_RALLY_VERSION} only)")
+        return None
+    return section
+
+
+def _read_fence(document: dict[str, Any], root: Where, warn: WarningSink) -> GeoFence:
+    section = _section_version(document, "geoFence", root, warn)
+    if section is None:
+        return GeoFence()
+    where = root / "geoFence"
+    polygons = []
+    for index, raw in enumerate(expect_list(section.get("polygons", []), where / "polygons")):
+        place = where / "polygons" / index
+        entry = expect_mapping(raw, place)
+        vertices = expect_list(entry.get("polygon"), place / "polygon")
+        if len(vertices) < 3:
+            (place / "polygon").fail(f"a polygon needs 3 or more vertices, got {len(vertices)}")
+        polygons.append(FencePolygon(
+            tuple(_latlon_e7(v, place / "polygon" / i) for i, v in enumerate(vertices)),
+            expect_bool(entry.get("inclusion", True), place / "inclusion"),
+        ))
+    circles = []
+    for index, raw in enumerate(expect_list(section.get("circles", []), where / "circles")):
+        place = where / "circles" / index
+        entry = expect_mapping(raw, place)
+        circle = expect_mapping(entry.get("circle"), place / "circle")
+        radius = expect_number(circle.get("radius"), place / "circle" / "radius")
+        if not radius > 0:
+            (place / "circle" / "radius").fail(f"must be positive, got {radius!r}")
+        circles.append(FenceCircle(
+            _latlon_e7(circle.get("center"), place / "circle" / "center"),
+            float(radius),
+            expect_bool(entry.get("inclusion", True), place / "inclusion"),
+        ))
+    return GeoFence(tuple(polygons), tuple(circles))
+
+
+def _read_rally(document: dict[str, Any], root: Where, warn: WarningSink) -> tuple[RallyPoint, ...]:
+    section = _section_version(document, "rallyPoints", root, warn)
+    if section is None:
+        return ()
+    where = root / "rallyPoints" / "points"
+    points = []
+    for index, raw in enumerate(expect_list(section.get("points", []), where)):
+        place = where / index
+        point = expect_list(raw, place)
+        if len(point) != 3:
+            place.fail(f"expected [latitude, longitude, altitude], got {len(point)} values")
+        lat_e7, lon_e7 = _latlon_e7(point[:2], place)
+        points.append(RallyPoint(lat_e7, lon_e7, expect_number(point[2], place / 2)))
+    return tuple(points)
 
 
 def _home(value: Any, where: Where) -> Home:
@@ -368,7 +478,8 @@ def parse_plan(
         (root / "version").fail(f"plan file version {version} is not supported (only 1)")
     if "mission" not in document:
         (root / "mission").fail("missing")
-    _warn_about_fence_and_rally(document, root, warn)
+    fence = _read_fence(document, root, warn)
+    rally = _read_rally(document, root, warn)
 
     where = root / "mission"
     mission = dict(expect_mapping(document["mission"], where))
@@ -401,6 +512,8 @@ def parse_plan(
                                     where / "vehicleType"),
         cruise_speed=speeds["cruiseSpeed"],
         hover_speed=speeds["hoverSpeed"],
+        fence=fence,
+        rally=rally,
     )
 
 

@@ -26,9 +26,25 @@ from uavplan.mission._validate import (
     expect_mapping,
     expect_number,
 )
-from uavplan.mission.items import FIRMWARES, Home, Mission, MissionItem, e7_to_degrees
+from uavplan.mission.items import (
+    FIRMWARES,
+    FenceCircle,
+    FencePolygon,
+    GeoFence,
+    Home,
+    Mission,
+    MissionItem,
+    RallyPoint,
+    e7_to_degrees,
+)
 
-_MISSION_KEYS = ("firmware", "vehicle_type", "cruise_speed", "hover_speed", "home", "items")
+_MISSION_KEYS = (
+    "firmware", "vehicle_type", "cruise_speed", "hover_speed", "home", "items", "fence", "rally",
+)
+_FENCE_KEYS = ("polygons", "circles", "ceiling_m")
+_POLYGON_KEYS = ("inclusion", "vertices")
+_CIRCLE_KEYS = ("inclusion", "center", "radius_m")
+_RALLY_KEYS = ("lat_e7", "lon_e7", "alt_m")
 _HOME_KEYS = ("lat_e7", "lon_e7", "alt_amsl_m")
 _ITEM_KEYS = ("command", "frame", "params", "lat_e7", "lon_e7", "alt_m", "autocontinue")
 
@@ -61,6 +77,20 @@ def mission_to_dict(mission: Mission) -> dict[str, Any]:
             }
             for item in mission.items
         ],
+        "fence": {
+            "polygons": [
+                {"inclusion": p.inclusion, "vertices": [list(v) for v in p.vertices]}
+                for p in mission.fence.polygons
+            ],
+            "circles": [
+                {"inclusion": c.inclusion, "center": list(c.center), "radius_m": c.radius_m}
+                for c in mission.fence.circles
+            ],
+            "ceiling_m": mission.fence.ceiling_m,
+        },
+        "rally": [
+            {"lat_e7": p.lat_e7, "lon_e7": p.lon_e7, "alt_m": p.alt_m} for p in mission.rally
+        ],
     }
 
 
@@ -91,6 +121,62 @@ def _item_from_dict(value: Any, where: Where) -> MissionItem:
         alt_m=expect_number(entry.get("alt_m", 0.0), where / "alt_m", null_is_nan=True),
         autocontinue=expect_bool(entry.get("autocontinue", True), where / "autocontinue"),
     )
+
+
+def _e7_pair(value: Any, where: Where) -> tuple[int, int]:
+    pair = expect_list(value, where)
+    if len(pair) != 2:
+        where.fail(f"expected [lat_e7, lon_e7], got {len(pair)} values")
+    return _int32(pair[0], where / 0), _int32(pair[1], where / 1)
+
+
+def _fence_from_dict(value: Any, where: Where) -> GeoFence:
+    data = expect_mapping(value, where)
+    check_keys(data, _FENCE_KEYS, where)
+    polygons = []
+    for i, raw in enumerate(expect_list(data.get("polygons", []), where / "polygons")):
+        place = where / "polygons" / i
+        entry = expect_mapping(raw, place)
+        check_keys(entry, _POLYGON_KEYS, place)
+        vertices = expect_list(entry.get("vertices", []), place / "vertices")
+        if len(vertices) < 3:
+            (place / "vertices").fail(f"a polygon needs 3 or more vertices, got {len(vertices)}")
+        polygons.append(FencePolygon(
+            tuple(_e7_pair(v, place / "vertices" / j) for j, v in enumerate(vertices)),
+            expect_bool(entry.get("inclusion", True), place / "inclusion"),
+        ))
+    circles = []
+    for i, raw in enumerate(expect_list(data.get("circles", []), where / "circles")):
+        place = where / "circles" / i
+        entry = expect_mapping(raw, place)
+        check_keys(entry, _CIRCLE_KEYS, place)
+        radius = expect_number(entry.get("radius_m"), place / "radius_m")
+        if not radius > 0:
+            (place / "radius_m").fail(f"must be positive, got {radius!r}")
+        circles.append(FenceCircle(
+            _e7_pair(entry.get("center"), place / "center"),
+            radius,
+            expect_bool(entry.get("inclusion", True), place / "inclusion"),
+        ))
+    ceiling = data.get("ceiling_m")
+    return GeoFence(
+        tuple(polygons),
+        tuple(circles),
+        None if ceiling is None else expect_number(ceiling, where / "ceiling_m"),
+    )
+
+
+def _rally_from_dict(value: Any, where: Where) -> tuple[RallyPoint, ...]:
+    points = []
+    for i, raw in enumerate(expect_list(value, where)):
+        entry = expect_mapping(raw, where / i)
+        check_keys(entry, _RALLY_KEYS, where / i)
+        points.append(RallyPoint(
+            _int32(entry.get("lat_e7"), where / i / "lat_e7"),
+            _int32(entry.get("lon_e7"), where / i / "lon_e7"),
+            expect_number(entry.get("alt_m"), where / i / "alt_m"),
+        ))
+    return tuple(points)
 
 
 def mission_from_dict(data: Any, source: str = "mission") -> Mission:
@@ -128,4 +214,6 @@ def mission_from_dict(data: Any, source: str = "mission") -> Mission:
                                    root / "cruise_speed"),
         hover_speed=expect_number(document.get("hover_speed", defaults.hover_speed),
                                   root / "hover_speed"),
+        fence=_fence_from_dict(document.get("fence", {}), root / "fence"),
+        rally=_rally_from_dict(document.get("rally", []), root / "rally"),
     )

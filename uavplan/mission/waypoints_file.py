@@ -20,6 +20,9 @@ reads numbers as they are. uavplan's only NaN params are yaw (param4): ArduCopte
 yaw on takeoff and waypoints, so nothing changes for ArduPilot. PX4 would read 0 as "face
 north": for PX4 prefer the .plan file, which keeps NaN (as null).
 
+The format holds the mission only: no geofence, no rally points. :func:`files.write_mission`
+says so (a warning) when a mission with either is written to a .waypoints file.
+
 The file does not say which autopilot it is for; it is ArduPilot's format, so the reader's
 Mission says ArduPilot unless told otherwise, with the default cruise and hover speeds.
 """
