@@ -299,6 +299,8 @@ def plot_result(
         else:
             axes = figure.add_subplot(1, len(views), index + 1)
             _draw_plane(axes, world, data, trees, shown_domains, legend, name)
+            if name == "top":
+                draw_fence(axes, result, legend)
     figure.suptitle(_figure_title(world, data), fontsize=13)
     figure.legend(
         list(legend.values()),
@@ -580,6 +582,35 @@ def _draw_plane(
     axes.set_xlabel(names[first])
     axes.set_ylabel(names[second])
     axes.set_title("top view (x-y)" if view == "top" else "front view (x-z)")
+
+
+def draw_fence(axes, result: dict[str, Any] | None, legend) -> None:
+    """The plan result's geofence (``mission.fence``) on a top view: inclusion zones dashed
+    green, exclusion zones hatched red; the view widens to show the inclusion margin."""
+    mission_data = result.get("mission") if isinstance(result, dict) else None
+    if not isinstance(mission_data, dict) or not mission_data.get("fence"):
+        return
+    from matplotlib.patches import Polygon
+
+    from uavplan.mission.fence import fence_local_outlines
+    from uavplan.mission.serialize import mission_from_dict
+
+    mission = mission_from_dict(mission_data, source="result: mission")
+    for inclusion, outline in fence_local_outlines(mission.fence, mission.home):
+        style = (
+            {"fill": False, "edgecolor": "#2ca02c", "linestyle": "--", "linewidth": 1.4}
+            if inclusion
+            else {"facecolor": "none", "edgecolor": "#d62728", "hatch": "//", "linewidth": 1.0}
+        )
+        patch = Polygon(outline, closed=True, zorder=3.6, **style)
+        axes.add_patch(patch)
+        legend.setdefault("fence inclusion" if inclusion else "fence exclusion", patch)
+        if inclusion:
+            (x0, x1), (y0, y1) = axes.get_xlim(), axes.get_ylim()
+            pad = 0.03 * (outline.max(axis=0) - outline.min(axis=0))
+            low, high = outline.min(axis=0) - pad, outline.max(axis=0) + pad
+            axes.set_xlim(min(x0, low[0]), max(x1, high[0]))
+            axes.set_ylim(min(y0, low[1]), max(y1, high[1]))
 
 
 def _domain_label(domain: Domain, world: World) -> str:

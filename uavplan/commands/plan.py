@@ -13,6 +13,7 @@ from uavplan.errors import InputError, NoPathError
 from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.build import build_mission
 from uavplan.mission.config import MissionConfig, load_mission_config
+from uavplan.mission.fence import fence_summary, with_fence_and_rally
 from uavplan.mission.files import write_mission
 from uavplan.mission.geo import enu_to_geodetic
 from uavplan.mission.serialize import mission_from_dict, mission_to_dict
@@ -247,6 +248,9 @@ def plan_command(
     if result.solved:
         processed = postprocess(world, result.path, options)
         mission = build_mission(processed.waypoints, config.mission_settings())
+        # issue 12: the geofence (from the world and the mission file) and rally points.
+        mission = with_fence_and_rally(mission, world, processed.waypoints, config.fence,
+                                       config.rally, warn=lambda line: typer.echo(line, err=True))
         data.update(mission_result_fields(processed, mission))
     if output is not None and mission is not None or kind == "json":
         write_output(output, kind, data, mission)
@@ -258,6 +262,8 @@ def plan_command(
         typer.echo(json.dumps(data, allow_nan=False))
     else:
         typer.echo(_summary(world_file, planner, seed, result, setup_s, processed))
+        if mission is not None and fence_summary(mission.fence):
+            typer.echo(f"fence    {fence_summary(mission.fence)}")
     if not result.solved:
         raise NoPathError(
             f"{world_file}: {planner}: {result.status.value} ({result.samples} samples, {result.time_s:.2f} s)"
@@ -306,7 +312,7 @@ def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None
         if kind == "json":
             atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
         else:
-            write_mission(output, mission)
+            write_mission(output, mission, on_warning=lambda line: typer.echo(line, err=True))
     except OSError as error:
         raise InputError(f"--output: {output}: cannot write: {error.strerror or error}") from None
 

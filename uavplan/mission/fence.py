@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -46,6 +46,7 @@ from uavplan.mission.items import (
     Frame,
     GeoFence,
     Home,
+    Mission,
     MissionItem,
     RallyPoint,
     degrees_to_e7,
@@ -361,3 +362,32 @@ def rally_from_items(items: Sequence[MissionItem], source: str = "rally") -> tup
                              "point")
         points.append(RallyPoint(item.lat_e7, item.lon_e7, float(item.alt_m)))
     return tuple(points)
+
+
+def with_fence_and_rally(
+    mission: Mission,
+    world: World,
+    waypoints_enu: np.ndarray,
+    settings: FenceSettings,
+    rally: Sequence[RallyPoint] = (),
+    warn: WarningSink | None = None,
+) -> Mission:
+    """``mission`` with the fence for its path (:func:`build_fence`) and ``rally`` points."""
+    fence = build_fence(world, waypoints_enu, mission.home, settings, warn)
+    return replace(mission, fence=fence, rally=tuple(rally))
+
+
+def fence_summary(fence: GeoFence) -> str | None:
+    """One line on the fence and the ceiling parameter to set, or None without a fence."""
+    if fence.empty:
+        return None
+    inclusion = sum(p.inclusion for p in fence.polygons) + sum(c.inclusion for c in fence.circles)
+    exclusion = len(fence.polygons) + len(fence.circles) - inclusion
+    line = f"{inclusion} inclusion, {exclusion} exclusion zone{'s' if exclusion != 1 else ''}"
+    if fence.ceiling_m is not None:
+        line += (
+            f"; ceiling {fence.ceiling_m:g} m above home is a parameter, not a fence item: "
+            f"set ArduPilot {ALTITUDE_PARAMETERS['ardupilot']}={fence.ceiling_m:g} "
+            f"or PX4 {ALTITUDE_PARAMETERS['px4']}={fence.ceiling_m:g}"
+        )
+    return line
