@@ -61,7 +61,7 @@ def test_upload_plan_file_and_human_summary(make_vehicle, tmp_path):
     result = invoke("upload", tmp_path / "m.plan", "-c", address(vehicle), *FAST_ARGS)
     assert result.exit_code == 0, result.output
     assert "uploaded 15 mission items to system 1/1" in result.stdout
-    assert "verified: the vehicle holds the same 15 items" in result.stdout
+    assert "verified: the vehicle holds the same 15 mission items" in result.stdout
     assert compare_items(mission.items, vehicle.mission) == ()
 
 

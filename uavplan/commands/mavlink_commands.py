@@ -90,6 +90,24 @@ LogFile = Annotated[
     Path | None, typer.Option("--log", help="Write every MAVLink message exchanged to this file.")
 ]
 SourceSystem = Annotated[int, typer.Option(help="Our own (ground station) system id.")]
+Types = Annotated[
+    str | None,
+    typer.Option(
+        "--types",
+        help="Mission types, comma-separated: mission,fence,rally "
+        "(upload: what the file holds; download and clear: mission).",
+    ),
+]
+
+
+def _types(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
+    from uavplan.mavlink.transfer import parse_types
+
+    return default if text is None else parse_types(text)
+
+
+def _warn(line: str) -> None:
+    typer.echo(line, err=True)
 
 
 def _connect_options(
@@ -162,7 +180,7 @@ def load_mission(path: Path) -> Mission:
         from uavplan.mission.files import read_mission
     except ImportError as exc:  # pragma: no cover - until the file readers land
         raise InputError(f"{path}: reading {suffix} files is not available yet") from exc
-    return read_mission(path)
+    return read_mission(path, on_warning=_warn)
 
 
 def save_mission(path: Path, mission: Mission) -> None:
@@ -180,7 +198,7 @@ def save_mission(path: Path, mission: Mission) -> None:
         from uavplan.mission.files import write_mission
     except ImportError as exc:  # pragma: no cover - until the file writers land
         raise InputError(f"{path}: writing {suffix} files is not available yet") from exc
-    write_mission(path, mission)
+    write_mission(path, mission, on_warning=_warn)
 
 
 # -- output -------------------------------------------------------------------------------------
@@ -245,21 +263,68 @@ def _emit_json(payload: dict[str, Any]) -> None:
     typer.echo(json.dumps(payload, allow_nan=False))
 
 
-def _print_upload(report: UploadReport) -> None:
-    home = " + home at seq 0" if report.home_at_seq0 else ""
-    typer.echo(
-        f"uploaded {report.mission_items} mission items{home} to {_describe(report.vehicle)} "
-        f"in {report.stats.elapsed_s:.3f} s ({report.stats.resends} resends, "
-        f"{report.stats.repeated_requests} repeated requests)"
-    )
-    if report.verify is not None:
-        note = " (seq 0, the vehicle's home, not compared)" if report.verify.skipped_seq0 else ""
+def _print_upload(report: UploadReport, mission: Mission | None = None) -> None:
+    for part in report.parts:
+        if part.mission_type == "mission":
+            what = f"{report.mission_items} mission items"
+            what += " + home at seq 0" if part.home_at_seq0 else ""
+        else:
+            what = f"{part.wire_items} {part.mission_type} items"
         typer.echo(
-            f"verified: the vehicle holds the same {report.verify.compared} items{note} "
-            f"({report.verify.stats.elapsed_s:.3f} s)"
+            f"uploaded {what} to {_describe(report.vehicle)} "
+            f"in {part.stats.elapsed_s:.3f} s ({part.stats.resends} resends, "
+            f"{part.stats.repeated_requests} repeated requests)"
         )
-    else:
-        typer.echo("not verified (--no-verify)")
+        if part.ack_lost:
+            typer.echo(
+                f"the final MISSION_ACK of the {part.mission_type} upload did not come: "
+                "resolved by reading it back"
+            )
+        if part.verify is not None:
+            note = " (seq 0, the vehicle's home, not compared)" if part.verify.skipped_seq0 else ""
+            typer.echo(
+                f"verified: the vehicle holds the same {part.verify.compared} "
+                f"{part.mission_type} items{note} ({part.verify.stats.elapsed_s:.3f} s)"
+            )
+        else:
+            typer.echo("not verified (--no-verify)")
+    if mission is not None and report.part("fence") is not None:
+        from uavplan.mission.fence import fence_summary
+
+        summary = fence_summary(mission.fence)
+        if summary is not None:
+            typer.echo(f"fence: {summary}")
+
+
+def _upload_json(report: UploadReport) -> dict[str, Any]:
+    parts = {
+        part.mission_type: {
+            "wire_items": part.wire_items,
+            "home_at_seq0": part.home_at_seq0,
+            "final_ack": part.final_ack,
+            "upload": _stats_dict(part.stats),
+            "verify": None
+            if part.verify is None
+            else {
+                "compared": part.verify.compared,
+                "skipped_seq0": part.verify.skipped_seq0,
+                **_stats_dict(part.verify.stats),
+            },
+        }
+        for part in report.parts
+    }
+    return {
+        "vehicle": _vehicle_dict(report.vehicle),
+        "firmware": report.firmware,
+        "types": [part.mission_type for part in report.parts],
+        "mission_items": report.mission_items,
+        "wire_items": report.wire_items,
+        "home_at_seq0": report.home_at_seq0,
+        "final_ack": report.main.final_ack,
+        "upload": _stats_dict(report.stats),
+        "verify": parts[report.main.mission_type]["verify"],
+        "parts": parts,
+    }
 
 
 def upload_from_plan(
@@ -292,7 +357,7 @@ def upload_from_plan(
     finally:
         progress.close()
     if not quiet:
-        _print_upload(report)
+        _print_upload(report, mission)
     return report
 
 
@@ -316,17 +381,20 @@ def upload(
     item_timeout: ItemTimeout = 0.25,
     retries: Retries = 5,
     source_system: SourceSystem = 255,
+    types: Types = None,
     json_output: JsonOutput = False,
     log: LogFile = None,
 ) -> None:
-    """Upload a mission to a vehicle, then read it back and compare (unless --no-verify)."""
-    from uavplan.mavlink.transfer import upload_mission
+    """Upload a mission (and its geofence and rally points) to a vehicle, then read each back
+    and compare (unless --no-verify)."""
+    from uavplan.mavlink.transfer import types_held, upload_mission
 
     connect_options = _connect_options(
         baud, heartbeat_timeout, target_system, target_component, firmware, source_system
     )
     transfer = _transfer_options(timeout, item_timeout, retries)
     mission = load_mission(mission_file)
+    chosen = _types(types, types_held(mission))
     progress = ProgressLine("upload")
     progress.enabled = progress.enabled and not json_output
     with ExitStack() as stack:
@@ -335,6 +403,7 @@ def upload(
         report = upload_mission(
             mission,
             connection,
+            types=chosen,
             connect_options=connect_options,
             transfer=transfer,
             verify=verify,
@@ -348,23 +417,11 @@ def upload(
                 "ok": True,
                 "mission": str(mission_file),
                 "connection": connection,
-                "vehicle": _vehicle_dict(report.vehicle),
-                "firmware": report.firmware,
-                "mission_items": report.mission_items,
-                "wire_items": report.wire_items,
-                "home_at_seq0": report.home_at_seq0,
-                "upload": _stats_dict(report.stats),
-                "verify": None
-                if report.verify is None
-                else {
-                    "compared": report.verify.compared,
-                    "skipped_seq0": report.verify.skipped_seq0,
-                    **_stats_dict(report.verify.stats),
-                },
+                **_upload_json(report),
             }
         )
         return
-    _print_upload(report)
+    _print_upload(report, mission)
 
 
 def download(
@@ -382,10 +439,11 @@ def download(
     item_timeout: ItemTimeout = 0.25,
     retries: Retries = 5,
     source_system: SourceSystem = 255,
+    types: Types = None,
     json_output: JsonOutput = False,
     log: LogFile = None,
 ) -> None:
-    """Download the vehicle's mission into a file."""
+    """Download the vehicle's mission (and with --types its fence and rally points)."""
     from uavplan.mavlink.transfer import download_mission
 
     _check_suffix(output, "--output")
@@ -400,6 +458,7 @@ def download(
         stack.callback(progress.close)
         report = download_mission(
             connection,
+            types=_types(types, ("mission",)),
             connect_options=connect_options,
             transfer=transfer,
             on_progress=progress,
@@ -415,10 +474,21 @@ def download(
                 "connection": connection,
                 "vehicle": _vehicle_dict(report.vehicle),
                 "firmware": report.firmware,
+                "types": [part.mission_type for part in report.parts],
                 "wire_items": len(report.wire_items),
                 "mission_items": len(report.mission.items),
+                "fence_zones": len(report.mission.fence.polygons)
+                + len(report.mission.fence.circles),
+                "rally_points": len(report.mission.rally),
                 "home_source": report.home_source,
                 "download": _stats_dict(report.stats),
+                "parts": {
+                    part.mission_type: {
+                        "wire_items": len(part.wire_items),
+                        **_stats_dict(part.stats),
+                    }
+                    for part in report.parts
+                },
             }
         )
         return
@@ -427,9 +497,15 @@ def download(
         "HOME_POSITION": "home from HOME_POSITION",
         "default": "the vehicle sent no home; the file has uavplan's default home",
     }[report.home_source]
+    extra = ""
+    if report.part("fence") is not None:
+        fence = report.mission.fence
+        extra += f", a fence of {len(fence.polygons) + len(fence.circles)} zones"
+    if report.part("rally") is not None:
+        extra += f", {len(report.mission.rally)} rally points"
     typer.echo(
-        f"downloaded {len(report.mission.items)} mission items from {_describe(report.vehicle)} "
-        f"to {output} ({home})"
+        f"downloaded {len(report.mission.items)} mission items{extra} from "
+        f"{_describe(report.vehicle)} to {output} ({home})"
     )
 
 
@@ -443,10 +519,11 @@ def clear(
     timeout: Timeout = 1.5,
     retries: Retries = 5,
     source_system: SourceSystem = 255,
+    types: Types = None,
     json_output: JsonOutput = False,
     log: LogFile = None,
 ) -> None:
-    """Clear the vehicle's mission (MISSION_CLEAR_ALL)."""
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL; --types for the fence and rally)."""
     from uavplan.mavlink.transfer import TransferOptions, clear_mission
 
     connect_options = _connect_options(
@@ -456,7 +533,11 @@ def clear(
     with ExitStack() as stack:
         trace = _open_log(stack, log)
         report = clear_mission(
-            connection, connect_options=connect_options, transfer=transfer, trace=trace
+            connection,
+            types=_types(types, ("mission",)),
+            connect_options=connect_options,
+            transfer=transfer,
+            trace=trace,
         )
     if json_output:
         _emit_json(
@@ -465,11 +546,13 @@ def clear(
                 "ok": True,
                 "connection": connection,
                 "vehicle": _vehicle_dict(report.vehicle),
+                "types": [part.mission_type for part in report.parts],
                 "clear": _stats_dict(report.stats),
             }
         )
         return
-    typer.echo(f"cleared the mission on {_describe(report.vehicle)}")
+    names = ", ".join(part.mission_type for part in report.parts)
+    typer.echo(f"cleared the {names} on {_describe(report.vehicle)}")
 
 
 def parse_result(text: str) -> int:
@@ -535,6 +618,13 @@ def vehicle(
     ] = None,
     reject_on: Annotated[RejectPoint, typer.Option(help="Where to refuse.")] = RejectPoint.count,
     reject_seq: Annotated[int, typer.Option(help="With --reject-on item: which seq.")] = 0,
+    reject_type: Annotated[
+        str | None,
+        typer.Option(help="Refuse only this mission type: mission, fence or rally (e.g. a fence)."),
+    ] = None,
+    drop_final_acks: Annotated[
+        int, typer.Option(help="Leave out the final MISSION_ACK of the first N uploads.")
+    ] = 0,
     silent: Annotated[
         bool, typer.Option(help="Answer no mission message (heartbeats go on).")
     ] = False,
@@ -558,7 +648,11 @@ def vehicle(
 
     rejection = None
     if reject is not None:
-        rejection = Rejection(result=parse_result(reject), on=reject_on.value, seq=reject_seq)
+        rejection = Rejection(
+            result=parse_result(reject), on=reject_on.value, seq=reject_seq, mission_type=reject_type
+        )
+    elif reject_type is not None:
+        raise InputError("--reject-type needs --reject RESULT")
     faults = Faults(
         loss_to_vehicle=loss_up,
         loss_to_gcs=loss_down,
@@ -569,6 +663,7 @@ def vehicle(
         no_heartbeat=no_heartbeat,
         restart_after_items=restart_after,
         corrupt_seq=corrupt_seq,
+        drop_final_acks=drop_final_acks,
         seed=seed,
     )
     options = VehicleOptions(
@@ -607,6 +702,8 @@ def vehicle(
                 "events": [asdict(event) for event in emulated.events],
                 "faults": emulated.counts,
                 "mission_items": len(emulated.mission),
+                "fence_items": len(emulated.held("fence")),
+                "rally_items": len(emulated.held("rally")),
             }
         )
 
