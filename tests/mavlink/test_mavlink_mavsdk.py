@@ -167,3 +167,42 @@ def test_an_empty_mission_against_mavsdk(mavsdk_vehicle, session):
     result, plan = mavsdk_vehicle.incoming.get(timeout=5)
     assert result == MissionRawServerResult.SUCCESS and plan.mission_items == []
     assert mavsdk_vehicle.complaints == []
+
+
+@pytest.mark.parametrize("firmware", (PX4, ARDUPILOT))
+def test_fence_and_rally_round_trip_against_mavsdk(mavsdk_vehicle, session, firmware):
+    from test_mavlink_fence import fenced_mission
+
+    from uavplan.mission.fence import fence_items, rally_items
+
+    policy = Session(
+        session.link,
+        replace(session.vehicle, firmware=firmware, firmware_overridden=firmware != PX4),
+    )
+    mission = fenced_mission(firmware)
+    report = upload_mission(mission, policy)  # mission, fence, rally; the spec's timeouts
+    assert [part.mission_type for part in report.parts] == ["mission", "fence", "rally"]
+    assert all(part.verify is not None for part in report.parts)
+    # MAVSDK hands each type to its application, numbered from 0, with its mission_type;
+    # only the mission type carries ArduPilot's home at seq 0.
+    received = [mavsdk_vehicle.incoming.get(timeout=5) for _ in range(3)]
+    assert all(result == MissionRawServerResult.SUCCESS for result, _ in received)
+    mission_raw, fence_raw, rally_raw = (plan.mission_items for _, plan in received)
+    assert len(mission_raw) == len(mission.items) + (firmware == ARDUPILOT)
+    for raw, sent, kind in ((fence_raw, fence_items(mission.fence), 1),
+                            (rally_raw, rally_items(mission.rally), 2)):
+        assert [item.seq for item in raw] == list(range(len(sent)))
+        assert all(item.mission_type == kind for item in raw)
+        assert [(i.command, i.frame, i.x, i.y) for i in raw] == [
+            (s.command, s.frame, s.lat_e7, s.lon_e7) for s in sent
+        ]
+        assert [_f32(i.param1) for i in raw] == [_f32(s.params[0]) for s in sent]
+
+    downloaded = download_mission(policy, types=("mission", "fence", "rally"))
+    assert downloaded.mission.fence == mission.fence
+    assert downloaded.mission.rally == mission.rally
+    assert compare_items(mission.items, downloaded.mission.items) == ()
+
+    clear_mission(policy, types=("fence", "rally"))
+    assert {mavsdk_vehicle.clears.get(timeout=5) for _ in range(2)} == {1, 2}
+    assert mavsdk_vehicle.complaints == []
