@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 from uavplan.mavlink import bench
+from uavplan.mavlink.transfer import TransferOptions
 
 
 def test_bench_cases_run_clean_and_lossy():
@@ -24,3 +25,19 @@ def test_bench_main_prints_json(capsys):
     (line,) = capsys.readouterr().out.splitlines()
     result = json.loads(line)
     assert result["ok"] and result["items"] == 10 and result["transfer_s"] > 0
+
+
+def test_reliability_counts_verified_uploads_through_loss():
+    result = bench.run_reliability(
+        runs=3,
+        items=12,
+        loss=0.2,
+        firmware="ardupilot",
+        transfer=TransferOptions(timeout=0.1, item_timeout=0.01, retries=10),
+        vehicle_item_timeout=0.01,
+        seed=2,
+    )
+    assert (result.runs, result.verified, result.wrong, result.failed_by_exit) == (3, 3, 0, {})
+    assert result.median_s > 0 and result.retries == 10
+    text = bench.format_reliability(result)
+    assert "verified 3/3; wrong 0; failed none" in text

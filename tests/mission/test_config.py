@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from uavplan.errors import InputError
@@ -69,6 +70,45 @@ postprocess: {prune: false, smooth: false, spacing: 2.0, max_waypoints: 50, adap
         False, "rtl", 0.0)
 
 
+def test_fence_and_rally_sections(tmp_path):
+    path = write(tmp_path, """
+home: {lat: -35.363261, lon: 149.165230, alt: 584}
+fence:
+  margin: 5
+  polygons:
+    - {points: [[2, 2], [4, 2], [4, 4]]}
+    - {inclusion: true, latlon: [[-35.363261, 149.165230], [-35.36, 149.165230],
+                                 [-35.36, 149.17]]}
+  circles:
+    - {center: [5, 5], radius: 1.5}
+    - {center_latlon: [-35.363261, 149.165230], radius: 2, inclusion: true}
+rally:
+  - [10, 0, 15]
+  - {lat: -35.3632, lon: 149.1652, alt: 20}
+""")
+    config = load_mission_config(path)
+    fence = config.fence
+    assert fence.enabled and fence.margin_m == 5.0
+    square, geo, ring, geo_ring = fence.zones
+    assert not square.inclusion and square.label == "fence.polygons[0]"
+    np.testing.assert_allclose(square.vertices, [[2, 2], [4, 2], [4, 4]])
+    assert geo.inclusion
+    np.testing.assert_allclose(geo.vertices[0], [0, 0], atol=1e-6)  # home is the origin
+    assert geo.vertices[1][1] == pytest.approx(362.1, abs=0.5)  # 0.003261 deg north
+    assert ring.center == (5.0, 5.0) and ring.radius_m == 1.5 and not ring.inclusion
+    assert geo_ring.center == pytest.approx((0.0, 0.0), abs=1e-6) and geo_ring.inclusion
+    first, second = config.rally
+    assert first.alt_m == 15.0 and first.lat_e7 == config.home.lat_e7
+    assert first.lon_e7 > config.home.lon_e7  # 10 m east
+    assert (second.lat_e7, second.lon_e7, second.alt_m) == (-353632000, 1491652000, 20.0)
+
+
+def test_a_fence_can_be_switched_off(tmp_path):
+    assert not load_mission_config(write(tmp_path, "fence: false\n")).fence.enabled
+    assert not load_mission_config(write(tmp_path, "fence: {enabled: false}\n")).fence.enabled
+    assert load_mission_config(write(tmp_path, "fence: {}\n")).fence.enabled
+
+
 def test_null_means_the_default(tmp_path):
     config = load_mission_config(write(tmp_path, "takeoff_alt:\nplanner: {params: null}\n"))
     assert config.takeoff_alt_m is None and dict(config.planner.params) == {}
@@ -132,6 +172,24 @@ REJECTED = [
     ("postprocess: {max_waypoints: -4}", "postprocess.max_waypoints: must be a positive whole"),
     ("postprocess: {adaptive: null, strict: 'no'}", "postprocess.strict: expected true or false"),
     ("cruise_speed: 2\ncruise_speed: 3", "key 'cruise_speed' given twice (lines 1 and 2)"),
+    ("fence: {margin: -1}", "fence.margin: must not be negative, got -1.0"),
+    ("fence: {marg: 1}", "fence.marg: unknown key (expected one of: enabled, margin,"),
+    ("fence: 3", "fence: expected a mapping, got 3"),
+    ("fence: {polygons: [{points: [[0, 0], [1, 1]]}]}",
+     "fence.polygons[0].points: a polygon needs 3 or more vertices, got 2"),
+    ("fence: {polygons: [{inclusion: true}]}",
+     "fence.polygons[0]: give one of points (world metres) or latlon (degrees)"),
+    ("fence: {polygons: [{latlon: [[91, 0], [0, 1], [1, 1]]}]}",
+     "fence.polygons[0].latlon[0][0]: latitude"),
+    ("fence: {circles: [{center: [1, 2]}]}", "fence.circles[0].radius: missing (metres)"),
+    ("fence: {circles: [{center: [1, 2], radius: 0}]}",
+     "fence.circles[0].radius: must be positive, got 0.0"),
+    ("fence: {circles: [{center: [1, 2, 3], radius: 1}]}",
+     "fence.circles[0].center: expected [x, y], got 3 values"),
+    ("rally: [[1, 2]]", "rally[0]: expected [x, y, z] world metres, got 2 values"),
+    ("rally: [{lat: 1, lon: 2}]", "rally[0].alt: missing"),
+    ("rally: [{lat: 1, lon: 200, alt: 3}]", "rally[0].lon: longitude"),
+    ("rally: {lat: 1}", "rally: expected a list, got a mapping"),
     ("home: {lat: 1\n", "not valid YAML:"),
     ("world: [unclosed", "not valid YAML:"),
 ]

@@ -213,10 +213,13 @@ def run_reliability(
     retries: int = 5,
     seed: int = 0,
     vehicle_heartbeat_s: float = 0.05,
+    transfer: TransferOptions | None = None,
+    vehicle_item_timeout: float | None = None,
 ) -> ReliabilityResult:
     """``runs`` uploads of an ``items`` mission, each to a fresh vehicle (fault seed
-    ``seed + run``), with the default transfer options but ``retries``."""
-    transfer = TransferOptions(retries=retries)
+    ``seed + run``), with the default transfer options but ``retries`` (``transfer`` and
+    ``vehicle_item_timeout`` shorten the timeouts for tests; the benchmark uses neither)."""
+    transfer = transfer or TransferOptions(retries=retries)
     mission = bench_mission(items)
     verified = wrong = lost = 0
     failed: dict[str, int] = {}
@@ -231,7 +234,10 @@ def run_reliability(
             seed=seed + run,
         )
         options = VehicleOptions(
-            firmware=firmware, heartbeat_interval=vehicle_heartbeat_s, faults=faults
+            firmware=firmware,
+            heartbeat_interval=vehicle_heartbeat_s,
+            item_timeout=vehicle_item_timeout,
+            faults=faults,
         )
         with EmulatedVehicle("udpin:127.0.0.1:0", options) as vehicle:
             try:
@@ -261,7 +267,7 @@ def run_reliability(
         duplicate=duplicate,
         delay=delay,
         firmware=firmware,
-        retries=retries,
+        retries=transfer.retries,
         verified=verified,
         wrong=wrong,
         failed_by_exit=failed,
