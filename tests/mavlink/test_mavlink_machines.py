@@ -172,13 +172,29 @@ def test_download_asks_in_order_and_drops_duplicates():
 def test_download_re_requests_on_item_timeout_then_gives_up():
     machine = DownloadMachine(PEER, OPTIONS, DIALECT)
     machine.start(0.0)
-    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.0)
-    (again,) = machine.on_tick(0.25)
+    # The count comes after 0.1 s: a round trip of 0.1 s, 3 x that is above item_timeout.
+    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.1)
+    (again,) = machine.on_tick(0.31)
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
-    machine.on_tick(0.5)
-    machine.on_tick(0.75)
+    # Re-asked every item_timeout for as long as the retries at timeout would wait:
+    # 3 attempts x 1.0 s after the count, 15 requests in all.
+    requests, now = 2, 0.31
+    while machine.error is None:
+        now = machine.wake_at
+        requests += len(machine.on_tick(now))
+    assert requests == 15 and now == pytest.approx(3.1)
     assert isinstance(machine.error, LinkError) and "seq 0 of 2" in str(machine.error)
+    assert "15 tries in 3 s" in str(machine.error)
 
+
+def test_download_re_requests_sooner_once_round_trips_are_measured():
+    machine = DownloadMachine(PEER, OPTIONS, DIALECT)
+    machine.start(0.0)
+    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.01)
+    # 3 x 10 ms = 30 ms, not the 0.2 s item_timeout; then doubled on each resend.
+    assert machine.wake_at == pytest.approx(0.04)
+    machine.on_tick(0.04)
+    assert machine.wake_at == pytest.approx(0.10)
 
 def test_a_stale_error_during_a_download_does_not_end_it():
     """PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR."""
@@ -204,13 +220,15 @@ def test_clear_refused_and_clear_timed_out():
     assert isinstance(machine.error, LinkError)
 
 
-def test_items_go_out_as_mission_item_int_with_int_frames():
+def test_items_go_out_as_mission_item_int_with_plain_frames():
     item = MissionItem(
         Command.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT, (1, 2, 3, math.nan), 5, 6, 7.5
     )
     msg = wire(item_message(DIALECT, TO_GCS, 0, item))
     assert msg.get_type() == "MISSION_ITEM_INT" and (msg.x, msg.y) == (5, 6)
-    assert msg.frame == wire_frame(Frame.GLOBAL_RELATIVE_ALT) == 6
+    # common.xml: the _INT frames are superseded; QGroundControl sends the plain ones.
+    assert msg.frame == wire_frame(Frame.GLOBAL_RELATIVE_ALT) == 3
+    assert wire_frame(6) == 3 and wire_frame(5) == 0 and wire_frame(11) == 10
     assert normalise_frame(msg.frame) == Frame.GLOBAL_RELATIVE_ALT
     assert msg.current == 1  # seq 0 is the current item
     speed = MissionItem(Command.DO_CHANGE_SPEED, Frame.MISSION, (1, 5, -1, 0))
