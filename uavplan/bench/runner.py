@@ -4,11 +4,14 @@ A benchmark is a grid: worlds × budgets × planners × runs. Run ``i`` uses see
 (the same seed for every planner, world and budget), so any run can be replayed alone with
 ``uavplan plan WORLD --planner P --seed S`` and the same budget options.
 
-Runs are spread over worker processes (``concurrent.futures.ProcessPoolExecutor``). Each worker
-process loads the worlds and builds each preset's one-time :class:`Setup` once, in the pool's
-initializer, and keeps them for every run it is handed; ``workers=1`` runs everything in the
-calling process with the same context, so both paths time the same thing. The per-world
-segment checker is built before the first run too, so no run pays for another run's set-up.
+Runs are spread over worker processes (``concurrent.futures.ProcessPoolExecutor``) or, through
+:mod:`uavplan.bench.cluster`, a Dask cluster. Every worker gets the same
+:class:`WorkerPayload` (worlds as data, not paths), builds from it the worlds and each preset's
+one-time :class:`Setup` once, warms each planner up on each world, and keeps that
+:class:`WorkerContext` for every run it is handed; ``workers=1`` runs everything in the calling
+process with the same context, so every path times the same thing and makes the same records.
+The per-world segment checker is built before the first run too, so no run pays for another
+run's set-up.
 
 Times are wall-clock per run (``time.perf_counter`` inside the planner), so on a loaded machine
 they are noisier with more workers than cores: compare planners within one benchmark.
@@ -21,17 +24,17 @@ import os
 import platform
 import socket
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from typing import Any
+from typing import Any, Protocol
 
 from uavplan.errors import InputError
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
 from uavplan.planning.search import Budget
-from uavplan.world import World, load_world
+from uavplan.world import World, load_world, world_from_data
 
 WARM_UP_SAMPLES = 20  # per world and planner, untimed, in every worker before its first run
 
@@ -65,7 +68,8 @@ def budget_label(budget: Budget) -> str:
 
 @dataclass(frozen=True)
 class BenchConfig:
-    """What to run. ``worlds`` are world-file paths as the user gave them."""
+    """What to run. ``worlds`` are the worlds' keys: world-file paths as the user gave them, or
+    the display names of worlds given as data (``run_bench(..., worlds=...)``)."""
 
     worlds: tuple[str, ...]
     planners: tuple[str, ...]
@@ -164,6 +168,25 @@ class RunRecord:
             "history": [{"samples": s, "time_s": t, "length_m": c} for s, t, c in self.history],
         }
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RunRecord:
+        """The record :meth:`to_dict` made (KeyError or TypeError when it is not one)."""
+        budget = data["budget"]
+        fields = {k: v for k, v in data.items() if k not in ("budget", "history")}
+        return cls(
+            **fields,
+            budget=budget["label"],
+            budget_iterations=budget["iterations"],
+            budget_time_s=budget["time_s"],
+            budget_first_solution=budget["first_solution"],
+            history=tuple((h["samples"], h["time_s"], h["length_m"]) for h in data["history"]),
+        )
+
+    @property
+    def key(self) -> tuple[str, str, str, int]:
+        """Which run of the benchmark this is: (world, budget, planner, run)."""
+        return (self.world, self.budget, self.planner, self.run)
+
 
 @dataclass(frozen=True)
 class BenchResult:
@@ -176,6 +199,9 @@ class BenchResult:
     wall_s: float
     hostname: str
     cpu_info: str
+    resumed: int = 0  # records taken from a --resume file, not run again
+    retried: int = 0  # runs sent again after the worker running them was lost
+    executed_on: str = ""  # where the runs went, e.g. "2 workers"
 
     @property
     def world_names(self) -> dict[str, str]:
@@ -191,47 +217,81 @@ class BenchResult:
 
 
 ProgressCallback = Callable[[int, int], None]  # (runs done, runs in all)
+RecordCallback = Callable[[RunRecord], None]
 
 
-def run_bench(config: BenchConfig, on_progress: ProgressCallback | None = None) -> BenchResult:
-    """Run the whole grid of ``config``; report progress after every finished run."""
-    worlds = {path: load_world(path) for path in dict.fromkeys(config.worlds)}  # fail early
+class RunExecutor(Protocol):
+    """Where the runs execute: this process, a local process pool or a Dask cluster.
+
+    ``run`` yields each run's record as it finishes (in any order); every executor builds its
+    workers from the same :class:`WorkerPayload` and runs each task through
+    :meth:`WorkerContext.execute`, so the records do not depend on where they were made.
+    """
+
+    def run(self, payload: WorkerPayload, tasks: Sequence[RunTask]) -> Iterator[RunRecord]: ...
+
+    def retried(self) -> int:
+        """How many runs were sent again after the worker running them was lost."""
+        ...
+
+    def describe(self) -> str:
+        """Where the runs went, for the line under the tables ("2 workers", ...)."""
+        ...
+
+
+def load_bench_worlds(
+    config: BenchConfig, worlds: Mapping[str, World] | None = None
+) -> dict[str, World]:
+    """Each world of ``config`` by key: from ``worlds`` (worlds given as data, e.g. generated
+    ones, under their display names) or else loaded from the file the key names."""
+    given = dict(worlds or {})
+    unknown = set(given) - set(config.worlds)
+    if unknown:
+        raise InputError(f"bench: worlds given that the benchmark does not name: {sorted(unknown)}")
+    return {
+        key: given[key] if key in given else load_world(key) for key in dict.fromkeys(config.worlds)
+    }
+
+
+def run_bench(
+    config: BenchConfig,
+    on_progress: ProgressCallback | None = None,
+    *,
+    worlds: Mapping[str, World] | None = None,
+    executor: RunExecutor | None = None,
+    finished: Sequence[RunRecord] = (),
+    on_record: RecordCallback | None = None,
+) -> BenchResult:
+    """Run the whole grid of ``config``; report progress after every finished run.
+
+    ``worlds``: worlds given as data by key (see :func:`load_bench_worlds`). ``executor``:
+    where to run (default: ``config.workers`` local processes). ``finished``: records of runs
+    already done (``--resume``): those runs are not run again and are part of the result.
+    ``on_record`` sees every new record as it arrives, before the next one is awaited.
+    """
+    loaded = load_bench_worlds(config, worlds)  # fail early, before any worker starts
     tasks = _tasks(config)
+    labels = [b.label for b in config.budgets]
+    wanted = {_task_key(task, labels) for task in tasks}
+    done_before = {r.key: r for r in finished if r.key in wanted}
+    todo = [t for t in tasks if _task_key(t, labels) not in done_before]
+    if executor is None:
+        executor = LocalRuns(config.workers)
     started_at = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
     started = time.perf_counter()
-    done = 0
     total = len(tasks)
+    records = list(done_before.values())
     if on_progress is not None:
-        on_progress(done, total)
-    records: list[RunRecord] = []
-    if config.workers == 1:
-        context = WorkerContext.build(worlds, config.planners, config.params, config.budgets)
-        for task in tasks:
-            records.append(context.execute(task))
-            done += 1
+        on_progress(len(records), total)
+    if todo:
+        for record in executor.run(WorkerPayload.of(config, loaded), todo):
+            records.append(record)
+            if on_record is not None:
+                on_record(record)
             if on_progress is not None:
-                on_progress(done, total)
-    else:
-        with ProcessPoolExecutor(
-            max_workers=min(config.workers, total),
-            initializer=_initialise_worker,
-            initargs=(tuple(worlds), config.planners, config.params, config.budgets),
-        ) as pool:
-            pending: set[Future[RunRecord]] = {pool.submit(_execute_in_worker, t) for t in tasks}
-            try:
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        records.append(future.result())
-                    done += len(finished)
-                    if on_progress is not None:
-                        on_progress(done, total)
-            except BaseException:
-                for future in pending:
-                    future.cancel()
-                raise
-    worlds_order = {w: i for i, w in enumerate(worlds)}
-    budgets_order = {b.label: i for i, b in enumerate(config.budgets)}
+                on_progress(len(records), total)
+    worlds_order = {w: i for i, w in enumerate(loaded)}
+    budgets_order = {label: i for i, label in enumerate(labels)}
     planners_order = {p: i for i, p in enumerate(config.planners)}
     records.sort(
         key=lambda r: (
@@ -244,11 +304,14 @@ def run_bench(config: BenchConfig, on_progress: ProgressCallback | None = None) 
     return BenchResult(
         config=config,
         records=tuple(records),
-        worlds=worlds,
+        worlds=loaded,
         started_at=started_at,
         wall_s=time.perf_counter() - started,
         hostname=socket.gethostname() or "UNKNOWN",
         cpu_info=_cpu_info(),
+        resumed=len(done_before),
+        retried=executor.retried(),
+        executed_on=executor.describe(),
     )
 
 
@@ -265,6 +328,32 @@ def _tasks(config: BenchConfig) -> list[RunTask]:
         for run in range(config.runs)
         for planner in config.planners
     ]
+
+
+def _task_key(task: RunTask, labels: Sequence[str]) -> tuple[str, str, str, int]:
+    """The task's identity as its record states it (:attr:`RunRecord.key`)."""
+    return (task.world, labels[task.budget_index], task.planner, task.run)
+
+
+@dataclass(frozen=True)
+class WorkerPayload:
+    """Everything a worker needs to run tasks, as plain data: worlds in the world-file format
+    (not paths on the caller's disk), so it travels to other processes and other machines."""
+
+    worlds: tuple[tuple[str, dict[str, Any]], ...]  # (key, World.to_dict())
+    planners: tuple[str, ...]
+    params: PlannerParameters
+    budgets: tuple[BenchBudget, ...]
+
+    @classmethod
+    def of(cls, config: BenchConfig, worlds: Mapping[str, World]) -> WorkerPayload:
+        data = tuple((key, world.to_dict()) for key, world in worlds.items())
+        return cls(data, config.planners, config.params, config.budgets)
+
+    def build(self) -> WorkerContext:
+        """Parse the worlds and warm every planner up on each (once per worker)."""
+        worlds = {key: world_from_data(data, source=key) for key, data in self.worlds}
+        return WorkerContext.build(worlds, self.planners, self.params, self.budgets)
 
 
 @dataclass(frozen=True)
@@ -295,22 +384,44 @@ class WorkerContext:
         return cls(worlds, setups, params, budgets)
 
     def execute(self, task: RunTask) -> RunRecord:
+        """Run one task: the one per-run function of every executor."""
         world = self.worlds[task.world]
         bench_budget = self.budgets[task.budget_index]
         budget = bench_budget.budget
-        preset = get_preset(task.planner)
-        result, _ = plan(world, preset, self.params, budget, task.seed, self.setups[task.planner])
+        common = {
+            "world": task.world,
+            "world_name": world.name or _stem(task.world),
+            "planner": task.planner,
+            "seed": task.seed,
+            "run": task.run,
+            "budget": bench_budget.label,
+            "budget_iterations": budget.iterations,
+            "budget_time_s": budget.time_s,
+            "budget_first_solution": budget.first_solution,
+        }
+        started = time.perf_counter()
+        try:
+            preset = get_preset(task.planner)
+            result, _ = plan(
+                world, preset, self.params, budget, task.seed, self.setups[task.planner]
+            )
+        except Exception as error:  # noqa: BLE001 - a run that fails is a failed run, not a crash
+            return RunRecord(
+                **common,
+                success=False,
+                status=f"error: {type(error).__name__}: {error}",
+                first_time_s=None,
+                first_samples=None,
+                first_length_m=None,
+                length_m=None,
+                time_s=time.perf_counter() - started,
+                samples=0,
+                nodes=0,
+                path_points=0,
+            )
         first = result.first_solution
         return RunRecord(
-            world=task.world,
-            world_name=world.name or _stem(task.world),
-            planner=task.planner,
-            seed=task.seed,
-            run=task.run,
-            budget=bench_budget.label,
-            budget_iterations=budget.iterations,
-            budget_time_s=budget.time_s,
-            budget_first_solution=budget.first_solution,
+            **common,
             success=result.solved,
             status=result.status.value,
             first_time_s=None if first is None else first.time_s,
@@ -325,21 +436,49 @@ class WorkerContext:
         )
 
 
+@dataclass(frozen=True)
+class LocalRuns:
+    """Runs on this machine: in the calling process (``workers == 1``) or a process pool."""
+
+    workers: int
+
+    def run(self, payload: WorkerPayload, tasks: Sequence[RunTask]) -> Iterator[RunRecord]:
+        if self.workers == 1:
+            context = payload.build()
+            for task in tasks:
+                yield context.execute(task)
+            return
+        with ProcessPoolExecutor(
+            max_workers=min(self.workers, len(tasks)),
+            initializer=_initialise_worker,
+            initargs=(payload,),
+        ) as pool:
+            pending: set[Future[RunRecord]] = {pool.submit(_execute_in_worker, t) for t in tasks}
+            try:
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        yield future.result()
+            finally:  # interrupted (or the consumer stopped): drop what has not started
+                for future in pending:
+                    future.cancel()
+
+    def retried(self) -> int:
+        return 0  # a process pool re-runs nothing: a dead pool process breaks the benchmark
+
+    def describe(self) -> str:
+        return f"{self.workers} worker{'s' if self.workers != 1 else ''}"
+
+
 # The one piece of module state: the context of *this worker process*, set once by the pool's
 # initializer (in the worker, never in the parent) and read by every run the worker executes.
 # A process pool offers no other place to keep per-process set-up between tasks.
 _worker_context: WorkerContext | None = None
 
 
-def _initialise_worker(
-    world_paths: tuple[str, ...],
-    planners: tuple[str, ...],
-    params: PlannerParameters,
-    budgets: tuple[BenchBudget, ...],
-) -> None:
+def _initialise_worker(payload: WorkerPayload) -> None:
     global _worker_context
-    worlds = {path: load_world(path) for path in world_paths}
-    _worker_context = WorkerContext.build(worlds, planners, params, budgets)
+    _worker_context = payload.build()
 
 
 def _execute_in_worker(task: RunTask) -> RunRecord:
