@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 import os
 import sys
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from uavplan.bench.ompl_log import write_ompl_logs
-from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
+from uavplan.bench.resume import run_resumable
+from uavplan.bench.runner import BenchBudget, BenchConfig, LocalRuns, RunExecutor
 from uavplan.bench.tables import format_tables, summarize
 from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
@@ -93,13 +95,31 @@ def bench_command(
         Path | None,
         typer.Option("--params", help="YAML file of planner parameters (name: number)."),
     ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            help="Run on a Dask cluster: its scheduler's address (tcp://host:8786), or local:N "
+            "for a LocalCluster of N workers here. Needs uavplan[cluster].",
+        ),
+    ] = None,
+    resume: Annotated[
+        Path | None,
+        typer.Option(
+            "--resume",
+            help="Keep every record in this file (JSON lines) as it arrives; run again with the "
+            "same arguments to run only what it lacks.",
+        ),
+    ] = None,
 ) -> None:
     """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
     parameters = load_parameters(params_file, param or [])
-    for option, target in (("--json", json_file), ("--ompl-log", ompl_log)):
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers: not with --scheduler (the cluster's workers run the runs)")
+    for option, target in (("--json", json_file), ("--ompl-log", ompl_log), ("--resume", resume)):
         if target is not None:
             _check_folder(option, target)
     if plot is not None:
@@ -117,15 +137,18 @@ def bench_command(
     )
     progress = _ProgressBar() if sys.stderr.isatty() else None
     try:
-        result = run_bench(config, on_progress=progress)
+        with _executor(scheduler, config.workers) as executor:
+            result = run_resumable(config, resume, progress, executor=executor)
     finally:
         if progress is not None:
             progress.close()
     summary = summarize(result.records)
     typer.echo(format_tables(summary, reference))
+    ran = len(result.records) - result.resumed
     typer.echo(
-        f"\n{len(result.records)} runs in {result.wall_s:.1f} s wall time "
-        f"on {config.workers} worker{'s' if config.workers != 1 else ''}"
+        f"\n{ran} runs in {result.wall_s:.1f} s wall time on {result.executed_on}"
+        + (f"; {result.resumed} more from {resume}" if result.resumed else "")
+        + (f"; {result.retried} re-run after their worker was lost" if result.retried else "")
     )
     if json_file is not None:
         text = json.dumps([r.to_dict() for r in result.records], indent=1, allow_nan=False)
@@ -139,6 +162,21 @@ def bench_command(
 
         bench_bar_chart(summary, plot)
         typer.echo(f"wrote {plot}")
+
+
+def _executor(scheduler: str | None, workers: int) -> AbstractContextManager[RunExecutor]:
+    """Local processes, or the Dask cluster of --scheduler (the optional extra)."""
+    if scheduler is None:
+        return nullcontext(LocalRuns(workers))
+    try:
+        from uavplan.bench.cluster import dask_runs
+    except ModuleNotFoundError as missing:
+        if missing.name not in ("dask", "distributed"):
+            raise
+        raise InputError(
+            "--scheduler: needs Dask; install it with: pip install 'uavplan[cluster]'"
+        ) from None
+    return dask_runs(scheduler)
 
 
 def _planner_names(text: str | None) -> tuple[str, ...]:
