@@ -218,3 +218,25 @@ def test_cli_bad_options_exit_2_with_one_line(world_b, args, message):
 def test_cli_unknown_world_file_exits_2(tmp_path):
     result = invoke("bench", tmp_path / "missing.yaml", "--workers", "1")
     assert result.exit_code == EXIT_BAD_INPUT and "no such file" in result.stderr
+
+
+def test_a_run_that_raises_is_a_failed_run_not_a_crash(tiny_bench, monkeypatch):
+    from uavplan.bench import runner
+
+    def plan_failing_on_seed_6(world, preset, params, budget, seed, setup):
+        if seed == 6 and budget.iterations == 60:  # warm-up runs use seed 0
+            raise ValueError("boom")
+        return plan(world, preset, params, budget, seed, setup)
+
+    monkeypatch.setattr(runner, "plan", plan_failing_on_seed_6)
+    result = run_bench(tiny_bench.config)
+    failed = [r for r in result.records if not r.success]
+    assert [(r.planner, r.seed, r.budget) for r in failed] == [
+        ("baifr", 6, "60 iterations"),
+        ("bi-rrt-star", 6, "60 iterations"),
+    ]
+    assert all(r.status == "error: ValueError: boom" and r.length_m is None for r in failed)
+    ok = [_determined(r) for r in result.records if r.success]
+    assert ok == [
+        _determined(r) for r in tiny_bench.records if (r.seed, r.budget) != (6, "60 iterations")
+    ]
