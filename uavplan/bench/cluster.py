@@ -91,17 +91,24 @@ class DaskRuns:
         """Submit every task (in order: earlier ones run first) and yield each record as it
         arrives."""
         client = self._client
-        name = f"uavplan-bench-{uuid.uuid4().hex}"
+        # Letters only (g-v), so that Dask takes the whole name as the tasks' key prefix: the
+        # scheduler's per-prefix count of runs lost with a worker is then this benchmark's.
+        name = "uavplan-bench-" + "".join(chr(ord("g") + int(c, 16)) for c in uuid.uuid4().hex)
         # A worker plugin, not a scattered value: the scheduler also installs it on workers
         # that join later, such as one a nanny restarts after its worker died.
-        client.register_plugin(_BenchPlugin(payload), name=name)
+        try:
+            client.register_plugin(_BenchPlugin(payload), name=name)
+        except Exception as error:  # e.g. a worker without uavplan cannot unpickle it
+            raise LinkError(
+                f"--scheduler: a worker cannot take the benchmark ({type(error).__name__}: "
+                f"{error}); is uavplan[cluster] installed on every worker?"
+            ) from None
         futures = [
             client.submit(_run_on_worker, name, task, key=f"{name}-{i}", pure=False)
             for i, task in enumerate(tasks)
         ]
         try:
             for batch in as_completed(futures).batches():
-                self._retried += _count_sent_again(client, [f.key for f in batch])
                 try:
                     records = client.gather(batch)
                 except Exception as error:  # a run lost on too many workers, a broken worker
@@ -109,6 +116,7 @@ class DaskRuns:
                 for future in batch:
                     future.release()
                 yield from records
+            self._retried += _count_sent_again(client, name)
         finally:
             for future in futures:
                 future.cancel()
@@ -121,16 +129,17 @@ class DaskRuns:
         return self._description
 
 
-def _count_sent_again(client: Client, keys: list[Any]) -> int:
-    """How many of these finished tasks were being run by a worker that died."""
+def _count_sent_again(client: Client, prefix: str) -> int:
+    """How often a worker died while it held one of the runs whose keys start with ``prefix``
+    (each such run is sent to another worker: one more run)."""
 
     # Defined here, so that it travels to the scheduler by value: the scheduler's machine
     # needs no uavplan.
-    def suspicious(keys: list[Any], dask_scheduler: Any = None) -> list[int]:
-        tasks = dask_scheduler.tasks
-        return [tasks[k].suspicious if k in tasks else 0 for k in keys]
+    def suspicious(prefix: str, dask_scheduler: Any = None) -> int:
+        found = dask_scheduler.task_prefixes.get(prefix)
+        return 0 if found is None else found.suspicious
 
-    return sum(1 for count in client.run_on_scheduler(suspicious, keys) if count > 0)
+    return int(client.run_on_scheduler(suspicious, prefix))
 
 
 class _BenchPlugin(WorkerPlugin):
