@@ -16,6 +16,7 @@ A worker that dies loses only the runs it held: the scheduler sends them to anot
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import threading
 import uuid
 from collections.abc import Iterator, Sequence
@@ -30,6 +31,22 @@ from uavplan.errors import InputError, LinkError
 
 LOCAL_PREFIX = "local:"
 CONNECT_TIMEOUT_S = 10.0
+
+# The workers of ``local:N``:
+# - forked where the system can, not spawned: a spawned worker imports Python's libraries,
+#   numpy, scipy and uavplan again, which took 6-7 s of a loaded 2-core machine before the first
+#   run, against 0.5 s for forked ones (the same fork the local process pool makes);
+# - without Dask's statistical profiler, which samples every worker's stack every 10 ms: runs
+#   are timed, and should be timed as in a local worker;
+# - not daemons, so that they may start processes of their own (a planner that runs each solve
+#   in a forked child needs that).
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.multiprocessing-method": (
+        "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    ),
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.daemon": False,
+}
 
 
 def parse_scheduler(text: str) -> tuple[str, int | None]:
@@ -53,10 +70,8 @@ def dask_runs(scheduler: str) -> Iterator[DaskRuns]:
     closed again (a LocalCluster stopped) on leaving."""
     address, local_workers = parse_scheduler(scheduler)
     if local_workers is not None:
-        # Workers that are not daemons may start processes of their own (a planner that runs
-        # each solve in a forked child needs that).
         with (
-            dask.config.set({"distributed.worker.daemon": False}),
+            dask.config.set(LOCAL_CLUSTER_CONFIG),
             LocalCluster(
                 n_workers=local_workers,
                 threads_per_worker=1,
