@@ -39,14 +39,16 @@ def _funnel(callback):
 
 
 def _register_commands() -> None:
-    from uavplan.commands import bench, mavlink_commands, plot
+    from uavplan.commands import bench, mavlink_commands, plot, world
     from uavplan.commands import plan as plan_commands
 
     plan_commands.register(app)
     bench.register(app)
     plot.register(app)
     mavlink_commands.register(app)
-    for info in app.registered_commands:
+    world.register(app)
+    groups = [group.typer_instance for group in app.registered_groups]
+    for info in [c for t in (app, *groups) for c in t.registered_commands]:
         info.callback = _funnel(info.callback)
 
 

@@ -1,0 +1,47 @@
+"""`uavplan world generate`: write a generated world file (uavplan.worldgen) of a kind and seed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from uavplan.errors import InputError
+from uavplan.fileio import atomic_write_text
+
+
+def register(app: typer.Typer) -> None:
+    from uavplan.worldgen import KINDS
+
+    group = typer.Typer(
+        no_args_is_help=True,
+        help=f"Generated worlds: kinds {', '.join(KINDS)}.",
+    )
+    group.command("generate")(generate_command)
+    app.add_typer(group, name="world")
+
+
+def generate_command(
+    kind: Annotated[
+        str,
+        typer.Argument(metavar="KIND", help="paper, clutter, passage, city, forest or overhang."),
+    ],
+    seed: Annotated[int, typer.Option("--seed", help="The world's seed (>= 0).")] = 0,
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", help="World file to write (YAML); stdout without it."),
+    ] = None,
+) -> None:
+    """Draw the world of KIND for --seed: straight line blocked, solvable, the same every time."""
+    from uavplan.worldgen import generate_world
+
+    generated = generate_world(kind, seed)
+    if output is None:
+        typer.echo(generated.text, nl=False)
+        return
+    try:
+        atomic_write_text(output, generated.text)
+    except OSError as error:
+        raise InputError(f"--output: {output}: cannot write: {error.strerror or error}") from None
+    typer.echo(f"wrote {output} ({generated.name}, {generated.world.obstacle_count} obstacles)")
