@@ -24,7 +24,7 @@ narrower than about 2h), so each kind's h is small beside its narrowest designed
 | clutter   | 10 m cube                 | 25-35 mixed spheres, capped cylinders and boxes           |
 | passage   | 10 m cube                 | 1-3 walls 0.4 m thick across x, each with one window off the line |
 | city      | 300 m × 300 m × 120 m     | box buildings on a street grid, 2 m safety margin          |
-| forest    | 40 m × 40 m × 15 m        | 90-140 vertical cylinders of varied radius and height      |
+| forest    | 40 m × 40 m × 15 m        | 150-200 vertical cylinders of varied radius and height     |
 | overhang  | 20 m × 20 m × 10 m        | full-width ceilings, ground walls and bridges across the way |
 """
 
@@ -202,6 +202,9 @@ def _draw_city(rng: np.random.Generator) -> dict[str, Any]:
         while True:
             width = rng.uniform(30.0, 50.0)
             if position + width > side - 16.0:
+                # The last block runs to the edge street, so no wide empty border is left.
+                if side - 16.0 - position >= 20.0:
+                    blocks.append((position, side - 16.0))
                 return blocks
             blocks.append((position, position + width))
             position += width + rng.uniform(16.0, 24.0)
@@ -225,12 +228,12 @@ def _draw_city(rng: np.random.Generator) -> dict[str, Any]:
 
 
 def _draw_forest(rng: np.random.Generator) -> dict[str, Any]:
-    """90-140 vertical cylinders (trunks) of radius 0.2-0.8 m and height 4-15 m in a
+    """150-200 vertical cylinders (trunks) of radius 0.2-0.8 m and height 4-15 m in a
     40 m × 40 m × 15 m box, 0.2 m safety margin; start and goal low on opposite sides."""
     start = np.array([1.0, _r(rng.uniform(5.0, 35.0)), _r(rng.uniform(1.0, 3.0))])
     goal = np.array([39.0, _r(rng.uniform(5.0, 35.0)), _r(rng.uniform(1.0, 3.0))])
     obstacles = []
-    count = int(rng.integers(90, 141))
+    count = int(rng.integers(150, 201))
     while len(obstacles) < count:
         centre = rng.uniform(2.0, 38.0, 2)
         radius = rng.uniform(0.2, 0.8)
