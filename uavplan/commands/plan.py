@@ -23,12 +23,12 @@ from uavplan.planning.presets import (
     get_preset,
     parameters_from_mapping,
 )
-from uavplan.planning.search import Budget, SearchResult
+from uavplan.planning.search import DEFAULT_BUDGET, Budget, SearchResult
 from uavplan.postprocess import PostprocessOptions, PostprocessResult, path_length, postprocess
 from uavplan.world import World, load_world, parse_yaml_file
 
-# Without an explicit budget: this many samples, and never more than this many seconds.
-DEFAULT_ITERATIONS = 1000
+# With --first-solution and no --iterations: this many samples; never more than this many
+# seconds without --time. With no budget option at all: search.DEFAULT_BUDGET.
 DEFAULT_FIRST_SOLUTION_ITERATIONS = 20000
 DEFAULT_TIME_CAP_S = 30.0
 
@@ -105,10 +105,10 @@ def make_budget(iterations: int | None, time_s: float | None, first_solution: bo
         raise InputError(f"--iterations: must be > 0, got {iterations}")
     if time_s is not None and not (time_s > 0 and math.isfinite(time_s)):
         raise InputError(f"--time: must be a positive number of seconds, got {time_s}")
-    if iterations is None:
-        iterations = DEFAULT_FIRST_SOLUTION_ITERATIONS if first_solution else DEFAULT_ITERATIONS
-        if time_s is not None and not first_solution:
-            iterations = None  # a time budget alone: run for that long
+    if iterations is None and time_s is None and not first_solution:
+        return DEFAULT_BUDGET  # the first path (30 s at most), then 1 s or 1000 samples more
+    if iterations is None and first_solution:
+        iterations = DEFAULT_FIRST_SOLUTION_ITERATIONS
     return Budget(iterations, time_s if time_s is not None else DEFAULT_TIME_CAP_S, first_solution)
 
 
@@ -161,10 +161,13 @@ def plan_command(
         None,
         "--iterations",
         "-n",
-        help="Sample budget (default 1000; 20000 with --first-solution).",
+        help="Sample budget (default: see --time; 20000 with --first-solution).",
     ),
     time_s: float | None = typer.Option(
-        None, "--time", help="Time budget in seconds (default: a 30 s cap)."
+        None,
+        "--time",
+        help="Time budget in seconds. Without --iterations, --time or --first-solution: the "
+        "first path (30 s at most), then 1 s or 1000 samples of refining, whichever ends first.",
     ),
     first_solution: bool | None = typer.Option(
         None,

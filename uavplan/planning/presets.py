@@ -137,6 +137,9 @@ class PlannerParameters:
     max_yaw_deg: float = 90.0  # ψ_max (π/2 in the paper)
     max_climb_deg: float = 90.0  # θ_max (π/2 in the paper)
     max_descent_deg: float = 90.0
+    # Single-tree presets: probability of sampling the goal itself until it is reached
+    # (OMPL's default goal bias; 0 is the paper's reading, uniform sampling only).
+    goal_bias: float = 0.05
 
     def resolved(self, world: World) -> PlannerParameters:
         """A copy with every scaled default filled in for ``world``."""
@@ -161,7 +164,7 @@ class PlannerParameters:
         return KinematicLimits(self.max_yaw_deg, self.max_climb_deg, self.max_descent_deg)
 
 
-_PROBABILITIES = {"p1", "p2", "p2_optimising", "radius_coefficient"}
+_PROBABILITIES = {"p1", "p2", "p2_optimising", "radius_coefficient", "goal_bias"}
 _ANGLES = {"max_yaw_deg", "max_climb_deg", "max_descent_deg"}
 
 
@@ -215,7 +218,10 @@ def build_strategy(
             p.p1, p.p2, p.r1, p.radius_coefficient, preset.informed, p.p2_optimising
         )
     else:
-        sampler = UniformSampler(informed=preset.informed)
+        # The goal bias is the single-tree planners' (OMPL's RRT*): two trees grow toward
+        # each other already.
+        bias = p.goal_bias if preset.trees == 1 else 0.0
+        sampler = UniformSampler(informed=preset.informed, goal_bias=bias)
     guidance = (
         APFGuidance(
             p.k_att, p.k_rep, p.eta, p.influence, p.exponent, world.scale / 10.0, p.max_guidance

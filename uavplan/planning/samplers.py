@@ -86,12 +86,21 @@ def _rejection(world: World, draw) -> Sample:
 
 @dataclass(frozen=True)
 class UniformSampler:
-    """Uniform over free space; inside the informed ellipsoid once a path exists (if informed)."""
+    """Uniform over free space; inside the informed ellipsoid once a path exists (if informed).
+
+    With ``goal_bias`` > 0, until the pair is solved the tree's target itself is taken with
+    that probability (OMPL's goal bias, 0.05 by default there; as in OMPL's RRT*, it stops
+    once the goal is reached). At 0 no draw is made for it, so results are those of the
+    unbiased sampler, seed for seed.
+    """
 
     informed: bool = False
+    goal_bias: float = 0.0
 
     def sample(self, rng, pair, target):
         world = pair.world
+        if self.goal_bias > 0 and not pair.solved and rng.random() < self.goal_bias:
+            return Sample(target, True)
         if self.informed and pair.solved:
             return _rejection(
                 world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))

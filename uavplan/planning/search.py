@@ -45,11 +45,19 @@ class PlannerStatus(str, Enum):
 @dataclass(frozen=True)
 class Budget:
     """When to stop: after ``iterations`` samples, after ``time_s`` seconds, or at the first
-    path if ``first_solution`` — whichever comes first."""
+    path if ``first_solution`` — whichever comes first. Once a first path exists, the search
+    also stops after ``refine_iterations`` more samples or ``refine_time_s`` more seconds."""
 
     iterations: int | None = None
     time_s: float | None = None
     first_solution: bool = False
+    refine_iterations: int | None = None
+    refine_time_s: float | None = None
+
+
+# `plan` without --iterations, --time or --first-solution: search until the first path (up to
+# 30 s), then refine it for 1 s or 1000 samples, whichever ends first (issue 10).
+DEFAULT_BUDGET = Budget(time_s=30.0, refine_iterations=1000, refine_time_s=1.0)
 
 
 @dataclass(frozen=True)
@@ -505,6 +513,11 @@ class Search:
                     first = FirstSolution(samples, elapsed, cost)
                     if budget.first_solution:
                         break
+                    if budget.refine_iterations is not None:
+                        limit = min(limit or math.inf, samples + budget.refine_iterations)
+                    if budget.refine_time_s is not None:
+                        refined = clock_start + elapsed + budget.refine_time_s
+                        deadline = refined if deadline is None else min(deadline, refined)
                     if len(self.pairs) > 1:
                         self._open_cross_pair()
             if limit is not None and samples >= limit:
