@@ -21,7 +21,7 @@ import os
 import platform
 import socket
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -31,7 +31,7 @@ from uavplan.errors import InputError
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
 from uavplan.planning.search import Budget
-from uavplan.world import World, load_world
+from uavplan.world import World, load_world, world_from_data
 
 WARM_UP_SAMPLES = 20  # per world and planner, untimed, in every worker before its first run
 
@@ -65,7 +65,8 @@ def budget_label(budget: Budget) -> str:
 
 @dataclass(frozen=True)
 class BenchConfig:
-    """What to run. ``worlds`` are world-file paths as the user gave them."""
+    """What to run. ``worlds`` are the worlds' keys: world-file paths as the user gave them, or
+    the display names of worlds given as data (``run_bench(..., worlds=...)``)."""
 
     worlds: tuple[str, ...]
     planners: tuple[str, ...]
@@ -193,9 +194,29 @@ class BenchResult:
 ProgressCallback = Callable[[int, int], None]  # (runs done, runs in all)
 
 
-def run_bench(config: BenchConfig, on_progress: ProgressCallback | None = None) -> BenchResult:
-    """Run the whole grid of ``config``; report progress after every finished run."""
-    worlds = {path: load_world(path) for path in dict.fromkeys(config.worlds)}  # fail early
+def load_bench_worlds(
+    config: BenchConfig, worlds: Mapping[str, World] | None = None
+) -> dict[str, World]:
+    """Each world of ``config`` by key: from ``worlds`` (worlds given as data, e.g. generated
+    ones, under their display names) or else loaded from the file the key names."""
+    given = dict(worlds or {})
+    unknown = set(given) - set(config.worlds)
+    if unknown:
+        raise InputError(f"bench: worlds given that the benchmark does not name: {sorted(unknown)}")
+    return {
+        key: given[key] if key in given else load_world(key) for key in dict.fromkeys(config.worlds)
+    }
+
+
+def run_bench(
+    config: BenchConfig,
+    on_progress: ProgressCallback | None = None,
+    *,
+    worlds: Mapping[str, World] | None = None,
+) -> BenchResult:
+    """Run the whole grid of ``config``; report progress after every finished run.
+    ``worlds``: worlds given as data by key (see :func:`load_bench_worlds`)."""
+    worlds = load_bench_worlds(config, worlds)  # fail early, before any worker starts
     tasks = _tasks(config)
     started_at = datetime.now(timezone.utc).astimezone().isoformat(timespec="seconds")
     started = time.perf_counter()
@@ -215,7 +236,13 @@ def run_bench(config: BenchConfig, on_progress: ProgressCallback | None = None) 
         with ProcessPoolExecutor(
             max_workers=min(config.workers, total),
             initializer=_initialise_worker,
-            initargs=(tuple(worlds), config.planners, config.params, config.budgets),
+            # Worlds travel as world-file data, not paths: a generated world has no file.
+            initargs=(
+                tuple((key, world.to_dict()) for key, world in worlds.items()),
+                config.planners,
+                config.params,
+                config.budgets,
+            ),
         ) as pool:
             pending: set[Future[RunRecord]] = {pool.submit(_execute_in_worker, t) for t in tasks}
             try:
@@ -332,13 +359,13 @@ _worker_context: WorkerContext | None = None
 
 
 def _initialise_worker(
-    world_paths: tuple[str, ...],
+    world_data: tuple[tuple[str, dict[str, Any]], ...],
     planners: tuple[str, ...],
     params: PlannerParameters,
     budgets: tuple[BenchBudget, ...],
 ) -> None:
     global _worker_context
-    worlds = {path: load_world(path) for path in world_paths}
+    worlds = {key: world_from_data(data, source=key) for key, data in world_data}
     _worker_context = WorkerContext.build(worlds, planners, params, budgets)
 
 

@@ -20,7 +20,8 @@ nodes — is the column that tells planners apart, like the paper's "sampling po
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+import statistics
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,19 +32,20 @@ MINUS = "\u2212"
 
 @dataclass(frozen=True)
 class Stat:
-    """Max, average and min of a quantity over ``count`` successful runs."""
+    """Max, average, min and median of a quantity over ``count`` successful runs."""
 
     maximum: float
     average: float
     minimum: float
     count: int
+    median: float = math.nan
 
     @classmethod
     def of(cls, values: Iterable[float | int | None]) -> Stat | None:
         kept = [float(v) for v in values if v is not None and math.isfinite(float(v))]
         if not kept:
             return None
-        return cls(max(kept), sum(kept) / len(kept), min(kept), len(kept))
+        return cls(max(kept), sum(kept) / len(kept), min(kept), len(kept), statistics.median(kept))
 
     def to_dict(self) -> dict[str, float | int]:
         return {
@@ -267,6 +269,140 @@ def format_budget_table(
                 ]
             )
     return "\n".join([title, _render([header], body, left_columns=2)])
+
+
+# ----------------------------------------------------------------------------------------------
+# Per kind of world (generated corpora): how a planner fares against the reference world by world
+
+
+@dataclass(frozen=True)
+class KindRatio:
+    """The median over a kind's worlds of a planner's per-world ratio to the reference, and
+    the world where the ratio is highest (worst for the planner). A world where the planner
+    never succeeded counts as an infinite ratio; one where the reference never did is left out.
+    ``None`` when no world had a ratio."""
+
+    median: float | None
+    worst: float | None
+    worst_world: str | None
+    worlds: int  # worlds with a ratio
+
+    @classmethod
+    def of(cls, ratios: Sequence[tuple[str, float]]) -> KindRatio:
+        if not ratios:
+            return cls(None, None, None, 0)
+        world, worst = max(ratios, key=lambda item: item[1])
+        return cls(statistics.median(r for _, r in ratios), worst, world, len(ratios))
+
+
+@dataclass(frozen=True)
+class KindRow:
+    """One planner over the worlds of one kind under one budget: its successes, and its
+    per-world ratios to the reference in median time, median samples and mean length."""
+
+    kind: str
+    budget: str
+    planner: str
+    worlds: int
+    runs: int
+    successes: int
+    time: KindRatio
+    samples: KindRatio
+    length: KindRatio
+
+
+# Which statistic of a world stands for the planner there: the issue's targets are stated in
+# median time and samples and in mean length (a few slow runs should not decide a world).
+_KIND_QUANTITIES = (
+    ("time", "time_ms", "median"),
+    ("samples", "samples", "median"),
+    ("length", "length_m", "average"),
+)
+
+
+def kind_rows(summary: BenchSummary, kinds: Mapping[str, str], against: str) -> list[KindRow]:
+    """Every (kind, budget, planner) over the worlds that ``kinds`` maps (world key → kind),
+    in the order the kinds first appear; worlds ``kinds`` does not name are left out."""
+    rows = []
+    for kind in dict.fromkeys(kinds[w] for w in summary.worlds if w in kinds):
+        worlds = [w for w in summary.worlds if kinds.get(w) == kind]
+        for budget in summary.budgets:
+            for planner in summary.planners:
+                rows.append(_kind_row(summary, kind, worlds, budget, planner, against))
+    return [row for row in rows if row.runs]
+
+
+def _kind_row(summary, kind, worlds, budget, planner, against) -> KindRow:
+    ratios: dict[str, list[tuple[str, float]]] = {name: [] for name, _, _ in _KIND_QUANTITIES}
+    runs = successes = 0
+    present = 0
+    for world in worlds:
+        cells = {r.planner: r for r in summary.rows_for(world, budget)}
+        row, reference = cells.get(planner), cells.get(against)
+        if row is None:
+            continue
+        present += 1
+        runs += row.runs
+        successes += row.successes
+        if reference is None or planner == against:
+            continue
+        for name, field, statistic in _KIND_QUANTITIES:
+            mine, theirs = getattr(row, field), getattr(reference, field)
+            if theirs is None or getattr(theirs, statistic) <= 0:
+                continue
+            ratio = (
+                math.inf if mine is None else getattr(mine, statistic) / getattr(theirs, statistic)
+            )
+            ratios[name].append((row.world_name, ratio))
+    return KindRow(
+        kind,
+        budget,
+        planner,
+        present,
+        runs,
+        successes,
+        *(KindRatio.of(ratios[name]) for name, _, _ in _KIND_QUANTITIES),
+    )
+
+
+def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], against: str) -> str:
+    """One table per kind and budget: each planner's success over the kind's worlds and, beside
+    the reference, the median of its per-world ratios with the worst world."""
+    rows = kind_rows(summary, kinds, against)
+    blocks = []
+    for kind, budget in dict.fromkeys((r.kind, r.budget) for r in rows):
+        group = [r for r in rows if (r.kind, r.budget) == (kind, budget)]
+        worlds = max(r.worlds for r in group)
+        title = (
+            f"Kind {kind} — {worlds} world{'s' if worlds != 1 else ''}, {budget}; median over "
+            f"the worlds of each planner's per-world ratio to {against} (median time, median "
+            "samples, mean length), and the worst world"
+        )
+        header = ["Algorithm", "Solved"]
+        for name in ("Time", "Samples", "Length"):
+            header += [name, "worst (world)"]
+        body = []
+        for row in group:
+            cells = [
+                row.planner,
+                f"{row.successes}/{row.runs} ({100.0 * row.successes / row.runs:.0f}%)",
+            ]
+            for ratio in (row.time, row.samples, row.length):
+                if row.planner == against:
+                    cells += ["1", ""]
+                elif ratio.median is None:
+                    cells += ["n/a", ""]
+                else:
+                    cells += [_ratio(ratio.median), f"{_ratio(ratio.worst)} ({ratio.worst_world})"]
+            body.append(cells)
+        blocks.append("\n".join([title, _render([header], body)]))
+    return "\n\n".join(blocks)
+
+
+def _ratio(value: float | None) -> str:
+    if value is None:
+        return "n/a"
+    return "never solved" if math.isinf(value) else f"{value:.2f}"
 
 
 # ----------------------------------------------------------------------------------------------

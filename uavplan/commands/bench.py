@@ -12,7 +12,7 @@ import typer
 
 from uavplan.bench.ompl_log import write_ompl_logs
 from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
-from uavplan.bench.tables import format_tables, summarize
+from uavplan.bench.tables import format_kind_summaries, format_tables, summarize
 from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text
@@ -27,8 +27,9 @@ def register(app: typer.Typer) -> None:
 
 def bench_command(
     worlds: Annotated[
-        list[Path], typer.Argument(metavar="WORLD.yaml...", help="World files (YAML).")
-    ],
+        list[Path] | None,
+        typer.Argument(metavar="WORLD.yaml...", help="World files (YAML); or --generate."),
+    ] = None,
     planners: Annotated[
         str | None,
         typer.Option(
@@ -73,7 +74,18 @@ def bench_command(
             help="Write OMPL benchmark logs (one per world and budget) for Planner Arena.",
         ),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Run i uses seed SEED + i.")] = 0,
+    generate: Annotated[
+        str | None,
+        typer.Option(
+            "--generate",
+            "-g",
+            help="Generated worlds KIND:COUNT,... (e.g. paper:20,passage:20), world seeds "
+            "SEED, SEED+1, ...; one summary per kind beside the per-world tables.",
+        ),
+    ] = None,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Run i uses seed SEED + i (and --generate's worlds).")
+    ] = 0,
     against: Annotated[
         str | None,
         typer.Option(
@@ -95,6 +107,9 @@ def bench_command(
     ] = None,
 ) -> None:
     """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    generated = _generated_worlds(generate, seed)
+    if not worlds and not generated:
+        raise InputError("bench: give world files, or --generate KIND:COUNT")
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
@@ -107,7 +122,7 @@ def bench_command(
 
         check_figure_path(plot, "--plot")
     config = BenchConfig(
-        worlds=tuple(str(w) for w in worlds),
+        worlds=tuple(str(w) for w in worlds or ()) + tuple(g.name for g in generated),
         planners=chosen,
         budgets=budgets,
         runs=runs,
@@ -117,12 +132,18 @@ def bench_command(
     )
     progress = _ProgressBar() if sys.stderr.isatty() else None
     try:
-        result = run_bench(config, on_progress=progress)
+        result = run_bench(
+            config, on_progress=progress, worlds={g.name: g.world for g in generated}
+        )
     finally:
         if progress is not None:
             progress.close()
     summary = summarize(result.records)
     typer.echo(format_tables(summary, reference))
+    if generated and reference is not None:
+        typer.echo(
+            "\n\n" + format_kind_summaries(summary, {g.name: g.kind for g in generated}, reference)
+        )
     typer.echo(
         f"\n{len(result.records)} runs in {result.wall_s:.1f} s wall time "
         f"on {config.workers} worker{'s' if config.workers != 1 else ''}"
@@ -139,6 +160,36 @@ def bench_command(
 
         bench_bar_chart(summary, plot)
         typer.echo(f"wrote {plot}")
+
+
+def _generated_worlds(text: str | None, seed: int) -> list:
+    """The worlds of --generate KIND:COUNT,...: COUNT worlds of each KIND, world seeds SEED up."""
+    if text is None:
+        return []
+    from uavplan.worldgen import check_kind, generate_world
+
+    counts: dict[str, int] = {}
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        kind, _, count = part.partition(":")
+        if not count.strip().isdigit() or int(count) < 1:
+            raise InputError(
+                f"--generate: {part!r}: give KIND:COUNT with COUNT >= 1, e.g. paper:20"
+            )
+        kind = kind.strip()
+        try:
+            check_kind(kind)
+        except InputError as error:
+            raise InputError(f"--generate: {error}".replace("KIND: ", "")) from None
+        if kind in counts:
+            raise InputError(f"--generate: kind {kind!r} is given twice")
+        counts[kind] = int(count)
+    if not counts:
+        raise InputError("--generate: give at least one KIND:COUNT, e.g. paper:20")
+    if seed < 0:
+        raise InputError(f"--seed: must be >= 0 with --generate, got {seed}")
+    return [generate_world(k, seed + i) for k, n in counts.items() for i in range(n)]
 
 
 def _planner_names(text: str | None) -> tuple[str, ...]:
