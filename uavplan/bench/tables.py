@@ -374,9 +374,9 @@ def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], again
         group = [r for r in rows if (r.kind, r.budget) == (kind, budget)]
         worlds = max(r.worlds for r in group)
         title = (
-            f"Kind {kind} — {worlds} world{'s' if worlds != 1 else ''}, {budget}; median over "
-            f"the worlds of each planner's per-world ratio to {against} (median time, median "
-            "samples, mean length), and the worst world"
+            f"Kind {kind} — {worlds} world{'s' if worlds != 1 else ''}, {budget}; per-world "
+            f"ratios to {against} (median time, median samples, mean length): median over the "
+            "worlds, and the worst world"
         )
         header = ["Algorithm", "Solved"]
         for name in ("Time", "Samples", "Length"):
