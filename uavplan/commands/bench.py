@@ -14,7 +14,7 @@ import typer
 from uavplan.bench.ompl_log import write_ompl_logs
 from uavplan.bench.resume import run_resumable
 from uavplan.bench.runner import BenchBudget, BenchConfig, LocalRuns, RunExecutor
-from uavplan.bench.tables import format_tables, summarize
+from uavplan.bench.tables import format_kind_summaries, format_tables, summarize
 from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text
@@ -30,8 +30,9 @@ def register(app: typer.Typer) -> None:
 
 def bench_command(
     worlds: Annotated[
-        list[Path], typer.Argument(metavar="WORLD.yaml...", help="World files (YAML).")
-    ],
+        list[Path] | None,
+        typer.Argument(metavar="WORLD.yaml...", help="World files (YAML); or --generate."),
+    ] = None,
     planners: Annotated[
         str | None,
         typer.Option(
@@ -76,7 +77,18 @@ def bench_command(
             help="Write OMPL benchmark logs (one per world and budget) for Planner Arena.",
         ),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Run i uses seed SEED + i.")] = 0,
+    generate: Annotated[
+        str | None,
+        typer.Option(
+            "--generate",
+            "-g",
+            help="Generated worlds KIND:COUNT,... (e.g. paper:20,passage:20), world seeds "
+            "SEED, SEED+1, ...; one summary per kind beside the per-world tables.",
+        ),
+    ] = None,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Run i uses seed SEED + i (and --generate's worlds).")
+    ] = 0,
     against: Annotated[
         str | None,
         typer.Option(
@@ -114,12 +126,16 @@ def bench_command(
     ] = None,
 ) -> None:
     """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    generated = _generated_worlds(generate, seed)
+    if not worlds and not generated:
+        raise InputError("bench: give world files, or --generate KIND:COUNT")
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
     parameters = load_parameters(params_file, param or [])
-    for world_file in worlds:  # ordered pairs (min_step <= max_step) with each world's defaults
-        parameters.resolved(load_world(world_file))
+    # Ordered pairs (min_step <= max_step) with each world's defaults, before any run.
+    for world in [load_world(w) for w in worlds or ()] + [g.world for g in generated]:
+        parameters.resolved(world)
     if scheduler is not None and workers is not None:
         raise InputError("--workers: not with --scheduler (the cluster's workers run the runs)")
     for option, target in (("--json", json_file), ("--ompl-log", ompl_log), ("--resume", resume)):
@@ -130,7 +146,7 @@ def bench_command(
 
         check_figure_path(plot, "--plot")
     config = BenchConfig(
-        worlds=tuple(str(w) for w in worlds),
+        worlds=tuple(str(w) for w in worlds or ()) + tuple(g.name for g in generated),
         planners=chosen,
         budgets=budgets,
         runs=runs,
@@ -141,12 +157,22 @@ def bench_command(
     progress = _ProgressBar() if sys.stderr.isatty() else None
     try:
         with _executor(scheduler, config.workers) as executor:
-            result = run_resumable(config, resume, progress, executor=executor)
+            result = run_resumable(
+                config,
+                resume,
+                progress,
+                worlds={g.name: g.world for g in generated},
+                executor=executor,
+            )
     finally:
         if progress is not None:
             progress.close()
     summary = summarize(result.records)
     typer.echo(format_tables(summary, reference))
+    if generated and reference is not None:
+        typer.echo(
+            "\n\n" + format_kind_summaries(summary, {g.name: g.kind for g in generated}, reference)
+        )
     ran = len(result.records) - result.resumed
     typer.echo(
         f"\n{ran} runs in {result.wall_s:.1f} s wall time on {result.executed_on}"
@@ -180,6 +206,36 @@ def _executor(scheduler: str | None, workers: int) -> AbstractContextManager[Run
             "--scheduler: needs Dask; install it with: pip install 'uavplan[cluster]'"
         ) from None
     return dask_runs(scheduler)
+
+
+def _generated_worlds(text: str | None, seed: int) -> list:
+    """The worlds of --generate KIND:COUNT,...: COUNT worlds of each KIND, world seeds SEED up."""
+    if text is None:
+        return []
+    from uavplan.worldgen import check_kind, generate_world
+
+    counts: dict[str, int] = {}
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        kind, _, count = part.partition(":")
+        if not count.strip().isdigit() or int(count) < 1:
+            raise InputError(
+                f"--generate: {part!r}: give KIND:COUNT with COUNT >= 1, e.g. paper:20"
+            )
+        kind = kind.strip()
+        try:
+            check_kind(kind)
+        except InputError as error:
+            raise InputError(f"--generate: {error}".replace("KIND: ", "")) from None
+        if kind in counts:
+            raise InputError(f"--generate: kind {kind!r} is given twice")
+        counts[kind] = int(count)
+    if not counts:
+        raise InputError("--generate: give at least one KIND:COUNT, e.g. paper:20")
+    if seed < 0:
+        raise InputError(f"--seed: must be >= 0 with --generate, got {seed}")
+    return [generate_world(k, seed + i) for k, n in counts.items() for i in range(n)]
 
 
 def _planner_names(text: str | None) -> tuple[str, ...]:
