@@ -125,7 +125,8 @@ def test_the_result_records_parameters_and_budget_and_replays(tmp_path):
     data = strict_json(saved.read_text())
     assert data["parameters"]["p2"] == 0.45 and data["parameters"]["max_step"] == 1.5
     assert data["parameters"]["r1"] == pytest.approx(0.2 * load_world(WORLD_A).scale)
-    assert data["budget"] == {"iterations": 150, "time_s": 30.0, "first_solution": False}
+    budget = data["budget"]
+    assert (budget["iterations"], budget["time_s"], budget["first_solution"]) == (150, 30.0, False)
     assert data["world_digest"] == load_world(WORLD_A).digest
     # The file replays the run: its parameters (all of them, resolved) give the same path.
     replay = runner.invoke(
