@@ -17,6 +17,7 @@ from uavplan.geometry import points_free, segment_free
 from uavplan.kinematics import pitch_within
 from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
 from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.ompl_planner import plan_ompl
 from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
 from uavplan.planning.search import (
     Budget,
@@ -62,6 +63,8 @@ def plan(
     ):
         if not free:
             return _unsolved(status, started, notes=(f"{name} is not free",)), setup.setup_s
+    if preset.ompl is not None:
+        return plan_ompl(world, preset.ompl, budget, seed)
     resolved = params.resolved(world)
     strategy = build_strategy(preset, resolved, world, setup.fuzzy_table)
     # A visible goal needs no tree: the straight line is optimal, whatever the preset.

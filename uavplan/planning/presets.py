@@ -31,6 +31,8 @@ from uavplan.errors import InputError
 from uavplan.kinematics import KinematicLimits
 from uavplan.planning.fuzzy import FuzzyStepTable
 from uavplan.planning.guidance import APFGuidance, NoGuidance
+from uavplan.planning.ompl_planner import OMPL_PLANNERS, require_ompl
+from uavplan.planning.ompl_planner import PREFIX as OMPL_PREFIX
 from uavplan.planning.samplers import PartitionSampler, UniformSampler
 from uavplan.planning.search import Strategy
 from uavplan.planning.steps import FixedStep, FuzzyStep
@@ -47,6 +49,7 @@ class Preset:
     apf: bool = False
     fuzzy: bool = False
     prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
+    ompl: str | None = None  # an OMPL geometric planner's class instead of uavplan's engine
 
 
 PRESETS: dict[str, Preset] = {
@@ -108,6 +111,10 @@ PRESETS: dict[str, Preset] = {
         ),
     )
 }
+PRESETS.update(
+    (OMPL_PREFIX + p.name, Preset(OMPL_PREFIX + p.name, p.summary, 0, ompl=p.name))
+    for p in OMPL_PLANNERS.values()
+)
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -197,12 +204,16 @@ def parameters_from_mapping(values: dict[str, Any], source: str) -> PlannerParam
 
 
 def get_preset(name: str) -> Preset:
+    """The preset called ``name``; an OMPL preset needs the ``ompl`` extra installed."""
     try:
-        return PRESETS[name]
+        preset = PRESETS[name]
     except KeyError:
         raise InputError(
             f"--planner: unknown planner {name!r} (known: {', '.join(PRESETS)})"
         ) from None
+    if preset.ompl is not None:
+        require_ompl(name)
+    return preset
 
 
 def build_strategy(
