@@ -240,6 +240,8 @@ def _common_properties(
 ) -> list[tuple[str, str]]:
     """The planner's configuration: its strategies and its parameters resolved for the world."""
     preset = get_preset(planner)
+    if preset.ompl is not None:  # OMPL's own planner with its defaults; uavplan's parameters unused
+        return [("exact_motion_validator", "1"), ("ompl_planner", preset.ompl)]
     resolved = params.resolved(world)
     values: dict[str, object] = {
         "trees": preset.trees,

@@ -62,9 +62,13 @@ def export_command(
 
 def planners_command() -> None:
     """List the planner presets, one line each."""
+    from uavplan.planning.ompl_planner import INSTALL_HINT, ompl_available
+
+    missing = "" if ompl_available() else f" (needs {INSTALL_HINT})"
     width = max(len(name) for name in PRESETS)
     for name, preset in PRESETS.items():
-        typer.echo(f"{name:<{width}}  {preset.summary}")
+        note = missing if preset.ompl is not None else ""
+        typer.echo(f"{name:<{width}}  {preset.summary}{note}")
 
 
 def parse_param_options(options: list[str]) -> dict[str, float]:

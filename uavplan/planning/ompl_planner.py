@@ -73,15 +73,15 @@ class OmplPlanner:
 OMPL_PLANNERS: dict[str, OmplPlanner] = {
     p.name: p
     for p in (
-        OmplPlanner("RRTConnect", "OMPL RRT-Connect: two trees, greedy connection", "checks", False),
+        OmplPlanner(
+            "RRTConnect", "OMPL RRT-Connect: two trees, greedy connection", "checks", False
+        ),
         OmplPlanner("RRT", "OMPL RRT: one tree, no optimisation", "checks", False),
         OmplPlanner("RRTstar", "OMPL RRT*: one tree, rewiring", "iterations", True),
         OmplPlanner(
             "InformedRRTstar", "OMPL Informed RRT*: ellipsoid sampling", "iterations", True
         ),
-        OmplPlanner(
-            "SORRTstar", "OMPL SORRT*: sorted informed RRT* (batches)", "iterations", True
-        ),
+        OmplPlanner("SORRTstar", "OMPL SORRT*: sorted informed RRT* (batches)", "iterations", True),
         OmplPlanner("BITstar", "OMPL BIT*: batch informed trees", "iterations", True),
         OmplPlanner("AORRTC", "OMPL AORRTC: asymptotically optimal RRT-Connect", "checks", True),
     )
@@ -156,7 +156,9 @@ def _describe_wait(status: int) -> str:
     return f"exit code {os.waitstatus_to_exitcode(status)}"
 
 
-def _solve(world: World, spec: OmplPlanner, budget: Budget, seed: int) -> tuple[SearchResult, float]:
+def _solve(
+    world: World, spec: OmplPlanner, budget: Budget, seed: int
+) -> tuple[SearchResult, float]:
     """In the child: the whole OMPL run. The seed must be set before any OMPL object exists."""
     import numpy as np
     from ompl import base as ob
@@ -274,7 +276,12 @@ def _solve(world: World, spec: OmplPlanner, budget: Budget, seed: int) -> tuple[
         )  # fmt: skip
         return result, setup_s
     path, length = _path(problem)
-    if length < history[-1][2]:  # improved after the last check (e.g. by a path simplifier)
+    if budget.first_solution:
+        # The first path is what the planner hands back when stopped at it (AORRTC simplifies
+        # it in place while the stop is being noticed).
+        first = FirstSolution(samples, solving, length)
+        history[:] = [(samples, solving, length)]
+    elif length < history[-1][2]:  # improved after the last check (e.g. by a path simplifier)
         history.append((samples, solving, length))
     result = SearchResult(
         status=PlannerStatus.SOLVED,
@@ -297,7 +304,10 @@ def _path(problem) -> tuple[np.ndarray, float]:
 
     geometric = problem.getSolutionPath()
     points = np.array(
-        [[s[0], s[1], s[2]] for s in (geometric.getState(i) for i in range(geometric.getStateCount()))]
+        [
+            [s[0], s[1], s[2]]
+            for s in (geometric.getState(i) for i in range(geometric.getStateCount()))
+        ]
     )
     return points, float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
 
