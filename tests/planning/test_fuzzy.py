@@ -283,3 +283,46 @@ def test_normalisation_helpers() -> None:
             fuzzy.normalise_density(1.0, bad)
         with pytest.raises(ValueError):
             fuzzy.normalise_distance(1.0, bad)
+
+
+def test_the_shipped_table_is_a_fresh_build_bit_for_bit():
+    """scikit-fuzzy stays the source of truth: the package data equals a build from it."""
+    from uavplan.planning.fuzzy_table import load_fuzzy_step_table
+
+    shipped = load_fuzzy_step_table()
+    fresh = fuzzy.build_fuzzy_step_table()
+    for name in ("density_axis", "distance_axis", "table"):
+        a, b = getattr(shipped, name), getattr(fresh, name)
+        assert a.dtype == b.dtype == np.float64 and a.shape == b.shape
+        assert np.array_equal(a, b), name  # exactly: results stay bit-identical by seed
+
+
+def test_the_regeneration_script_writes_the_same_table(tmp_path):
+    from uavplan.planning.fuzzy_table import write_fuzzy_step_table
+
+    target = tmp_path / "table.npz"
+    built = write_fuzzy_step_table(target)
+    with np.load(target) as arrays:
+        assert np.array_equal(arrays["table"], built.table)
+        assert np.array_equal(arrays["density_axis"], built.density_axis)
+
+
+def test_planning_does_not_import_scikit_fuzzy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from uavplan.planning.planner import Setup, plan\n"
+        "from uavplan.planning.presets import get_preset, PlannerParameters\n"
+        "from uavplan.planning.search import Budget\n"
+        "from uavplan.world import load_world\n"
+        "w = load_world('envs/A.yaml')\n"
+        "r, _ = plan(w, get_preset('baifr'), PlannerParameters(), Budget(50), 0)\n"
+        "assert r.solved\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('skfuzzy', 'networkx')))\n"
+    )
+    root = __import__("pathlib").Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

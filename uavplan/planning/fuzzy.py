@@ -30,7 +30,10 @@ B then mu is C" (4.4.3), min for AND, clipped (min) implication, max aggregation
 Speed. scikit-fuzzy's ``ControlSystemSimulation`` costs about 25 ms a call, far too slow per
 sample. ``build_fuzzy_step_table`` therefore evaluates the inference once, vectorised, on a
 grid (``mamdani_mu``) and ``FuzzyStepTable`` interpolates it bilinearly; ``mu_scalar`` is the
-per-sample path in plain Python arithmetic. ``build_control_system`` builds the very same
+per-sample path in plain Python arithmetic. The planner does not even build the table: it loads
+the copy shipped with the package (``uavplan.planning.fuzzy_table``, rebuilt from scikit-fuzzy
+by ``python -m uavplan.planning.fuzzy_table`` and held equal to a fresh build by a test), so
+planning never imports scikit-fuzzy. ``build_control_system`` builds the very same
 system with ``skfuzzy.control``; it is kept for validation (the tests hold the table against
 it), because importing ``skfuzzy.control`` alone takes several hundred milliseconds.
 
@@ -58,7 +61,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-import skfuzzy.membership as fuzz_mf
 from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:  # pragma: no cover - typing only; skfuzzy.control is slow to import
@@ -144,6 +146,8 @@ def _gauss_terms(
     low: float, high: float, samples: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Seven evenly spaced gaussmf terms on [low, high]: universe (samples,), mfs (7, samples)."""
+    import skfuzzy.membership as fuzz_mf  # imported where used: see build_fuzzy_terms
+
     universe = np.linspace(low, high, samples)
     centers = np.linspace(low, high, len(TERMS))
     sigma = (centers[1] - centers[0]) * _HALF_CROSSING_SIGMA
@@ -164,6 +168,8 @@ def build_fuzzy_terms(
         raise ValueError("each input universe needs at least 2 samples")
     if mu_samples < 7 or (mu_samples - 1) % (len(TERMS) - 1):
         raise ValueError(f"mu_samples - 1 must be a positive multiple of 6, got {mu_samples}")
+    import skfuzzy.membership as fuzz_mf  # slow to import (scipy, networkx): only when building
+
     density_universe, density_mf = _gauss_terms(*DENSITY_RANGE, density_samples)
     distance_universe, distance_mf = _gauss_terms(*DISTANCE_RANGE, distance_samples)
     mu_universe = np.linspace(*MU_RANGE, mu_samples)

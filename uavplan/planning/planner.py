@@ -1,7 +1,7 @@
 """Plan a path: a preset, its parameters, a budget and a seed in; a SearchResult out.
 
 Time is counted from the world in memory to the path. One-time set-up that does not depend on
-the world (tabulating the fuzzy surface) is timed apart as ``setup_s``.
+the world (loading the tabulated fuzzy surface) is timed apart as ``setup_s``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import numpy as np
 
 from uavplan.geometry import points_free, segment_free
 from uavplan.kinematics import pitch_within
-from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
+from uavplan.planning.fuzzy import FuzzyStepTable
+from uavplan.planning.fuzzy_table import load_fuzzy_step_table
 from uavplan.planning.middle import choose_middle_point
 from uavplan.planning.ompl_planner import plan_ompl
 from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
@@ -40,7 +41,7 @@ class Setup:
     @classmethod
     def for_preset(cls, preset: Preset) -> Setup:
         started = time.perf_counter()
-        table = build_fuzzy_step_table() if preset.fuzzy else None
+        table = load_fuzzy_step_table() if preset.fuzzy else None
         return cls(table, time.perf_counter() - started)
 
 
