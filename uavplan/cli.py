@@ -17,6 +17,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: rendering it with rich costs ~0.1 s of imports
     help="Plan collision-free UAV paths with the fused RRT* family and fly them as missions.",
 )
 

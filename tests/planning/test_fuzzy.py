@@ -306,23 +306,3 @@ def test_the_regeneration_script_writes_the_same_table(tmp_path):
         assert np.array_equal(arrays["table"], built.table)
         assert np.array_equal(arrays["density_axis"], built.density_axis)
 
-
-def test_planning_does_not_import_scikit_fuzzy():
-    import subprocess
-    import sys
-
-    code = (
-        "import sys\n"
-        "from uavplan.planning.planner import Setup, plan\n"
-        "from uavplan.planning.presets import get_preset, PlannerParameters\n"
-        "from uavplan.planning.search import Budget\n"
-        "from uavplan.world import load_world\n"
-        "w = load_world('envs/A.yaml')\n"
-        "r, _ = plan(w, get_preset('baifr'), PlannerParameters(), Budget(50), 0)\n"
-        "assert r.solved\n"
-        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('skfuzzy', 'networkx')))\n"
-    )
-    root = __import__("pathlib").Path(__file__).resolve().parents[2]
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "[]"

@@ -6,17 +6,19 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from uavplan.bench.ompl_log import write_ompl_logs
-from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
-from uavplan.bench.tables import format_tables, summarize
 from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text
 from uavplan.planning.presets import MAIN_PRESETS
+
+if TYPE_CHECKING:
+    from uavplan.bench.runner import BenchBudget
+
+# Imported by `uavplan --help`: the benchmark machinery (numpy, the planners) is imported
+# when the command runs.
 
 DEFAULT_AGAINST = "bi-rrt-star"
 
@@ -95,6 +97,10 @@ def bench_command(
     ] = None,
 ) -> None:
     """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    from uavplan.bench.ompl_log import write_ompl_logs
+    from uavplan.bench.runner import BenchConfig, run_bench
+    from uavplan.bench.tables import format_tables, summarize
+
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
@@ -164,6 +170,8 @@ def _budgets(
     first_solution: bool, iterations: str | None, time_s: float | None
 ) -> tuple[BenchBudget, ...]:
     """--first-solution (the default), --iterations N,M,... or --time S; --time also caps."""
+    from uavplan.bench.runner import BenchBudget
+
     counts = _iteration_list(iterations)
     if not first_solution and not counts and time_s is None:
         first_solution = True
@@ -208,6 +216,8 @@ def _check_folder(option: str, target: Path) -> None:
 
 
 def _write(option: str, target: Path, text: str) -> None:
+    from uavplan.fileio import atomic_write_text
+
     try:
         atomic_write_text(target, text)
     except OSError as error:

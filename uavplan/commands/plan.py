@@ -5,27 +5,20 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
 from uavplan.errors import InputError, NoPathError
-from uavplan.fileio import atomic_write_text, read_text_file
-from uavplan.mission.build import build_mission
-from uavplan.mission.config import MissionConfig, load_mission_config
-from uavplan.mission.files import write_mission
-from uavplan.mission.geo import enu_to_geodetic
-from uavplan.mission.serialize import mission_from_dict, mission_to_dict
-from uavplan.planning.planner import plan
-from uavplan.planning.presets import (
-    PRESETS,
-    PlannerParameters,
-    get_preset,
-    parameters_from_mapping,
-)
-from uavplan.planning.search import Budget, SearchResult
-from uavplan.postprocess import PostprocessOptions, PostprocessResult, path_length, postprocess
-from uavplan.world import World, load_world, parse_yaml_file
+
+if TYPE_CHECKING:
+    from uavplan.planning.presets import PlannerParameters
+    from uavplan.planning.search import Budget, SearchResult
+    from uavplan.postprocess import PostprocessOptions, PostprocessResult
+    from uavplan.world import World
+
+# `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
+# (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
 
 # Without an explicit budget: this many samples, and never more than this many seconds.
 DEFAULT_ITERATIONS = 1000
@@ -48,6 +41,9 @@ def export_command(
     ),
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
+    from uavplan.fileio import read_text_file
+    from uavplan.mission.serialize import mission_from_dict
+
     kind = output_kind(output)
     text = read_text_file(result_file)
     try:
@@ -63,6 +59,7 @@ def export_command(
 def planners_command() -> None:
     """List the planner presets, one line each."""
     from uavplan.planning.ompl_planner import INSTALL_HINT, ompl_available
+    from uavplan.planning.presets import PRESETS
 
     missing = "" if ompl_available() else f" (needs {INSTALL_HINT})"
     width = max(len(name) for name in PRESETS)
@@ -88,6 +85,9 @@ def load_parameters(
     params_file: Path | None, options: list[str], base: dict[str, Any] | None = None
 ) -> PlannerParameters:
     """Planner parameters: ``base`` (a mission's), then a YAML file (name: number), then --param."""
+    from uavplan.planning.presets import parameters_from_mapping
+    from uavplan.world import parse_yaml_file
+
     values: dict[str, Any] = dict(base or {})
     parameters_from_mapping(values, "mission planner.params")
     if params_file is not None:
@@ -105,6 +105,8 @@ def load_parameters(
 
 
 def make_budget(iterations: int | None, time_s: float | None, first_solution: bool) -> Budget:
+    from uavplan.planning.search import Budget
+
     if iterations is not None and iterations <= 0:
         raise InputError(f"--iterations: must be > 0, got {iterations}")
     if time_s is not None and not (time_s > 0 and math.isfinite(time_s)):
@@ -217,6 +219,13 @@ def plan_command(
     ),
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
+    from uavplan.mission.build import build_mission
+    from uavplan.mission.config import MissionConfig, load_mission_config
+    from uavplan.planning.planner import plan
+    from uavplan.planning.presets import get_preset
+    from uavplan.postprocess import postprocess
+    from uavplan.world import load_world
+
     config = load_mission_config(mission_file) if mission_file is not None else MissionConfig()
     if world_file is None:
         if config.world is None:
@@ -279,6 +288,8 @@ def plan_command(
 
 
 def postprocess_options(**values) -> PostprocessOptions:
+    from uavplan.postprocess import PostprocessOptions
+
     if values["spacing"] is not None and not (
         values["spacing"] > 0 and math.isfinite(values["spacing"])
     ):
@@ -306,6 +317,9 @@ def output_kind(output: Path | None) -> str | None:
 
 def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None:
     """Write the result (.json) or its mission (.plan, .waypoints), atomically."""
+    from uavplan.fileio import atomic_write_text
+    from uavplan.mission.files import write_mission
+
     try:
         if kind == "json":
             atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
@@ -317,6 +331,10 @@ def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None
 
 def mission_result_fields(processed: PostprocessResult, mission) -> dict[str, Any]:
     """The post-processing and mission keys of the JSON result."""
+    from uavplan.mission.geo import enu_to_geodetic
+    from uavplan.mission.serialize import mission_to_dict
+    from uavplan.postprocess import path_length
+
     fields = processed.to_dict()
     geo = enu_to_geodetic(processed.waypoints, mission.home)
     return {
@@ -335,6 +353,8 @@ def mission_result_fields(processed: PostprocessResult, mission) -> dict[str, An
 def _summary(
     world_file, planner: str, seed: int, result: SearchResult, setup_s: float, processed
 ) -> str:
+    from uavplan.postprocess import path_length
+
     lines = [
         f"world    {world_file}",
         f"planner  {planner} (seed {seed})",

@@ -9,8 +9,6 @@ from typing import Annotated, Any
 import typer
 
 from uavplan.errors import InputError
-from uavplan.fileio import read_text_file
-from uavplan.world import load_world
 
 
 def register(app: typer.Typer) -> None:
@@ -39,6 +37,7 @@ def plot_command(
 ) -> None:
     """Draw WORLD's obstacles, start and goal, and a plan result's trees, domains and paths."""
     from uavplan import plot
+    from uavplan.world import load_world
 
     plot.check_view(view)
     plot.check_figure_path(output)
@@ -50,6 +49,8 @@ def plot_command(
 
 def read_result(path: Path) -> dict[str, Any]:
     """The plan result JSON at ``path``; any problem is one InputError line naming the file."""
+    from uavplan.fileio import read_text_file
+
     text = read_text_file(path, "--result: ")
     try:
         data = json.loads(text)

@@ -25,18 +25,20 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uavplan.errors import InputError
-from uavplan.kinematics import KinematicLimits
-from uavplan.planning.fuzzy import FuzzyStepTable
-from uavplan.planning.guidance import APFGuidance, NoGuidance
 from uavplan.planning.ompl_planner import OMPL_PLANNERS, require_ompl
 from uavplan.planning.ompl_planner import PREFIX as OMPL_PREFIX
-from uavplan.planning.samplers import PartitionSampler, UniformSampler
-from uavplan.planning.search import Strategy
-from uavplan.planning.steps import FixedStep, FuzzyStep
-from uavplan.world import World
+
+if TYPE_CHECKING:
+    from uavplan.kinematics import KinematicLimits
+    from uavplan.planning.fuzzy import FuzzyStepTable
+    from uavplan.planning.search import Strategy
+    from uavplan.world import World
+
+# The table of presets is read by `uavplan planners` and `--help`, which must start fast: the
+# engine, its strategies and numpy are imported where a strategy is built, not here.
 
 
 @dataclass(frozen=True)
@@ -165,6 +167,8 @@ class PlannerParameters:
 
     @property
     def limits(self) -> KinematicLimits:
+        from uavplan.kinematics import KinematicLimits
+
         return KinematicLimits(self.max_yaw_deg, self.max_climb_deg, self.max_descent_deg)
 
 
@@ -220,6 +224,11 @@ def build_strategy(
     preset: Preset, params: PlannerParameters, world: World, fuzzy_table: FuzzyStepTable | None
 ) -> Strategy:
     """The strategy objects for ``preset`` with resolved ``params``."""
+    from uavplan.planning.guidance import APFGuidance, NoGuidance
+    from uavplan.planning.samplers import PartitionSampler, UniformSampler
+    from uavplan.planning.search import Strategy
+    from uavplan.planning.steps import FixedStep, FuzzyStep
+
     p = params.resolved(world)
     if preset.partition:
         sampler = PartitionSampler(
