@@ -36,6 +36,7 @@ import os
 import pickle
 import signal
 import time
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -116,8 +117,14 @@ def plan_ompl(world: World, planner: str, budget: Budget, seed: int) -> tuple[Se
     require_ompl(PREFIX + planner)
     import ompl.geometric  # noqa: F401 - imported once here, inherited by every child
 
+    if not hasattr(os, "fork"):
+        raise InputError(f"planner ompl:{planner}: needs os.fork (Linux or macOS)")
     read_fd, write_fd = os.pipe()
-    pid = os.fork()
+    with warnings.catch_warnings():
+        # Python 3.12+ warns when a process with other (native, e.g. BLAS) threads forks. The
+        # child touches no lock those threads hold: it runs OMPL and numpy and leaves by _exit.
+        warnings.filterwarnings("ignore", ".*fork", DeprecationWarning)
+        pid = os.fork()
     if pid == 0:  # the child: seed, build, solve, send, leave without interpreter shutdown
         os.close(read_fd)
         code = 0
@@ -266,13 +273,17 @@ def _solve(
     solving = time.perf_counter() - started
     observe(solving)  # a planner that leaves its loop on a path makes no further check
     samples = work()
+    note = (
+        f"OMPL {spec.name} with OMPL's default settings: uavplan's planner parameters and "
+        "yaw/pitch limits do not apply (the limits are only checked on the waypoints)"
+    )
     data = ob.PlannerData(info)
     planner.getPlannerData(data)
     edges = _edges(data)
     if first is None:
         result = SearchResult(
             PlannerStatus.NO_PATH, None, math.inf, samples, solving, None,
-            data.numVertices(), (("OMPL", edges),), notes=(f"OMPL {spec.name}",),
+            data.numVertices(), (("OMPL", edges),), notes=(note,),
         )  # fmt: skip
         return result, setup_s
     path, length = _path(problem)
@@ -292,7 +303,7 @@ def _solve(
         first_solution=first,
         nodes=data.numVertices(),
         trees=(("OMPL", edges),),
-        notes=(f"OMPL {spec.name}",),
+        notes=(note,),
         history=tuple(history),
     )
     return result, setup_s
