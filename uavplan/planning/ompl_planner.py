@@ -313,14 +313,12 @@ def _path(problem) -> tuple[np.ndarray, float]:
     """The problem's best exact path as (N, 3) points, and its length in metres."""
     import numpy as np
 
+    from uavplan.polyline import path_length
+
     geometric = problem.getSolutionPath()
-    points = np.array(
-        [
-            [s[0], s[1], s[2]]
-            for s in (geometric.getState(i) for i in range(geometric.getStateCount()))
-        ]
-    )
-    return points, float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    states = (geometric.getState(i) for i in range(geometric.getStateCount()))
+    points = np.array([[s[0], s[1], s[2]] for s in states])
+    return points, path_length(points)
 
 
 def _edges(data) -> np.ndarray:
