@@ -17,6 +17,10 @@ paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned pat
 incumbent, so C_best, the first-path length and the returned path are the pruned ones.
 ``baifr-unpruned`` is the same planner without it (sections 4.1-4.4 only).
 
+``ompl:<Planner>`` presets (RRTConnect, RRT, RRTstar, InformedRRTstar, SORRTstar, BITstar,
+AORRTC; extra ``ompl``) run OMPL's planner of that name on the same problem instead of this
+engine (``ompl_planner.py``), as the yardstick; uavplan's parameters do not apply to them.
+
 Every length parameter defaults to a multiple of ``world.scale`` (10 in the paper's 10 m
 cube), so the paper's values come out in its world and scale with any other.
 """
