@@ -8,8 +8,8 @@ from pathlib import Path
 from support import ROOT
 from typer.testing import CliRunner
 
+from uavplan import postprocess as postprocess_package  # plan imports it when it runs
 from uavplan.cli import app
-from uavplan.commands import plan as plan_commands
 from uavplan.errors import EXIT_BAD_INPUT, EXIT_BUG
 
 runner = CliRunner()
@@ -23,7 +23,7 @@ def broken_postprocess(*args, **kwargs):
 def test_an_unexpected_exception_is_one_line_and_a_traceback_file(monkeypatch, tmp_path):
     monkeypatch.setenv("TMPDIR", str(tmp_path))  # where the traceback file goes
     monkeypatch.setattr("tempfile.tempdir", None)
-    monkeypatch.setattr(plan_commands, "postprocess", broken_postprocess)
+    monkeypatch.setattr(postprocess_package, "postprocess", broken_postprocess)
     result = runner.invoke(app, ["plan", WORLD_A, "--iterations", "50"])
     assert result.exit_code == EXIT_BUG
     lines = result.stderr.strip().splitlines()
@@ -37,7 +37,7 @@ def test_an_unexpected_exception_is_one_line_and_a_traceback_file(monkeypatch, t
 
 
 def test_debug_prints_the_traceback(monkeypatch):
-    monkeypatch.setattr(plan_commands, "postprocess", broken_postprocess)
+    monkeypatch.setattr(postprocess_package, "postprocess", broken_postprocess)
     result = runner.invoke(app, ["--debug", "plan", WORLD_A, "--iterations", "50"])
     assert result.exit_code == EXIT_BUG
     assert "Traceback (most recent call last)" in result.stderr

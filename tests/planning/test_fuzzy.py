@@ -283,3 +283,26 @@ def test_normalisation_helpers() -> None:
             fuzzy.normalise_density(1.0, bad)
         with pytest.raises(ValueError):
             fuzzy.normalise_distance(1.0, bad)
+
+
+def test_the_shipped_table_is_a_fresh_build_bit_for_bit():
+    """scikit-fuzzy stays the source of truth: the package data equals a build from it."""
+    from uavplan.planning.fuzzy_table import load_fuzzy_step_table
+
+    shipped = load_fuzzy_step_table()
+    fresh = fuzzy.build_fuzzy_step_table()
+    for name in ("density_axis", "distance_axis", "table"):
+        a, b = getattr(shipped, name), getattr(fresh, name)
+        assert a.dtype == b.dtype == np.float64 and a.shape == b.shape
+        assert np.array_equal(a, b), name  # exactly: results stay bit-identical by seed
+
+
+def test_the_regeneration_script_writes_the_same_table(tmp_path):
+    from uavplan.planning.fuzzy_table import write_fuzzy_step_table
+
+    target = tmp_path / "table.npz"
+    built = write_fuzzy_step_table(target)
+    with np.load(target) as arrays:
+        assert np.array_equal(arrays["table"], built.table)
+        assert np.array_equal(arrays["density_axis"], built.density_axis)
+

@@ -33,7 +33,9 @@ WORLDS = {
 
 def cases():
     for kind in sorted(KINDS):
-        for name in sorted(PRESETS):
+        # uavplan's own presets; OMPL's (the yardstick, tests in test_ompl_planner) are not
+        # held to it: ompl:InformedRRTstar does not solve passage-100 within 30 s, for one.
+        for name in sorted(n for n, p in PRESETS.items() if p.ompl is None):
             marks = ()
             if kind == "passage" and name in PARTITION:
                 # Eq. 7 aims most samples at a target behind the wall: these presets take 5 s

@@ -7,19 +7,19 @@ import os
 import sys
 from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from uavplan.bench.ompl_log import write_ompl_logs
-from uavplan.bench.resume import run_resumable
-from uavplan.bench.runner import BenchBudget, BenchConfig, LocalRuns, RunExecutor
-from uavplan.bench.tables import format_kind_summaries, format_tables, summarize
 from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text
 from uavplan.planning.presets import MAIN_PRESETS
-from uavplan.world import load_world
+
+if TYPE_CHECKING:
+    from uavplan.bench.runner import BenchBudget, RunExecutor
+
+# Imported by `uavplan --help`: the benchmark machinery (numpy, the planners) is imported
+# when the command runs.
 
 DEFAULT_AGAINST = "bi-rrt-star"
 
@@ -126,6 +126,12 @@ def bench_command(
     ] = None,
 ) -> None:
     """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    from uavplan.bench.ompl_log import write_ompl_logs
+    from uavplan.bench.resume import run_resumable
+    from uavplan.bench.runner import BenchConfig
+    from uavplan.bench.tables import format_kind_summaries, format_tables, summarize
+    from uavplan.world import load_world
+
     generated = _generated_worlds(generate, seed)
     if not worlds and not generated:
         raise InputError("bench: give world files, or --generate KIND:COUNT")
@@ -195,6 +201,8 @@ def bench_command(
 
 def _executor(scheduler: str | None, workers: int) -> AbstractContextManager[RunExecutor]:
     """Local processes, or the Dask cluster of --scheduler (the optional extra)."""
+    from uavplan.bench.runner import LocalRuns
+
     if scheduler is None:
         return nullcontext(LocalRuns(workers))
     try:
@@ -261,6 +269,8 @@ def _budgets(
     first_solution: bool, iterations: str | None, time_s: float | None
 ) -> tuple[BenchBudget, ...]:
     """--first-solution (the default), --iterations N,M,... or --time S; --time also caps."""
+    from uavplan.bench.runner import BenchBudget
+
     counts = _iteration_list(iterations)
     if not first_solution and not counts and time_s is None:
         first_solution = True
@@ -305,6 +315,8 @@ def _check_folder(option: str, target: Path) -> None:
 
 
 def _write(option: str, target: Path, text: str) -> None:
+    from uavplan.fileio import atomic_write_text
+
     try:
         atomic_write_text(target, text)
     except OSError as error:

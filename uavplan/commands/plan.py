@@ -6,28 +6,20 @@ import dataclasses
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
 from uavplan.errors import InputError, NoPathError
-from uavplan.fileio import atomic_write_text, read_text_file
-from uavplan.mission.build import build_mission
-from uavplan.mission.config import MissionConfig, load_mission_config
-from uavplan.mission.fence import fence_summary, with_fence_and_rally
-from uavplan.mission.files import write_mission
-from uavplan.mission.geo import enu_to_geodetic
-from uavplan.mission.serialize import mission_from_dict, mission_to_dict
-from uavplan.planning.planner import plan
-from uavplan.planning.presets import (
-    PRESETS,
-    PlannerParameters,
-    get_preset,
-    parameters_from_mapping,
-)
-from uavplan.planning.search import DEFAULT_BUDGET, Budget, SearchResult
-from uavplan.postprocess import PostprocessOptions, PostprocessResult, path_length, postprocess
-from uavplan.world import World, load_world, parse_yaml_file
+
+if TYPE_CHECKING:
+    from uavplan.planning.presets import PlannerParameters
+    from uavplan.planning.search import Budget, SearchResult
+    from uavplan.postprocess import PostprocessOptions, PostprocessResult
+    from uavplan.world import World
+
+# `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
+# (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
 
 # With --first-solution and no --iterations: this many samples; never more than this many
 # seconds without --time. With no budget option at all: search.DEFAULT_BUDGET.
@@ -50,6 +42,9 @@ def export_command(
     ),
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
+    from uavplan.fileio import read_text_file
+    from uavplan.mission.serialize import mission_from_dict
+
     kind = output_kind(output)
     text = read_text_file(result_file)
     try:
@@ -64,9 +59,14 @@ def export_command(
 
 def planners_command() -> None:
     """List the planner presets, one line each."""
+    from uavplan.planning.ompl_planner import INSTALL_HINT, ompl_available
+    from uavplan.planning.presets import PRESETS
+
+    missing = "" if ompl_available() else f" (needs {INSTALL_HINT})"
     width = max(len(name) for name in PRESETS)
     for name, preset in PRESETS.items():
-        typer.echo(f"{name:<{width}}  {preset.summary}")
+        note = missing if preset.ompl is not None else ""
+        typer.echo(f"{name:<{width}}  {preset.summary}{note}")
 
 
 def parse_param_options(options: list[str]) -> dict[str, float]:
@@ -86,6 +86,9 @@ def load_parameters(
     params_file: Path | None, options: list[str], base: dict[str, Any] | None = None
 ) -> PlannerParameters:
     """Planner parameters: ``base`` (a mission's), then a YAML file (name: number), then --param."""
+    from uavplan.planning.presets import parameters_from_mapping
+    from uavplan.world import parse_yaml_file
+
     values: dict[str, Any] = dict(base or {})
     parameters_from_mapping(values, "mission planner.params")
     if params_file is not None:
@@ -108,6 +111,8 @@ def load_parameters(
 
 
 def make_budget(iterations: int | None, time_s: float | None, first_solution: bool) -> Budget:
+    from uavplan.planning.search import DEFAULT_BUDGET, Budget
+
     if iterations is not None and iterations <= 0:
         raise InputError(f"--iterations: must be > 0, got {iterations}")
     if time_s is not None and not (time_s > 0 and math.isfinite(time_s)):
@@ -237,6 +242,14 @@ def plan_command(
     ),
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
+    from uavplan.mission.build import build_mission
+    from uavplan.mission.config import MissionConfig, load_mission_config
+    from uavplan.mission.fence import fence_summary, with_fence_and_rally
+    from uavplan.planning.planner import plan
+    from uavplan.planning.presets import get_preset
+    from uavplan.postprocess import postprocess
+    from uavplan.world import load_world
+
     config = load_mission_config(mission_file) if mission_file is not None else MissionConfig()
     if world_file is None:
         if config.world is None:
@@ -329,6 +342,8 @@ def _strict_refusal(
 
 
 def postprocess_options(**values) -> PostprocessOptions:
+    from uavplan.postprocess import PostprocessOptions
+
     if values["spacing"] is not None and not (
         values["spacing"] > 0 and math.isfinite(values["spacing"])
     ):
@@ -356,6 +371,9 @@ def output_kind(output: Path | None) -> str | None:
 
 def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None:
     """Write the result (.json) or its mission (.plan, .waypoints), atomically."""
+    from uavplan.fileio import atomic_write_text
+    from uavplan.mission.files import write_mission
+
     try:
         if kind == "json":
             atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
@@ -367,6 +385,10 @@ def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None
 
 def mission_result_fields(processed: PostprocessResult, mission) -> dict[str, Any]:
     """The post-processing and mission keys of the JSON result."""
+    from uavplan.mission.geo import enu_to_geodetic
+    from uavplan.mission.serialize import mission_to_dict
+    from uavplan.postprocess import path_length
+
     fields = processed.to_dict()
     geo = enu_to_geodetic(processed.waypoints, mission.home)
     return {
@@ -385,6 +407,8 @@ def mission_result_fields(processed: PostprocessResult, mission) -> dict[str, An
 def _summary(
     world_file, planner: str, seed: int, result: SearchResult, setup_s: float, processed
 ) -> str:
+    from uavplan.postprocess import path_length
+
     lines = [
         f"world    {world_file}",
         f"planner  {planner} (seed {seed})",

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 
 from uavplan.errors import InputError
-from uavplan.fileio import read_text_file
-from uavplan.world import World, load_world
+
+if TYPE_CHECKING:  # pragma: no cover
+    from uavplan.world import World
 
 
 def register(app: typer.Typer) -> None:
@@ -40,6 +40,7 @@ def plot_command(
 ) -> None:
     """Draw WORLD's obstacles, start and goal, and a plan result's trees, domains and paths."""
     from uavplan import plot
+    from uavplan.world import load_world
 
     plot.check_view(view)
     plot.check_figure_path(output)
@@ -62,6 +63,8 @@ def other_world(
 ) -> str | None:
     """A sentence if ``result`` was planned on another world than ``world`` (by content:
     the result's world digest, or for older results its start and goal), else None."""
+    import numpy as np
+
     named = result.get("world_name") or result.get("world") or "another world"
     digest = result.get("world_digest")
     if isinstance(digest, str):
@@ -82,6 +85,8 @@ def other_world(
 
 def read_result(path: Path) -> dict[str, Any]:
     """The plan result JSON at ``path``; any problem is one InputError line naming the file."""
+    from uavplan.fileio import read_text_file
+
     text = read_text_file(path, "--result: ")
     try:
         data = json.loads(text)

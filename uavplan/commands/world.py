@@ -12,11 +12,10 @@ from uavplan.fileio import atomic_write_text
 
 
 def register(app: typer.Typer) -> None:
-    from uavplan.worldgen import KINDS
-
+    # No import of uavplan.worldgen here: `uavplan --help` must not pay for numpy.
     group = typer.Typer(
         no_args_is_help=True,
-        help=f"Generated worlds: kinds {', '.join(KINDS)}.",
+        help="Generated worlds: a world file of a kind and seed (uavplan world generate --help).",
     )
     group.command("generate")(generate_command)
     app.add_typer(group, name="world")

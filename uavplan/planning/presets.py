@@ -17,6 +17,10 @@ paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned pat
 incumbent, so C_best, the first-path length and the returned path are the pruned ones.
 ``baifr-unpruned`` is the same planner without it (sections 4.1-4.4 only).
 
+``ompl:<Planner>`` presets (RRTConnect, RRT, RRTstar, InformedRRTstar, SORRTstar, BITstar,
+AORRTC; extra ``ompl``) run OMPL's planner of that name on the same problem instead of this
+engine (``ompl_planner.py``), as the yardstick; uavplan's parameters do not apply to them.
+
 Every length parameter defaults to a multiple of ``world.scale`` (10 in the paper's 10 m
 cube), so the paper's values come out in its world and scale with any other.
 """
@@ -25,16 +29,20 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uavplan.errors import InputError
-from uavplan.kinematics import KinematicLimits
-from uavplan.planning.fuzzy import FuzzyStepTable
-from uavplan.planning.guidance import APFGuidance, NoGuidance
-from uavplan.planning.samplers import PartitionSampler, UniformSampler
-from uavplan.planning.search import Strategy
-from uavplan.planning.steps import FixedStep, FuzzyStep
-from uavplan.world import World
+from uavplan.planning.ompl_planner import OMPL_PLANNERS, require_ompl
+from uavplan.planning.ompl_planner import PREFIX as OMPL_PREFIX
+
+if TYPE_CHECKING:
+    from uavplan.kinematics import KinematicLimits
+    from uavplan.planning.fuzzy import FuzzyStepTable
+    from uavplan.planning.search import Strategy
+    from uavplan.world import World
+
+# The table of presets is read by `uavplan planners` and `--help`, which must start fast: the
+# engine, its strategies and numpy are imported where a strategy is built, not here.
 
 
 @dataclass(frozen=True)
@@ -47,6 +55,7 @@ class Preset:
     apf: bool = False
     fuzzy: bool = False
     prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
+    ompl: str | None = None  # an OMPL geometric planner's class instead of uavplan's engine
 
 
 PRESETS: dict[str, Preset] = {
@@ -108,6 +117,10 @@ PRESETS: dict[str, Preset] = {
         ),
     )
 }
+PRESETS.update(
+    (OMPL_PREFIX + p.name, Preset(OMPL_PREFIX + p.name, p.summary, 0, ompl=p.name))
+    for p in OMPL_PLANNERS.values()
+)
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -169,6 +182,8 @@ class PlannerParameters:
 
     @property
     def limits(self) -> KinematicLimits:
+        from uavplan.kinematics import KinematicLimits
+
         return KinematicLimits(self.max_yaw_deg, self.max_climb_deg, self.max_descent_deg)
 
 
@@ -215,18 +230,27 @@ def parameters_from_mapping(values: dict[str, Any], source: str) -> PlannerParam
 
 
 def get_preset(name: str) -> Preset:
+    """The preset called ``name``; an OMPL preset needs the ``ompl`` extra installed."""
     try:
-        return PRESETS[name]
+        preset = PRESETS[name]
     except KeyError:
         raise InputError(
             f"--planner: unknown planner {name!r} (known: {', '.join(PRESETS)})"
         ) from None
+    if preset.ompl is not None:
+        require_ompl(name)
+    return preset
 
 
 def build_strategy(
     preset: Preset, params: PlannerParameters, world: World, fuzzy_table: FuzzyStepTable | None
 ) -> Strategy:
     """The strategy objects for ``preset`` with resolved ``params``."""
+    from uavplan.planning.guidance import APFGuidance, NoGuidance
+    from uavplan.planning.samplers import PartitionSampler, UniformSampler
+    from uavplan.planning.search import Strategy
+    from uavplan.planning.steps import FixedStep, FuzzyStep
+
     p = params.resolved(world)
     if preset.partition:
         sampler = PartitionSampler(
