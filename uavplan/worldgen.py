@@ -10,13 +10,13 @@ checked when it is drawn; an unlucky draw (line clear, no way through, start or 
 is followed by the next draw from the same seeded stream, never dropped, so a seed always
 names one world.
 
-Solvability is checked independently of the planners: space is cut into cubic cells of side
-h, and a cell counts as free only when its centre has clearance of at least the margin plus
-half the cell's diagonal (√3/2·h) — then the whole cube is free, and so is the segment between
-the centres of two cells that share a face, an edge or a corner (it runs through their common
-boundary). Start and goal join the grid by exact segment tests to nearby free centres. A path
-found this way is a real free polyline; the check is conservative (it may miss a passage
-narrower than about 2h), so each kind's h is small beside its narrowest designed gap.
+Solvability is checked independently of the planners: the bounds are cut into box cells of
+sides at most h, and a cell counts as free only when its centre has clearance of at least the
+margin plus half the cell's diagonal (at most √3/2·h) — then the whole cell is free, and so is
+the segment between the centres of two cells that share a face, an edge or a corner (it runs
+through their common boundary). Start and goal join the grid by exact segment tests to nearby
+free centres. A path found this way is a real free polyline; the check is conservative (it may
+miss a passage narrower than about 2h), so each kind's h is small beside its narrowest gap.
 
 | kind      | scale                     | what                                                     |
 |-----------|---------------------------|----------------------------------------------------------|
@@ -47,7 +47,7 @@ from uavplan.world import Boxes, Cylinders, Spheres, World, world_from_data
 # Draws tried before giving up on a seed (none of the kinds needs more than a few).
 MAX_ATTEMPTS = 200
 # The text is read back as the loader would read a file; libyaml's reader when present (the
-# pure-Python one takes longer than drawing and checking a 120-obstacle forest).
+# pure-Python one takes longer than drawing and checking a whole forest).
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 # Coordinates are written with this many decimals (millimetres in metre worlds).
 _DECIMALS = 3
