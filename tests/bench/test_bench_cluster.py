@@ -13,8 +13,9 @@ from bench_helpers import make_app
 from typer.testing import CliRunner
 
 distributed = pytest.importorskip("distributed")
+dask = pytest.importorskip("dask")
 
-from uavplan.bench.cluster import DaskRuns, parse_scheduler  # noqa: E402
+from uavplan.bench.cluster import LOCAL_CLUSTER_CONFIG, DaskRuns, parse_scheduler  # noqa: E402
 from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench  # noqa: E402
 from uavplan.commands import bench as bench_command  # noqa: E402
 from uavplan.errors import EXIT_BAD_INPUT, InputError  # noqa: E402
@@ -33,7 +34,9 @@ def determined(record):
 
 @pytest.fixture(scope="module")
 def client():
+    """Two worker processes, made as ``--scheduler local:2`` makes them."""
     with (
+        dask.config.set(LOCAL_CLUSTER_CONFIG),
         distributed.LocalCluster(
             n_workers=2,
             threads_per_worker=1,
