@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+import time
 
 import pytest
 from bench_helpers import make_app
 from typer.testing import CliRunner
 
 from uavplan.bench.resume import run_resumable
-from uavplan.bench.runner import BenchConfig, run_bench
+from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, run_bench
 from uavplan.commands import bench as bench_command
 from uavplan.errors import EXIT_BAD_INPUT, InputError
+from uavplan.planning.search import Budget
 from uavplan.world import load_world
 
 
@@ -110,3 +114,43 @@ def test_cli_resume_twice_runs_nothing_the_second_time(world_b, tmp_path):
     changed = [*args[:5], "3", *args[6:]]
     refused = CliRunner().invoke(make_app(bench_command), changed)
     assert refused.exit_code == EXIT_BAD_INPUT and "runs differ" in refused.stderr
+
+
+def test_a_killed_benchmark_process_is_completed_by_its_resume_file(world_b, tmp_path):
+    """The real thing: `uavplan bench --resume` killed (SIGKILL) mid-run, then run again."""
+    path = tmp_path / "runs.jsonl"
+    args = [world_b, "-p", "baifr,bi-rrt-star", "-r", "6", "-n", "200", "-j", "1", "--seed", "2"]
+    command = [sys.executable, "-m", "uavplan", "bench", *args, "--resume", str(path)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not (path.exists() and path.read_text().count("\n") >= 4):  # header + 3 records
+            assert process.poll() is None and time.monotonic() < deadline, "no records written"
+            time.sleep(0.005)
+    finally:
+        process.kill()
+        process.wait()
+    kept = log_lines(path)[1:]
+    assert 3 <= len(kept) < 12
+    out = tmp_path / "all.json"
+    again = CliRunner().invoke(
+        make_app(bench_command), ["bench", *args, "--resume", str(path), "--json", str(out)]
+    )
+    assert again.exit_code == 0, again.output
+    assert f"{12 - len(kept)} runs in" in again.stdout
+    assert f"{len(kept)} more from {path}" in again.stdout
+    records = log_lines(path)[1:]
+    assert records[: len(kept)] == kept and len(records) == 12
+    reference = run_bench(
+        BenchConfig(
+            worlds=(world_b,),
+            planners=("baifr", "bi-rrt-star"),
+            budgets=(BenchBudget.of(Budget(200, 30.0, False)),),
+            runs=6,
+            seed=2,
+            workers=1,
+        )
+    )
+    assert [determined(RunRecord.from_dict(r)) for r in json.loads(out.read_text())] == [
+        determined(r) for r in reference.records
+    ]

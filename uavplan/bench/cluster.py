@@ -20,7 +20,7 @@ import multiprocessing
 import threading
 import uuid
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import Any
 
 import dask
@@ -133,9 +133,10 @@ class DaskRuns:
                 yield from records
             self._retried += _count_sent_again(client, name)
         finally:
-            for future in futures:
-                future.cancel()
-            client.unregister_worker_plugin(name)
+            # Best effort: after a lost scheduler these fail too, and must not hide why.
+            with suppress(Exception):
+                client.cancel(futures)
+                client.unregister_worker_plugin(name)
 
     def retried(self) -> int:
         return self._retried
