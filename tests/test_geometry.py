@@ -219,3 +219,65 @@ def test_orthonormal_frame_is_a_rotation_along_the_axis(seed):
         frame = geometry.orthonormal_frame(axis)
         assert np.allclose(frame.T @ frame, np.eye(3), atol=1e-12)
         assert np.allclose(frame[:, 0], axis) and np.linalg.det(frame) > 0
+
+
+def _segments_near_surfaces(world, rng, count):
+    """(count, 3) twice: segments of every length, many of them sharing an end (as a tree's
+    neighbour tests do) and many ending close to an obstacle's surface."""
+    a = rng.uniform(world.bounds_min, world.bounds_max, (count, 3))
+    b = a + rng.normal(0.0, rng.uniform(0.02, 0.4) * world.scale, (count, 3))
+    b[: count // 2] = b[0]
+    # Pull some ends onto the inflated surface of their nearest obstacle, where the
+    # certificate and the broad phase are closest to the exact test's boundary.
+    field = world.point_field
+    onto = rng.random(count) < 0.3
+    distance = field.signed_distances(a[onto])
+    nearest = distance.argmin(axis=1)
+    normal = np.array([field.normals(p, [m])[0] for p, m in zip(a[onto], nearest)])
+    depth = distance[np.arange(len(nearest)), nearest] - world.margin
+    a[onto] -= (depth + rng.choice([-1e-7, 0.0, 1e-7], len(depth)))[:, None] * normal
+    return a, b
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_broad_phase_and_certificate_keep_the_exact_answers(seed):
+    # With many obstacles segments go through the grid; with the ends' distances, pairs
+    # both ends keep clear of skip the exact test. Neither may change a single answer.
+    rng = np.random.default_rng(300 + seed)
+    for count in (6, 120):
+        world = random_world(rng, margin=[0.0, 0.2, 0.05][seed % 3], count=count)
+        checker = world.segment_checker
+        assert (checker.grid is not None) == (count >= geometry.GRID_MIN)
+        a, b = _segments_near_surfaces(world, rng, 400)
+        reference = ~checker.collide_each(a, b).any(axis=1)
+        assert 0 < reference.sum() < len(a)
+        assert np.array_equal(checker.free(a, b), reference)
+        with_distances = checker.free(
+            a, b, geometry.signed_distances(world, a), geometry.signed_distances(world, b)
+        )
+        assert np.array_equal(with_distances, reference)
+        # Lower bounds of the distances are as good (less is certified).
+        lowered = geometry.signed_distances(world, a) - rng.uniform(0, 0.5, (len(a), count))
+        assert np.array_equal(
+            checker.free(a, b, lowered, geometry.signed_distances(world, b)), reference
+        )
+
+
+def test_grid_lists_every_obstacle_a_segment_enters():
+    rng = np.random.default_rng(7)
+    world = random_world(rng, margin=0.1, count=200)
+    checker = world.segment_checker
+    a = rng.uniform(0, 10, (300, 3))
+    d = rng.normal(0, 3, (300, 3))
+    k, m = checker.grid.segment_pairs(a, d)
+    listed = set(zip(k.tolist(), m.tolist()))
+    # Dense points along each segment: any that lies in an obstacle's bounds names a pair.
+    t = np.linspace(0.0, 1.0, 400)
+    points = a[:, None, :] + t[None, :, None] * d[:, None, :]
+    inside = (
+        ((points[:, :, None, :] >= checker.box_low) & (points[:, :, None, :] <= checker.box_high))
+        .all(axis=-1)
+        .any(axis=1)
+    )
+    needed = set(zip(*np.nonzero(inside)))
+    assert needed and needed <= listed

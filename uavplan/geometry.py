@@ -263,6 +263,81 @@ def _nearest_on_boxes(p: np.ndarray, b) -> tuple[np.ndarray, np.ndarray]:
 # Segments
 
 
+GRID_MIN = 48  # obstacles from which segments go through the grid's broad phase
+CELL_FACTOR = 0.5
+
+
+class ObstacleGrid:
+    """A uniform grid over axis-aligned obstacle bounds, for a broad phase that only ever adds
+    candidates (never drops an obstacle a segment comes near).
+
+    Each obstacle is listed in every cell its bounds, widened by ``pad`` = 0.55 cell, overlap.
+    A segment is sampled at spacing s < one cell; every point of it lies within s/2 of a
+    sample, so an obstacle whose bounds the segment enters is listed in some sample's cell,
+    with 0.05 cell to spare for rounding. Samples off the grid clamp to its edge cells, which
+    only adds candidates: the clipped cell ranges keep their order.
+    """
+
+    def __init__(self, low: np.ndarray, high: np.ndarray):
+        """``low``, ``high``: (M, 3) each obstacle's bounds."""
+        count = len(low)
+        self.obstacles = count
+        self.origin = low.min(axis=0)
+        extent = np.maximum(high.max(axis=0) - self.origin, 1e-12)
+        # About one obstacle's worth of volume per cell, at most 64 cells a side.
+        cell = max(
+            CELL_FACTOR * float(np.prod(extent) / count) ** (1.0 / 3.0), float(extent.max()) / 64.0
+        )
+        self.cell = cell
+        self.dims = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
+        self.cells = int(np.prod(self.dims))
+        pad = 0.55 * cell
+        first = np.clip(
+            np.floor((low - pad - self.origin) / cell).astype(np.int64), 0, self.dims - 1
+        )
+        last = np.clip(
+            np.floor((high + pad - self.origin) / cell).astype(np.int64), 0, self.dims - 1
+        )
+        members: list[np.ndarray] = []
+        owners: list[np.ndarray] = []
+        for index in range(count):  # once per world
+            ranges = [np.arange(first[index, j], last[index, j] + 1) for j in range(3)]
+            ix, iy, iz = np.meshgrid(*ranges, indexing="ij")
+            flat = ((ix * self.dims[1] + iy) * self.dims[2] + iz).ravel()
+            members.append(flat)
+            owners.append(np.full(len(flat), index, dtype=np.int64))
+        cells = np.concatenate(members)
+        order = np.argsort(cells, kind="stable")
+        self.items = np.concatenate(owners)[order]  # obstacles, cell by cell, ascending
+        self.starts = np.searchsorted(cells[order], np.arange(self.cells + 1))
+
+    def segment_pairs(self, a: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(P,) segment and (P,) obstacle indices, sorted and unique: every obstacle whose
+        bounds segment a[k] + t d[k] (t in [0, 1]) may enter; ``a``, ``d``: (K, 3)."""
+        length = np.sqrt(np.einsum("kj,kj->k", d, d))
+        samples = (length / self.cell).astype(np.int64) + 2  # spacing < one cell
+        segment = np.repeat(np.arange(len(a)), samples)
+        step = np.arange(len(segment)) - np.repeat(np.cumsum(samples) - samples, samples)
+        t = step / (samples - 1)[segment]
+        points = a[segment] + t[:, None] * d[segment]
+        index = np.floor((points - self.origin) / self.cell).astype(np.int64)
+        np.clip(index, 0, self.dims - 1, out=index)
+        cell = (index[:, 0] * self.dims[1] + index[:, 1]) * self.dims[2] + index[:, 2]
+        # Repeated (segment, cell) visits only repeat pairs, which the mask below merges.
+        start = self.starts[cell]
+        count = self.starts[cell + 1] - start
+        total = int(count.sum())
+        if total == 0:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty
+        offset = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+        obstacle = self.items[np.repeat(start, count) + offset]
+        # Sorted unique pairs by a mask: cheaper than np.unique at these sizes.
+        mask = np.zeros(len(a) * self.obstacles, dtype=bool)
+        mask[np.repeat(segment, count) * self.obstacles + obstacle] = True
+        return np.divmod(np.flatnonzero(mask), self.obstacles)
+
+
 class SegmentChecker:
     """Exact segment-vs-obstacle tests for one world, with its per-world arrays built once.
 
@@ -273,6 +348,9 @@ class SegmentChecker:
 
     def __init__(self, world: World):
         self.delta = inflation(world)
+        # 2δ plus a slack far above the rounding of the exact tests (see free).
+        self.certificate_offset = 2.0 * self.delta + 1e-6 * world.scale
+        self.xy_reach = max(self.delta, 0.0) + 1e-6 * world.scale
         reach = max(self.delta, 0.0)
         s, c, b = world.spheres, world.cylinders, world.boxes
         self.sphere_count = len(s.radii)
@@ -322,6 +400,11 @@ class SegmentChecker:
         # Spheres are their own bounding spheres: the prefilter is their exact test.
         self.exact_radii = self.bound_radii.copy()
         self.exact_radii[: self.sphere_count] = np.maximum(s.radii + self.delta, 0.0)
+        # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
+        # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
+        self.grid = (
+            ObstacleGrid(self.box_low, self.box_high) if self.obstacle_count >= GRID_MIN else None
+        )
 
     @property
     def obstacle_count(self) -> int:
@@ -359,9 +442,80 @@ class SegmentChecker:
             )
         return hit
 
-    def free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(K,) True where segment a[k]→b[k] keeps the margin from every obstacle."""
-        return ~self.collide_each(a, b).any(axis=1)
+    def free(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        distances_a: np.ndarray | None = None,
+        distances_b: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """(K,) True where segment a[k]→b[k] keeps the margin from every obstacle.
+
+        ``distances_a``, ``distances_b``: the ends' signed distances to every obstacle, (K, M)
+        or (M,), if known (lower bounds will do). An obstacle m both ends keep clear of,
+        |b − a| ≤ (sd_a − δ) + (sd_b − δ), cannot come within δ of the segment: the balls of
+        those radii around the ends cover it and sd is 1-Lipschitz. Such pairs skip the exact
+        test, whose answer for them is "free" (``slack`` keeps the certificate well clear of
+        the exact test's rounding), so the result is the same with or without distances.
+        """
+        a = np.asarray(a, dtype=float).reshape(-1, 3)
+        if self.obstacle_count == 0:
+            return np.ones(len(a), dtype=bool)
+        if self.grid is None and distances_a is None:
+            return ~self.collide_each(a, b).any(axis=1)
+        d = np.asarray(b, dtype=float).reshape(-1, 3) - a
+        free = np.ones(len(a), dtype=bool)
+        if distances_a is not None:
+            reach = np.sqrt(np.einsum("kj,kj->k", d, d)) + self.certificate_offset
+            open_pair = np.add(distances_a, distances_b) < reach[:, None]  # (K, M)
+            if self.grid is not None:
+                k, m = self.grid.segment_pairs(a, d)
+                keep = open_pair[k, m]
+                k, m = k[keep], m[keep]
+            else:
+                k, m = np.nonzero(open_pair)
+        else:
+            k, m = self.grid.segment_pairs(a, d)
+        if len(k):
+            free[k[self._pairs_collide(a, d, k, m)]] = False
+        return free
+
+    def _pairs_collide(self, a: np.ndarray, d: np.ndarray, k: np.ndarray, m: np.ndarray):
+        """(P,) ``collide_each``'s answer for segment k[p] and obstacle m[p] alone: the same
+        prefilter and exact tests, by the same formulas, on the broad phase's pairs only."""
+        b = a + d
+        low, high = np.minimum(a, b), np.maximum(a, b)
+        near = (
+            _pairs_center_gap2(a, d, k, self.bound_centers[m]) < np.square(self.bound_radii[m])
+        ) & ((low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])).all(axis=-1)
+        hit = np.zeros(len(k), dtype=bool)
+        spheres = self.sphere_count
+        first_box = spheres + self.cylinder_count
+        is_sphere = m < spheres
+        pick = np.flatnonzero(near & is_sphere)
+        if len(pick):
+            hit[pick] = _pairs_center_gap2(a, d, k[pick], self.bound_centers[m[pick]]) < np.square(
+                self.exact_radii[m[pick]]
+            )
+        pick = np.flatnonzero(near & ~is_sphere & (m < first_box))
+        if len(pick):
+            c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
+            # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
+            # stays, seen from above, farther from the axis than the inflated radius (plus
+            # a slack well above rounding), which the exact test would find free.
+            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= np.square(c.radii[j] + self.xy_reach)
+            pick, j, kk = pick[~far], j[~far], kk[~far]
+            if len(pick):
+                hit[pick] = _pairs_hit_cylinders(
+                    a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
+                )
+        pick = np.flatnonzero(near & (m >= first_box))
+        if len(pick):
+            j, kk = m[pick] - first_box, k[pick]
+            hit[pick] = _pairs_hit_boxes(
+                a[kk], d[kk], self.boxes.mins[j], self.boxes.maxs[j], self.delta
+            )
+        return hit
 
 
 def segments_free(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -385,6 +539,30 @@ def path_free(world: World, path: np.ndarray) -> bool:
     if not points_free(world, path).all():
         return False
     return bool(len(path) < 2 or segments_free(world, path[:-1], path[1:]).all())
+
+
+def _xy_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    """(P,) squared horizontal distance from segment p's projection (a, d: (P, 3)) to the
+    (P, 2) points ``centers``."""
+    qx, qy = centers[:, 0] - a[:, 0], centers[:, 1] - a[:, 1]
+    dx, dy = d[:, 0], d[:, 1]
+    dd = dx * dx + dy * dy
+    t = np.clip(np.divide(qx * dx + qy * dy, dd, out=np.zeros_like(dd), where=dd > 0), 0.0, 1.0)
+    gx, gy = qx - t * dx, qy - t * dy
+    return gx * gx + gy * gy
+
+
+def _pairs_center_gap2(a: np.ndarray, d: np.ndarray, k: np.ndarray, centers: np.ndarray):
+    """(P,) ``_segment_center_gap2`` for segment k[p] and centre p alone, term by term in the
+    same order (so the same bits: a test holds the two equal)."""
+    dd = np.einsum("kj,kj->k", d, d)[k]
+    d = d[k]
+    offset = centers - a[k]
+    # einsum, not a written-out sum: einsum's 3-term kernel rounds differently (fused).
+    t = np.einsum("pj,pj->p", offset, d)
+    t = np.clip(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0), 0.0, 1.0)
+    gap = offset - t[:, None] * d
+    return np.einsum("pj,pj->p", gap, gap)
 
 
 def _segment_center_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:

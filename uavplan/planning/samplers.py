@@ -76,10 +76,16 @@ def _rejection(world: World, draw) -> Sample:
         candidates = draw(_BATCH)
         if len(candidates) == 0:
             continue
-        free, distances = points_free_and_distances(world, candidates)
-        index = np.flatnonzero(free)
+        # The first candidate alone first: it is usually free, and among many obstacles its
+        # distances are most of a sample's cost (each row is computed independently, so the
+        # answer is the batch's).
+        free, distances = points_free_and_distances(world, candidates[:1])
+        if free[0]:
+            return Sample(candidates[0], False, distances[0])
+        free, distances = points_free_and_distances(world, candidates[1:])
+        index = free.nonzero()[0]
         if len(index):
-            return Sample(candidates[index[0]], False, distances[index[0]])
+            return Sample(candidates[1 + index[0]], False, distances[index[0]])
         last = candidates[-1]
     return Sample(last if last is not None else 0.5 * (world.bounds_min + world.bounds_max), False)
 

@@ -191,6 +191,10 @@ class Search:
         )
         self.tiny = 1e-9 * world.scale
         self.inflation = inflation(world)
+        # With climb and descent limits of 90° or more every pitch passes (arctan2 of a
+        # non-negative horizontal length lies within ±90°): those tests are skipped.
+        limits = strategy.limits
+        self.any_pitch = limits.max_climb_deg >= 90.0 and limits.max_descent_deg >= 90.0
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
         self.growers = [(pair, side) for pair in pairs for side in sides]
@@ -304,8 +308,10 @@ class Search:
         # The links X_new may make to the opposite tree are tested with its parent edges, in
         # one batched call: each call's fixed cost is that of dozens of segments.
         squared = other.squared_distances(x_new)
-        ends = np.flatnonzero(squared <= self.connect_distance**2)
-        new, ends_free = self._insert(tree, side, x_new, distances, nearest, other.positions[ends])
+        ends = (squared <= self.connect_distance**2).nonzero()[0]
+        new, ends_free = self._insert(
+            tree, side, x_new, distances, nearest, other.positions[ends], other.distances[ends]
+        )
         if new is not None:
             self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
 
@@ -315,16 +321,19 @@ class Search:
         """(K,) may ``child`` hang below each of ``parents`` (kinematics only)?"""
         limits = self.strategy.limits
         positions = tree.positions[parents]
-        children = np.broadcast_to(child, positions.shape)
+        children = _stack(child, len(positions))
         # Tree b is flown toward its root: its edges run child → parent.
-        ok = (
-            pitch_within(positions, children, limits)
-            if side == 0
-            else pitch_within(children, positions, limits)
-        )
+        if self.any_pitch:
+            ok = np.ones(len(positions), dtype=bool)
+        elif side == 0:
+            ok = pitch_within(positions, children, limits)
+        else:
+            ok = pitch_within(children, positions, limits)
         grand = tree.parent[parents]
         has_grand = grand >= 0
-        if has_grand.any():
+        if has_grand.all():
+            ok &= turn_within(tree.positions[grand], positions, children, limits)
+        elif has_grand.any():
             ok[has_grand] &= turn_within(
                 tree.positions[grand[has_grand]], positions[has_grand], children[has_grand], limits
             )
@@ -338,23 +347,30 @@ class Search:
         distances: np.ndarray,
         nearest: int,
         also: np.ndarray,
+        also_distances: np.ndarray,
     ) -> tuple[int | None, np.ndarray]:
         """Add X_new below its cheapest valid parent and rewire. Returns the new node's index
-        (None if no parent is valid) and whether each segment X_new→``also`` (L, 3) is free."""
+        (None if no parent is valid) and whether each segment X_new→``also`` (L, 3) is free
+        (``also_distances`` (L, M): their ends' signed distances, for the segment checker)."""
         squared = tree.squared_distances(x_new)
         radius = self.radius(tree.size)
-        near = np.flatnonzero(squared <= radius * radius)
-        if nearest not in near:
+        near = (squared <= radius * radius).nonzero()[0]
+        if not (near == nearest).any():
             near = np.append(near, nearest)
         distance = np.sqrt(squared[near])
-        ends = np.vstack([tree.positions[near], also])
-        free_all = self.checker.free(ends, np.broadcast_to(x_new, ends.shape))
+        ends = np.concatenate([tree.positions[near], also])
+        free_all = self.checker.free(
+            ends,
+            _stack(x_new, len(ends)),
+            np.concatenate([tree.distances[near], also_distances]),
+            distances,
+        )
         free, also_free = free_all[: len(near)], free_all[len(near) :]
         valid = free & self._edges_ok(tree, side, near, x_new)
         if not valid.any():
             return None, also_free
         through = np.where(valid, tree.cost[near] + distance, np.inf)
-        best = int(np.argmin(through))
+        best = int(through.argmin())
         new = tree.add(x_new, distances, int(near[best]), float(through[best]))
         # Rewire: neighbours that get cheaper through X_new, over a free, flyable edge.
         cost_new = tree.cost[new]
@@ -372,21 +388,22 @@ class Search:
         limits = self.strategy.limits
         x_new = tree.positions[new]
         x_nodes = tree.positions[nodes]
-        starts = np.broadcast_to(x_new, x_nodes.shape)
-        ok = (
-            pitch_within(starts, x_nodes, limits)
-            if side == 0
-            else pitch_within(x_nodes, starts, limits)
-        )
+        starts = _stack(x_new, len(x_nodes))
+        if self.any_pitch:
+            ok = np.ones(len(x_nodes), dtype=bool)
+        elif side == 0:
+            ok = pitch_within(starts, x_nodes, limits)
+        else:
+            ok = pitch_within(x_nodes, starts, limits)
         parent_of_new = int(tree.parent[new])
         if parent_of_new >= 0:
             ok &= turn_within(
-                np.broadcast_to(tree.positions[parent_of_new], x_nodes.shape),
+                _stack(tree.positions[parent_of_new], len(x_nodes)),
                 starts,
                 x_nodes,
                 limits,
             )
-        for index in np.flatnonzero(ok):
+        for index in ok.nonzero()[0]:
             node = int(nodes[index])
             # An earlier rewire in this loop may already have made the node cheaper.
             if costs[index] >= tree.cost[node] - self.tiny:
@@ -396,8 +413,8 @@ class Search:
                 onward = np.array(onward)
                 count = len(onward)
                 if not turn_within(
-                    np.broadcast_to(x_new, (count, 3)),
-                    np.broadcast_to(x_nodes[index], (count, 3)),
+                    _stack(x_new, count),
+                    _stack(x_nodes[index], count),
                     onward,
                     limits,
                 ).all():
@@ -429,12 +446,15 @@ class Search:
         x_node = tree.positions[node]
         if candidates is None:
             squared = other.squared_distances(x_node)
-            ends_index = np.flatnonzero(squared <= self.connect_distance**2)
+            ends_index = (squared <= self.connect_distance**2).nonzero()[0]
             if len(ends_index) == 0:
                 return None
             length = np.sqrt(squared[ends_index])
             free = self.checker.free(
-                other.positions[ends_index], np.broadcast_to(x_node, (len(ends_index), 3))
+                other.positions[ends_index],
+                _stack(x_node, len(ends_index)),
+                other.distances[ends_index],
+                tree.distances[node],
             )
         else:
             ends_index, length, free = candidates
@@ -445,28 +465,33 @@ class Search:
         ends_index, length = ends_index[free], length[free]
         limits = self.strategy.limits
         ends = other.positions[ends_index]
-        starts = np.broadcast_to(x_node, ends.shape)
+        starts = _stack(x_node, len(ends))
         # Flight runs from the a side to the b side.
-        ok = pitch_within(starts, ends, limits) if side == 0 else pitch_within(ends, starts, limits)
+        if self.any_pitch:
+            ok = np.ones(len(ends), dtype=bool)
+        elif side == 0:
+            ok = pitch_within(starts, ends, limits)
+        else:
+            ok = pitch_within(ends, starts, limits)
         parent = int(tree.parent[node])
         if parent >= 0:
-            ok &= turn_within(
-                np.broadcast_to(tree.positions[parent], ends.shape), starts, ends, limits
-            )
+            ok &= turn_within(_stack(tree.positions[parent], len(ends)), starts, ends, limits)
         beyond = other.parent[ends_index]
         has = beyond >= 0
-        if has.any():
+        if has.all():
+            ok &= turn_within(starts, ends, other.positions[beyond], limits)
+        elif has.any():
             ok[has] &= turn_within(starts[has], ends[has], other.positions[beyond[has]], limits)
         if not ok.any():
             return None
-        for index in np.flatnonzero(ok):
+        for index in ok.nonzero()[0]:
             end = int(ends_index[index])
             if side == 0:
                 pair.add_link(node, end, float(length[index]))
             else:
                 pair.add_link(end, node, float(length[index]))
         through = np.where(ok, other.cost[ends_index] + length, np.inf)
-        return int(ends_index[int(np.argmin(through))])
+        return int(ends_index[int(through.argmin())])
 
     def _link_visible_roots(self) -> None:
         """Solve every pair whose roots see each other by the straight link between them,
@@ -525,3 +550,9 @@ class Search:
                 self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
         return samples, first, history
+
+
+def _stack(point: np.ndarray, count: int) -> np.ndarray:
+    """(count, 3) copies of the (3,) ``point``: the values np.broadcast_to gives, for a
+    fraction of its cost (it builds an nditer per call)."""
+    return point[None].repeat(count, 0)
