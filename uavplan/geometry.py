@@ -467,13 +467,16 @@ class SegmentChecker:
         free = np.ones(len(a), dtype=bool)
         if distances_a is not None:
             reach = np.sqrt(np.einsum("kj,kj->k", d, d)) + self.certificate_offset
-            open_pair = np.add(distances_a, distances_b) < reach[:, None]  # (K, M)
             if self.grid is not None:
+                # The certificate on the broad phase's pairs only: (K, M) would cost O(M).
                 k, m = self.grid.segment_pairs(a, d)
-                keep = open_pair[k, m]
+                sides = [
+                    side[k, m] if side.ndim == 2 else side[m] for side in (distances_a, distances_b)
+                ]
+                keep = np.add(sides[0], sides[1]) < reach[k]
                 k, m = k[keep], m[keep]
             else:
-                k, m = np.nonzero(open_pair)
+                k, m = np.nonzero(np.add(distances_a, distances_b) < reach[:, None])
         else:
             k, m = self.grid.segment_pairs(a, d)
         if len(k):
@@ -485,18 +488,15 @@ class SegmentChecker:
         prefilter and exact tests, by the same formulas, on the broad phase's pairs only."""
         b = a + d
         low, high = np.minimum(a, b), np.maximum(a, b)
-        near = (
-            _pairs_center_gap2(a, d, k, self.bound_centers[m]) < np.square(self.bound_radii[m])
-        ) & ((low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])).all(axis=-1)
-        hit = np.zeros(len(k), dtype=bool)
+        gap = _pairs_center_gap2(a, d, k, self.bound_centers[m])
+        near = (gap < np.square(self.bound_radii[m])) & (
+            (low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])
+        ).all(axis=-1)
         spheres = self.sphere_count
         first_box = spheres + self.cylinder_count
         is_sphere = m < spheres
-        pick = np.flatnonzero(near & is_sphere)
-        if len(pick):
-            hit[pick] = _pairs_center_gap2(a, d, k[pick], self.bound_centers[m[pick]]) < np.square(
-                self.exact_radii[m[pick]]
-            )
+        # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
+        hit = near & is_sphere & (gap < np.square(self.exact_radii[m]))
         pick = np.flatnonzero(near & ~is_sphere & (m < first_box))
         if len(pick):
             c, j, kk = self.cylinders, m[pick] - spheres, k[pick]

@@ -315,6 +315,15 @@ class Search:
         if new is not None:
             self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
 
+    def _pitch_ok(self, side: int, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+        """(K,) do the edges between (K, 3) ``first`` and ``second`` pitch within the limits,
+        flown first → second in tree a (``side`` 0) and second → first in tree b?"""
+        if self.any_pitch:
+            return np.ones(len(first), dtype=bool)
+        if side == 0:
+            return pitch_within(first, second, self.strategy.limits)
+        return pitch_within(second, first, self.strategy.limits)
+
     def _edges_ok(
         self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray
     ) -> np.ndarray:
@@ -323,12 +332,7 @@ class Search:
         positions = tree.positions[parents]
         children = _stack(child, len(positions))
         # Tree b is flown toward its root: its edges run child → parent.
-        if self.any_pitch:
-            ok = np.ones(len(positions), dtype=bool)
-        elif side == 0:
-            ok = pitch_within(positions, children, limits)
-        else:
-            ok = pitch_within(children, positions, limits)
+        ok = self._pitch_ok(side, positions, children)
         grand = tree.parent[parents]
         has_grand = grand >= 0
         if has_grand.all():
@@ -389,12 +393,7 @@ class Search:
         x_new = tree.positions[new]
         x_nodes = tree.positions[nodes]
         starts = _stack(x_new, len(x_nodes))
-        if self.any_pitch:
-            ok = np.ones(len(x_nodes), dtype=bool)
-        elif side == 0:
-            ok = pitch_within(starts, x_nodes, limits)
-        else:
-            ok = pitch_within(x_nodes, starts, limits)
+        ok = self._pitch_ok(side, starts, x_nodes)
         parent_of_new = int(tree.parent[new])
         if parent_of_new >= 0:
             ok &= turn_within(
@@ -467,12 +466,7 @@ class Search:
         ends = other.positions[ends_index]
         starts = _stack(x_node, len(ends))
         # Flight runs from the a side to the b side.
-        if self.any_pitch:
-            ok = np.ones(len(ends), dtype=bool)
-        elif side == 0:
-            ok = pitch_within(starts, ends, limits)
-        else:
-            ok = pitch_within(ends, starts, limits)
+        ok = self._pitch_ok(side, starts, ends)
         parent = int(tree.parent[node])
         if parent >= 0:
             ok &= turn_within(_stack(tree.positions[parent], len(ends)), starts, ends, limits)
