@@ -281,3 +281,27 @@ def test_grid_lists_every_obstacle_a_segment_enters():
     )
     needed = set(zip(*np.nonzero(inside)))
     assert needed and needed <= listed
+
+
+def test_grid_of_large_overlapping_obstacles_stays_bounded(monkeypatch):
+    # Boxes that each span most of the world would list every obstacle in every cell.
+    monkeypatch.setattr(geometry, "MAX_GRID_ENTRIES", 20_000)
+    rng = np.random.default_rng(11)
+    low = rng.uniform(0, 2, (60, 3))
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 9.9],
+            "goal": [10, 10, 9.9],
+            "safety_margin": 0.1,
+            "obstacles": [
+                {"box": {"min": lo.tolist(), "max": (lo + rng.uniform(6, 7.5, 3)).tolist()}}
+                for lo in low
+            ],
+        }
+    )
+    checker = world.segment_checker
+    assert len(checker.grid.items) <= 20_000
+    a = rng.uniform(0, 10, (300, 3))
+    b = a + rng.normal(0, 3, (300, 3))
+    assert np.array_equal(checker.free(a, b), ~checker.collide_each(a, b).any(axis=1))

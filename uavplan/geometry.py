@@ -265,6 +265,7 @@ def _nearest_on_boxes(p: np.ndarray, b) -> tuple[np.ndarray, np.ndarray]:
 
 GRID_MIN = 48  # obstacles from which segments go through the grid's broad phase
 CELL_FACTOR = 0.5
+MAX_GRID_ENTRIES = 2_000_000  # (cell, obstacle) entries a grid may hold
 
 
 class ObstacleGrid:
@@ -288,16 +289,23 @@ class ObstacleGrid:
         cell = max(
             CELL_FACTOR * float(np.prod(extent) / count) ** (1.0 / 3.0), float(extent.max()) / 64.0
         )
+        while True:
+            dims = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
+            pad = 0.55 * cell
+            first = np.clip(
+                np.floor((low - pad - self.origin) / cell).astype(np.int64), 0, dims - 1
+            )
+            last = np.clip(
+                np.floor((high + pad - self.origin) / cell).astype(np.int64), 0, dims - 1
+            )
+            # Large, overlapping obstacles would fill every cell: coarser cells keep the lists
+            # within MAX_GRID_ENTRIES (the answers do not depend on the cell size).
+            if np.prod(last - first + 1, axis=1).sum() <= MAX_GRID_ENTRIES or dims.max() == 1:
+                break
+            cell *= 2.0
         self.cell = cell
-        self.dims = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
-        self.cells = int(np.prod(self.dims))
-        pad = 0.55 * cell
-        first = np.clip(
-            np.floor((low - pad - self.origin) / cell).astype(np.int64), 0, self.dims - 1
-        )
-        last = np.clip(
-            np.floor((high + pad - self.origin) / cell).astype(np.int64), 0, self.dims - 1
-        )
+        self.dims = dims
+        self.cells = int(np.prod(dims))
         members: list[np.ndarray] = []
         owners: list[np.ndarray] = []
         for index in range(count):  # once per world
