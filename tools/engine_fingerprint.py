@@ -20,9 +20,9 @@ import sys
 from pathlib import Path
 
 from uavplan.bench.runner import BenchBudget, RunTask, WorkerContext
-from uavplan.commands.plan import make_budget
 from uavplan.planning.planner import plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
+from uavplan.run import make_budget
 from uavplan.world import load_world
 
 ROOT = Path(__file__).resolve().parent.parent

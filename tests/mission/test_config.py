@@ -9,13 +9,9 @@ import pytest
 
 from uavplan.errors import InputError
 from uavplan.mission.build import MissionSettings
-from uavplan.mission.config import (
-    MissionConfig,
-    PlannerConfig,
-    PostprocessConfig,
-    load_mission_config,
-)
+from uavplan.mission.config import MissionConfig, load_mission_config
 from uavplan.mission.items import DEFAULT_HOME, Home
+from uavplan.settings import RunChoices
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -62,9 +58,11 @@ postprocess: {prune: false, smooth: false, spacing: 2.0, max_waypoints: 50, adap
     assert (config.include_takeoff, config.takeoff_alt_m) == (False, 10.0)
     assert (config.cruise_speed, config.hover_speed, config.acceptance_radius_m) == (8, 4.5, 0)
     assert (config.finish, config.firmware) == ("rtl", "px4")
-    assert config.planner == PlannerConfig("rrt-star", 7, 5000, 2.5, True,
-                                           {"step": 1.0, "p1": 0.7})
-    assert config.postprocess == PostprocessConfig(False, False, 2.0, 50, True, False)
+    assert config.run == RunChoices(
+        planner="rrt-star", seed=7, iterations=5000, time_s=2.5, first_solution=True,
+        params={"step": 1.0, "p1": 0.7}, prune=False, smooth=False, spacing=2.0,
+        max_waypoints=50, adaptive=True, strict=False,
+    )
     settings = config.mission_settings()
     assert (settings.include_takeoff, settings.finish, settings.acceptance_radius_m) == (
         False, "rtl", 0.0)
@@ -111,13 +109,13 @@ def test_a_fence_can_be_switched_off(tmp_path):
 
 def test_null_means_the_default(tmp_path):
     config = load_mission_config(write(tmp_path, "takeoff_alt:\nplanner: {params: null}\n"))
-    assert config.takeoff_alt_m is None and dict(config.planner.params) == {}
+    assert config.takeoff_alt_m is None and dict(config.run.params) == {}
 
 
 def test_planner_params_cannot_be_changed_after_loading(tmp_path):
     config = load_mission_config(write(tmp_path, "planner: {params: {step: 1}}\n"))
     with pytest.raises(TypeError):
-        config.planner.params["step"] = 2.0  # type: ignore[index]
+        config.run.params["step"] = 2.0  # type: ignore[index]
 
 
 REJECTED = [

@@ -11,9 +11,9 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from uavplan.commands.plan import load_parameters, make_budget
 from uavplan.errors import InputError
 from uavplan.planning.presets import MAIN_PRESETS
+from uavplan.run import make_budget, parse_param_options, planner_parameters
 
 if TYPE_CHECKING:
     from uavplan.bench.runner import BenchBudget, RunExecutor
@@ -138,7 +138,7 @@ def bench_command(
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
-    parameters = load_parameters(params_file, param or [])
+    parameters = planner_parameters(params_file, parse_param_options(param or []))
     # Ordered pairs (min_step <= max_step) with each world's defaults, before any run.
     for world in [load_world(w) for w in worlds or ()] + [g.world for g in generated]:
         parameters.resolved(world)

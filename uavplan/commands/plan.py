@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -13,18 +11,12 @@ import typer
 from uavplan.errors import InputError, NoPathError
 
 if TYPE_CHECKING:
-    from uavplan.planning.presets import PlannerParameters
-    from uavplan.planning.search import Budget, SearchResult
-    from uavplan.postprocess import PostprocessOptions, PostprocessResult
-    from uavplan.world import World
+    from uavplan.planning.search import SearchResult
+    from uavplan.postprocess import PostprocessResult
 
 # `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
 # (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
-
-# With --first-solution and no --iterations: this many samples; never more than this many
-# seconds without --time. With no budget option at all: search.DEFAULT_BUDGET.
-DEFAULT_FIRST_SOLUTION_ITERATIONS = 20000
-DEFAULT_TIME_CAP_S = 30.0
+# A command parses its options, calls the run API (uavplan.run) and prints.
 
 
 def register(app: typer.Typer) -> None:
@@ -67,104 +59,6 @@ def planners_command() -> None:
     for name, preset in PRESETS.items():
         note = missing if preset.ompl is not None else ""
         typer.echo(f"{name:<{width}}  {preset.summary}{note}")
-
-
-def parse_param_options(options: list[str]) -> dict[str, float]:
-    values: dict[str, float] = {}
-    for option in options:
-        name, sep, text = option.partition("=")
-        if not sep or not name:
-            raise InputError(f"--param: expected NAME=VALUE, got {option!r}")
-        try:
-            values[name.strip()] = float(text)
-        except ValueError:
-            raise InputError(f"--param {name}: not a number: {text!r}") from None
-    return values
-
-
-def load_parameters(
-    params_file: Path | None, options: list[str], base: dict[str, Any] | None = None
-) -> PlannerParameters:
-    """Planner parameters: ``base`` (a mission's), then a YAML file (name: number), then --param."""
-    from uavplan.planning.presets import parameters_from_mapping
-    from uavplan.world import parse_yaml_file
-
-    values: dict[str, Any] = dict(base or {})
-    parameters_from_mapping(values, "mission planner.params")
-    if params_file is not None:
-        data = parse_yaml_file(params_file)
-        if data is None:
-            data = {}
-        if not isinstance(data, dict):
-            raise InputError(f"{params_file}: must be a mapping of parameter: number")
-        if "planner" in data and "parameters" in data:  # a saved plan result: replay its run
-            data = data["parameters"]
-            if not isinstance(data, dict):
-                raise InputError(f"{params_file}: parameters: must be a mapping (a plan result's)")
-            data = {name: value for name, value in data.items() if value is not None}  # unset
-        parameters_from_mapping(data, str(params_file))  # names and values checked here
-        values.update(data)
-    cli_values = parse_param_options(options)
-    parameters_from_mapping(cli_values, "--param")
-    values.update(cli_values)
-    return parameters_from_mapping(values, "--param")
-
-
-def make_budget(iterations: int | None, time_s: float | None, first_solution: bool) -> Budget:
-    from uavplan.planning.search import DEFAULT_BUDGET, Budget
-
-    if iterations is not None and iterations <= 0:
-        raise InputError(f"--iterations: must be > 0, got {iterations}")
-    if time_s is not None and not (time_s > 0 and math.isfinite(time_s)):
-        raise InputError(f"--time: must be a positive number of seconds, got {time_s}")
-    if iterations is None and time_s is None and not first_solution:
-        return DEFAULT_BUDGET  # the first path (30 s at most), then 1 s or 1000 samples more
-    if iterations is None and first_solution:
-        iterations = DEFAULT_FIRST_SOLUTION_ITERATIONS
-    return Budget(iterations, time_s if time_s is not None else DEFAULT_TIME_CAP_S, first_solution)
-
-
-def result_to_dict(
-    world: World,
-    world_path: str,
-    planner: str,
-    seed: int,
-    result: SearchResult,
-    setup_s: float,
-    parameters: PlannerParameters | None = None,
-    budget: Budget | None = None,
-) -> dict[str, Any]:
-    """The JSON plan result (the contract other tools and `uavplan export` read). With the
-    planner ``parameters`` (resolved for the world) and the ``budget`` it records how to replay
-    the run: ``uavplan plan WORLD --planner P --seed S --params RESULT.json`` and the budget."""
-    first = result.first_solution
-    return {
-        "world": world_path,
-        "world_name": world.name,
-        "world_digest": world.digest,
-        "planner": planner,
-        "seed": seed,
-        "parameters": None
-        if parameters is None
-        else dataclasses.asdict(parameters.resolved(world)),
-        "budget": None if budget is None else dataclasses.asdict(budget),
-        "success": result.solved,
-        "status": result.status.value,
-        "path": None if result.path is None else result.path.tolist(),
-        "length_m": None if not result.solved else result.length_m,
-        "length_of": "path",
-        "samples": result.samples,
-        "nodes": result.nodes,
-        "time_s": result.time_s,
-        "setup_s": setup_s,
-        "first_solution": None
-        if first is None
-        else {"samples": first.samples, "time_s": first.time_s, "length_m": first.length_m},
-        "middle_point": None if result.middle is None else result.middle.tolist(),
-        "notes": list(result.notes),
-        "history": [{"samples": s, "time_s": t, "length_m": c} for s, t, c in result.history],
-        "trees": [{"name": name, "edges": edges.tolist()} for name, edges in result.trees],
-    }
 
 
 def plan_command(
@@ -242,77 +136,64 @@ def plan_command(
     ),
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
-    from uavplan.mission.build import build_mission
-    from uavplan.mission.config import MissionConfig, load_mission_config
-    from uavplan.mission.fence import fence_summary, with_fence_and_rally
-    from uavplan.planning.planner import plan
-    from uavplan.planning.presets import get_preset
-    from uavplan.postprocess import postprocess
+    from uavplan.mission.fence import fence_summary
+    from uavplan.run import RunSettings, parse_param_options, plan_mission
+    from uavplan.settings import RunChoices
     from uavplan.world import load_world
 
-    config = load_mission_config(mission_file) if mission_file is not None else MissionConfig()
-    if world_file is None:
-        if config.world is None:
-            raise InputError("plan: give a WORLD.yaml, or a --mission that names its world")
-        world_file = config.world
-    planner = planner or config.planner.name
-    preset = get_preset(planner)
-    seed = config.planner.seed if seed is None else seed
-    first_solution = config.planner.first_solution if first_solution is None else first_solution
-    parameters = load_parameters(params_file, param, dict(config.planner.params))
-    budget = make_budget(
-        config.planner.iterations if iterations is None else iterations,
-        config.planner.time_s if time_s is None else time_s,
-        first_solution,
+    overrides = RunChoices(
+        planner=planner or None,
+        seed=seed,
+        iterations=iterations,
+        time_s=time_s,
+        first_solution=first_solution,
+        params=parse_param_options(param),
+        prune=prune,
+        smooth=smooth,
+        spacing=spacing,
+        max_waypoints=max_waypoints,
+        adaptive=adaptive,
+        strict=strict,
     )
-    post = config.postprocess
-    options = postprocess_options(
-        prune=post.prune if prune is None else prune,
-        smooth=post.smooth if smooth is None else smooth,
-        spacing=post.spacing_m if spacing is None else spacing,
-        max_waypoints=post.max_waypoints if max_waypoints is None else max_waypoints,
-        adaptive=post.adaptive if adaptive is None else adaptive,
-        limits=parameters.limits,
+    settings = RunSettings.resolve(
+        mission_file, overrides, world=world_file, params_file=params_file
     )
-    strict = (post.strict if mission_file is not None else False) if strict is None else strict
     kind = output_kind(output)
     if plot_file is not None:
         from uavplan.plot import check_figure_path
 
         check_figure_path(plot_file, "--plot")
-    world = load_world(world_file)
-    parameters.resolved(world)  # pairs that must be ordered, with this world's defaults
-    result, setup_s = plan(world, preset, parameters, budget, seed)
-    data = result_to_dict(
-        world, str(world_file), planner, seed, result, setup_s, parameters, budget
-    )
-    mission = None
-    processed = None
-    if result.solved:
-        processed = postprocess(world, result.path, options)
-        mission = build_mission(processed.waypoints, config.mission_settings())
-        # issue 12: the geofence (from the world and the mission file) and rally points.
-        mission = with_fence_and_rally(mission, world, processed.waypoints, config.fence,
-                                       config.rally, warn=lambda line: typer.echo(line, err=True))
-        data.update(mission_result_fields(processed, mission))
+    world_file = settings.world
+    run = plan_mission(load_world(world_file), settings)
+    for line in run.warnings:
+        typer.echo(line, err=True)
+    result, processed, mission = run.result, run.stages, run.mission
+    data = run.to_dict(str(world_file))
     # Under --strict a mission outside the yaw/pitch limits is refused before it can be flown:
     # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
-    refusal = _strict_refusal(world_file, processed, upload, kind) if strict and mission else None
+    refusal = (
+        _strict_refusal(world_file, processed, upload, kind)
+        if settings.strict and mission
+        else None
+    )
     if output is not None and mission is not None and refusal is None or kind == "json":
         write_output(output, kind, data, mission)
     if plot_file is not None:
         from uavplan.plot import plot_result
 
-        plot_result(world, data, plot_file, view="all", trees=True, domains=True, option="--plot")
+        plot_result(run.world, data, plot_file, view="all", trees=True, domains=True,
+                    option="--plot")
     if as_json:
         typer.echo(json.dumps(data, allow_nan=False))
     else:
-        typer.echo(_summary(world_file, planner, seed, result, setup_s, processed))
+        typer.echo(_summary(world_file, settings.planner, settings.seed, result, run.setup_s,
+                            processed))
         if mission is not None and fence_summary(mission.fence):
             typer.echo(f"fence    {fence_summary(mission.fence)}")
     if not result.solved:
         raise NoPathError(
-            f"{world_file}: {planner}: {result.status.value} ({result.samples} samples, {result.time_s:.2f} s)"
+            f"{world_file}: {settings.planner}: {result.status.value} ({result.samples} samples, "
+            f"{result.time_s:.2f} s)"
         )
     if refusal is not None:
         raise NoPathError(refusal)
@@ -341,20 +222,6 @@ def _strict_refusal(
     )
 
 
-def postprocess_options(**values) -> PostprocessOptions:
-    from uavplan.postprocess import PostprocessOptions
-
-    if values["spacing"] is not None and not (
-        values["spacing"] > 0 and math.isfinite(values["spacing"])
-    ):
-        raise InputError(f"--spacing: must be a positive number of metres, got {values['spacing']}")
-    if values["max_waypoints"] is not None and values["max_waypoints"] < 2:
-        raise InputError(
-            f"--max-waypoints: must be at least 2 (start and goal), got {values['max_waypoints']}"
-        )
-    return PostprocessOptions(**values)
-
-
 OUTPUT_KINDS = {".json": "json", ".plan": "plan", ".waypoints": "waypoints"}
 
 
@@ -372,36 +239,15 @@ def output_kind(output: Path | None) -> str | None:
 def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None:
     """Write the result (.json) or its mission (.plan, .waypoints), atomically."""
     from uavplan.fileio import atomic_write_text
-    from uavplan.mission.files import write_mission
+    from uavplan.run import write_mission_file
 
     try:
         if kind == "json":
             atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
         else:
-            write_mission(output, mission, on_warning=lambda line: typer.echo(line, err=True))
+            write_mission_file(output, mission, warn=lambda line: typer.echo(line, err=True))
     except OSError as error:
         raise InputError(f"--output: {output}: cannot write: {error.strerror or error}") from None
-
-
-def mission_result_fields(processed: PostprocessResult, mission) -> dict[str, Any]:
-    """The post-processing and mission keys of the JSON result."""
-    from uavplan.mission.geo import enu_to_geodetic
-    from uavplan.mission.serialize import mission_to_dict
-    from uavplan.postprocess import path_length
-
-    fields = processed.to_dict()
-    geo = enu_to_geodetic(processed.waypoints, mission.home)
-    return {
-        "pruned_path": fields["pruned_path"],
-        "smoothed_path": fields["smoothed_path"],
-        "waypoints": fields["waypoints"],
-        "waypoints_geo": geo.tolist(),
-        "constraints": fields["report"],
-        "min_clearance_m": fields["min_clearance"],
-        "postprocess_notes": fields["notes"],
-        "waypoints_length_m": path_length(processed.waypoints),
-        "mission": mission_to_dict(mission),
-    }
 
 
 def _summary(

@@ -69,37 +69,14 @@ from uavplan.mission.items import (
     RallyPoint,
     degrees_to_e7,
 )
-
-DEFAULT_PLANNER = "baifr"
-
-
-@dataclass(frozen=True)
-class PlannerConfig:
-    """Which planner, and its budget. None: the planner's own default (the CLI decides)."""
-
-    name: str = DEFAULT_PLANNER
-    seed: int = 0  # fixed by default: the same file gives the same path
-    iterations: int | None = None
-    time_s: float | None = None
-    first_solution: bool = False
-    params: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
-
-
-@dataclass(frozen=True)
-class PostprocessConfig:
-    """The stages after planning. ``spacing_m``/``max_waypoints`` None: automatic."""
-
-    prune: bool = True
-    smooth: bool = True
-    spacing_m: float | None = None
-    max_waypoints: int | None = None
-    adaptive: bool = False
-    strict: bool = True
+from uavplan.settings import RunChoices
 
 
 @dataclass(frozen=True)
 class MissionConfig:
-    """A loaded mission file; ``world`` is resolved against the file's folder."""
+    """A loaded mission file; ``world`` is resolved against the file's folder. ``run`` holds
+    what its ``planner:`` and ``postprocess:`` sections choose (unset: not chosen; the run's
+    defaults are in uavplan.settings)."""
 
     source: Path | None = None
     world: Path | None = None
@@ -111,8 +88,7 @@ class MissionConfig:
     finish: str = FINISH_LAND
     firmware: str = ARDUPILOT
     acceptance_radius_m: float = 0.5
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
-    postprocess: PostprocessConfig = field(default_factory=PostprocessConfig)
+    run: RunChoices = field(default_factory=RunChoices)  # planner: and postprocess:
     fence: FenceSettings = field(default_factory=FenceSettings)
     rally: tuple[RallyPoint, ...] = ()
 
@@ -211,44 +187,43 @@ def _home(value: Any, where: Where) -> Home:
     return Home.from_degrees(lat, lon, _number(home["alt"], where / "alt"))
 
 
-def _planner(value: Any, where: Where) -> PlannerConfig:
+def _planner(value: Any, where: Where) -> dict[str, Any]:
+    """The run choices of the ``planner:`` section (absent keys: not chosen)."""
     data = expect_mapping(value, where)
     check_keys(data, _PLANNER_KEYS, where)
-    defaults = PlannerConfig()
-    name = _optional(data, "name", where, expect_string, defaults.name)
-    if not name.strip():
+    name = _optional(data, "name", where, expect_string, None)
+    if name is not None and not name.strip():
         (where / "name").fail("must not be empty")
-    seed = _optional(data, "seed", where, _integer, defaults.seed)
-    if seed < 0:
+    seed = _optional(data, "seed", where, _integer, None)
+    if seed is not None and seed < 0:
         (where / "seed").fail(f"must not be negative, got {seed}")
     params_data = expect_mapping(data.get("params") or {}, where / "params")
     params = {
         name_: _number(number, where / "params" / name_)
         for name_, number in params_data.items()
     }
-    return PlannerConfig(
-        name=name,
-        seed=seed,
-        iterations=_optional(data, "iterations", where, _positive_integer, None),
-        time_s=_optional(data, "time", where, _positive, None),
-        first_solution=_optional(data, "first_solution", where, expect_bool,
-                                 defaults.first_solution),
-        params=MappingProxyType(params),
-    )
+    return {
+        "planner": name,
+        "seed": seed,
+        "iterations": _optional(data, "iterations", where, _positive_integer, None),
+        "time_s": _optional(data, "time", where, _positive, None),
+        "first_solution": _optional(data, "first_solution", where, expect_bool, None),
+        "params": MappingProxyType(params),
+    }
 
 
-def _postprocess(value: Any, where: Where) -> PostprocessConfig:
+def _postprocess(value: Any, where: Where) -> dict[str, Any]:
+    """The run choices of the ``postprocess:`` section (absent keys: not chosen)."""
     data = expect_mapping(value, where)
     check_keys(data, _POSTPROCESS_KEYS, where)
-    defaults = PostprocessConfig()
-    return PostprocessConfig(
-        prune=_optional(data, "prune", where, expect_bool, defaults.prune),
-        smooth=_optional(data, "smooth", where, expect_bool, defaults.smooth),
-        spacing_m=_optional(data, "spacing", where, _positive, None),
-        max_waypoints=_optional(data, "max_waypoints", where, _positive_integer, None),
-        adaptive=_optional(data, "adaptive", where, expect_bool, defaults.adaptive),
-        strict=_optional(data, "strict", where, expect_bool, defaults.strict),
-    )
+    return {
+        "prune": _optional(data, "prune", where, expect_bool, None),
+        "smooth": _optional(data, "smooth", where, expect_bool, None),
+        "spacing": _optional(data, "spacing", where, _positive, None),
+        "max_waypoints": _optional(data, "max_waypoints", where, _positive_integer, None),
+        "adaptive": _optional(data, "adaptive", where, expect_bool, None),
+        "strict": _optional(data, "strict", where, expect_bool, None),
+    }
 
 
 def _pair(value: Any, where: Where, latlon: bool) -> tuple[float, float]:
@@ -376,8 +351,10 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
                            lambda v, w: expect_choice(v, FIRMWARES, w), defaults.firmware),
         acceptance_radius_m=_optional(data, "acceptance_radius", root, _non_negative,
                                       defaults.acceptance_radius_m),
-        planner=_optional(data, "planner", root, _planner, PlannerConfig()),
-        postprocess=_optional(data, "postprocess", root, _postprocess, PostprocessConfig()),
+        run=RunChoices(
+            **_optional(data, "planner", root, _planner, {}),
+            **_optional(data, "postprocess", root, _postprocess, {}),
+        ),
         fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, home), FenceSettings()),
         rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home), ()),
     )
