@@ -169,7 +169,7 @@ def test_rejections(tmp_path, name, edit, message):
         ("- 1\n- 2\n", "must be a mapping of world fields, got a list"),
         ("!!python/object/apply:os.system ['echo hi']\n", "not valid YAML"),
         ("start: !!python/tuple [0, 0, 2]\n", "not valid YAML"),
-        ("start: [0, 0, 2]\nstart: [0, 0, 3]\n", "duplicate key 'start'"),
+        ("start: [0, 0, 2]\nstart: [0, 0, 3]\n", "key 'start' given twice (lines 1 and 2)"),
     ],
 )
 def test_broken_files(tmp_path, text, message):

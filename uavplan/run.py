@@ -243,9 +243,9 @@ def planner_parameters(
 def read_params_file(path: Path) -> dict[str, Any]:
     """The ``{name: number}`` of a parameter file (YAML), or of a saved plan result's
     ``parameters`` (its unset ones left out); values are checked by the caller."""
-    from uavplan.world import parse_yaml_file
+    from uavplan.fields import load_yaml_file
 
-    data = parse_yaml_file(path)
+    data = load_yaml_file(path)
     if data is None:
         data = {}
     if not isinstance(data, dict):

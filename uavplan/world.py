@@ -28,10 +28,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from uavplan.errors import InputError
-from uavplan.fileio import read_text_file
+from uavplan.fields import Where, load_yaml_file
 from uavplan.geometry import PointField, SegmentChecker, signed_distance
 
 
@@ -167,40 +166,6 @@ class World:
 # Loading and validation
 
 
-class _StrictSafeLoader(yaml.SafeLoader):
-    """yaml.SafeLoader that refuses duplicate keys (the plain loader silently keeps the last)."""
-
-
-def _construct_mapping_without_duplicates(loader: yaml.SafeLoader, node: yaml.MappingNode):
-    keys = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node)
-        if key in keys:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
-        keys.add(key)
-    return loader.construct_mapping(node)
-
-
-_StrictSafeLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping_without_duplicates
-)
-
-
-def parse_yaml_file(path: str | Path) -> Any:
-    """Read and parse a YAML file safely; any failure is one InputError line naming the file."""
-    path = Path(path)
-    text = read_text_file(path)
-    try:
-        return yaml.load(text, Loader=_StrictSafeLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
-        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
-
-
 class FieldChecker:
     """Validates parsed YAML field by field; every error names the file and the field path."""
 
@@ -208,9 +173,7 @@ class FieldChecker:
         self.source = str(source)
 
     def fail(self, where: str, problem: str) -> InputError:
-        return InputError(
-            f"{self.source}: {where}: {problem}" if where else f"{self.source}: {problem}"
-        )
+        return Where(self.source, where).error(problem)
 
     def mapping(self, value: Any, where: str, required: set[str], optional: set[str]) -> dict:
         if not isinstance(value, dict):
@@ -284,7 +247,7 @@ def _format(number: float) -> str:
 
 def load_world(path: str | Path) -> World:
     """Load and validate a world file. Raises InputError with one line on any problem."""
-    return world_from_data(parse_yaml_file(path), source=str(path))
+    return world_from_data(load_yaml_file(path), source=str(path))
 
 
 def world_from_data(data: Any, source: str = "<world>") -> World:

@@ -188,8 +188,8 @@ REJECTED = [
     ("rally: [{lat: 1, lon: 2}]", "rally[0].alt: missing"),
     ("rally: [{lat: 1, lon: 200, alt: 3}]", "rally[0].lon: longitude"),
     ("rally: {lat: 1}", "rally: expected a list, got a mapping"),
-    ("home: {lat: 1\n", "not valid YAML:"),
-    ("world: [unclosed", "not valid YAML:"),
+    ("home: {lat: 1\n", "not valid YAML (line"),
+    ("world: [unclosed", "not valid YAML (line"),
 ]
 
 

@@ -42,10 +42,8 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import yaml
 
-from uavplan.fileio import read_text_file
-from uavplan.mission._validate import (
+from uavplan.fields import (
     Where,
     check_keys,
     check_latitude,
@@ -57,6 +55,7 @@ from uavplan.mission._validate import (
     expect_mapping,
     expect_number,
     expect_string,
+    load_yaml_file,
 )
 from uavplan.mission.build import FINISH_LAND, FINISHES, MissionSettings
 from uavplan.mission.fence import DEFAULT_FENCE_MARGIN_M, FenceSettings, Zone, rally_point
@@ -117,23 +116,6 @@ _RALLY_KEYS = ("lat", "lon", "alt")
 _HOME_KEYS = ("lat", "lon", "alt")
 _PLANNER_KEYS = ("name", "seed", "iterations", "time", "first_solution", "params")
 _POSTPROCESS_KEYS = ("prune", "smooth", "spacing", "max_waypoints", "adaptive", "strict")
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that refuses a key given twice (PyYAML would keep the last silently)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            line = key_node.start_mark.line + 1
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line})",
-                    key_node.start_mark,
-                )
-            seen[key] = line
-        return super().construct_mapping(node, deep=deep)
 
 
 # PyYAML (YAML 1.1) reads 1e3 as text: it wants a dot and a sign, as in 1.0e+3.
@@ -363,12 +345,4 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
 def load_mission_config(path: str | os.PathLike[str]) -> MissionConfig:
     """Load and validate a mission YAML file; InputError (one line) on anything wrong."""
     source = Path(path)
-    text = read_text_file(source)
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader: no arbitrary objects
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
-        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-        Where(os.fspath(source)).fail(f"not valid YAML: {problem}{where}")
-    return mission_config_from_data(data, source)
+    return mission_config_from_data(load_yaml_file(source), source)

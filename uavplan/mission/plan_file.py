@@ -45,8 +45,7 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-from uavplan.fileio import atomic_write_text, read_text_file
-from uavplan.mission._validate import (
+from uavplan.fields import (
     Where,
     check_latitude,
     check_longitude,
@@ -58,6 +57,7 @@ from uavplan.mission._validate import (
     expect_number,
     expect_string,
 )
+from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.items import (
     ARDUPILOT,
     MAV_AUTOPILOT_ARDUPILOTMEGA,

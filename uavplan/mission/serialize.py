@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from uavplan.mission._validate import (
+from uavplan.fields import (
     Where,
     check_keys,
     check_latitude,

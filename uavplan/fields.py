@@ -1,13 +1,54 @@
-"""Checks of parsed YAML/JSON values that fail with one line: "SOURCE: field.path: problem"."""
+"""The configuration vocabulary: one YAML loader (safe, duplicate keys refused) and the checks
+of parsed YAML/JSON values, which fail with one line: "SOURCE: field.path: problem".
+
+World files, mission files and planner parameter files are all read with ``load_yaml_file``;
+``Where`` names the place of a value (the file and the field path) in every error.
+"""
 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, NoReturn
 
+import yaml
+
 from uavplan.errors import InputError
+from uavplan.fileio import read_text_file
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice (PyYAML would keep the last silently)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line})",
+                    key_node.start_mark,
+                )
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def load_yaml_file(path: str | os.PathLike[str]) -> Any:
+    """Read and parse a YAML file safely (no arbitrary objects; a key given twice refused); any
+    failure is one InputError line: "FILE: not valid YAML (line L, column C): problem"."""
+    path = Path(path)
+    text = read_text_file(path)
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        raise InputError(f"{path}: not valid YAML{where}: {problem}") from None
 
 
 @dataclass(frozen=True)
@@ -22,9 +63,13 @@ class Where:
             return Where(self.source, f"{self.path}[{key}]")
         return Where(self.source, f"{self.path}.{key}" if self.path else key)
 
-    def fail(self, problem: str) -> NoReturn:
+    def error(self, problem: str) -> InputError:
+        """The one-line error "SOURCE: field.path: problem" (to raise)."""
         place = f"{self.source}: {self.path}" if self.path else self.source
-        raise InputError(f"{place}: {problem}")
+        return InputError(f"{place}: {problem}")
+
+    def fail(self, problem: str) -> NoReturn:
+        raise self.error(problem)
 
 
 def describe(value: Any) -> str:

@@ -1,0 +1,92 @@
+"""The run API: settings resolved once (defaults < mission file < overrides) and plan_mission,
+the same run the CLI makes."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+from support import ROOT
+from typer.testing import CliRunner
+
+from uavplan.cli import app
+from uavplan.errors import InputError
+from uavplan.mission.config import load_mission_config
+from uavplan.run import RunSettings, plan_mission, write_mission_file
+from uavplan.settings import RunChoices
+from uavplan.world import load_world
+
+WORLD = ROOT / "envs" / "A.yaml"
+DEMO = ROOT / "missions" / "demo.yaml"
+
+
+def test_defaults_without_a_mission_file():
+    settings = RunSettings.resolve(world=WORLD)
+    assert (settings.planner, settings.seed, settings.strict) == ("baifr", 0, False)
+    assert settings.postprocess.prune and settings.postprocess.smooth
+    assert settings.world == WORLD
+
+
+def test_the_mission_file_over_defaults_and_overrides_over_both():
+    from_file = RunSettings.resolve(DEMO)
+    assert (from_file.seed, from_file.budget.iterations, from_file.strict) == (1, 3000, True)
+    assert from_file.postprocess.spacing == 1.0 and from_file.world.resolve() == WORLD
+    overridden = RunSettings.resolve(
+        load_mission_config(DEMO),
+        RunChoices(seed=5, strict=False, spacing=0.5, params={"step": 0.5}),
+    )
+    assert (overridden.seed, overridden.strict, overridden.postprocess.spacing) == (5, False, 0.5)
+    assert overridden.budget == from_file.budget and overridden.parameters.step == 0.5
+
+
+def test_settings_cannot_be_changed():
+    settings = RunSettings.resolve(world=WORLD)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.seed = 3  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        (RunChoices(planner="nope"), "--planner: unknown planner 'nope'"),
+        (RunChoices(iterations=0), "--iterations: must be > 0"),
+        (RunChoices(spacing=-1.0), "--spacing: must be a positive number"),
+        (RunChoices(params={"stp": 1.0}), "--param: stp: unknown planner parameter"),
+    ],
+)
+def test_bad_choices_are_one_line_errors(overrides, expected):
+    with pytest.raises(InputError, match=expected):
+        RunSettings.resolve(overrides=overrides, world=WORLD)
+
+
+def test_no_world_is_an_error():
+    with pytest.raises(InputError, match="give a WORLD.yaml"):
+        RunSettings.resolve()
+
+
+def test_plan_mission_is_the_cli_run(tmp_path):
+    # The library's result equals `uavplan plan --json` for the same choices, times aside.
+    settings = RunSettings.resolve(
+        overrides=RunChoices(seed=2, iterations=300, time_s=60.0), world=WORLD
+    )
+    run = plan_mission(load_world(WORLD), settings)
+    assert run.solved and run.mission is not None and run.stages is not None
+    assert run.budget == settings.budget and run.parameters.step is not None
+    cli = CliRunner().invoke(
+        app, ["plan", str(WORLD), "--seed", "2", "-n", "300", "--time", "60", "--json"]
+    )
+    assert cli.exit_code == 0, cli.output
+
+    def timeless(data):
+        if isinstance(data, dict):
+            return {k: timeless(v) for k, v in data.items() if "time" not in k and k != "setup_s"}
+        if isinstance(data, list):
+            return [timeless(v) for v in data]
+        return data
+
+    assert timeless(run.to_dict()) == timeless(json.loads(cli.stdout))
+    assert run.to_dict()["schema"] == 1
+    target = tmp_path / "A.plan"
+    write_mission_file(target, run.mission)
+    assert json.loads(target.read_text())["fileType"] == "Plan"
