@@ -287,6 +287,8 @@ class Machine:
             return []
         if now < self.deadline:
             return []
+        if self._final_refusal and now < self.give_up_at:
+            return []  # a refusal is held: wait for it to turn final or be dropped, no resend
         if now >= self.give_up_at:
             self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
             return []

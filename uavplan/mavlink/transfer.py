@@ -168,17 +168,16 @@ def upload_items(
     mission_type: int = MAV_MISSION_TYPE_MISSION,
     on_progress: Progress | None = None,
 ) -> TransferStats:
-    """Upload ``items`` exactly as given (seq 0 first; no firmware policy applied)."""
-    check_items(items, _what(mission_type))
-    machine = UploadMachine(
+    """Upload ``items`` exactly as given (seq 0 first; no firmware policy, no read-back)."""
+    part = upload_part(
+        session,
         items,
-        Peer.of(session),
+        mission_type,
         options or TransferOptions(),
-        session.link.dialect,
-        on_progress,
-        mission_type=mission_type,
+        verify=False,
+        on_progress=on_progress,
     )
-    return run_machine(session.link, machine)
+    return part.stats
 
 
 def download_items(
