@@ -649,7 +649,10 @@ def vehicle(
     rejection = None
     if reject is not None:
         rejection = Rejection(
-            result=parse_result(reject), on=reject_on.value, seq=reject_seq, mission_type=reject_type
+            result=parse_result(reject),
+            on=reject_on.value,
+            seq=reject_seq,
+            mission_type=reject_type,
         )
     elif reject_type is not None:
         raise InputError("--reject-type needs --reject RESULT")

@@ -434,7 +434,8 @@ class UploadMachine(Machine):
                 f"(uavplan download shows what it holds)"
             )
         return LinkError(
-            f"{self.label} timed out: the vehicle stopped requesting items after seq {self.last_seq} "
+            f"{self.label} timed out: the vehicle stopped requesting items after seq "
+            f"{self.last_seq} "
             f"({len(self.served)}/{n} served; {spacing})"
         )
 
@@ -558,7 +559,8 @@ class DownloadMachine(Machine):
             what = "no MISSION_COUNT after MISSION_REQUEST_LIST"
         else:
             what = f"no MISSION_ITEM_INT for seq {len(self.items)} of {self.count}"
-        return LinkError(f"{self.label} timed out: {what} ({self.tries} tries in {self.budget:g} s)")
+        tries = f"{self.tries} tries in {self.budget:g} s"
+        return LinkError(f"{self.label} timed out: {what} ({tries})")
 
     def on_message(self, msg: Any, now: float) -> list[Any]:
         if msg.get_type() in self.REQUESTS:

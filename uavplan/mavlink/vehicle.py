@@ -15,15 +15,15 @@ answers as ArduPilot or PX4 do where they differ, following their source:
   lost final ACK is recovered); any other item outside an upload gets MAV_MISSION_ERROR.
 
 Both keep the three mission types apart (mission, fence, rally: one transfer at a time; only
-the mission type has ArduPilot's home at seq 0), and store one only once every item has arrived (an upload that fails leaves the old
-mission; real ArduPilot is not that careful, see the spec), and answer download requests for
-any seq in range.
+the mission type has ArduPilot's home at seq 0), store one only once every item has arrived
+(an upload that fails leaves the old one; real ArduPilot is not that careful, see the spec),
+and answer download requests for any seq in range.
 
 Faults (:class:`Faults`) act on mission-protocol messages only, so that finding the vehicle
 stays deterministic: loss in each direction, duplicates, delays (which reorder), a refusal
-with a chosen MAV_MISSION_RESULT, silence, no heartbeat at all, one restart after the N-th
-item received, one item stored wrongly, and the final ACK of the first N uploads left out. Every random choice comes from one
-``random.Random(seed)``.
+with a chosen MAV_MISSION_RESULT (of one mission type or any), silence, no heartbeat at all,
+one restart after the N-th item received, one item stored wrongly, and the final ACK of the
+first N uploads left out. Every random choice comes from one ``random.Random(seed)``.
 """
 
 from __future__ import annotations
@@ -297,7 +297,8 @@ class EmulatedVehicle:
         with self._lock:
             stored = list(items)
             if self._has_home(number):
-                stored = [home_item(self.options.home), *stored[1:]] if stored else self._empty(number)
+                home = home_item(self.options.home)
+                stored = [home, *stored[1:]] if stored else self._empty(number)
             self._stored[number] = stored
 
     def events_of(self, kind: str) -> list[VehicleEvent]:
@@ -585,7 +586,8 @@ class EmulatedVehicle:
         self._last_completed = (partner, kind, rx.count)
         if self._final_acks_dropped < self.faults.drop_final_acks:
             self._final_acks_dropped += 1
-            self._event("ack-dropped", f"the final MISSION_ACK of a {MISSION_TYPE_NAMES[kind]} upload")
+            name = MISSION_TYPE_NAMES[kind]
+            self._event("ack-dropped", f"the final MISSION_ACK of a {name} upload")
             return
         self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
 
