@@ -268,12 +268,12 @@ def test_transfer_options_are_checked(changes):
         TransferOptions(**changes)
 
 
-def test_no_resend_while_a_refusal_is_held():
+def test_few_resends_while_a_refusal_is_held():
     machine = upload_machine(3)
     machine.start(0.0)
     machine.on_message(request(0), 0.001)  # a round trip of 1 ms: resends would come fast
     machine.on_message(ack(MAV_MISSION_NO_SPACE), 0.002)
-    for now in (0.05, 0.2, 0.5, 0.9):
-        assert machine.on_tick(now) == []
+    sent = sum(len(machine.on_tick(t / 100)) for t in range(1, 101))
+    assert sent == 3 and machine.error is None  # three, not one every RTO
     machine.on_tick(1.01)
     assert isinstance(machine.error, VehicleRefusedError) and "NO_SPACE" in str(machine.error)

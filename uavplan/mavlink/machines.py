@@ -62,6 +62,10 @@ from uavplan.mission.items import MissionItem
 Progress = Callable[[int, int], None]
 MIN_RTO_S = 0.02  # the shortest resend timeout, whatever the measured round trips
 ROUND_TRIP_WINDOW = 9
+# While a refusal is held, a few resends let the vehicle show it carries on (the refusal may
+# be stale: PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR); more
+# would only flood a vehicle that means it.
+RESENDS_WHILE_HELD = 3
 
 
 @dataclass(frozen=True)
@@ -184,6 +188,7 @@ class Machine:
         self.refusal: int | None = None
         self.refusal_at = math.inf
         self.refusals_dropped = 0
+        self.resends_while_held = 0
 
     @property
     def done(self) -> bool:
@@ -254,6 +259,7 @@ class Machine:
     def _hold_refusal(self, code: int, now: float) -> None:
         if self.refusal is None:
             self.refusal_at = now
+            self.resends_while_held = 0
         # PX4 answers a late duplicate of a refused item with the generic MAV_MISSION_ERROR:
         # it must not hide the specific reason already held.
         elif code == MAV_MISSION_ERROR and self.refusal != MAV_MISSION_ERROR:
@@ -287,8 +293,10 @@ class Machine:
             return []
         if now < self.deadline:
             return []
-        if self._final_refusal and now < self.give_up_at:
-            return []  # a refusal is held: wait for it to turn final or be dropped, no resend
+        if self._final_refusal and self.resends_while_held >= RESENDS_WHILE_HELD:
+            return []  # enough asking a vehicle that refused: let the refusal turn final
+        if self._final_refusal:
+            self.resends_while_held += 1
         if now >= self.give_up_at:
             self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
             return []
