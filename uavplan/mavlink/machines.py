@@ -62,6 +62,10 @@ from uavplan.mission.items import MissionItem
 Progress = Callable[[int, int], None]
 MIN_RTO_S = 0.02  # the shortest resend timeout, whatever the measured round trips
 ROUND_TRIP_WINDOW = 9
+# While a refusal is held, a few resends let the vehicle show it carries on (the refusal may
+# be stale: PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR); more
+# would only flood a vehicle that means it.
+RESENDS_WHILE_HELD = 3
 
 
 @dataclass(frozen=True)
@@ -184,6 +188,7 @@ class Machine:
         self.refusal: int | None = None
         self.refusal_at = math.inf
         self.refusals_dropped = 0
+        self.resends_while_held = 0
 
     @property
     def done(self) -> bool:
@@ -254,6 +259,7 @@ class Machine:
     def _hold_refusal(self, code: int, now: float) -> None:
         if self.refusal is None:
             self.refusal_at = now
+            self.resends_while_held = 0
         # PX4 answers a late duplicate of a refused item with the generic MAV_MISSION_ERROR:
         # it must not hide the specific reason already held.
         elif code == MAV_MISSION_ERROR and self.refusal != MAV_MISSION_ERROR:
@@ -287,6 +293,10 @@ class Machine:
             return []
         if now < self.deadline:
             return []
+        if self._final_refusal and self.resends_while_held >= RESENDS_WHILE_HELD:
+            return []  # enough asking a vehicle that refused: let the refusal turn final
+        if self._final_refusal:
+            self.resends_while_held += 1
         if now >= self.give_up_at:
             self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
             return []
@@ -432,7 +442,8 @@ class UploadMachine(Machine):
                 f"(uavplan download shows what it holds)"
             )
         return LinkError(
-            f"{self.label} timed out: the vehicle stopped requesting items after seq {self.last_seq} "
+            f"{self.label} timed out: the vehicle stopped requesting items after seq "
+            f"{self.last_seq} "
             f"({len(self.served)}/{n} served; {spacing})"
         )
 
@@ -556,7 +567,8 @@ class DownloadMachine(Machine):
             what = "no MISSION_COUNT after MISSION_REQUEST_LIST"
         else:
             what = f"no MISSION_ITEM_INT for seq {len(self.items)} of {self.count}"
-        return LinkError(f"{self.label} timed out: {what} ({self.tries} tries in {self.budget:g} s)")
+        tries = f"{self.tries} tries in {self.budget:g} s"
+        return LinkError(f"{self.label} timed out: {what} ({tries})")
 
     def on_message(self, msg: Any, now: float) -> list[Any]:
         if msg.get_type() in self.REQUESTS:
