@@ -50,3 +50,12 @@ def test_bad_input_keeps_exit_2_and_its_line(tmp_path):
     result = runner.invoke(app, ["plan", str(world)])
     assert result.exit_code == EXIT_BAD_INPUT
     assert len(result.stderr.strip().splitlines()) == 1 and "bug" not in result.stderr
+
+
+def test_exit_statuses_are_the_readme_table():
+    from uavplan.errors import ExitStatus
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    table = readme.split("## Exit codes", 1)[1]
+    for status in ExitStatus:
+        assert f"\n| {int(status)} | " in table, status

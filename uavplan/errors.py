@@ -1,17 +1,30 @@
-"""The error vocabulary of uavplan and the exit code each one maps to.
+"""The error vocabulary of uavplan and the exit status each one maps to.
 
-Every module raises one of these; only the CLI turns them into a message line and an exit code
-(0 done, 1 no path or the vehicle refused, 2 bad input or usage, 3 link failure; 4 is left for
-an unexpected exception, a bug in uavplan, which the CLI reports as one).
+Every module raises one of these; only the CLI turns them into a message line and an exit
+status, one of ``ExitStatus`` (the README's table of exit codes).
 """
 
 from __future__ import annotations
 
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
-EXIT_LINK = 3
-EXIT_BUG = 4
+from enum import IntEnum
+
+
+class ExitStatus(IntEnum):
+    """The exit codes of every command (README, "Exit codes")."""
+
+    OK = 0  # done
+    FAILED = 1  # no path found, a --strict violation, or the vehicle refused
+    BAD_INPUT = 2  # bad input or usage: a file, a field or an option is wrong
+    LINK = 3  # the link failed: no heartbeat, no answer after all retries, a port
+    BUG = 4  # an unexpected exception: a bug in uavplan, reported as one
+
+
+# The names the modules and tests use; each is the ExitStatus member.
+EXIT_OK = ExitStatus.OK
+EXIT_FAILED = ExitStatus.FAILED
+EXIT_BAD_INPUT = ExitStatus.BAD_INPUT
+EXIT_LINK = ExitStatus.LINK
+EXIT_BUG = ExitStatus.BUG
 
 
 class UavplanError(Exception):

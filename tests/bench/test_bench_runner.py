@@ -8,7 +8,7 @@ import pytest
 from bench_helpers import make_app
 from typer.testing import CliRunner
 
-from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
+from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, run_bench
 from uavplan.commands import bench as bench_command
 from uavplan.errors import EXIT_BAD_INPUT, InputError
 from uavplan.planning.planner import plan
@@ -93,7 +93,9 @@ def _determined(record):
 def test_json_record_keys(tiny_bench):
     data = json.loads(json.dumps([r.to_dict() for r in tiny_bench.records], allow_nan=False))
     first = data[0]
+    assert first["schema"] == 1
     assert set(first) == {
+        "schema",
         "world",
         "world_name",
         "planner",
@@ -240,3 +242,12 @@ def test_a_run_that_raises_is_a_failed_run_not_a_crash(tiny_bench, monkeypatch):
     assert ok == [
         _determined(r) for r in tiny_bench.records if (r.seed, r.budget) != (6, "60 iterations")
     ]
+
+
+def test_records_round_trip_with_or_without_their_schema(tiny_bench):
+    # Records written before the "schema" key (older --resume files) still read back.
+    for record in tiny_bench.records:
+        data = json.loads(json.dumps(record.to_dict()))
+        assert RunRecord.from_dict(data) == record
+        del data["schema"]
+        assert RunRecord.from_dict(data) == record

@@ -111,6 +111,10 @@ class RunTask:
     seed: int
 
 
+# Version of a run record's JSON (`bench --json`, `--resume` files); records without one are 1.
+BENCH_RECORD_SCHEMA = 1
+
+
 @dataclass(frozen=True)
 class RunRecord:
     """What one run measured. Lengths in metres, times in seconds.
@@ -144,6 +148,7 @@ class RunRecord:
     def to_dict(self) -> dict[str, Any]:
         """The JSON record (``bench --json`` writes a list of these)."""
         return {
+            "schema": BENCH_RECORD_SCHEMA,
             "world": self.world,
             "world_name": self.world_name,
             "planner": self.planner,
@@ -172,7 +177,7 @@ class RunRecord:
     def from_dict(cls, data: dict[str, Any]) -> RunRecord:
         """The record :meth:`to_dict` made (KeyError or TypeError when it is not one)."""
         budget = data["budget"]
-        fields = {k: v for k, v in data.items() if k not in ("budget", "history")}
+        fields = {k: v for k, v in data.items() if k not in ("schema", "budget", "history")}
         return cls(
             **fields,
             budget=budget["label"],
