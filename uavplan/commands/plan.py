@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from uavplan.errors import InputError, NoPathError
+from uavplan.run import DEFAULT_FIRST_SOLUTION_ITERATIONS
+from uavplan.settings import DEFAULTS
 
 if TYPE_CHECKING:
     from uavplan.planning.search import SearchResult
@@ -17,6 +19,10 @@ if TYPE_CHECKING:
 # `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
 # (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
 # A command parses its options, calls the run API (uavplan.run) and prints.
+
+
+def _on(flag: bool | None) -> str:
+    return "on" if flag else "off"
 
 
 def register(app: typer.Typer) -> None:
@@ -72,16 +78,17 @@ def plan_command(
         help="Mission config (YAML): home, speeds, finish, planner, post-processing.",
     ),
     planner: str | None = typer.Option(
-        None, "--planner", "-p", help="Preset (default baifr); see `uavplan planners`."
+        None, "--planner", "-p", help=f"Preset (default {DEFAULTS.planner}); see `uavplan planners`."
     ),
     seed: int | None = typer.Option(
-        None, "--seed", help="Seed of every random choice (default 0)."
+        None, "--seed", help=f"Seed of every random choice (default {DEFAULTS.seed})."
     ),
     iterations: int | None = typer.Option(
         None,
         "--iterations",
         "-n",
-        help="Sample budget (default: see --time; 20000 with --first-solution).",
+        help=f"Sample budget (default: see --time; {DEFAULT_FIRST_SOLUTION_ITERATIONS} with "
+        "--first-solution).",
     ),
     time_s: float | None = typer.Option(
         None,
@@ -102,10 +109,10 @@ def plan_command(
         None, "--params", help="YAML file of planner parameters (name: number)."
     ),
     prune: bool | None = typer.Option(
-        None, "--prune/--no-prune", help="Triangle-inequality pruning (default on)."
+        None, "--prune/--no-prune", help=f"Triangle-inequality pruning (default {_on(DEFAULTS.prune)})."
     ),
     smooth: bool | None = typer.Option(
-        None, "--smooth/--no-smooth", help="B-spline smoothing (default on)."
+        None, "--smooth/--no-smooth", help=f"B-spline smoothing (default {_on(DEFAULTS.smooth)})."
     ),
     spacing: float | None = typer.Option(
         None, "--spacing", help="Waypoint spacing in metres (default 0.1 x scale)."
