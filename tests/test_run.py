@@ -60,9 +60,12 @@ def test_bad_choices_are_one_line_errors(overrides, expected):
         RunSettings.resolve(overrides=overrides, world=WORLD)
 
 
-def test_no_world_is_an_error():
-    with pytest.raises(InputError, match="give a WORLD.yaml"):
-        RunSettings.resolve()
+def test_a_world_file_is_optional():
+    # A script hands plan_mission the World it built; the result names the world's source.
+    settings = RunSettings.resolve(overrides=RunChoices(iterations=200, time_s=60.0))
+    assert settings.world is None
+    run = plan_mission(load_world(WORLD), settings)
+    assert run.to_dict()["world"] == str(WORLD)
 
 
 def test_plan_mission_is_the_cli_run(tmp_path):

@@ -53,7 +53,8 @@ OVERRIDE_PARAMS_SOURCE = "--param"
 
 @dataclass(frozen=True)
 class RunSettings:
-    """Everything a run needs, resolved and checked: which world, planner and seed, the planner
+    """Everything a run needs, resolved and checked: the world file (if one was named), the
+    planner and seed, the planner
     ``parameters`` (unresolved for a world: ``None`` lengths scale with it), the search
     ``budget``, the post-processing ``postprocess`` options, ``strict`` (a yaw/pitch violation
     refuses the mission) and the ``mission`` file's settings (home, speeds, fence, rally)."""
@@ -78,7 +79,8 @@ class RunSettings:
     ) -> RunSettings:
         """Merge ``DEFAULTS`` < the ``mission`` file (a path or a loaded config) < the
         ``params_file``'s planner parameters < ``overrides``; InputError (one line) on any
-        value that is wrong. ``world`` overrides the mission file's world."""
+        value that is wrong. ``world`` (a file) overrides the mission file's world; neither:
+        ``world`` is None (plan_mission takes the World itself)."""
         from uavplan.mission.config import MissionConfig, load_mission_config
         from uavplan.planning.presets import get_preset
 
@@ -89,8 +91,6 @@ class RunSettings:
                 mission = load_mission_config(mission)
             config, layers = mission, [DEFAULTS, MISSION_FILE, mission.run]
         world_file = Path(world) if world is not None else config.world
-        if world_file is None:
-            raise InputError("plan: give a WORLD.yaml, or a --mission that names its world")
         choices = merge(*layers, dataclasses.replace(overrides, params=None))
         get_preset(choices.planner)  # unknown, or a missing extra: before any other work
         parameters = planner_parameters(
@@ -139,10 +139,10 @@ class MissionRun:
 
     def to_dict(self, world_path: str | None = None) -> dict[str, Any]:
         """The JSON plan result; ``world_path`` as given on the command line (default: the
-        settings' world)."""
+        settings' world file, else the world's source)."""
         data = result_to_dict(
             self.world,
-            str(self.settings.world) if world_path is None else world_path,
+            world_path if world_path is not None else str(self.settings.world or self.world.source),
             self.settings.planner,
             self.settings.seed,
             self.result,

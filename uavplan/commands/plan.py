@@ -143,6 +143,7 @@ def plan_command(
     ),
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
+    from uavplan.mission.config import load_mission_config
     from uavplan.mission.fence import fence_summary
     from uavplan.run import RunSettings, parse_param_options, plan_mission
     from uavplan.settings import RunChoices
@@ -162,9 +163,10 @@ def plan_command(
         adaptive=adaptive,
         strict=strict,
     )
-    settings = RunSettings.resolve(
-        mission_file, overrides, world=world_file, params_file=params_file
-    )
+    config = load_mission_config(mission_file) if mission_file is not None else None
+    if world_file is None and (config is None or config.world is None):
+        raise InputError("plan: give a WORLD.yaml, or a --mission that names its world")
+    settings = RunSettings.resolve(config, overrides, world=world_file, params_file=params_file)
     kind = output_kind(output)
     if plot_file is not None:
         from uavplan.plot import check_figure_path
