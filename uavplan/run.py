@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -193,7 +193,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
 
 
 def write_mission_file(
-    path: str | os.PathLike[str], mission: Mission, warn: Any = None
+    path: str | os.PathLike[str], mission: Mission, warn: Callable[[str], None] | None = None
 ) -> None:
     """Write ``mission`` as .plan or .waypoints (by extension), atomically."""
     from uavplan.mission.files import write_mission
