@@ -9,7 +9,7 @@ import signal
 import sys
 
 import pytest
-from bench_helpers import make_app
+from support import make_app
 from typer.testing import CliRunner
 
 distributed = pytest.importorskip("distributed")

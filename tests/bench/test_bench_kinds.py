@@ -7,7 +7,7 @@ import dataclasses
 import math
 
 import pytest
-from bench_helpers import make_app
+from support import make_app
 from typer.testing import CliRunner
 
 from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, load_bench_worlds, run_bench

@@ -8,7 +8,7 @@ import sys
 import time
 
 import pytest
-from bench_helpers import make_app
+from support import make_app
 from typer.testing import CliRunner
 
 from uavplan.bench.resume import run_resumable

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from bench_helpers import make_app
+from support import make_app
 from typer.testing import CliRunner
 
 from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, run_bench

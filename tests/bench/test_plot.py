@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bench_helpers import make_app
+from support import make_app
 from typer.testing import CliRunner
 
 from uavplan.bench.tables import Stat, summarize

@@ -9,14 +9,13 @@ import sys
 
 import numpy as np
 import pytest
+from support import DATA, as_dict, as_waypoints_keep_it, random_mission
 
 from uavplan.errors import InputError
 from uavplan.mission.build import MissionSettings, build_mission
 from uavplan.mission.files import read_mission, write_mission
 from uavplan.mission.items import Command, Frame, Mission, MissionItem
 from uavplan.mission.serialize import mission_from_dict, mission_to_dict
-
-from ._support import DATA, as_dict, as_waypoints_keep_it, random_mission
 
 PATH = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 3.0], [10.0, 10.0, 5.0]])
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import DATA, PLAN_SAMPLES, as_dict, random_mission, strict_json
 
 from uavplan.errors import InputError
 from uavplan.mission.build import MissionSettings, build_mission
@@ -33,8 +34,6 @@ from uavplan.mission.plan_file import (
     read_plan,
     write_plan,
 )
-
-from ._support import DATA, PLAN_SAMPLES, as_dict, random_mission, strict_json
 
 PATH = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 3.0], [10.0, 10.0, 5.0]])
 SQUARE = DATA / "qgc_test_SITL_simple_square.plan"

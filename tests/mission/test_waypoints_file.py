@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 import pytest
+from support import WAYPOINTS_SAMPLE, as_dict, as_waypoints_keep_it, random_mission
 
 from uavplan.errors import InputError
 from uavplan.mission.build import MissionSettings, build_mission
@@ -17,8 +18,6 @@ from uavplan.mission.waypoints_file import (
     read_waypoints,
     write_waypoints,
 )
-
-from ._support import WAYPOINTS_SAMPLE, as_dict, as_waypoints_keep_it, random_mission
 
 PATH = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 3.0], [10.0, 10.0, 5.0]])
 

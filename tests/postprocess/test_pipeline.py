@@ -6,8 +6,16 @@ import json
 
 import numpy as np
 import pytest
-from pp_helpers import SEEDS, SLALOM_SEEDS, bundled_case, corner_world, random_case, slalom_case
-from support import BUNDLED_WORLDS, dense_path_clearance
+from support import (
+    BUNDLED_WORLDS,
+    SEEDS,
+    SLALOM_SEEDS,
+    bundled_case,
+    corner_world,
+    dense_path_clearance,
+    random_case,
+    slalom_case,
+)
 
 import uavplan.postprocess.pipeline as pipeline_module
 from uavplan.errors import InputError

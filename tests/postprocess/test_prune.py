@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pp_helpers import SEEDS, bundled_case, corner_world, random_case
-from support import BUNDLED_WORLDS, dense_path_clearance
+from support import (
+    BUNDLED_WORLDS,
+    SEEDS,
+    bundled_case,
+    corner_world,
+    dense_path_clearance,
+    random_case,
+)
 
 from uavplan.geometry import path_free, segments_free
 from uavplan.polyline import drop_repeated_points, path_length, prune_path

@@ -4,8 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pp_helpers import SEEDS, SLALOM_SEEDS, bundled_case, corner_world, random_case, slalom_case
-from support import BUNDLED_WORLDS, dense_path_clearance
+from support import (
+    BUNDLED_WORLDS,
+    SEEDS,
+    SLALOM_SEEDS,
+    bundled_case,
+    corner_world,
+    dense_path_clearance,
+    random_case,
+    slalom_case,
+)
 
 from uavplan.geometry import path_free
 from uavplan.postprocess.prune import prune_path
