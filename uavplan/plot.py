@@ -11,7 +11,7 @@ What a plan figure shows, in the paper's colours where it names them:
   as circles and rectangles in the top (x-y) and front (x-z) views;
 * start (cyan) and goal (green), and the middle point when the planner used one;
 * the trees' branches, one colour per tree, and their nodes (black dots);
-* the sampling domains: the partition cylinders of radius r1 = 0.2·world.scale (2 m in the
+* the sampling domains: the partition cylinders of radius r1 (the result's, or 0.2·world.scale, 2 m in the
   paper's 10 m world) around the segment between each pair's roots (presets with
   partition-biased sampling), and, once there is a path, the informed ellipsoids (informed
   presets): foci at the pair's roots, C_best = the length of that pair's part of the path,
@@ -33,7 +33,7 @@ import numpy as np
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_bytes
 from uavplan.geometry import orthonormal_frame
-from uavplan.planning.presets import PRESETS
+from uavplan.planning.presets import PRESETS, PlannerParameters
 from uavplan.world import World
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -97,6 +97,7 @@ class PlotData:
     waypoints: np.ndarray | None = None
     middle: np.ndarray | None = None
     trees: tuple[tuple[str, np.ndarray], ...] = ()
+    r1: float | None = None  # the partition cylinder's radius, as the result recorded it
 
     @classmethod
     def from_result(cls, result: dict[str, Any] | None, source: str = "result") -> PlotData:
@@ -122,7 +123,14 @@ class PlotData:
                 raise InputError(f"{source}: trees[{index}]: must be an object with name and edges")
             edges = _array(tree["edges"], f"{source}: trees[{index}].edges", (-1, 2, 3))
             trees.append((str(tree.get("name", f"tree {index + 1}")), edges))
+        parameters = result.get("parameters")
+        r1 = parameters.get("r1") if isinstance(parameters, dict) else None
+        if r1 is not None and (
+            isinstance(r1, bool) or not isinstance(r1, (int, float)) or not r1 > 0
+        ):
+            raise InputError(f"{source}: parameters.r1: must be a positive number, got {r1!r}")
         return cls(
+            r1=None if r1 is None else float(r1),
             planner=planner if isinstance(planner, str) else None,
             seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
             path=_points(result, "path", source),
@@ -236,7 +244,10 @@ def sampling_domains(world: World, data: PlotData, r1: float | None = None) -> l
     )
     roots = [world.start, data.middle, world.goal] if through_middle else [world.start, world.goal]
     pairs = list(zip(roots[:-1], roots[1:], strict=True))
-    radius = 0.2 * world.scale if r1 is None else r1
+    # The radius the run used (recorded in its result), else the planners' default for world.
+    if r1 is None:
+        r1 = data.r1 if data.r1 is not None else PlannerParameters().resolved(world).r1
+    radius = r1
     domains = []
     if partition:
         domains += [
@@ -275,11 +286,13 @@ def plot_result(
     view: str = "all",
     trees: bool = True,
     domains: bool = True,
+    option: str = "--output",
 ) -> Path:
     """Draw ``world`` and, if given, a plan result (the JSON of ``uavplan plan``) into ``path``
-    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side."""
+    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side. ``option`` names
+    the path in error messages."""
     check_view(view)
-    target = check_figure_path(path)
+    target = check_figure_path(path, option)
     data = PlotData.from_result(result)
     figure_module, _ = _matplotlib()
     views = ["3d", "top", "front"] if view == "all" else [view]
@@ -299,6 +312,8 @@ def plot_result(
         else:
             axes = figure.add_subplot(1, len(views), index + 1)
             _draw_plane(axes, world, data, trees, shown_domains, legend, name)
+            if name == "top":
+                draw_fence(axes, result, legend)
     figure.suptitle(_figure_title(world, data), fontsize=13)
     figure.legend(
         list(legend.values()),
@@ -582,6 +597,35 @@ def _draw_plane(
     axes.set_title("top view (x-y)" if view == "top" else "front view (x-z)")
 
 
+def draw_fence(axes, result: dict[str, Any] | None, legend) -> None:
+    """The plan result's geofence (``mission.fence``) on a top view: inclusion zones dashed
+    green, exclusion zones hatched red; the view widens to show the inclusion margin."""
+    mission_data = result.get("mission") if isinstance(result, dict) else None
+    if not isinstance(mission_data, dict) or not mission_data.get("fence"):
+        return
+    from matplotlib.patches import Polygon
+
+    from uavplan.mission.fence import fence_local_outlines
+    from uavplan.mission.serialize import mission_from_dict
+
+    mission = mission_from_dict(mission_data, source="result: mission")
+    for inclusion, outline in fence_local_outlines(mission.fence, mission.home):
+        style = (
+            {"fill": False, "edgecolor": "#2ca02c", "linestyle": "--", "linewidth": 1.4}
+            if inclusion
+            else {"facecolor": "none", "edgecolor": "#d62728", "hatch": "//", "linewidth": 1.0}
+        )
+        patch = Polygon(outline, closed=True, zorder=3.6, **style)
+        axes.add_patch(patch)
+        legend.setdefault("fence inclusion" if inclusion else "fence exclusion", patch)
+        if inclusion:
+            (x0, x1), (y0, y1) = axes.get_xlim(), axes.get_ylim()
+            pad = 0.03 * (outline.max(axis=0) - outline.min(axis=0))
+            low, high = outline.min(axis=0) - pad, outline.max(axis=0) + pad
+            axes.set_xlim(min(x0, low[0]), max(x1, high[0]))
+            axes.set_ylim(min(y0, low[1]), max(y1, high[1]))
+
+
 def _domain_label(domain: Domain, world: World) -> str:
     side = f" ({('start', 'goal')[domain.pair % 2]} side)" if domain.pair_count > 1 else ""
     if domain.kind == "cylinder":
@@ -672,8 +716,9 @@ def bench_bar_chart(summary: BenchSummary, path: str | os.PathLike[str]) -> Path
                         continue
                     xs.append(b_index - 0.4 + width * (p_index + 0.5))
                     averages.append(stat.average)
-                    low.append(stat.average - stat.minimum)
-                    high.append(stat.maximum - stat.average)
+                    # Whiskers are lengths: never negative, whatever the rounding.
+                    low.append(max(stat.average - stat.minimum, 0.0))
+                    high.append(max(stat.maximum - stat.average, 0.0))
                 axes.bar(
                     xs,
                     averages,

@@ -4,7 +4,8 @@ MAVSDK (the ``mavsdk`` wheel bundles the C++ library) runs as an autopilot (syst
 component 1) on ``udpin://127.0.0.1:PORT``; uavplan uploads, verifies, downloads and clears
 over UDP with the spec's default timeouts. The items MAVSDK hands its application must be
 exactly the ones sent, numbered 0..n-1, with MISSION_ITEM_INT's integer positions and the
-_INT frames the spec asks for, and MAVSDK must log no protocol complaint.
+plain global frames (common.xml supersedes the _INT ones), and MAVSDK must log no protocol
+complaint.
 """
 
 from __future__ import annotations
@@ -30,14 +31,15 @@ from mavsdk.plugins.mission_raw_server import (  # noqa: E402
 
 from uavplan.mavlink.link import ConnectOptions, Session, connect  # noqa: E402
 from uavplan.mavlink.transfer import (  # noqa: E402
-    MAV_FRAME_GLOBAL_INT,
     clear_mission,
     compare_items,
     download_mission,
     upload_mission,
     wire_frame,
 )
-from uavplan.mission.items import ARDUPILOT, PX4, Mission  # noqa: E402
+from uavplan.mission.items import ARDUPILOT, PX4, Frame, Mission  # noqa: E402
+
+MAV_FRAME_GLOBAL = int(Frame.GLOBAL)
 
 
 @dataclass
@@ -148,7 +150,7 @@ def test_ardupilot_policy_against_mavsdk(mavsdk_vehicle, session):
     report = upload_mission(mission, as_ardupilot)
     assert report.home_at_seq0 and report.verify is not None
     raw = received_items(mavsdk_vehicle)
-    assert len(raw) == 13 and raw[0].frame == MAV_FRAME_GLOBAL_INT
+    assert len(raw) == 13 and raw[0].frame == MAV_FRAME_GLOBAL
     assert (raw[0].x, raw[0].y, _f32(raw[0].z)) == (
         MISSION_HOME.lat_e7,
         MISSION_HOME.lon_e7,
@@ -164,4 +166,43 @@ def test_an_empty_mission_against_mavsdk(mavsdk_vehicle, session):
     assert report.wire_items == 0
     result, plan = mavsdk_vehicle.incoming.get(timeout=5)
     assert result == MissionRawServerResult.SUCCESS and plan.mission_items == []
+    assert mavsdk_vehicle.complaints == []
+
+
+@pytest.mark.parametrize("firmware", (PX4, ARDUPILOT))
+def test_fence_and_rally_round_trip_against_mavsdk(mavsdk_vehicle, session, firmware):
+    from test_mavlink_fence import fenced_mission
+
+    from uavplan.mission.fence import fence_items, rally_items
+
+    policy = Session(
+        session.link,
+        replace(session.vehicle, firmware=firmware, firmware_overridden=firmware != PX4),
+    )
+    mission = fenced_mission(firmware)
+    report = upload_mission(mission, policy)  # mission, fence, rally; the spec's timeouts
+    assert [part.mission_type for part in report.parts] == ["mission", "fence", "rally"]
+    assert all(part.verify is not None for part in report.parts)
+    # MAVSDK hands each type to its application, numbered from 0, with its mission_type;
+    # only the mission type carries ArduPilot's home at seq 0.
+    received = [mavsdk_vehicle.incoming.get(timeout=5) for _ in range(3)]
+    assert all(result == MissionRawServerResult.SUCCESS for result, _ in received)
+    mission_raw, fence_raw, rally_raw = (plan.mission_items for _, plan in received)
+    assert len(mission_raw) == len(mission.items) + (firmware == ARDUPILOT)
+    for raw, sent, kind in ((fence_raw, fence_items(mission.fence), 1),
+                            (rally_raw, rally_items(mission.rally), 2)):
+        assert [item.seq for item in raw] == list(range(len(sent)))
+        assert all(item.mission_type == kind for item in raw)
+        assert [(i.command, i.frame, i.x, i.y) for i in raw] == [
+            (s.command, s.frame, s.lat_e7, s.lon_e7) for s in sent
+        ]
+        assert [_f32(i.param1) for i in raw] == [_f32(s.params[0]) for s in sent]
+
+    downloaded = download_mission(policy, types=("mission", "fence", "rally"))
+    assert downloaded.mission.fence == mission.fence
+    assert downloaded.mission.rally == mission.rally
+    assert compare_items(mission.items, downloaded.mission.items) == ()
+
+    clear_mission(policy, types=("fence", "rally"))
+    assert {mavsdk_vehicle.clears.get(timeout=5) for _ in range(2)} == {1, 2}
     assert mavsdk_vehicle.complaints == []

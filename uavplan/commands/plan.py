@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -13,6 +14,7 @@ from uavplan.errors import InputError, NoPathError
 from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.build import build_mission
 from uavplan.mission.config import MissionConfig, load_mission_config
+from uavplan.mission.fence import fence_summary, with_fence_and_rally
 from uavplan.mission.files import write_mission
 from uavplan.mission.geo import enu_to_geodetic
 from uavplan.mission.serialize import mission_from_dict, mission_to_dict
@@ -92,6 +94,11 @@ def load_parameters(
             data = {}
         if not isinstance(data, dict):
             raise InputError(f"{params_file}: must be a mapping of parameter: number")
+        if "planner" in data and "parameters" in data:  # a saved plan result: replay its run
+            data = data["parameters"]
+            if not isinstance(data, dict):
+                raise InputError(f"{params_file}: parameters: must be a mapping (a plan result's)")
+            data = {name: value for name, value in data.items() if value is not None}  # unset
         parameters_from_mapping(data, str(params_file))  # names and values checked here
         values.update(data)
     cli_values = parse_param_options(options)
@@ -113,15 +120,29 @@ def make_budget(iterations: int | None, time_s: float | None, first_solution: bo
 
 
 def result_to_dict(
-    world: World, world_path: str, planner: str, seed: int, result: SearchResult, setup_s: float
+    world: World,
+    world_path: str,
+    planner: str,
+    seed: int,
+    result: SearchResult,
+    setup_s: float,
+    parameters: PlannerParameters | None = None,
+    budget: Budget | None = None,
 ) -> dict[str, Any]:
-    """The JSON plan result (the contract other tools and `uavplan export` read)."""
+    """The JSON plan result (the contract other tools and `uavplan export` read). With the
+    planner ``parameters`` (resolved for the world) and the ``budget`` it records how to replay
+    the run: ``uavplan plan WORLD --planner P --seed S --params RESULT.json`` and the budget."""
     first = result.first_solution
     return {
         "world": world_path,
         "world_name": world.name,
+        "world_digest": world.digest,
         "planner": planner,
         "seed": seed,
+        "parameters": None
+        if parameters is None
+        else dataclasses.asdict(parameters.resolved(world)),
+        "budget": None if budget is None else dataclasses.asdict(budget),
         "success": result.solved,
         "status": result.status.value,
         "path": None if result.path is None else result.path.tolist(),
@@ -239,39 +260,69 @@ def plan_command(
     )
     strict = (post.strict if mission_file is not None else False) if strict is None else strict
     kind = output_kind(output)
+    if plot_file is not None:
+        from uavplan.plot import check_figure_path
+
+        check_figure_path(plot_file, "--plot")
     world = load_world(world_file)
+    parameters.resolved(world)  # pairs that must be ordered, with this world's defaults
     result, setup_s = plan(world, preset, parameters, budget, seed)
-    data = result_to_dict(world, str(world_file), planner, seed, result, setup_s)
+    data = result_to_dict(
+        world, str(world_file), planner, seed, result, setup_s, parameters, budget
+    )
     mission = None
     processed = None
     if result.solved:
         processed = postprocess(world, result.path, options)
         mission = build_mission(processed.waypoints, config.mission_settings())
+        # issue 12: the geofence (from the world and the mission file) and rally points.
+        mission = with_fence_and_rally(mission, world, processed.waypoints, config.fence,
+                                       config.rally, warn=lambda line: typer.echo(line, err=True))
         data.update(mission_result_fields(processed, mission))
-    if output is not None and mission is not None or kind == "json":
+    # Under --strict a mission outside the yaw/pitch limits is refused before it can be flown:
+    # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
+    refusal = _strict_refusal(world_file, processed, upload, kind) if strict and mission else None
+    if output is not None and mission is not None and refusal is None or kind == "json":
         write_output(output, kind, data, mission)
     if plot_file is not None:
         from uavplan.plot import plot_result
 
-        plot_result(world, data, plot_file, view="all", trees=True, domains=True)
+        plot_result(world, data, plot_file, view="all", trees=True, domains=True, option="--plot")
     if as_json:
         typer.echo(json.dumps(data, allow_nan=False))
     else:
         typer.echo(_summary(world_file, planner, seed, result, setup_s, processed))
+        if mission is not None and fence_summary(mission.fence):
+            typer.echo(f"fence    {fence_summary(mission.fence)}")
     if not result.solved:
         raise NoPathError(
             f"{world_file}: {planner}: {result.status.value} ({result.samples} samples, {result.time_s:.2f} s)"
         )
+    if refusal is not None:
+        raise NoPathError(refusal)
     if upload is not None:
         from uavplan.commands.mavlink_commands import upload_from_plan
 
         upload_from_plan(mission, upload, quiet=as_json)
-    if strict and not processed.report.ok:
-        first = processed.report.violations[0]
-        raise NoPathError(
-            f"{world_file}: --strict: {len(processed.report.violations)} yaw/pitch violation(s), first at "
-            f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
-        )
+
+
+def _strict_refusal(
+    world_file, processed: PostprocessResult, upload: str | None, kind: str | None
+) -> str | None:
+    """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
+    or None if it has none."""
+    report = processed.report
+    if report.ok:
+        return None
+    first = report.violations[0]
+    withheld = (["nothing was uploaded"] if upload is not None else []) + (
+        ["no mission file was written"] if kind in ("plan", "waypoints") else []
+    )
+    return (
+        f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
+        f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
+        + "".join(f"; {part}" for part in withheld)
+    )
 
 
 def postprocess_options(**values) -> PostprocessOptions:
@@ -306,7 +357,7 @@ def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None
         if kind == "json":
             atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
         else:
-            write_mission(output, mission)
+            write_mission(output, mission, on_warning=lambda line: typer.echo(line, err=True))
     except OSError as error:
         raise InputError(f"--output: {output}: cannot write: {error.strerror or error}") from None
 
