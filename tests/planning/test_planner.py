@@ -30,7 +30,8 @@ def run(world, name, seed, budget, params=PlannerParameters()):
     return result
 
 
-@pytest.mark.parametrize("name", sorted(PRESETS))
+# The ablations (baifr-no-X) each switch off one mechanism that baifr and baifr-paper cover.
+@pytest.mark.parametrize("name", sorted(n for n in PRESETS if not n.startswith("baifr-no-")))
 @pytest.mark.parametrize("world_name", sorted(WORLDS))
 def test_every_preset_over_30_seeds(name, world_name):
     world = WORLDS[world_name]
@@ -122,7 +123,7 @@ def test_invalid_start_reported():
 
 @pytest.mark.parametrize("world_name", sorted(WORLDS))
 def test_baifr_returns_its_trees_first_path_pruned(world_name):
-    # Pruning draws no random number, so to its first path baifr grows the same trees as
+    # Pruning draws no random number, so to its first path baifr-v1 grows the same trees as
     # baifr-unpruned; its first path is that path pruned (section 4.5) whenever the pruned
     # path is flyable, and never longer.
     world = WORLDS[world_name]
@@ -130,7 +131,7 @@ def test_baifr_returns_its_trees_first_path_pruned(world_name):
     shorter = bent = 0
     for seed in range(30):
         raw = run(world, "baifr-unpruned", seed, budget)
-        pruned = run(world, "baifr", seed, budget)
+        pruned = run(world, "baifr-v1", seed, budget)
         assert pruned.samples == raw.samples
         expected = prune_path(world, raw.path)
         assert np.array_equal(pruned.path, expected)
@@ -202,7 +203,7 @@ def test_a_half_in_plain_sight_is_one_straight_link(seed):
 
 def test_both_halves_in_plain_sight_need_no_sample():
     world = WORLDS["B"]  # the start and the goal both see B's middle point
-    result = run(world, "baifr", 0, Budget(5000, 20.0, first_solution=True))
+    result = run(world, "baifr-v1", 0, Budget(5000, 20.0, first_solution=True))
     assert result.samples == 0 and result.first_solution.samples == 0
     assert not segment_free(world, world.start, world.goal)
     assert np.array_equal(result.path, [world.start, result.middle, world.goal])

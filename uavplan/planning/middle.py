@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavplan.geometry import orthonormal_frame, points_free, signed_distance
+from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
 from uavplan.world import World
 
 _RAYS = 36
@@ -26,15 +27,21 @@ _CIRCLE = np.column_stack(
 )
 
 
-def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | None, str]:
-    """(middle point or None, a note saying what was done). ``clearance`` is ΔPQ."""
+def choose_middle_point(
+    world: World, clearance: float, paper_rule: bool = False
+) -> tuple[np.ndarray | None, str]:
+    """(middle point or None, a note saying what was done). ``clearance`` is ΔPQ.
+
+    With ``paper_rule`` a free midpoint is kept however close it is to a surface (section 4.1
+    as written); only a midpoint inside an obstacle is moved, to keep ΔPQ."""
     start, goal = world.start, world.goal
     midpoint = 0.5 * (start + goal)
     # Distances beyond the margin and ΔPQ: the middle point needs a non-negative one.
     keep = world.margin + clearance
     tolerance = 1e-7 * world.scale
-    midpoint_depth = keep - float(signed_distance(world, midpoint)[0])
-    if midpoint_depth <= 0.0:  # the midpoint lies in the (convex) bounds
+    midpoint_distance = float(signed_distance(world, midpoint)[0])
+    midpoint_depth = keep - midpoint_distance
+    if midpoint_depth <= 0.0 or (paper_rule and midpoint_distance >= world.margin):
         return midpoint, "middle point: the start-goal midpoint"
     in_plane = orthonormal_frame((goal - start) / np.linalg.norm(goal - start))[:, 1:]
     directions = _CIRCLE @ in_plane.T  # (R, 3) unit rays in the bisecting plane
@@ -59,3 +66,77 @@ def choose_middle_point(world: World, clearance: float) -> tuple[np.ndarray | No
                 f"bisecting plane, to keep {clearance:.3g} m from the obstacles"
             )
     return None, "no free middle point in the bisecting plane: fell back to two trees"
+
+
+# Candidates of choose_middle_in_sight: rays in the bisecting plane and radii along them, as
+# fractions of half the start-goal distance.
+_SIGHT_RAYS = 16
+_SIGHT_RADII = np.linspace(0.1, 1.0, 10)
+# A tree's path over a blocked leg, as a multiple of the leg's straight line: about what a first
+# path of bi-rrt-star costs on the generated worlds (1.1-1.3 times the straight line).
+_DETOUR = 1.2
+
+
+def choose_middle_in_sight(
+    world: World, clearance: float, limits: KinematicLimits, drop_blind: bool = False
+) -> tuple[np.ndarray | None, str]:
+    """The middle point chosen among candidates in the bisecting plane by what they see.
+
+    Candidates: the point of ``choose_middle_point`` and a polar grid of the bisecting plane
+    (16 rays, radii up to half the start-goal distance), each keeping ΔPQ. A candidate that
+    sees the start and the goal (free, flyable straight legs) makes a first path with no
+    sample; one that sees either end makes its half a straight link. The candidate with the
+    shortest expected path wins: a leg in sight counts its length, a blocked one ``_DETOUR``
+    times it, so a far detour in plain sight loses to a near point with a leg blocked. If the
+    winner sees neither end, the ``choose_middle_point`` answer stands. The test is one
+    batched segment check, cheaper than a few samples.
+    """
+    fallback, note = choose_middle_point(world, clearance)
+    start, goal = world.start, world.goal
+    midpoint = 0.5 * (start + goal)
+    half = 0.5 * float(np.linalg.norm(goal - start))
+    in_plane = orthonormal_frame((goal - start) / (2.0 * half))[:, 1:]
+    angles = 2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS
+    directions = np.column_stack([np.cos(angles), np.sin(angles)]) @ in_plane.T
+    grid = midpoint + (half * _SIGHT_RADII)[:, None, None] * directions[None]
+    candidates = grid.reshape(-1, 3)
+    if fallback is not None:
+        candidates = np.vstack([fallback, candidates])
+    keep = world.margin + clearance
+    candidates = candidates[world.contains(candidates)]
+    candidates = candidates[signed_distance(world, candidates) >= keep]
+    if len(candidates) == 0:
+        return (None, "no free middle point candidate: two trees") if drop_blind else (fallback, note)
+    count = len(candidates)
+    starts = np.vstack([np.broadcast_to(start, (count, 3)), candidates])
+    ends = np.vstack([candidates, np.broadcast_to(goal, (count, 3))])
+    seen = world.segment_checker.free(starts, ends) & pitch_within(starts, ends, limits)
+    seen_legs = np.column_stack([seen[:count], seen[count:]])  # (C, 2) start leg, goal leg
+    # Seeing both ends makes a two-leg path: only if its turn at the candidate is flyable;
+    # otherwise the goal leg counts as blocked.
+    both = np.flatnonzero(seen_legs.all(axis=1))
+    if len(both):
+        turn_ok = turn_within(
+            np.broadcast_to(start, (len(both), 3)),
+            candidates[both],
+            np.broadcast_to(goal, (len(both), 3)),
+            limits,
+        )
+        seen_legs[both[~turn_ok], 1] = False
+    sees = seen_legs.sum(axis=1)
+    legs = np.column_stack(
+        [np.linalg.norm(candidates - start, axis=1), np.linalg.norm(goal - candidates, axis=1)]
+    )
+    # Expected length through each candidate: a leg in sight is its straight line, a blocked
+    # one a tree's path, taken as _DETOUR times its straight line.
+    expected = np.where(seen_legs, legs, _DETOUR * legs).sum(axis=1)
+    best = int(np.argmin(expected))
+    if sees[best] == 0:
+        if drop_blind:
+            return None, "no middle point in sight of either end: two trees"
+        return fallback, note
+    ends_seen = {2: "the start and the goal", 1: "one end"}[int(sees[best])]
+    return candidates[best], (
+        f"middle point: {np.linalg.norm(candidates[best] - midpoint):.3g} m from the midpoint "
+        f"within the bisecting plane, in sight of {ends_seen}"
+    )

@@ -16,7 +16,7 @@ import numpy as np
 from uavplan.geometry import points_free, segment_free
 from uavplan.kinematics import pitch_within
 from uavplan.planning.fuzzy import FuzzyStepTable, build_fuzzy_step_table
-from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
 from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
 from uavplan.planning.search import (
     Budget,
@@ -88,7 +88,17 @@ def plan(
     notes: list[str] = []
     middle = None
     if strategy.trees == 4:
-        middle, note = choose_middle_point(world, resolved.middle_clearance)
+        if preset.middle in ("sight", "sight-or-none"):
+            middle, note = choose_middle_in_sight(
+                world,
+                resolved.middle_clearance,
+                strategy.limits,
+                drop_blind=preset.middle == "sight-or-none",
+            )
+        else:
+            middle, note = choose_middle_point(
+                world, resolved.middle_clearance, paper_rule=preset.middle == "paper"
+            )
         notes.append(note)
         if middle is None:
             strategy = dataclasses.replace(strategy, trees=2)
@@ -107,7 +117,7 @@ def plan(
     )
     nodes = sum(tree.size for pair in pairs for tree in pair.trees)
     # Both halves joined is not enough: their turn at the middle point must be flyable too.
-    solved = search.best_cost < math.inf
+    solved = search.solved
     path = search.best_path() if solved else None
     result = SearchResult(
         status=PlannerStatus.SOLVED if solved else PlannerStatus.NO_PATH,

@@ -10,12 +10,17 @@
 | bpd-informed-rrt-star        | 4     | partition-biased  | none     | fixed | ellipsoid + partition |
 | bpd-apf-informed-rrt-star    | 4     | partition-biased  | APF      | fixed | ellipsoid + partition |
 | baifr-unpruned               | 4     | partition-biased  | APF      | fuzzy | ellipsoid + partition |
+| baifr-paper                  | 4     | partition-biased  | APF      | fuzzy | ellipsoid + partition |
+| baifr-v1                     | 4     | partition-biased  | APF      | fuzzy | ellipsoid + partition |
 | baifr (BPD-APF-Informed-FARRT*) | 4  | partition-biased  | APF      | fuzzy | ellipsoid + partition |
 
-``baifr`` also prunes each path it finds by the triangle inequality (section 4.5, part of the
+The baifr family prunes each path it finds by the triangle inequality (section 4.5, part of the
 paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned path as its
 incumbent, so C_best, the first-path length and the returned path are the pruned ones.
-``baifr-unpruned`` is the same planner without it (sections 4.1-4.4 only).
+``baifr-paper`` is sections 4.1-4.5 with the paper's parameters (eq. 9 and eq. 17 corrected).
+``baifr-v1`` is the planner as tuned on envs/ (issue 9); ``baifr-unpruned`` is baifr-v1 without
+pruning. ``baifr`` adds the deviations of the Preset fields (each measured in the README), and
+``baifr-no-X`` switches one of them off, for ablations.
 
 Every length parameter defaults to a multiple of ``world.scale`` (10 in the paper's 10 m
 cube), so the paper's values come out in its world and scale with any other.
@@ -47,6 +52,17 @@ class Preset:
     apf: bool = False
     fuzzy: bool = False
     prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
+    # How the middle point is chosen (4.1): "paper" moves only a midpoint inside an obstacle;
+    # "clearance" asks ΔPQ of every midpoint; "sight" picks among bisecting-plane candidates.
+    middle: str = "clearance"
+    # Deviations of the four-tree search from the paper (see Strategy), on for the
+    # issue-9 design (baifr-v1 and its ablations).
+    straight_halves: bool = True
+    release_middle: bool = True
+    cross_links: bool = False
+    target_backoff: bool = False
+    backoff_uniform: bool = False
+    dense_prune: bool = False  # prune again with the legs cut to half the step
 
 
 PRESETS: dict[str, Preset] = {
@@ -97,8 +113,9 @@ PRESETS: dict[str, Preset] = {
             fuzzy=True,
         ),
         Preset(
-            "baifr",
-            "BPD-APF-Informed-FARRT* (BAIFR): all of the above + pruning of each path (4.5)",
+            "baifr-v1",
+            "baifr as tuned on envs/ (issue 9): baifr-paper + ΔPQ kept, straight halves, "
+            "middle released",
             4,
             partition=True,
             informed=True,
@@ -106,8 +123,67 @@ PRESETS: dict[str, Preset] = {
             fuzzy=True,
             prune=True,
         ),
+        Preset(
+            "baifr-paper",
+            "BPD-APF-Informed-FARRT* as the paper has it (4.1-4.5, eq. 9 and 17 corrected)",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+            fuzzy=True,
+            prune=True,
+            middle="paper",
+            straight_halves=False,
+            release_middle=False,
+        ),
+        Preset(
+            "baifr",
+            "BAIFR: baifr-paper + middle point in sight, target backoff, pruning with the legs "
+            "cut, straight halves, middle released",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+            fuzzy=True,
+            prune=True,
+            middle="sight",
+            target_backoff=True,
+            backoff_uniform=True,
+            dense_prune=True,
+        ),
+        Preset(
+            "baifr-cross",
+            "baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
+            4,
+            partition=True,
+            informed=True,
+            apf=True,
+            fuzzy=True,
+            prune=True,
+            middle="sight",
+            target_backoff=True,
+            backoff_uniform=True,
+            dense_prune=True,
+            cross_links=True,
+        ),
     )
 }
+
+# Ablations: baifr with one of its deviations from baifr-paper switched off, to measure what
+# each is worth (the README's list of deviations).
+_ABLATIONS = {
+    "sight": ("the middle point in sight (ΔPQ rule instead)", {"middle": "clearance"}),
+    "backoff": ("target backoff", {"target_backoff": False, "backoff_uniform": False}),
+    "uniform": ("uniform samples when backed off (eq. 7's instead)", {"backoff_uniform": False}),
+    "dense-prune": ("pruning with the legs cut", {"dense_prune": False}),
+    "straight": ("straight halves", {"straight_halves": False}),
+    "release": ("the released middle point", {"release_middle": False}),
+}
+for _key, (_what, _changes) in _ABLATIONS.items():
+    _name = f"baifr-no-{_key}"
+    PRESETS[_name] = dataclasses.replace(
+        PRESETS["baifr"], name=_name, summary=f"ablation: baifr without {_what}", **_changes
+    )
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -245,5 +321,17 @@ def build_strategy(
     else:
         step = FixedStep(p.step)
     return Strategy(
-        preset.trees, sampler, guidance, step, p.rewire_radius, p.limits, prune=preset.prune
+        preset.trees,
+        sampler,
+        guidance,
+        step,
+        p.rewire_radius,
+        p.limits,
+        prune=preset.prune,
+        straight_halves=preset.straight_halves,
+        release_middle=preset.release_middle,
+        cross_links=preset.cross_links,
+        target_backoff=preset.target_backoff,
+        backoff_uniform=preset.backoff_uniform,
+        prune_spacing=0.5 * p.step if preset.dense_prune else None,
     )

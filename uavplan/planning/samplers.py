@@ -129,6 +129,21 @@ class PartitionSampler:
         centre_region = rng.random() <= self.p1
         if rng.random() > p2:
             return Sample(target, True)
+        return self._region_point(rng, pair, centre_region, optimising)
+
+    def free_sample(self, rng, pair, uniform: bool = False) -> Sample:
+        """A free random point, never the target (what a backed-off target gives way to):
+        eq. 7's regions, the centre with probability P1, else the edge; with ``uniform``,
+        while searching, a free point uniform over the bounds instead."""
+        if uniform and not (self.informed and pair.solved):
+            world = pair.world
+            return _rejection(
+                world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))
+            )
+        centre_region = rng.random() <= self.p1
+        return self._region_point(rng, pair, centre_region, self.informed and pair.solved)
+
+    def _region_point(self, rng, pair, centre_region: bool, optimising: bool) -> Sample:
         radius = self._cylinder_radius(pair) if optimising else self.r1
         world = pair.world
         if centre_region:

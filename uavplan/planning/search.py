@@ -30,6 +30,7 @@ from uavplan.geometry import inflation, orthonormal_frame, signed_distances
 from uavplan.kinematics import KinematicLimits, path_within, pitch_within, turn_within
 from uavplan.planning.tree import Tree
 from uavplan.polyline import path_length, prune_path
+from uavplan.postprocess.prune import sample_polyline
 from uavplan.world import World
 
 # Links of each half of the four-tree search paired when their cheapest ones turn too sharply
@@ -67,6 +68,13 @@ class Strategy:
     rewire_radius: float  # r_max
     limits: KinematicLimits = KinematicLimits()
     prune: bool = False  # prune each new path by the triangle inequality (section 4.5)
+    # Deviations from the paper's algorithm (each measured in the README):
+    straight_halves: bool = False  # a pair whose roots see each other is one straight link
+    release_middle: bool = False  # after the first path, T_s-T_g optimise without the middle
+    cross_links: bool = False  # a link between any start-side and goal-side tree is a path
+    target_backoff: bool = False  # eq. 7's target share halves per failed step toward it
+    backoff_uniform: bool = False  # ... to a sample uniform over the bounds (else eq. 7's)
+    prune_spacing: float | None = None  # prune again with legs cut to this (shortcut corners)
 
 
 @dataclass(frozen=True)
@@ -224,74 +232,125 @@ class Search:
         self.growers = [(pair, side) for pair in pairs for side in sides]
         # After the four-tree search's first path: T_s and T_g as one start-goal pair.
         self.cross: SearchPair | None = None
+        # The pairs whose best link solves each leg (the halves, or the whole for 1-2 trees),
+        # and the start-goal pair of the four trees' T_s and T_g (cross_links or release).
+        self.legs: list[list[SearchPair]] = [[pair] for pair in pairs]
+        self.direct: SearchPair | None = None
+        if len(pairs) == 2 and (strategy.cross_links or strategy.release_middle):
+            self.direct = _tree_pair(pairs[0], 0, pairs[1], 1)
+        self.links_of: dict[int, list[tuple[SearchPair, int]]] = {}
+        if len(pairs) == 2 and strategy.cross_links:
+            self._add_cross_pairs()
+        # Failed steps toward the target in a row, per tree (target_backoff).
+        self.target_failures: dict[int, int] = {}
         # A pruned path (strategy.prune) cheaper than any in the trees: (K, 3) and its length.
         self.incumbent: np.ndarray | None = None
         self.incumbent_cost = math.inf
         self._chain_key: tuple | None = None
-        self._join_ok: tuple | None = None
-        self._chain_value: tuple[float, tuple[int, ...] | None] = (math.inf, None)
+        self._chain_value: tuple[float, tuple | None] = (math.inf, None)
 
     def radius(self, size: int) -> float:
         n = size + 1
         return min(self.gamma * (math.log(n) / n) ** (1 / 3), self.strategy.rewire_radius)
 
+    def _add_cross_pairs(self) -> None:
+        """Links between any start-side and any goal-side tree count (cross_links).
+
+        T_m1 and T_m2 share the middle point as their root, so T_s-T_m2 joins the start to the
+        middle as T_s-T_m1 does, T_m1-T_g the middle to the goal, and T_s-T_g the start to the
+        goal without the middle point: a poor middle point then costs little. In T_s-T_m2 and
+        T_m1-T_g a middle tree is flown the other way than it grew, so its edges' climbs become
+        descents: those pairs are used only when the climb and descent limits are equal.
+        """
+        first, last = self.pairs
+        limits = self.strategy.limits
+        if limits.max_climb_deg == limits.max_descent_deg:
+            self.legs[0].append(_tree_pair(first, 0, last, 0))  # T_s - T_m2
+            self.legs[1].append(_tree_pair(first, 1, last, 1))  # T_m1 - T_g
+        crossing = [pair for leg in self.legs for pair in leg[1:]] + [self.direct]
+        for pair in crossing:
+            for side, tree in enumerate(pair.trees):
+                self.links_of.setdefault(id(tree), []).append((pair, side))
+
+    @property
+    def all_pairs(self) -> list[SearchPair]:
+        """Every pair that holds links: the legs' pairs and the start-goal pair."""
+        pairs = [pair for leg in self.legs for pair in leg]
+        return pairs + [self.direct] if self.direct is not None else pairs
+
     @property
     def chained_cost(self) -> float:
-        """The best flyable path through the pairs in turn (through the middle point for four
+        """The best flyable path through the legs in turn (through the middle point for four
         trees): its turn at each join must be within the yaw limit, like every other turn."""
         return self._chain()[0]
 
-    def _chain(self) -> tuple[float, tuple[int, ...] | None]:
-        """(cost, the link of each pair) of the cheapest path through the pairs whose turns at
-        the joins are within the limit; (inf, None) when there is none yet. ``None`` links
-        for a single pair: its own best (which may be a bound, not a link)."""
+    def _chain(self) -> tuple[float, tuple | None]:
+        """(cost, (pair, link) of each leg) of the cheapest path through the legs whose turn
+        at the join is within the limit; (inf, None) when there is none yet, and (its best,
+        None) for a single pair (which may be a bound, not a link)."""
         if len(self.pairs) == 1:
             return self.pairs[0].best_cost, None
-        if not all(pair.link_count for pair in self.pairs):
+        if not all(any(pair.link_count for pair in leg) for leg in self.legs):
             return math.inf, None
-        first, second = self.pairs
-        cheapest = (first._best_link, second._best_link)
-        # The turn at the middle depends on the links and on the middle's own trees only.
-        join_key = (first.link_count, second.link_count, first.trees[1].size, second.trees[0].size)
-        if (join_key, cheapest) == self._join_ok:  # the cheapest links, known to join well
-            return first.link_cost + second.link_cost, cheapest
         # Only a new node (and the rewires it brings) or a new link changes the answer.
-        key = tuple((p.link_count, p.trees[0].size, p.trees[1].size) for p in self.pairs)
+        key = tuple((p.link_count, p.trees[0].size, p.trees[1].size) for leg in self.legs for p in leg)
         if key != self._chain_key:
-            self._chain_key, self._chain_value = key, self._best_chain()
-            if self._chain_value[1] == cheapest:
-                self._join_ok = (join_key, cheapest)
+            best: tuple[float, tuple | None] = (math.inf, None)
+            for first in self.legs[0]:
+                for second in self.legs[1]:
+                    if first.link_count and second.link_count:
+                        cost, links = self._best_chain(first, second)
+                        if cost < best[0]:
+                            best = (cost, ((first, links[0]), (second, links[1])))
+            self._chain_key, self._chain_value = key, best
         return self._chain_value
 
-    def _best_chain(self) -> tuple[float, tuple[int, ...] | None]:
-        """The cheapest flyable join of the two halves of the four-tree search. The cheapest
-        link of each half is tried first; if they turn too sharply at the middle point, the
-        cheapest ``CHAIN_CANDIDATES`` links of each half are paired (a conservative search:
-        a join it misses is only a longer path found later, never an unflyable one)."""
-        first, second = self.pairs
+    def _best_chain(self, first: SearchPair, second: SearchPair) -> tuple[float, tuple]:
+        """The cheapest flyable join of a pair of the first half and one of the second at the
+        middle point. The cheapest link of each is tried first; if they turn too sharply at
+        the middle point, the cheapest ``CHAIN_CANDIDATES`` links of each are paired (a
+        conservative search: a join it misses is only a longer path found later, never an
+        unflyable one)."""
         links = (np.array([first._best_link]), np.array([second._best_link]))
-        costs = (first.link_costs(), second.link_costs())
         if self.strategy.limits.max_yaw_deg >= 180.0:  # any turn is flyable
             return first.link_cost + second.link_cost, (first._best_link, second._best_link)
+        costs = (first.link_costs(), second.link_costs())
         for attempt in range(2):
             if attempt == 1:
                 links = tuple(np.argsort(c, kind="stable")[:CHAIN_CANDIDATES] for c in costs)
             before = first.next_to_root(links[0], side=1)
             after = second.next_to_root(links[1], side=0)
             ok = turn_within(
-                before[:, None, :], first.root_b[None, None, :], after[None, :, :],
+                before[:, None, :],
+                first.root_b[None, None, :],
+                after[None, :, :],
                 self.strategy.limits,
             )
             total = np.where(ok, costs[0][links[0]][:, None] + costs[1][links[1]][None, :], np.inf)
             row, column = np.unravel_index(int(np.argmin(total)), total.shape)
             if np.isfinite(total[row, column]):
                 return float(total[row, column]), (int(links[0][row]), int(links[1][column]))
-        return math.inf, None
+        return math.inf, (None, None)
 
     @property
     def tree_cost(self) -> float:
         """The cheapest path held in the trees."""
-        return self.chained_cost if self.cross is None else self.cross.best_cost
+        if self.cross is not None:
+            return self.cross.best_cost
+        if self.strategy.cross_links and self.direct is not None:
+            return min(self.chained_cost, self.direct.best_cost)
+        return self.chained_cost
+
+    @property
+    def solved(self) -> bool:
+        return self.best_cost < math.inf
+
+    def _leg_solved(self, pair: SearchPair) -> bool:
+        """Is the leg that ``pair`` searches for solved (by any of its pairs)?"""
+        for leg in self.legs:
+            if pair in leg:
+                return any(p.solved for p in leg)
+        return pair.solved
 
     @property
     def best_cost(self) -> float:
@@ -299,12 +358,13 @@ class Search:
 
     def tree_path(self) -> np.ndarray:
         """(K, 3) the cheapest path held in the trees, start to goal."""
-        if self.cross is not None and self.cross.link_cost < self.chained_cost:
-            return self.cross.best_path()
+        direct = self.cross if self.cross is not None else self.direct
+        if direct is not None and direct.link_cost < self.chained_cost:
+            return direct.best_path()
         _, links = self._chain()
         if links is None:
             return self.pairs[0].best_path()
-        first, second = (pair.path_over(link) for pair, link in zip(self.pairs, links))
+        first, second = (pair.path_over(link) for pair, link in links)
         return np.vstack([first, second[1:]])
 
     def best_path(self) -> np.ndarray:
@@ -322,6 +382,8 @@ class Search:
         ellipsoid shrinks to it.
         """
         path = prune_path(self.world, self.tree_path())
+        if self.strategy.prune_spacing is not None:
+            path = self._prune_densified(path)
         cost = path_length(path)
         if cost >= self.incumbent_cost or not path_within(path, self.strategy.limits):
             return
@@ -331,6 +393,16 @@ class Search:
             self.cross.bound = min(self.cross.bound, cost)
         elif len(self.pairs) == 1:
             self.pairs[0].bound = min(self.pairs[0].bound, cost)
+
+    def _prune_densified(self, path: np.ndarray) -> np.ndarray:
+        """(K, 3) ``path`` cut into legs of at most ``prune_spacing`` and pruned again.
+
+        The triangle inequality only jumps between a path's vertices; with points along the
+        legs a jump may leave a leg part-way and cut the corner at a vertex, which a tree's
+        first path through the middle point (two legs, in sight of both ends) always has.
+        """
+        dense = prune_path(self.world, sample_polyline(path, self.strategy.prune_spacing))
+        return dense if path_length(dense) < path_length(path) else path
 
     def _open_cross_pair(self) -> None:
         """Optimise the four-tree path without its middle point.
@@ -343,18 +415,12 @@ class Search:
         bypass the middle. T_m1 and T_m2 stop growing; the incumbent stays, so the cost never
         rises.
         """
-        first, last = self.pairs[0], self.pairs[-1]
-        self.cross = SearchPair(
-            self.world,
-            first.root_a,
-            last.root_b,
-            (first.names[0], last.names[1]),
-            trees=(first.trees[0], last.trees[1]),
-        )
+        self.cross = self.direct
         self.cross.bound = min(self.chained_cost, self.incumbent_cost)
         self.growers = [(self.cross, 0), (self.cross, 1)]
         for tree in self.cross.trees:
             tree.blocked_toward_target.clear()  # their target is now the far root
+            self.target_failures.pop(id(tree), None)
 
     def grow(self, pair: SearchPair, side: int) -> None:
         """One growth step of tree ``side`` of ``pair`` (one sample)."""
@@ -363,6 +429,10 @@ class Search:
         tree, other = pair.trees[side], pair.trees[1 - side]
         target = other.root
         x_rand, is_target, rand_distances = strategy.sampler.sample(self.rng, pair, target)
+        if is_target and strategy.target_backoff and self._back_off(tree, target):
+            x_rand, is_target, rand_distances = strategy.sampler.free_sample(
+                self.rng, pair, strategy.backoff_uniform
+            )
         x_guided = (
             x_rand if is_target else strategy.guidance.guide(world, x_rand, target, rand_distances)
         )
@@ -370,6 +440,7 @@ class Search:
         # Steering from a node toward the target is deterministic: once it has landed in an
         # obstacle it always will, so the sample is counted but not recomputed.
         if is_target and nearest in tree.blocked_toward_target:
+            self._target_step_done(tree, False)
             return
         x_nearest = tree.positions[nearest]
         x_new = strategy.step.steer(
@@ -383,14 +454,38 @@ class Search:
         ):
             if is_target:
                 tree.blocked_toward_target.add(nearest)
+                self._target_step_done(tree, False)
             return
         # The links X_new may make to the opposite tree are tested with its parent edges, in
         # one batched call: each call's fixed cost is that of dozens of segments.
         squared = other.squared_distances(x_new)
         ends = np.flatnonzero(squared <= self.connect_distance**2)
         new, ends_free = self._insert(tree, side, x_new, distances, nearest, other.positions[ends])
+        if is_target:
+            self._target_step_done(tree, new is not None)
         if new is not None:
             self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
+            for cross, cross_side in self.links_of.get(id(tree), ()):
+                self._link(cross, cross_side, new, None)
+
+    def _back_off(self, tree: Tree, target: np.ndarray) -> bool:
+        """Should a drawn target give way to a free random point (target_backoff)?
+
+        Eq. 7 aims 1 − P2 of the samples at the target. Where the way there is blocked (a wall,
+        a building) those samples are wasted, so the target's share halves with every step
+        toward it that failed in a row, and the target gives way at once when the step from
+        the tree's node nearest to it is already known to fail.
+        """
+        if self.strategy.trees == 1:
+            return False
+        if tree.nearest(target) in tree.blocked_toward_target:
+            return True
+        failures = self.target_failures.get(id(tree), 0)
+        return failures > 0 and self.rng.random() >= 0.5**failures
+
+    def _target_step_done(self, tree: Tree, added: bool) -> None:
+        if self.strategy.target_backoff:
+            self.target_failures[id(tree)] = 0 if added else self.target_failures.get(id(tree), 0) + 1
 
     def _edges_ok(
         self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray
@@ -573,7 +668,7 @@ class Search:
         turn = 0
         limit = budget.iterations
         deadline = None if budget.time_s is None else clock_start + budget.time_s
-        if len(self.pairs) > 1:
+        if len(self.pairs) > 1 and self.strategy.straight_halves:
             self._link_visible_roots()
         while True:
             if self.strategy.prune and self.tree_cost < best_in_trees:
@@ -588,23 +683,37 @@ class Search:
                     first = FirstSolution(samples, elapsed, cost)
                     if budget.first_solution:
                         break
-                    if len(self.pairs) > 1:
+                    if self.strategy.release_middle and self.direct is not None:
                         self._open_cross_pair()
             if limit is not None and samples >= limit:
                 break
             if deadline is not None and time.perf_counter() >= deadline:
                 break
             # While searching, only unsolved pairs grow (the dual-path balance of section 4.1).
-            growers = [g for g in self.growers if not g[0].solved] or self.growers
+            growers = [g for g in self.growers if not self._leg_solved(g[0])] or self.growers
             pair, side = growers[turn % len(growers)]
             turn += 1
             self.grow(pair, side)
             samples += 1
             # Only the grown tree changed (new node, rewires); refresh the pairs that hold it.
-            for other in self.pairs:
-                if pair.trees[side] in other.trees:
+            grown = pair.trees[side]
+            for other in self.all_pairs:
+                if grown in other.trees:
                     other.refresh_best()
             if self.cross is not None:
                 self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
         return samples, first, history
+
+
+def _tree_pair(first: SearchPair, side_a: int, second: SearchPair, side_b: int) -> SearchPair:
+    """A pair of existing trees: tree ``side_a`` of ``first`` as its tree a (flown from its
+    root), tree ``side_b`` of ``second`` as its tree b (flown toward its root)."""
+    tree_a, tree_b = first.trees[side_a], second.trees[side_b]
+    return SearchPair(
+        first.world,
+        tree_a.root.copy(),
+        tree_b.root.copy(),
+        (first.names[side_a], second.names[side_b]),
+        trees=(tree_a, tree_b),
+    )

@@ -1,0 +1,187 @@
+"""baifr's own mechanisms (its deviations from baifr-paper) by property over seeds and kinds:
+the middle point in sight, target backoff, pruning with the legs cut, and baifr-cross's links
+between any start-side and goal-side tree."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from support import dense_path_clearance, random_world
+
+from uavplan.geometry import segment_free, signed_distance
+from uavplan.kinematics import KinematicLimits, pitch_angles, turn_angles
+from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
+from uavplan.planning.planner import Setup, plan
+from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
+from uavplan.planning.samplers import PartitionSampler
+from uavplan.planning.search import Budget, Search, SearchPair
+from uavplan.world import world_from_data
+from uavplan.worldgen import generate_world
+
+SETUP = Setup.for_preset(get_preset("baifr"))
+CROSS = get_preset("baifr-cross")
+FIRST = Budget(4000, 20.0, first_solution=True)
+
+
+def check_path(world, path):
+    assert np.array_equal(path[0], world.start) and np.array_equal(path[-1], world.goal)
+    assert dense_path_clearance(world, path) >= -1e-9
+
+
+def four_tree_search(world, params, seed, middle):
+    """A baifr-cross Search over the two halves through ``middle``, not yet run."""
+    strategy = build_strategy(CROSS, params, world, SETUP.fuzzy_table)
+    pairs = [
+        SearchPair(world, world.start, middle, ("T_s", "T_m1")),
+        SearchPair(world, middle, world.goal, ("T_m2", "T_g")),
+    ]
+    return Search(world, strategy, pairs, np.random.default_rng(seed))
+
+
+def wall_world(seed: int):
+    """A 0.4 m wall across the 10 m cube with one 1 m window off the start-goal line."""
+    rng = np.random.default_rng(seed)
+    y, z = rng.uniform(6.5, 8.5), rng.uniform(6.5, 8.5)
+    x0, x1 = 4.8, 5.2
+    walls = [
+        ([x0, 0, 0], [x1, y - 0.5, 10]),
+        ([x0, y + 0.5, 0], [x1, 10, 10]),
+        ([x0, y - 0.5, 0], [x1, y + 0.5, z - 0.5]),
+        ([x0, y - 0.5, z + 0.5], [x1, y + 0.5, 10]),
+    ]
+    return world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 2],
+            "goal": [10, 10, 5],
+            "obstacles": [{"box": {"min": low, "max": high}} for low, high in walls],
+        }
+    )
+
+
+@pytest.mark.parametrize("kind", ["paper", "clutter", "overhang", "wall"])
+def test_cross_links_give_dense_checked_paths(kind):
+    worlds = [wall_world(s) if kind == "wall" else generate_world(kind, s).world for s in range(4)]
+    solved, crossed = _cross_link_paths(worlds)
+    assert solved >= 3
+    if kind == "wall":
+        assert crossed >= 1  # the cross pairs do make paths (not only the paper's two halves)
+
+
+def _cross_link_paths(worlds) -> tuple[int, int]:
+    # Whichever pair of trees joined, the path is collision-free by the independent dense
+    # check, runs exactly from start to goal, and keeps the limits on every tree edge and link.
+    params = PlannerParameters(max_yaw_deg=75.0, max_climb_deg=40.0, max_descent_deg=40.0)
+    solved = crossed = 0
+    for seed, world in enumerate(worlds):
+        middle, _ = choose_middle_point(world, 0.02 * world.scale)
+        if middle is None:
+            continue
+        search = four_tree_search(world, params, seed, middle)
+        search.run(FIRST, time.perf_counter())
+        if not search.solved:
+            continue  # (a hard passage under tight limits may need more than the budget)
+        solved += 1
+        path = search.tree_path()
+        check_path(world, path)
+        pitch = pitch_angles(path[:-1], path[1:])
+        assert np.abs(pitch).max() <= 40.0 + 1e-6
+        # Every turn, the join at the middle point included.
+        assert turn_angles(path[:-2], path[1:-1], path[2:]).max(initial=0.0) <= 75.0 + 1e-6
+        direct = search.direct.link_cost < search.chained_cost
+        chain = search._chain()[1]
+        crossed += direct or any(pair is not leg[0] for (pair, _), leg in zip(chain, search.legs))
+    return solved, crossed
+
+
+def test_cross_halves_need_equal_climb_and_descent_limits():
+    # A middle tree flown the other way turns its climbs into descents: with unequal limits only
+    # T_s-T_g is added, and the pitch limits still hold on the path.
+    params = PlannerParameters(max_climb_deg=35.0, max_descent_deg=20.0)
+    world = random_world(np.random.default_rng(5), margin=0.1)
+    middle, _ = choose_middle_point(world, 0.2)
+    search = four_tree_search(world, params, 0, middle)
+    assert [len(leg) for leg in search.legs] == [1, 1] and search.direct is not None
+    for seed in range(6):
+        result, _ = plan(world, CROSS, params, FIRST, seed, SETUP)
+        if not result.solved:
+            continue
+        pitch = pitch_angles(result.path[:-1], result.path[1:])
+        assert pitch.max() <= 35.0 + 1e-6 and -pitch.min() <= 20.0 + 1e-6
+        check_path(world, result.path)
+
+
+@pytest.mark.parametrize("kind", ["paper", "clutter", "passage", "city", "forest", "overhang"])
+def test_middle_in_sight_keeps_clearance_and_sees_what_it_says(kind):
+    limits = KinematicLimits()
+    for seed in range(3):
+        world = generate_world(kind, seed).world
+        clearance = 0.02 * world.scale
+        middle, note = choose_middle_in_sight(world, clearance, limits)
+        if middle is None:
+            continue
+        assert world.contains(middle[None])[0]
+        assert signed_distance(world, middle[None])[0] >= world.margin + clearance - 1e-6 * world.scale
+        # Within the bisecting plane of start-goal.
+        axis = world.goal - world.start
+        assert abs(np.dot(middle - 0.5 * (world.start + world.goal), axis)) <= 1e-6 * axis @ axis
+        if "the start and the goal" in note:
+            assert segment_free(world, world.start, middle)
+            assert segment_free(world, middle, world.goal)
+
+
+def test_a_middle_point_in_sight_of_both_ends_is_a_path_with_no_sample():
+    solved_at_once = 0
+    for seed in range(6):
+        world = generate_world("paper", seed).world
+        result, _ = plan(world, get_preset("baifr"), PlannerParameters(), FIRST, seed, SETUP)
+        check_path(world, result.path)
+        if result.first_solution.samples == 0:
+            solved_at_once += 1
+            assert len(result.path) <= 3
+    assert solved_at_once >= 1
+
+
+def test_free_sample_is_never_the_target():
+    world = generate_world("paper", 0).world
+    pair = SearchPair(world, world.start, world.goal, ("a", "b"))
+    sampler = PartitionSampler(0.7, 0.0, r1=2.0, radius_coefficient=0.5)  # P2 = 0: all targets
+    rng = np.random.default_rng(0)
+    assert all(sampler.sample(rng, pair, pair.root_b).is_target for _ in range(50))
+    for _ in range(200):
+        point, is_target, _ = sampler.free_sample(rng, pair)
+        assert not is_target and world.contains(point[None])[0]
+
+
+def test_target_backoff_gives_way_while_steps_toward_the_target_fail():
+    # A wall across the line: every step from the root toward the target is blocked, so after
+    # the first failure the target gives way to free samples (the tree grows instead of idling).
+    world = generate_world("passage", 1).world
+    middle, _ = choose_middle_point(world, 0.02 * world.scale)
+    search = four_tree_search(world, PlannerParameters(), 0, middle)
+    tree = search.pairs[0].trees[0]
+    search.run(Budget(200, 20.0), time.perf_counter())
+    assert tree.size > 20
+    # The known-blocked nearest node always gives way.
+    nearest = tree.nearest(search.pairs[0].root_b)
+    tree.blocked_toward_target.add(nearest)
+    assert search._back_off(tree, search.pairs[0].root_b)
+
+
+@pytest.mark.parametrize("kind", ["paper", "forest", "overhang"])
+def test_pruning_with_the_legs_cut_is_never_longer_and_stays_clear(kind):
+    # Pruning draws no random number: to the first path both grow the same trees, and cutting
+    # the legs before pruning only ever shortens it, over segments the dense check accepts.
+    plain = get_preset("baifr-no-dense-prune")
+    shorter = 0
+    for seed in range(4):
+        world = generate_world(kind, seed).world
+        cut, _ = plan(world, get_preset("baifr"), PlannerParameters(), FIRST, seed, SETUP)
+        whole, _ = plan(world, plain, PlannerParameters(), FIRST, seed, SETUP)
+        assert cut.samples == whole.samples
+        assert cut.length_m <= whole.length_m + 1e-9
+        shorter += cut.length_m < whole.length_m - 1e-6
+        check_path(world, cut.path)
+    assert shorter >= 1
