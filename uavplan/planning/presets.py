@@ -151,21 +151,6 @@ PRESETS: dict[str, Preset] = {
             backoff_uniform=True,
             dense_prune=True,
         ),
-        Preset(
-            "baifr-cross",
-            "baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
-            4,
-            partition=True,
-            informed=True,
-            apf=True,
-            fuzzy=True,
-            prune=True,
-            middle="sight",
-            target_backoff=True,
-            backoff_uniform=True,
-            dense_prune=True,
-            cross_links=True,
-        ),
     )
 }
 
@@ -179,6 +164,14 @@ _ABLATIONS = {
     "straight": ("straight halves", {"straight_halves": False}),
     "release": ("the released middle point", {"release_middle": False}),
 }
+# Tried and not kept in baifr (README: worth nothing measurable): links between any start-side
+# and any goal-side tree.
+PRESETS["baifr-cross"] = dataclasses.replace(
+    PRESETS["baifr"],
+    name="baifr-cross",
+    summary="baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
+    cross_links=True,
+)
 for _key, (_what, _changes) in _ABLATIONS.items():
     _name = f"baifr-no-{_key}"
     PRESETS[_name] = dataclasses.replace(
