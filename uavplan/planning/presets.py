@@ -53,7 +53,8 @@ class Preset:
     fuzzy: bool = False
     prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
     # How the middle point is chosen (4.1): "paper" moves only a midpoint inside an obstacle;
-    # "clearance" asks ΔPQ of every midpoint; "sight" picks among bisecting-plane candidates.
+    # "clearance" asks ΔPQ of every midpoint; "sight" picks among bisecting-plane candidates;
+    # "sight-or-none" as "sight", but two trees when no candidate sees either end.
     middle: str = "clearance"
     # Deviations of the four-tree search from the paper (see Strategy), on for the
     # issue-9 design (baifr-v1 and its ablations).
@@ -171,6 +172,13 @@ PRESETS["baifr-cross"] = dataclasses.replace(
     name="baifr-cross",
     summary="baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
     cross_links=True,
+)
+# ... and two trees when no middle-point candidate sees either end (mixed: README).
+PRESETS["baifr-drop"] = dataclasses.replace(
+    PRESETS["baifr"],
+    name="baifr-drop",
+    summary="baifr, but two trees when no middle-point candidate sees either end",
+    middle="sight-or-none",
 )
 for _key, (_what, _changes) in _ABLATIONS.items():
     _name = f"baifr-no-{_key}"
