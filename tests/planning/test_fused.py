@@ -185,3 +185,16 @@ def test_pruning_with_the_legs_cut_is_never_longer_and_stays_clear(kind):
         shorter += cut.length_m < whole.length_m - 1e-6
         check_path(world, cut.path)
     assert shorter >= 1
+
+
+def test_baifr_drop_plans_with_two_trees_when_no_candidate_sees_an_end():
+    dropped = 0
+    for seed in range(3):
+        world = generate_world("forest", seed).world
+        result, _ = plan(world, get_preset("baifr-drop"), PlannerParameters(), FIRST, seed, SETUP)
+        check_path(world, result.path)
+        if result.middle is None:
+            dropped += 1
+            assert any("two trees" in note for note in result.notes)
+            assert {name for name, _ in result.trees} == {"T_s", "T_g"}
+    assert dropped >= 1
