@@ -141,6 +141,9 @@ class SearchPair:
         self._link_length = np.empty(64)
         self.link_count = 0
         self.link_cost = math.inf  # the cheapest path over this pair's own links
+        self._refreshed_stamp: tuple[int, int] | None = None  # trees' rewires at the refresh
+        self._refreshed_count = 0  # links costed by then
+        self._best_value = math.inf  # the cost of _best_link at the last refresh
         self.bound = math.inf  # a path found otherwise (the four-tree incumbent), for C_best
 
     @property
@@ -170,12 +173,29 @@ class SearchPair:
         tree_b.partners.setdefault(index_b, []).append(tree_a.positions[index_a].copy())
 
     def refresh_best(self) -> None:
-        """Recompute C_best over all links (rewiring lowers tree costs, never raises them)."""
-        if self.link_count == 0:
+        """Recompute C_best over the links (rewiring lowers tree costs, never raises them).
+
+        Only the links added since the last refresh are costed unless a tree was rewired since:
+        the others' costs are unchanged then. A tie keeps the earlier link, as an argmin over
+        all links would, so the answer is the same as a full recompute."""
+        count = self.link_count
+        if count == 0:
             return
-        costs = self.link_costs()
-        self._best_link = int(np.argmin(costs))
-        self.link_cost = min(self.link_cost, float(costs[self._best_link]))
+        stamp = (self.trees[0].rewires, self.trees[1].rewires)
+        if stamp == self._refreshed_stamp:
+            if count == self._refreshed_count:
+                return
+            fresh = self.link_costs(self._refreshed_count)
+            newest = int(np.argmin(fresh))
+            if fresh[newest] < self._best_value:
+                self._best_link = self._refreshed_count + newest
+                self._best_value = float(fresh[newest])
+        else:
+            costs = self.link_costs()
+            self._best_link = int(np.argmin(costs))
+            self._best_value = float(costs[self._best_link])
+        self._refreshed_stamp, self._refreshed_count = stamp, count
+        self.link_cost = min(self.link_cost, self._best_value)
 
     def best_path(self) -> np.ndarray:
         """(K, 3) from root a to root b over the cheapest link."""
@@ -188,14 +208,15 @@ class SearchPair:
         b_side = tree_b.path_from_root(self._link_b[link])[::-1]
         return np.vstack([a_side, b_side])
 
-    def link_costs(self) -> np.ndarray:
-        """(L,) the length of the path from root a to root b over each link."""
+    def link_costs(self, start: int = 0) -> np.ndarray:
+        """(L - start,) the length of the path from root a to root b over each link from
+        number ``start`` on."""
         count = self.link_count
         tree_a, tree_b = self.trees
         return (
-            tree_a.cost[self._link_a[:count]]
-            + self._link_length[:count]
-            + tree_b.cost[self._link_b[:count]]
+            tree_a.cost[self._link_a[start:count]]
+            + self._link_length[start:count]
+            + tree_b.cost[self._link_b[start:count]]
         )
 
     def next_to_root(self, links: np.ndarray, side: int) -> np.ndarray:

@@ -29,6 +29,8 @@ class Tree:
         self.partners: dict[int, list[np.ndarray]] = {}
         # Nodes whose step toward the tree's target lands in an obstacle (it always will).
         self.blocked_toward_target: set[int] = set()
+        # How many rewires changed costs: the links' costs need recomputing only after one.
+        self.rewires = 0
         self.positions[0] = root
         self.size = 1
 
@@ -68,6 +70,7 @@ class Tree:
         self.children[new_parent].append(node)
         self.parent[node] = new_parent
         change = new_cost - self.cost[node]
+        self.rewires += 1
         stack = [node]
         while stack:
             current = stack.pop()
