@@ -91,6 +91,8 @@ class RunSettings:
                 mission = load_mission_config(mission)
             config, layers = mission, [DEFAULTS, MISSION_FILE, mission.run]
         world_file = Path(world) if world is not None else config.world
+        # Planner parameters merge in planner_parameters: the same order, but each layer's
+        # names and values checked apart, so an error names the layer (file or --param).
         choices = merge(*layers, dataclasses.replace(overrides, params=None))
         get_preset(choices.planner)  # unknown, or a missing extra: before any other work
         parameters = planner_parameters(
