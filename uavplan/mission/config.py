@@ -57,18 +57,19 @@ from uavplan.fields import (
     expect_string,
     load_yaml_file,
 )
-from uavplan.mission.build import FINISH_LAND, FINISHES, MissionSettings
+from uavplan.mission.build import FINISHES, MissionSettings
 from uavplan.mission.fence import DEFAULT_FENCE_MARGIN_M, FenceSettings, Zone, rally_point
 from uavplan.mission.geo import geodetic_to_enu
 from uavplan.mission.items import (
-    ARDUPILOT,
-    DEFAULT_HOME,
     FIRMWARES,
     Home,
     RallyPoint,
     degrees_to_e7,
 )
 from uavplan.settings import RunChoices
+
+# The mission's defaults are build.MissionSettings' own (defined there once).
+_MISSION_DEFAULTS = MissionSettings()
 
 
 @dataclass(frozen=True)
@@ -79,14 +80,14 @@ class MissionConfig:
 
     source: Path | None = None
     world: Path | None = None
-    home: Home = DEFAULT_HOME
-    include_takeoff: bool = True
-    takeoff_alt_m: float | None = None
-    cruise_speed: float = 5.0
-    hover_speed: float = 3.0
-    finish: str = FINISH_LAND
-    firmware: str = ARDUPILOT
-    acceptance_radius_m: float = 0.5
+    home: Home = _MISSION_DEFAULTS.home
+    include_takeoff: bool = _MISSION_DEFAULTS.include_takeoff
+    takeoff_alt_m: float | None = _MISSION_DEFAULTS.takeoff_alt_m
+    cruise_speed: float = _MISSION_DEFAULTS.cruise_speed
+    hover_speed: float = _MISSION_DEFAULTS.hover_speed
+    finish: str = _MISSION_DEFAULTS.finish
+    firmware: str = _MISSION_DEFAULTS.firmware
+    acceptance_radius_m: float = _MISSION_DEFAULTS.acceptance_radius_m
     run: RunChoices = field(default_factory=RunChoices)  # planner: and postprocess:
     fence: FenceSettings = field(default_factory=FenceSettings)
     rally: tuple[RallyPoint, ...] = ()
