@@ -305,3 +305,26 @@ def test_grid_of_large_overlapping_obstacles_stays_bounded(monkeypatch):
     a = rng.uniform(0, 10, (300, 3))
     b = a + rng.normal(0, 3, (300, 3))
     assert np.array_equal(checker.free(a, b), ~checker.collide_each(a, b).any(axis=1))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch):
+    # Many point-obstacle pairs go kind by kind; the values must be the general formula's to
+    # the last bit (planners' decisions and fingerprints depend on them).
+    rng = np.random.default_rng(500 + seed)
+    world = random_world(rng, margin=0.1, count=[5, 40, 150][seed % 3])
+    field = world.point_field
+    points = np.concatenate(
+        [
+            rng.uniform(-1, 11, (200, 3)),
+            field.centers[rng.integers(len(field.centers), size=100)],  # at the centres
+            field.centers[rng.integers(len(field.centers), size=100)]
+            + rng.normal(0, 0.3, (100, 3)),
+        ]
+    )
+    monkeypatch.setattr(geometry, "SPLIT_MIN", 0)
+    split = field.signed_distances(points)
+    monkeypatch.setattr(geometry, "SPLIT_MIN", 10**12)
+    general = field.signed_distances(points)
+    assert split.tobytes() == general.tobytes()
+    assert (general < 0).any() and (general > 0).any()

@@ -22,6 +22,9 @@ if TYPE_CHECKING:
     from uavplan.world import World
 
 TOLERANCE = 1e-9
+# Point-obstacle pairs from which PointField computes distances kind by kind (fewer
+# operations, more calls: measured faster from about 1,000 pairs).
+SPLIT_MIN = 1000
 
 
 def inflation(world: World) -> float:
@@ -72,33 +75,68 @@ class PointField:
             ]
         )
         # The same arrays coordinate-major, for signed_distances: centres (3, M), mixing
-        # (3 j, 3 k, M) and half-extents (3 k, M).
-        self._centers_t = np.ascontiguousarray(self.centers.T)
-        self._mixing_t = np.ascontiguousarray(self.mixing.transpose(1, 2, 0))
-        self._half_t = np.ascontiguousarray(self.half.T)
+        # (3 j, 3 k, 1, M) and half-extents (3 k, 1, M), shaped once for (3, N, M) planes.
+        self._centers_t = np.ascontiguousarray(self.centers.T)[:, None, :]
+        mixing_t = np.ascontiguousarray(self.mixing.transpose(1, 2, 0))
+        self._mixing_t = tuple(mixing_t[j][:, None, :] for j in range(3))
+        self._half_t = np.ascontiguousarray(self.half.T)[:, None, :]
+        self._kinds = (ns, nc, nb)
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
+        if len(p) * len(self.half) >= SPLIT_MIN:
+            return self._split_distances(p)
         # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3.
-        offset = p.T[:, :, None] - self._centers_t[:, None, :]
+        offset = p.T[:, :, None] - self._centers_t
         squared = offset * offset
-        mixing = self._mixing_t
-        q = (
-            np.sqrt(
-                squared[0] * mixing[0, :, None, :]
-                + squared[1] * mixing[1, :, None, :]
-                + squared[2] * mixing[2, :, None, :]
-            )
-            - self._half_t[:, None, :]
-        )
+        mix0, mix1, mix2 = self._mixing_t
+        q = np.sqrt(squared[0] * mix0 + squared[1] * mix1 + squared[2] * mix2)
+        q -= self._half_t
         positive = np.maximum(q, 0.0)
         positive *= positive
         return np.sqrt(positive[0] + positive[1] + positive[2]) + np.minimum(
             np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0
         )
+
+    def _split_distances(self, p: np.ndarray) -> np.ndarray:
+        """``signed_distances`` kind by kind, for many obstacles: the mixing weights are 0 or
+        1, so the general formula's products by 0 and sums with 0, and the components at
+        −1e30 that never win a max, drop out exactly. The bits are the general formula's
+        (x·1 = x, x + 0 = x for x ≥ 0, max(q, −1e30) = q); a test holds the two equal."""
+        ns, nc, nb = self._kinds
+        out = np.empty((len(p), ns + nc + nb))
+        offset = p.T[:, :, None] - self._centers_t  # (3, N, M)
+        squared = offset * offset
+        half = self._half_t
+        if ns:
+            s = squared[:, :, :ns]
+            q0 = np.sqrt(s[0] + s[1] + s[2]) - half[0, :, :ns]
+            positive = np.maximum(q0, 0.0)
+            positive *= positive
+            np.add(np.sqrt(positive), np.minimum(q0, 0.0), out=out[:, :ns])
+        if nc:
+            s = squared[:, :, ns : ns + nc]
+            q0 = np.sqrt(s[0] + s[1]) - half[0, :, ns : ns + nc]
+            q1 = np.sqrt(s[2]) - half[1, :, ns : ns + nc]
+            p0, p1 = np.maximum(q0, 0.0), np.maximum(q1, 0.0)
+            p0 *= p0
+            p1 *= p1
+            np.add(
+                np.sqrt(p0 + p1), np.minimum(np.maximum(q0, q1), 0.0), out=out[:, ns : ns + nc]
+            )
+        if nb:
+            q = np.sqrt(squared[:, :, ns + nc :]) - half[:, :, ns + nc :]
+            positive = np.maximum(q, 0.0)
+            positive *= positive
+            np.add(
+                np.sqrt(positive[0] + positive[1] + positive[2]),
+                np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0),
+                out=out[:, ns + nc :],
+            )
+        return out
 
     def normals(self, point: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
         """(K, 3) unit gradient of the signed distance at one (3,) point for each of the (K,)
