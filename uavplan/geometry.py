@@ -367,7 +367,7 @@ class ObstacleGrid:
         t = step / (samples - 1)[segment]
         points = a[segment] + t[:, None] * d[segment]
         index = np.floor((points - self.origin) / self.cell).astype(np.int64)
-        np.clip(index, 0, self.dims - 1, out=index)
+        np.minimum(np.maximum(index, 0, out=index), self.dims - 1, out=index)  # np.clip's values
         cell = (index[:, 0] * self.dims[1] + index[:, 1]) * self.dims[2] + index[:, 2]
         # Repeated (segment, cell) visits only repeat pairs, which the mask below merges.
         start = self.starts[cell]
@@ -446,6 +446,10 @@ class SegmentChecker:
         # Spheres are their own bounding spheres: the prefilter is their exact test.
         self.exact_radii = self.bound_radii.copy()
         self.exact_radii[: self.sphere_count] = np.maximum(s.radii + self.delta, 0.0)
+        # Squared once per world (np.square of an element is the same whichever array holds it).
+        self.bound_radii2 = np.square(self.bound_radii)
+        self.exact_radii2 = np.square(self.exact_radii)
+        self.cylinder_reach2 = np.square(c.radii + self.xy_reach)
         # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
         # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
         self.grid = (
@@ -535,27 +539,27 @@ class SegmentChecker:
         b = a + d
         low, high = np.minimum(a, b), np.maximum(a, b)
         gap = _pairs_center_gap2(a, d, k, self.bound_centers[m])
-        near = (gap < np.square(self.bound_radii[m])) & (
+        near = (gap < self.bound_radii2[m]) & (
             (low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])
         ).all(axis=-1)
         spheres = self.sphere_count
         first_box = spheres + self.cylinder_count
         is_sphere = m < spheres
         # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
-        hit = near & is_sphere & (gap < np.square(self.exact_radii[m]))
-        pick = np.flatnonzero(near & ~is_sphere & (m < first_box))
+        hit = near & is_sphere & (gap < self.exact_radii2[m])
+        pick = (near & ~is_sphere & (m < first_box)).nonzero()[0]
         if len(pick):
             c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
             # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
             # stays, seen from above, farther from the axis than the inflated radius (plus
             # a slack well above rounding), which the exact test would find free.
-            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= np.square(c.radii[j] + self.xy_reach)
+            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
             pick, j, kk = pick[~far], j[~far], kk[~far]
             if len(pick):
                 hit[pick] = _pairs_hit_cylinders(
                     a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
                 )
-        pick = np.flatnonzero(near & (m >= first_box))
+        pick = (near & (m >= first_box)).nonzero()[0]
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
             hit[pick] = _pairs_hit_boxes(
@@ -587,13 +591,20 @@ def path_free(world: World, path: np.ndarray) -> bool:
     return bool(len(path) < 2 or segments_free(world, path[:-1], path[1:]).all())
 
 
+def _into_unit(x: np.ndarray) -> np.ndarray:
+    """``x`` clipped to [0, 1] in place: np.clip's values (only a zero's sign may differ, and every
+    clipped value here is squared or compared, never kept) without np.clip's Python wrappers,
+    which cost more than the arithmetic on these few elements."""
+    return np.minimum(np.maximum(x, 0.0, out=x), 1.0, out=x)
+
+
 def _xy_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:
     """(P,) squared horizontal distance from segment p's projection (a, d: (P, 3)) to the
     (P, 2) points ``centers``."""
     qx, qy = centers[:, 0] - a[:, 0], centers[:, 1] - a[:, 1]
     dx, dy = d[:, 0], d[:, 1]
     dd = dx * dx + dy * dy
-    t = np.clip(np.divide(qx * dx + qy * dy, dd, out=np.zeros_like(dd), where=dd > 0), 0.0, 1.0)
+    t = _into_unit(np.divide(qx * dx + qy * dy, dd, out=np.zeros_like(dd), where=dd > 0))
     gx, gy = qx - t * dx, qy - t * dy
     return gx * gx + gy * gy
 
@@ -606,7 +617,7 @@ def _pairs_center_gap2(a: np.ndarray, d: np.ndarray, k: np.ndarray, centers: np.
     offset = centers - a[k]
     # einsum, not a written-out sum: einsum's 3-term kernel rounds differently (fused).
     t = np.einsum("pj,pj->p", offset, d)
-    t = np.clip(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0), 0.0, 1.0)
+    t = _into_unit(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0))
     gap = offset - t[:, None] * d
     return np.einsum("pj,pj->p", gap, gap)
 
@@ -695,7 +706,7 @@ def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
     companion[:, 1, 0] = 1.0
     companion[:, 2, 1] = 1.0
     roots = np.linalg.eigvals(companion).real
-    candidates = np.clip(np.column_stack([np.zeros(len(a)), np.ones(len(a)), roots]), 0.0, 1.0)
+    candidates = _into_unit(np.column_stack([np.zeros(len(a)), np.ones(len(a)), roots]))
     points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
     ring = np.hypot(np.hypot(points[..., 0], points[..., 1]) - major[:, None], points[..., 2])
     return (ring < tube).any(axis=1)
@@ -720,7 +731,7 @@ def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
     )  # (P, 6)
     count = len(a)
     edges = np.sort(
-        np.concatenate([np.zeros((count, 1)), np.clip(breaks, 0.0, 1.0), np.ones((count, 1))], -1),
+        np.concatenate([np.zeros((count, 1)), _into_unit(breaks), np.ones((count, 1))], -1),
         axis=-1,
     )  # (P, 8)
     mid = 0.5 * (edges[:, :-1] + edges[:, 1:])  # (P, 7)
@@ -733,7 +744,7 @@ def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
     dd = np.where(active, d3 * d3, 0.0).sum(-1)
     pull = np.where(active, d3 * (bound - a3), 0.0).sum(-1)
     t = np.where(dd > 0, pull / np.where(dd > 0, dd, 1.0), mid)
-    t = np.clip(t, edges[:, :-1], edges[:, 1:])
+    t = np.minimum(np.maximum(t, edges[:, :-1]), edges[:, 1:])  # np.clip's values, see _into_unit
     at_t = a3 + t[..., None] * d3
     excess = np.maximum(np.maximum(low3 - at_t, at_t - high3), 0.0)
     gap = np.square(excess).sum(-1).min(-1)  # (P,)

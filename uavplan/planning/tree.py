@@ -47,7 +47,7 @@ class Tree:
         return np.einsum("ij,ij->i", offset, offset)
 
     def nearest(self, point: np.ndarray) -> int:
-        return int(np.argmin(self.squared_distances(point)))
+        return int(self.squared_distances(point).argmin())
 
     def add(self, point: np.ndarray, distances: np.ndarray, parent: int, cost: float) -> int:
         if self.size == len(self.cost):
