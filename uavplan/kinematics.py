@@ -9,6 +9,7 @@ multicopter climbs and sinks at different rates.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,50 @@ def pitch_within(a: np.ndarray, b: np.ndarray, limits: KinematicLimits) -> np.nd
 
 def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
     """(N,) True where the turn at ``here`` is within the yaw limit."""
-    return turn_angles(previous, here, following) <= limits.max_yaw_deg + 1e-9
+    limit = limits.max_yaw_deg + 1e-9
+    if isinstance(here, np.ndarray) and here.ndim == 2 and len(here) <= SCALAR_TURNS:
+        decided = _turns_within_scalar(previous, here, following, limit)
+        if decided is not None:
+            return decided
+    return turn_angles(previous, here, following) <= limit
+
+
+# Up to this many vertices, turn_within decides in plain Python floats: numpy's fixed cost per
+# call is that of dozens of scalar operations.
+SCALAR_TURNS = 10
+# Turns within this many degrees of the limit are left to turn_angles. math.atan2 and numpy's
+# (SIMD) arctan2 differ by a few ulps (≤ 1e-14°), and the 2-term dot product's rounding moves
+# the angle by at most ~1 ulp of π (|∂θ/∂dot| · |δdot| ≤ ε): far inside this band, so outside it
+# both decide alike.
+_BAND_DEG = 1e-10
+
+
+def _turns_within_scalar(previous, here, following, limit: float) -> np.ndarray | None:
+    """``turn_angles(...) <= limit`` for (N, 3) arrays in Python floats, or None when a turn
+    lies too near the limit, or a cross or dot product is zero (signed zeros steer arctan2), to
+    be sure of numpy's answer."""
+    if not (
+        isinstance(previous, np.ndarray)
+        and isinstance(following, np.ndarray)
+        and previous.shape == here.shape == following.shape
+        and here.shape[1] == 3
+    ):
+        return None
+    decided = []
+    for (px, py, _), (hx, hy, _), (fx, fy, _) in zip(
+        previous.tolist(), here.tolist(), following.tolist()
+    ):
+        ix, iy = hx - px, hy - py
+        ox, oy = fx - hx, fy - hy
+        cross = ix * oy - iy * ox
+        dot = ix * ox + iy * oy
+        if cross == 0.0 or dot == 0.0:
+            return None
+        angle = math.degrees(abs(math.atan2(cross, dot)))
+        if abs(angle - limit) <= _BAND_DEG:
+            return None
+        decided.append(angle <= limit)
+    return np.array(decided, dtype=bool)
 
 
 def path_within(path: np.ndarray, limits: KinematicLimits) -> bool:
