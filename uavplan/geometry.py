@@ -514,9 +514,10 @@ class SegmentChecker:
         if self.grid is None and distances_a is None:
             return ~self.collide_each(a, b).any(axis=1)
         d = np.asarray(b, dtype=float).reshape(-1, 3) - a
+        dd = np.einsum("kj,kj->k", d, d)  # (K,) squared lengths, for the certificate and gaps
         free = np.ones(len(a), dtype=bool)
         if distances_a is not None:
-            reach = np.sqrt(np.einsum("kj,kj->k", d, d)) + self.certificate_offset
+            reach = np.sqrt(dd) + self.certificate_offset
             if self.grid is not None:
                 # The certificate on the broad phase's pairs only: (K, M) would cost O(M).
                 k, m = self.grid.segment_pairs(a, d)
@@ -530,15 +531,18 @@ class SegmentChecker:
         else:
             k, m = self.grid.segment_pairs(a, d)
         if len(k):
-            free[k[self._pairs_collide(a, d, k, m)]] = False
+            free[k[self._pairs_collide(a, d, dd, k, m)]] = False
         return free
 
-    def _pairs_collide(self, a: np.ndarray, d: np.ndarray, k: np.ndarray, m: np.ndarray):
+    def _pairs_collide(
+        self, a: np.ndarray, d: np.ndarray, dd: np.ndarray, k: np.ndarray, m: np.ndarray
+    ):
         """(P,) ``collide_each``'s answer for segment k[p] and obstacle m[p] alone: the same
-        prefilter and exact tests, by the same formulas, on the broad phase's pairs only."""
+        prefilter and exact tests, by the same formulas, on the broad phase's pairs only
+        (``dd`` (K,): the segments' squared lengths, einsum's)."""
         b = a + d
         low, high = np.minimum(a, b), np.maximum(a, b)
-        gap = _pairs_center_gap2(a, d, k, self.bound_centers[m])
+        gap = _pairs_center_gap2(a, d, dd, k, self.bound_centers[m])
         near = (gap < self.bound_radii2[m]) & (
             (low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])
         ).all(axis=-1)
@@ -609,15 +613,22 @@ def _xy_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return gx * gx + gy * gy
 
 
-def _pairs_center_gap2(a: np.ndarray, d: np.ndarray, k: np.ndarray, centers: np.ndarray):
+def _pairs_center_gap2(
+    a: np.ndarray, d: np.ndarray, dd: np.ndarray, k: np.ndarray, centers: np.ndarray
+) -> np.ndarray:
     """(P,) ``_segment_center_gap2`` for segment k[p] and centre p alone, term by term in the
-    same order (so the same bits: a test holds the two equal)."""
-    dd = np.einsum("kj,kj->k", d, d)[k]
+    same order (so the same bits: a test holds the two equal); ``dd`` (K,) is
+    ``einsum("kj,kj->k", d, d)``."""
+    dd = dd[k]
     d = d[k]
     offset = centers - a[k]
     # einsum, not a written-out sum: einsum's 3-term kernel rounds differently (fused).
     t = np.einsum("pj,pj->p", offset, d)
-    t = _into_unit(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0))
+    if dd.all():  # no degenerate segment: the masked divide below, without its mask
+        t /= dd
+    else:
+        t = np.divide(t, dd, out=np.zeros_like(t), where=dd > 0)
+    t = _into_unit(t)
     gap = offset - t[:, None] * d
     return np.einsum("pj,pj->p", gap, gap)
 
