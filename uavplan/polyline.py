@@ -1,4 +1,5 @@
-"""Polylines in a world: length, repeated points, and triangle-inequality pruning (section 4.5).
+"""Polylines in a world: length, repeated points, even sampling and triangle-inequality pruning
+(section 4.5).
 
 Pruning: from the last kept point, jump straight to the farthest later point it can see — the
 segment between them keeps the world's margin from every obstacle, by the exact closed-form
@@ -76,3 +77,18 @@ def path_length(path: np.ndarray) -> float:
     """Total length in metres of an (N, 3) polyline."""
     path = np.asarray(path, dtype=float).reshape(-1, 3)
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def sample_polyline(path: np.ndarray, spacing: float) -> np.ndarray:
+    """(M, 3) points along an (N, 3) polyline, no farther apart than ``spacing``; every vertex
+    kept, so the sampled polyline is the same curve."""
+    path = np.asarray(path, dtype=float).reshape(-1, 3)
+    if len(path) < 2:
+        return path.copy()
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    pieces = np.maximum(np.ceil(lengths / spacing).astype(int), 1)
+    leg = np.repeat(np.arange(len(lengths)), pieces)
+    first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+    fraction = (np.arange(pieces.sum()) - first) / np.repeat(pieces, pieces)
+    points = path[leg] + fraction[:, None] * (path[leg + 1] - path[leg])
+    return np.vstack([points, path[-1:]])

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavplan.geometry import clearance
-from uavplan.polyline import drop_repeated_points, path_length, prune_path
+from uavplan.polyline import drop_repeated_points, path_length, prune_path, sample_polyline
 from uavplan.world import World
 
 __all__ = [
@@ -56,18 +56,3 @@ def min_clearance_along(world: World, path: np.ndarray, tolerance: float | None 
         start_values = np.concatenate([start_values, middle_values])
         end_values = np.concatenate([middle_values, end_values])
     return best
-
-
-def sample_polyline(path: np.ndarray, spacing: float) -> np.ndarray:
-    """(M, 3) points along an (N, 3) polyline, no farther apart than ``spacing``; every vertex
-    kept, so the sampled polyline is the same curve."""
-    path = np.asarray(path, dtype=float).reshape(-1, 3)
-    if len(path) < 2:
-        return path.copy()
-    lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    pieces = np.maximum(np.ceil(lengths / spacing).astype(int), 1)
-    leg = np.repeat(np.arange(len(lengths)), pieces)
-    first = np.repeat(np.cumsum(pieces) - pieces, pieces)
-    fraction = (np.arange(pieces.sum()) - first) / np.repeat(pieces, pieces)
-    points = path[leg] + fraction[:, None] * (path[leg + 1] - path[leg])
-    return np.vstack([points, path[-1:]])
