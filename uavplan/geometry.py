@@ -537,9 +537,10 @@ class SegmentChecker:
     def _pairs_collide(
         self, a: np.ndarray, d: np.ndarray, dd: np.ndarray, k: np.ndarray, m: np.ndarray
     ):
-        """(P,) ``collide_each``'s answer for segment k[p] and obstacle m[p] alone: the same
-        prefilter and exact tests, by the same formulas, on the broad phase's pairs only
-        (``dd`` (K,): the segments' squared lengths, einsum's)."""
+        """(P,) hits such that segment k collides iff some pair of it is hit: ``collide_each``'s
+        answer for segment k[p] and obstacle m[p], by the same prefilter and exact tests and
+        formulas, on the broad phase's pairs only, except that the pairs of a segment already
+        hit are skipped (``dd`` (K,): the segments' squared lengths, einsum's)."""
         b = a + d
         low, high = np.minimum(a, b), np.maximum(a, b)
         gap = _pairs_center_gap2(a, d, dd, k, self.bound_centers[m])
@@ -551,7 +552,11 @@ class SegmentChecker:
         is_sphere = m < spheres
         # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
         hit = near & is_sphere & (gap < self.exact_radii2[m])
-        pick = (near & ~is_sphere & (m < first_box)).nonzero()[0]
+        # Only whether each segment is free is asked: once one obstacle is hit, the segment's
+        # other pairs need no exact test (their answer cannot change it).
+        settled = np.zeros(len(a), dtype=bool)
+        settled[k[hit]] = True
+        pick = (near & ~is_sphere & (m < first_box) & ~settled[k]).nonzero()[0]
         if len(pick):
             c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
             # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
@@ -563,7 +568,8 @@ class SegmentChecker:
                 hit[pick] = _pairs_hit_cylinders(
                     a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
                 )
-        pick = (near & (m >= first_box)).nonzero()[0]
+        settled[k[hit]] = True
+        pick = (near & (m >= first_box) & ~settled[k]).nonzero()[0]
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
             hit[pick] = _pairs_hit_boxes(
