@@ -152,12 +152,16 @@ class SearchPair:
     def solved(self) -> bool:
         return self.best_cost < math.inf
 
-    def add_link(self, index_a: int, index_b: int, length: float) -> None:
-        if self.link_count == len(self._link_length):
+    def _reserve(self, added: int) -> None:
+        """Room for ``added`` more links: the link arrays double until they fit."""
+        while self.link_count + added > len(self._link_length):
             grow = len(self._link_length)
             self._link_a = np.concatenate([self._link_a, np.empty(grow, dtype=np.int64)])
             self._link_b = np.concatenate([self._link_b, np.empty(grow, dtype=np.int64)])
             self._link_length = np.concatenate([self._link_length, np.empty(grow)])
+
+    def add_link(self, index_a: int, index_b: int, length: float) -> None:
+        self._reserve(1)
         count = self.link_count
         self._link_a[count], self._link_b[count], self._link_length[count] = (
             index_a,
@@ -168,6 +172,25 @@ class SearchPair:
         tree_a, tree_b = self.trees
         tree_a.partners.setdefault(index_a, []).append(tree_b.positions[index_b].copy())
         tree_b.partners.setdefault(index_b, []).append(tree_a.positions[index_a].copy())
+
+    def add_links(self, side: int, node: int, ends: np.ndarray, lengths: np.ndarray) -> None:
+        """Links from ``node`` of tree ``side`` to each of ``ends`` (L,) of the other tree, of
+        ``lengths`` (L,): ``add_link`` for each in turn, in one batch."""
+        count, added = self.link_count, len(ends)
+        if added == 0:
+            return
+        self._reserve(added)
+        own, far = (self._link_a, self._link_b) if side == 0 else (self._link_b, self._link_a)
+        own[count : count + added] = node
+        far[count : count + added] = ends
+        self._link_length[count : count + added] = lengths
+        self.link_count += added
+        tree, other = self.trees[side], self.trees[1 - side]
+        # Partner positions are read, never written: rows of one copy, one copy of the node.
+        tree.partners.setdefault(node, []).extend(other.positions[ends])
+        x_node = tree.positions[node].copy()
+        for end in ends.tolist():
+            other.partners.setdefault(end, []).append(x_node)
 
     def refresh_best(self) -> None:
         """Recompute C_best over all links (rewiring lowers tree costs, never raises them)."""
@@ -663,12 +686,8 @@ class Search:
             ok[has] &= turn_within(starts[has], ends[has], other.positions[beyond[has]], limits)
         if not ok.any():
             return None
-        for index in ok.nonzero()[0]:
-            end = int(ends_index[index])
-            if side == 0:
-                pair.add_link(node, end, float(length[index]))
-            else:
-                pair.add_link(end, node, float(length[index]))
+        picked = ok.nonzero()[0]
+        pair.add_links(side, node, ends_index[picked], length[picked])
         through = np.where(ok, other.cost[ends_index] + length, np.inf)
         return int(ends_index[int(through.argmin())])
 
