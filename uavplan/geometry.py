@@ -22,6 +22,9 @@ if TYPE_CHECKING:
     from uavplan.world import World
 
 TOLERANCE = 1e-9
+# Point-obstacle pairs from which PointField computes distances kind by kind (fewer
+# operations, more calls: measured faster from about 1,000 pairs).
+SPLIT_MIN = 1000
 
 
 def inflation(world: World) -> float:
@@ -72,33 +75,68 @@ class PointField:
             ]
         )
         # The same arrays coordinate-major, for signed_distances: centres (3, M), mixing
-        # (3 j, 3 k, M) and half-extents (3 k, M).
-        self._centers_t = np.ascontiguousarray(self.centers.T)
-        self._mixing_t = np.ascontiguousarray(self.mixing.transpose(1, 2, 0))
-        self._half_t = np.ascontiguousarray(self.half.T)
+        # (3 j, 3 k, 1, M) and half-extents (3 k, 1, M), shaped once for (3, N, M) planes.
+        self._centers_t = np.ascontiguousarray(self.centers.T)[:, None, :]
+        mixing_t = np.ascontiguousarray(self.mixing.transpose(1, 2, 0))
+        self._mixing_t = tuple(mixing_t[j][:, None, :] for j in range(3))
+        self._half_t = np.ascontiguousarray(self.half.T)[:, None, :]
+        self._kinds = (ns, nc, nb)
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
+        if len(p) * len(self.half) >= SPLIT_MIN:
+            return self._split_distances(p)
         # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3.
-        offset = p.T[:, :, None] - self._centers_t[:, None, :]
+        offset = p.T[:, :, None] - self._centers_t
         squared = offset * offset
-        mixing = self._mixing_t
-        q = (
-            np.sqrt(
-                squared[0] * mixing[0, :, None, :]
-                + squared[1] * mixing[1, :, None, :]
-                + squared[2] * mixing[2, :, None, :]
-            )
-            - self._half_t[:, None, :]
-        )
+        mix0, mix1, mix2 = self._mixing_t
+        q = np.sqrt(squared[0] * mix0 + squared[1] * mix1 + squared[2] * mix2)
+        q -= self._half_t
         positive = np.maximum(q, 0.0)
         positive *= positive
         return np.sqrt(positive[0] + positive[1] + positive[2]) + np.minimum(
             np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0
         )
+
+    def _split_distances(self, p: np.ndarray) -> np.ndarray:
+        """``signed_distances`` kind by kind, for many obstacles: the mixing weights are 0 or
+        1, so the general formula's products by 0 and sums with 0, and the components at
+        −1e30 that never win a max, drop out exactly. The bits are the general formula's
+        (x·1 = x, x + 0 = x for x ≥ 0, max(q, −1e30) = q); a test holds the two equal."""
+        ns, nc, nb = self._kinds
+        out = np.empty((len(p), ns + nc + nb))
+        offset = p.T[:, :, None] - self._centers_t  # (3, N, M)
+        squared = offset * offset
+        half = self._half_t
+        if ns:
+            s = squared[:, :, :ns]
+            q0 = np.sqrt(s[0] + s[1] + s[2]) - half[0, :, :ns]
+            positive = np.maximum(q0, 0.0)
+            positive *= positive
+            np.add(np.sqrt(positive), np.minimum(q0, 0.0), out=out[:, :ns])
+        if nc:
+            s = squared[:, :, ns : ns + nc]
+            q0 = np.sqrt(s[0] + s[1]) - half[0, :, ns : ns + nc]
+            q1 = np.sqrt(s[2]) - half[1, :, ns : ns + nc]
+            p0, p1 = np.maximum(q0, 0.0), np.maximum(q1, 0.0)
+            p0 *= p0
+            p1 *= p1
+            np.add(
+                np.sqrt(p0 + p1), np.minimum(np.maximum(q0, q1), 0.0), out=out[:, ns : ns + nc]
+            )
+        if nb:
+            q = np.sqrt(squared[:, :, ns + nc :]) - half[:, :, ns + nc :]
+            positive = np.maximum(q, 0.0)
+            positive *= positive
+            np.add(
+                np.sqrt(positive[0] + positive[1] + positive[2]),
+                np.minimum(np.maximum(np.maximum(q[0], q[1]), q[2]), 0.0),
+                out=out[:, ns + nc :],
+            )
+        return out
 
     def normals(self, point: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
         """(K, 3) unit gradient of the signed distance at one (3,) point for each of the (K,)
@@ -329,7 +367,7 @@ class ObstacleGrid:
         t = step / (samples - 1)[segment]
         points = a[segment] + t[:, None] * d[segment]
         index = np.floor((points - self.origin) / self.cell).astype(np.int64)
-        np.clip(index, 0, self.dims - 1, out=index)
+        np.minimum(np.maximum(index, 0, out=index), self.dims - 1, out=index)  # np.clip's values
         cell = (index[:, 0] * self.dims[1] + index[:, 1]) * self.dims[2] + index[:, 2]
         # Repeated (segment, cell) visits only repeat pairs, which the mask below merges.
         start = self.starts[cell]
@@ -408,6 +446,10 @@ class SegmentChecker:
         # Spheres are their own bounding spheres: the prefilter is their exact test.
         self.exact_radii = self.bound_radii.copy()
         self.exact_radii[: self.sphere_count] = np.maximum(s.radii + self.delta, 0.0)
+        # Squared once per world (np.square of an element is the same whichever array holds it).
+        self.bound_radii2 = np.square(self.bound_radii)
+        self.exact_radii2 = np.square(self.exact_radii)
+        self.cylinder_reach2 = np.square(c.radii + self.xy_reach)
         # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
         # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
         self.grid = (
@@ -472,9 +514,10 @@ class SegmentChecker:
         if self.grid is None and distances_a is None:
             return ~self.collide_each(a, b).any(axis=1)
         d = np.asarray(b, dtype=float).reshape(-1, 3) - a
+        dd = np.einsum("kj,kj->k", d, d)  # (K,) squared lengths, for the certificate and gaps
         free = np.ones(len(a), dtype=bool)
         if distances_a is not None:
-            reach = np.sqrt(np.einsum("kj,kj->k", d, d)) + self.certificate_offset
+            reach = np.sqrt(dd) + self.certificate_offset
             if self.grid is not None:
                 # The certificate on the broad phase's pairs only: (K, M) would cost O(M).
                 k, m = self.grid.segment_pairs(a, d)
@@ -488,36 +531,45 @@ class SegmentChecker:
         else:
             k, m = self.grid.segment_pairs(a, d)
         if len(k):
-            free[k[self._pairs_collide(a, d, k, m)]] = False
+            free[k[self._pairs_collide(a, d, dd, k, m)]] = False
         return free
 
-    def _pairs_collide(self, a: np.ndarray, d: np.ndarray, k: np.ndarray, m: np.ndarray):
-        """(P,) ``collide_each``'s answer for segment k[p] and obstacle m[p] alone: the same
-        prefilter and exact tests, by the same formulas, on the broad phase's pairs only."""
+    def _pairs_collide(
+        self, a: np.ndarray, d: np.ndarray, dd: np.ndarray, k: np.ndarray, m: np.ndarray
+    ):
+        """(P,) hits such that segment k collides iff some pair of it is hit: ``collide_each``'s
+        answer for segment k[p] and obstacle m[p], by the same prefilter and exact tests and
+        formulas, on the broad phase's pairs only, except that the pairs of a segment already
+        hit are skipped (``dd`` (K,): the segments' squared lengths, einsum's)."""
         b = a + d
         low, high = np.minimum(a, b), np.maximum(a, b)
-        gap = _pairs_center_gap2(a, d, k, self.bound_centers[m])
-        near = (gap < np.square(self.bound_radii[m])) & (
+        gap = _pairs_center_gap2(a, d, dd, k, self.bound_centers[m])
+        near = (gap < self.bound_radii2[m]) & (
             (low[k] <= self.box_high[m]) & (high[k] >= self.box_low[m])
         ).all(axis=-1)
         spheres = self.sphere_count
         first_box = spheres + self.cylinder_count
         is_sphere = m < spheres
         # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
-        hit = near & is_sphere & (gap < np.square(self.exact_radii[m]))
-        pick = np.flatnonzero(near & ~is_sphere & (m < first_box))
+        hit = near & is_sphere & (gap < self.exact_radii2[m])
+        # Only whether each segment is free is asked: once one obstacle is hit, the segment's
+        # other pairs need no exact test (their answer cannot change it).
+        settled = np.zeros(len(a), dtype=bool)
+        settled[k[hit]] = True
+        pick = (near & ~is_sphere & (m < first_box) & ~settled[k]).nonzero()[0]
         if len(pick):
             c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
             # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
             # stays, seen from above, farther from the axis than the inflated radius (plus
             # a slack well above rounding), which the exact test would find free.
-            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= np.square(c.radii[j] + self.xy_reach)
+            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
             pick, j, kk = pick[~far], j[~far], kk[~far]
             if len(pick):
                 hit[pick] = _pairs_hit_cylinders(
                     a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
                 )
-        pick = np.flatnonzero(near & (m >= first_box))
+        settled[k[hit]] = True
+        pick = (near & (m >= first_box) & ~settled[k]).nonzero()[0]
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
             hit[pick] = _pairs_hit_boxes(
@@ -549,26 +601,40 @@ def path_free(world: World, path: np.ndarray) -> bool:
     return bool(len(path) < 2 or segments_free(world, path[:-1], path[1:]).all())
 
 
+def _into_unit(x: np.ndarray) -> np.ndarray:
+    """``x`` clipped to [0, 1] in place: np.clip's values (only a zero's sign may differ, and every
+    clipped value here is squared or compared, never kept) without np.clip's Python wrappers,
+    which cost more than the arithmetic on these few elements."""
+    return np.minimum(np.maximum(x, 0.0, out=x), 1.0, out=x)
+
+
 def _xy_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> np.ndarray:
     """(P,) squared horizontal distance from segment p's projection (a, d: (P, 3)) to the
     (P, 2) points ``centers``."""
     qx, qy = centers[:, 0] - a[:, 0], centers[:, 1] - a[:, 1]
     dx, dy = d[:, 0], d[:, 1]
     dd = dx * dx + dy * dy
-    t = np.clip(np.divide(qx * dx + qy * dy, dd, out=np.zeros_like(dd), where=dd > 0), 0.0, 1.0)
+    t = _into_unit(np.divide(qx * dx + qy * dy, dd, out=np.zeros_like(dd), where=dd > 0))
     gx, gy = qx - t * dx, qy - t * dy
     return gx * gx + gy * gy
 
 
-def _pairs_center_gap2(a: np.ndarray, d: np.ndarray, k: np.ndarray, centers: np.ndarray):
+def _pairs_center_gap2(
+    a: np.ndarray, d: np.ndarray, dd: np.ndarray, k: np.ndarray, centers: np.ndarray
+) -> np.ndarray:
     """(P,) ``_segment_center_gap2`` for segment k[p] and centre p alone, term by term in the
-    same order (so the same bits: a test holds the two equal)."""
-    dd = np.einsum("kj,kj->k", d, d)[k]
+    same order (so the same bits: a test holds the two equal); ``dd`` (K,) is
+    ``einsum("kj,kj->k", d, d)``."""
+    dd = dd[k]
     d = d[k]
     offset = centers - a[k]
     # einsum, not a written-out sum: einsum's 3-term kernel rounds differently (fused).
     t = np.einsum("pj,pj->p", offset, d)
-    t = np.clip(np.divide(t, dd, out=np.zeros_like(t), where=dd > 0), 0.0, 1.0)
+    if dd.all():  # no degenerate segment: the masked divide below, without its mask
+        t /= dd
+    else:
+        t = np.divide(t, dd, out=np.zeros_like(t), where=dd > 0)
+    t = _into_unit(t)
     gap = offset - t[:, None] * d
     return np.einsum("pj,pj->p", gap, gap)
 
@@ -657,7 +723,7 @@ def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
     companion[:, 1, 0] = 1.0
     companion[:, 2, 1] = 1.0
     roots = np.linalg.eigvals(companion).real
-    candidates = np.clip(np.column_stack([np.zeros(len(a)), np.ones(len(a)), roots]), 0.0, 1.0)
+    candidates = _into_unit(np.column_stack([np.zeros(len(a)), np.ones(len(a)), roots]))
     points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
     ring = np.hypot(np.hypot(points[..., 0], points[..., 1]) - major[:, None], points[..., 2])
     return (ring < tube).any(axis=1)
@@ -682,7 +748,7 @@ def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
     )  # (P, 6)
     count = len(a)
     edges = np.sort(
-        np.concatenate([np.zeros((count, 1)), np.clip(breaks, 0.0, 1.0), np.ones((count, 1))], -1),
+        np.concatenate([np.zeros((count, 1)), _into_unit(breaks), np.ones((count, 1))], -1),
         axis=-1,
     )  # (P, 8)
     mid = 0.5 * (edges[:, :-1] + edges[:, 1:])  # (P, 7)
@@ -695,7 +761,7 @@ def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
     dd = np.where(active, d3 * d3, 0.0).sum(-1)
     pull = np.where(active, d3 * (bound - a3), 0.0).sum(-1)
     t = np.where(dd > 0, pull / np.where(dd > 0, dd, 1.0), mid)
-    t = np.clip(t, edges[:, :-1], edges[:, 1:])
+    t = np.minimum(np.maximum(t, edges[:, :-1]), edges[:, 1:])  # np.clip's values, see _into_unit
     at_t = a3 + t[..., None] * d3
     excess = np.maximum(np.maximum(low3 - at_t, at_t - high3), 0.0)
     gap = np.square(excess).sum(-1).min(-1)  # (P,)
