@@ -263,10 +263,8 @@ def _solve(
             # The refine phase of the budget (the default budget of `plan`, issue 10): so many
             # more iterations or seconds after the first path, as for uavplan's own presets.
             refining = True
-            if budget.refine_iterations is not None:
-                limit_iterations = min(limit_iterations, first.samples + budget.refine_iterations)
-            if budget.refine_time_s is not None:
-                limit_time = min(limit_time, first.time_s + budget.refine_time_s)
+            most, until = budget.refine_ends(first.samples, first.time_s)
+            limit_iterations, limit_time = min(limit_iterations, most), min(limit_time, until)
         stop = (
             work() >= limit_iterations
             or elapsed >= limit_time

@@ -58,6 +58,14 @@ class Budget:
     refine_iterations: int | None = None
     refine_time_s: float | None = None
 
+    def refine_ends(self, samples: int, elapsed_s: float) -> tuple[float, float]:
+        """(samples, seconds since the start) at which refining a first path found after
+        ``samples`` and ``elapsed_s`` ends; inf where the refine phase sets no bound."""
+        return (
+            math.inf if self.refine_iterations is None else samples + self.refine_iterations,
+            math.inf if self.refine_time_s is None else elapsed_s + self.refine_time_s,
+        )
+
 
 # `plan` without --iterations, --time or --first-solution: search until the first path (up to
 # 30 s), then refine it for 1 s or 1000 samples, whichever ends first (issue 10).
@@ -749,11 +757,9 @@ class Search:
                     first = FirstSolution(samples, elapsed, cost)
                     if budget.first_solution:
                         break
-                    if budget.refine_iterations is not None:
-                        limit = min(limit or math.inf, samples + budget.refine_iterations)
-                    if budget.refine_time_s is not None:
-                        refined = clock_start + elapsed + budget.refine_time_s
-                        deadline = refined if deadline is None else min(deadline, refined)
+                    most, until = budget.refine_ends(samples, elapsed)
+                    limit = min(math.inf if limit is None else limit, most)
+                    deadline = min(math.inf if deadline is None else deadline, clock_start + until)
                     if self.strategy.release_middle and self.direct is not None:
                         self._open_cross_pair()
             if limit is not None and samples >= limit:
