@@ -19,21 +19,23 @@ from typing import IO, TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from uavplan.commands.link_options import (
+    Connection,
+    JsonOutput,
+    LinkChoices,
+    LogFile,
+    link_options,
+)
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text, read_text_file
 
 if TYPE_CHECKING:
-    from uavplan.mavlink.link import ConnectOptions, VehicleInfo
-    from uavplan.mavlink.transfer import TransferOptions, TransferStats, UploadReport
+    from uavplan.mavlink.link import VehicleInfo
+    from uavplan.mavlink.options import ConnectOptions, TransferOptions
+    from uavplan.mavlink.transfer import TransferStats, UploadReport
     from uavplan.mission.items import Mission
 
 MISSION_SUFFIXES = (".plan", ".waypoints", ".json")
-
-
-class FirmwareChoice(str, Enum):
-    auto = "auto"
-    ardupilot = "ardupilot"
-    px4 = "px4"
 
 
 class VehicleFirmware(str, Enum):
@@ -48,58 +50,6 @@ class RejectPoint(str, Enum):
     clear = "clear"
 
 
-# -- options shared by upload, download and clear ----------------------------------------------
-
-Connection = Annotated[
-    str,
-    typer.Option(
-        "--connection",
-        "-c",
-        help="pymavlink connection: udpin:0.0.0.0:14550, udpout:127.0.0.1:14550, "
-        "tcp:127.0.0.1:5760 or a serial device (with --baud).",
-    ),
-]
-Baud = Annotated[int, typer.Option(help="Baud rate for a serial device.")]
-TargetSystem = Annotated[
-    int | None, typer.Option(help="The vehicle's system id, to choose among several.")
-]
-TargetComponent = Annotated[int | None, typer.Option(help="The vehicle's component id.")]
-Firmware = Annotated[
-    FirmwareChoice,
-    typer.Option(
-        "--firmware",
-        "--autopilot",
-        help="Firmware policy; auto follows the heartbeat (ArduPilot keeps home at seq 0).",
-    ),
-]
-HeartbeatTimeout = Annotated[
-    float, typer.Option(help="Seconds to wait for the vehicle's heartbeat.")
-]
-Timeout = Annotated[
-    float,
-    typer.Option(
-        help="Seconds before resending MISSION_COUNT, REQUEST_LIST, CLEAR_ALL or an item."
-    ),
-]
-ItemTimeout = Annotated[
-    float, typer.Option(help="Seconds before re-requesting an item while downloading.")
-]
-Retries = Annotated[int, typer.Option(help="Resends of one message before giving up.")]
-JsonOutput = Annotated[bool, typer.Option("--json", help="Print one JSON object; no progress.")]
-LogFile = Annotated[
-    Path | None, typer.Option("--log", help="Write every MAVLink message exchanged to this file.")
-]
-SourceSystem = Annotated[int, typer.Option(help="Our own (ground station) system id.")]
-Types = Annotated[
-    str | None,
-    typer.Option(
-        "--types",
-        help="Mission types, comma-separated: mission,fence,rally "
-        "(upload: what the file holds; download and clear: mission).",
-    ),
-]
-
-
 def _types(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
     from uavplan.mavlink.transfer import parse_types
 
@@ -108,32 +58,6 @@ def _types(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
 
 def _warn(line: str) -> None:
     typer.echo(line, err=True)
-
-
-def _connect_options(
-    baud: int,
-    heartbeat_timeout: float,
-    target_system: int | None,
-    target_component: int | None,
-    firmware: FirmwareChoice,
-    source_system: int,
-) -> ConnectOptions:
-    from uavplan.mavlink.link import ConnectOptions
-
-    return ConnectOptions(
-        baud=baud,
-        heartbeat_timeout=heartbeat_timeout,
-        target_system=target_system,
-        target_component=target_component,
-        firmware=None if firmware is FirmwareChoice.auto else firmware.value,
-        source_system=source_system,
-    )
-
-
-def _transfer_options(timeout: float, item_timeout: float, retries: int) -> TransferOptions:
-    from uavplan.mavlink.transfer import TransferOptions
-
-    return TransferOptions(timeout=timeout, item_timeout=item_timeout, retries=retries)
 
 
 def _open_log(stack: ExitStack, path: Path | None) -> Any:
@@ -364,6 +288,7 @@ def upload_from_plan(
 # -- commands -------------------------------------------------------------------------------------
 
 
+@link_options()
 def upload(
     mission_file: Annotated[
         Path, typer.Argument(metavar="MISSION", help="A .plan, .waypoints or plan result .json.")
@@ -372,33 +297,20 @@ def upload(
     verify: Annotated[
         bool, typer.Option("--verify/--no-verify", help="Download the mission back and compare.")
     ] = True,
-    firmware: Firmware = FirmwareChoice.auto,
-    target_system: TargetSystem = None,
-    target_component: TargetComponent = None,
-    baud: Baud = 57600,
-    heartbeat_timeout: HeartbeatTimeout = 5.0,
-    timeout: Timeout = 1.5,
-    item_timeout: ItemTimeout = 0.25,
-    retries: Retries = 5,
-    source_system: SourceSystem = 255,
-    types: Types = None,
-    json_output: JsonOutput = False,
-    log: LogFile = None,
+    link: LinkChoices = LinkChoices(),
 ) -> None:
     """Upload a mission (and its geofence and rally points) to a vehicle, then read each back
     and compare (unless --no-verify)."""
     from uavplan.mavlink.transfer import types_held, upload_mission
 
-    connect_options = _connect_options(
-        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
-    )
-    transfer = _transfer_options(timeout, item_timeout, retries)
+    connect_options = link.connect_options()
+    transfer = link.transfer_options()
     mission = load_mission(mission_file)
-    chosen = _types(types, types_held(mission))
+    chosen = _types(link.types, types_held(mission))
     progress = ProgressLine("upload")
-    progress.enabled = progress.enabled and not json_output
+    progress.enabled = progress.enabled and not link.json_output
     with ExitStack() as stack:
-        trace = _open_log(stack, log)
+        trace = _open_log(stack, link.log)
         stack.callback(progress.close)
         report = upload_mission(
             mission,
@@ -410,7 +322,7 @@ def upload(
             on_progress=progress,
             trace=trace,
         )
-    if json_output:
+    if link.json_output:
         _emit_json(
             {
                 "command": "upload",
@@ -424,48 +336,36 @@ def upload(
     _print_upload(report, mission)
 
 
+@link_options()
 def download(
     connection: Connection,
     output: Annotated[
         Path,
         typer.Option("--output", "-o", help="Write the mission to a .plan, .waypoints or .json."),
     ],
-    firmware: Firmware = FirmwareChoice.auto,
-    target_system: TargetSystem = None,
-    target_component: TargetComponent = None,
-    baud: Baud = 57600,
-    heartbeat_timeout: HeartbeatTimeout = 5.0,
-    timeout: Timeout = 1.5,
-    item_timeout: ItemTimeout = 0.25,
-    retries: Retries = 5,
-    source_system: SourceSystem = 255,
-    types: Types = None,
-    json_output: JsonOutput = False,
-    log: LogFile = None,
+    link: LinkChoices = LinkChoices(),
 ) -> None:
     """Download the vehicle's mission (and with --types its fence and rally points)."""
     from uavplan.mavlink.transfer import download_mission
 
     _check_suffix(output, "--output")
-    connect_options = _connect_options(
-        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
-    )
-    transfer = _transfer_options(timeout, item_timeout, retries)
+    connect_options = link.connect_options()
+    transfer = link.transfer_options()
     progress = ProgressLine("download")
-    progress.enabled = progress.enabled and not json_output
+    progress.enabled = progress.enabled and not link.json_output
     with ExitStack() as stack:
-        trace = _open_log(stack, log)
+        trace = _open_log(stack, link.log)
         stack.callback(progress.close)
         report = download_mission(
             connection,
-            types=_types(types, ("mission",)),
+            types=_types(link.types, ("mission",)),
             connect_options=connect_options,
             transfer=transfer,
             on_progress=progress,
             trace=trace,
         )
     save_mission(output, report.mission)
-    if json_output:
+    if link.json_output:
         _emit_json(
             {
                 "command": "download",
@@ -509,37 +409,23 @@ def download(
     )
 
 
-def clear(
-    connection: Connection,
-    firmware: Firmware = FirmwareChoice.auto,
-    target_system: TargetSystem = None,
-    target_component: TargetComponent = None,
-    baud: Baud = 57600,
-    heartbeat_timeout: HeartbeatTimeout = 5.0,
-    timeout: Timeout = 1.5,
-    retries: Retries = 5,
-    source_system: SourceSystem = 255,
-    types: Types = None,
-    json_output: JsonOutput = False,
-    log: LogFile = None,
-) -> None:
+@link_options(omit=("item_timeout",))
+def clear(connection: Connection, link: LinkChoices = LinkChoices()) -> None:
     """Clear the vehicle's mission (MISSION_CLEAR_ALL; --types for the fence and rally)."""
-    from uavplan.mavlink.transfer import TransferOptions, clear_mission
+    from uavplan.mavlink.transfer import clear_mission
 
-    connect_options = _connect_options(
-        baud, heartbeat_timeout, target_system, target_component, firmware, source_system
-    )
-    transfer = TransferOptions(timeout=timeout, retries=retries)
+    connect_options = link.connect_options()
+    transfer = link.transfer_options()
     with ExitStack() as stack:
-        trace = _open_log(stack, log)
+        trace = _open_log(stack, link.log)
         report = clear_mission(
             connection,
-            types=_types(types, ("mission",)),
+            types=_types(link.types, ("mission",)),
             connect_options=connect_options,
             transfer=transfer,
             trace=trace,
         )
-    if json_output:
+    if link.json_output:
         _emit_json(
             {
                 "command": "clear",

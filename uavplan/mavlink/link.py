@@ -24,9 +24,9 @@ from typing import Any
 
 import uavplan.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink is imported)
 from uavplan.errors import InputError, LinkError
+from uavplan.mavlink.options import MAV_COMP_ID_MISSIONPLANNER, ConnectOptions
 from uavplan.mission.items import (
     ARDUPILOT,
-    FIRMWARES,
     MAV_AUTOPILOT_ARDUPILOTMEGA,
     MAV_AUTOPILOT_PX4,
     PX4,
@@ -38,7 +38,6 @@ MAV_AUTOPILOT_GENERIC = 0
 MAV_AUTOPILOT_INVALID = 8
 MAV_STATE_ACTIVE = 4
 MAV_COMP_ID_AUTOPILOT1 = 1
-MAV_COMP_ID_MISSIONPLANNER = 190
 
 Trace = Callable[[str], None]
 
@@ -71,45 +70,6 @@ def autopilot_name(autopilot: int) -> str:
     enum = mavlink_dialect().enums.get("MAV_AUTOPILOT", {})
     entry = enum.get(autopilot)
     return entry.name if entry is not None else f"MAV_AUTOPILOT {autopilot}"
-
-
-@dataclass(frozen=True)
-class ConnectOptions:
-    """How to open the link and which vehicle to talk to.
-
-    ``firmware`` overrides what the heartbeat says ('ardupilot' or 'px4'); ``None`` detects
-    it. A vehicle whose heartbeat names neither (MAVSDK, a companion stack...) gets the
-    standard, PX4-like policy: no home item at seq 0.
-    """
-
-    baud: int = 57600
-    heartbeat_timeout: float = 5.0
-    target_system: int | None = None
-    target_component: int | None = None
-    firmware: str | None = None
-    source_system: int = 255
-    source_component: int = MAV_COMP_ID_MISSIONPLANNER
-    heartbeat_interval: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.baud <= 0:
-            raise InputError(f"--baud must be positive, not {self.baud}")
-        if not self.heartbeat_timeout > 0:
-            raise InputError(f"--heartbeat-timeout must be positive, not {self.heartbeat_timeout}")
-        if not self.heartbeat_interval > 0:
-            raise InputError(f"heartbeat interval must be positive, not {self.heartbeat_interval}")
-        for name in ("target_system", "target_component"):
-            value = getattr(self, name)
-            if value is not None and not 1 <= value <= 255:
-                raise InputError(f"--{name.replace('_', '-')} must be 1..255, not {value}")
-        for name in ("source_system", "source_component"):
-            value = getattr(self, name)
-            if not 1 <= value <= 255:
-                raise InputError(f"--{name.replace('_', '-')} must be 1..255, not {value}")
-        if self.firmware is not None and self.firmware not in FIRMWARES:
-            raise InputError(
-                f"--firmware must be one of {', '.join(FIRMWARES)} (or auto), not {self.firmware!r}"
-            )
 
 
 @dataclass(frozen=True)

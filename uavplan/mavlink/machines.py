@@ -44,8 +44,9 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
-from uavplan.errors import InputError, LinkError, UavplanError, VehicleRefusedError
+from uavplan.errors import LinkError, UavplanError, VehicleRefusedError
 from uavplan.mavlink.link import Link
+from uavplan.mavlink.options import TransferOptions
 from uavplan.mavlink.protocol import (
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_ERROR,
@@ -66,28 +67,6 @@ ROUND_TRIP_WINDOW = 9
 # be stale: PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR); more
 # would only flood a vehicle that means it.
 RESENDS_WHILE_HELD = 3
-
-
-@dataclass(frozen=True)
-class TransferOptions:
-    """Timeouts (seconds) and retries; the defaults are the mission protocol spec's."""
-
-    timeout: float = 1.5
-    item_timeout: float = 0.25
-    retries: int = 5
-
-    def __post_init__(self) -> None:
-        for name in ("timeout", "item_timeout"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise InputError(f"--{name.replace('_', '-')} must be a positive number of seconds")
-        if not isinstance(self.retries, int) or self.retries < 0:
-            raise InputError(f"--retries must be a whole number >= 0, not {self.retries!r}")
-
-    @property
-    def attempts(self) -> int:
-        """How often one message is sent at most: the first time plus the retries."""
-        return self.retries + 1
 
 
 @dataclass(frozen=True)
