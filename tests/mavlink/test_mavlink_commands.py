@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from mavlink_helpers import CONNECT, FAST, VEHICLE_HOME, address, make_mission
+from support import CONNECT, FAST, VEHICLE_HOME, address, make_mission
 from typer.testing import CliRunner
 
 from uavplan.cli import app

@@ -8,7 +8,7 @@ import json
 from dataclasses import replace
 
 import pytest
-from mavlink_helpers import CONNECT, FAST, address, make_mission
+from support import CONNECT, FAST, address, make_mission
 from test_mavlink_commands import FAST_ARGS, invoke
 
 from uavplan.errors import EXIT_FAILED, VehicleRefusedError

@@ -7,7 +7,7 @@ uploads), and against the machines alone for the vehicle that is still receiving
 from __future__ import annotations
 
 import pytest
-from mavlink_helpers import CONNECT, FAST, address, make_mission
+from support import CONNECT, FAST, address, make_mission
 from test_mavlink_machines import DIALECT, OPTIONS, PEER, ack, request, wire
 
 from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, UavplanError

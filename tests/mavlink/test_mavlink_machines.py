@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from mavlink_helpers import make_mission
+from support import make_mission
 
 from uavplan.errors import InputError, LinkError, VehicleRefusedError
 from uavplan.mavlink.link import mavlink_dialect

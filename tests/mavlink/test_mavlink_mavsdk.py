@@ -17,7 +17,7 @@ import struct
 from dataclasses import dataclass, field, replace
 
 import pytest
-from mavlink_helpers import MISSION_HOME, make_mission
+from support import MISSION_HOME, make_mission
 
 mavsdk = pytest.importorskip(
     "mavsdk",

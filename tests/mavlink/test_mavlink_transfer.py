@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from mavlink_helpers import (
+from support import (
     CONNECT,
     FAST,
     MISSION_HOME,

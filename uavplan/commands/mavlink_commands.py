@@ -1,7 +1,7 @@
 """The MAVLink commands: ``upload``, ``download``, ``clear`` and ``vehicle``.
 
-Each command parses options, calls the library in :mod:`uavplan.mavlink` and formats the
-result; failures are raised as uavplan errors for the CLI's funnel (exit 1 refused, 2 bad
+Each command parses options, calls the run API's vehicle side (:mod:`uavplan.vehicle`) and
+prints the result; failures are raised as uavplan errors for the CLI's funnel (exit 1 refused, 2 bad
 input, 3 link). pymavlink is imported only when a command runs.
 """
 
@@ -11,7 +11,8 @@ import json
 import math
 import sys
 import time
-from contextlib import ExitStack
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict
 from enum import Enum
 from pathlib import Path
@@ -32,7 +33,7 @@ from uavplan.fileio import atomic_write_text, read_text_file
 if TYPE_CHECKING:
     from uavplan.mavlink.link import VehicleInfo
     from uavplan.mavlink.options import ConnectOptions, TransferOptions
-    from uavplan.mavlink.transfer import TransferStats, UploadReport
+    from uavplan.mavlink.reports import UploadReport
     from uavplan.mission.items import Mission
 
 MISSION_SUFFIXES = (".plan", ".waypoints", ".json")
@@ -50,28 +51,8 @@ class RejectPoint(str, Enum):
     clear = "clear"
 
 
-def _types(text: str | None, default: tuple[str, ...]) -> tuple[str, ...]:
-    from uavplan.mavlink.transfer import parse_types
-
-    return default if text is None else parse_types(text)
-
-
 def _warn(line: str) -> None:
     typer.echo(line, err=True)
-
-
-def _open_log(stack: ExitStack, path: Path | None) -> Any:
-    if path is None:
-        return None
-    try:
-        stream: IO[str] = stack.enter_context(open(path, "w", encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"--log {path}: {exc.strerror or exc}") from exc
-
-    def trace(line: str) -> None:
-        stream.write(line + "\n")
-
-    return trace
 
 
 # -- mission files ------------------------------------------------------------------------------
@@ -159,23 +140,6 @@ class ProgressLine:
             self._drawn = False
 
 
-def _vehicle_dict(vehicle: VehicleInfo) -> dict[str, Any]:
-    return {
-        "system": vehicle.system,
-        "component": vehicle.component,
-        "autopilot": vehicle.autopilot_name,
-        "firmware": vehicle.firmware,
-        "firmware_overridden": vehicle.firmware_overridden,
-    }
-
-
-def _stats_dict(stats: TransferStats) -> dict[str, Any]:
-    return {
-        key: (round(value, 6) if isinstance(value, float) else value)
-        for key, value in asdict(stats).items()
-    }
-
-
 def _describe(vehicle: VehicleInfo) -> str:
     return (
         f"system {vehicle.system}/{vehicle.component} "
@@ -220,35 +184,15 @@ def _print_upload(report: UploadReport, mission: Mission | None = None) -> None:
             typer.echo(f"fence: {summary}")
 
 
-def _upload_json(report: UploadReport) -> dict[str, Any]:
-    parts = {
-        part.mission_type: {
-            "wire_items": part.wire_items,
-            "home_at_seq0": part.home_at_seq0,
-            "final_ack": part.final_ack,
-            "upload": _stats_dict(part.stats),
-            "verify": None
-            if part.verify is None
-            else {
-                "compared": part.verify.compared,
-                "skipped_seq0": part.verify.skipped_seq0,
-                **_stats_dict(part.verify.stats),
-            },
-        }
-        for part in report.parts
-    }
-    return {
-        "vehicle": _vehicle_dict(report.vehicle),
-        "firmware": report.firmware,
-        "types": [part.mission_type for part in report.parts],
-        "mission_items": report.mission_items,
-        "wire_items": report.wire_items,
-        "home_at_seq0": report.home_at_seq0,
-        "final_ack": report.main.final_ack,
-        "upload": _stats_dict(report.stats),
-        "verify": parts[report.main.mission_type]["verify"],
-        "parts": parts,
-    }
+@contextmanager
+def _progress(label: str, shown: bool) -> Iterator[ProgressLine]:
+    """A progress line on a terminal (unless not ``shown``), ended however the transfer ends."""
+    progress = ProgressLine(label)
+    progress.enabled = progress.enabled and shown
+    try:
+        yield progress
+    finally:
+        progress.close()
 
 
 def upload_from_plan(
@@ -265,21 +209,17 @@ def upload_from_plan(
     Prints the upload summary on stdout and a progress line on a terminal, unless ``quiet``
     (``plan --json`` keeps stdout to its one JSON object). Raises uavplan errors.
     """
-    from uavplan.mavlink.transfer import upload_mission
+    from uavplan.vehicle import upload as upload_to
 
-    progress = ProgressLine("upload")
-    progress.enabled = progress.enabled and not quiet
-    try:
-        report = upload_mission(
+    with _progress("upload", not quiet) as progress:
+        report = upload_to(
             mission,
             connection,
-            connect_options=connect_options,
+            connect=connect_options,
             transfer=transfer,
             verify=verify,
             on_progress=progress,
         )
-    finally:
-        progress.close()
     if not quiet:
         _print_upload(report, mission)
     return report
@@ -301,26 +241,20 @@ def upload(
 ) -> None:
     """Upload a mission (and its geofence and rally points) to a vehicle, then read each back
     and compare (unless --no-verify)."""
-    from uavplan.mavlink.transfer import types_held, upload_mission
+    from uavplan.vehicle import upload as upload_to
 
-    connect_options = link.connect_options()
-    transfer = link.transfer_options()
+    connect, transfer = link.connect_options(), link.transfer_options()
     mission = load_mission(mission_file)
-    chosen = _types(link.types, types_held(mission))
-    progress = ProgressLine("upload")
-    progress.enabled = progress.enabled and not link.json_output
-    with ExitStack() as stack:
-        trace = _open_log(stack, link.log)
-        stack.callback(progress.close)
-        report = upload_mission(
+    with _progress("upload", not link.json_output) as progress:
+        report = upload_to(
             mission,
             connection,
-            types=chosen,
-            connect_options=connect_options,
-            transfer=transfer,
+            types=link.types,
             verify=verify,
+            connect=connect,
+            transfer=transfer,
+            log=link.log,
             on_progress=progress,
-            trace=trace,
         )
     if link.json_output:
         _emit_json(
@@ -329,7 +263,7 @@ def upload(
                 "ok": True,
                 "mission": str(mission_file),
                 "connection": connection,
-                **_upload_json(report),
+                **report.to_dict(),
             }
         )
         return
@@ -346,23 +280,18 @@ def download(
     link: LinkChoices = LinkChoices(),
 ) -> None:
     """Download the vehicle's mission (and with --types its fence and rally points)."""
-    from uavplan.mavlink.transfer import download_mission
+    from uavplan.vehicle import download as download_from
 
     _check_suffix(output, "--output")
-    connect_options = link.connect_options()
-    transfer = link.transfer_options()
-    progress = ProgressLine("download")
-    progress.enabled = progress.enabled and not link.json_output
-    with ExitStack() as stack:
-        trace = _open_log(stack, link.log)
-        stack.callback(progress.close)
-        report = download_mission(
+    connect, transfer = link.connect_options(), link.transfer_options()
+    with _progress("download", not link.json_output) as progress:
+        report = download_from(
             connection,
-            types=_types(link.types, ("mission",)),
-            connect_options=connect_options,
+            types=link.types,
+            connect=connect,
             transfer=transfer,
+            log=link.log,
             on_progress=progress,
-            trace=trace,
         )
     save_mission(output, report.mission)
     if link.json_output:
@@ -372,23 +301,7 @@ def download(
                 "ok": True,
                 "output": str(output),
                 "connection": connection,
-                "vehicle": _vehicle_dict(report.vehicle),
-                "firmware": report.firmware,
-                "types": [part.mission_type for part in report.parts],
-                "wire_items": len(report.wire_items),
-                "mission_items": len(report.mission.items),
-                "fence_zones": len(report.mission.fence.polygons)
-                + len(report.mission.fence.circles),
-                "rally_points": len(report.mission.rally),
-                "home_source": report.home_source,
-                "download": _stats_dict(report.stats),
-                "parts": {
-                    part.mission_type: {
-                        "wire_items": len(part.wire_items),
-                        **_stats_dict(part.stats),
-                    }
-                    for part in report.parts
-                },
+                **report.to_dict(),
             }
         )
         return
@@ -412,30 +325,17 @@ def download(
 @link_options(omit=("item_timeout",))
 def clear(connection: Connection, link: LinkChoices = LinkChoices()) -> None:
     """Clear the vehicle's mission (MISSION_CLEAR_ALL; --types for the fence and rally)."""
-    from uavplan.mavlink.transfer import clear_mission
+    from uavplan.vehicle import clear as clear_on
 
-    connect_options = link.connect_options()
-    transfer = link.transfer_options()
-    with ExitStack() as stack:
-        trace = _open_log(stack, link.log)
-        report = clear_mission(
-            connection,
-            types=_types(link.types, ("mission",)),
-            connect_options=connect_options,
-            transfer=transfer,
-            trace=trace,
-        )
+    report = clear_on(
+        connection,
+        types=link.types,
+        connect=link.connect_options(),
+        transfer=link.transfer_options(),
+        log=link.log,
+    )
     if link.json_output:
-        _emit_json(
-            {
-                "command": "clear",
-                "ok": True,
-                "connection": connection,
-                "vehicle": _vehicle_dict(report.vehicle),
-                "types": [part.mission_type for part in report.parts],
-                "clear": _stats_dict(report.stats),
-            }
-        )
+        _emit_json({"command": "clear", "ok": True, "connection": connection, **report.to_dict()})
         return
     names = ", ".join(part.mission_type for part in report.parts)
     typer.echo(f"cleared the {names} on {_describe(report.vehicle)}")
@@ -568,8 +468,9 @@ def vehicle(
         if not json_output:
             typer.echo(f"{event.time_s:9.3f} {event.kind}: {event.detail}")
 
-    with ExitStack() as stack:
-        trace = _open_log(stack, log)
+    from uavplan.vehicle import log_trace
+
+    with log_trace(log) as trace:
         emulated = EmulatedVehicle(listen, options, on_event=show, trace=trace)
         if not json_output:
             typer.echo(

@@ -3,7 +3,8 @@ rally), and the whole."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 from uavplan.mavlink.link import VehicleInfo
 from uavplan.mavlink.machines import TransferStats
@@ -12,6 +13,25 @@ from uavplan.mission.items import Mission, MissionItem
 # How an upload's final MISSION_ACK went.
 FINAL_ACK_RECEIVED = "received"
 FINAL_ACK_LOST = "lost"  # and the read-back showed the vehicle holds exactly what was sent
+
+
+def vehicle_to_dict(vehicle: VehicleInfo) -> dict[str, Any]:
+    """The vehicle as the commands' ``--json`` reports it."""
+    return {
+        "system": vehicle.system,
+        "component": vehicle.component,
+        "autopilot": vehicle.autopilot_name,
+        "firmware": vehicle.firmware,
+        "firmware_overridden": vehicle.firmware_overridden,
+    }
+
+
+def stats_to_dict(stats: TransferStats) -> dict[str, Any]:
+    """A transfer's costs, seconds rounded to the microsecond."""
+    return {
+        key: (round(value, 6) if isinstance(value, float) else value)
+        for key, value in asdict(stats).items()
+    }
 
 
 @dataclass(frozen=True)
@@ -71,6 +91,37 @@ class UploadReport:
     def part(self, mission_type: str) -> PartUpload | None:
         return next((p for p in self.parts if p.mission_type == mission_type), None)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The report as ``upload --json`` prints it (after its command and file keys)."""
+        parts = {
+            part.mission_type: {
+                "wire_items": part.wire_items,
+                "home_at_seq0": part.home_at_seq0,
+                "final_ack": part.final_ack,
+                "upload": stats_to_dict(part.stats),
+                "verify": None
+                if part.verify is None
+                else {
+                    "compared": part.verify.compared,
+                    "skipped_seq0": part.verify.skipped_seq0,
+                    **stats_to_dict(part.verify.stats),
+                },
+            }
+            for part in self.parts
+        }
+        return {
+            "vehicle": vehicle_to_dict(self.vehicle),
+            "firmware": self.firmware,
+            "types": [part.mission_type for part in self.parts],
+            "mission_items": self.mission_items,
+            "wire_items": self.wire_items,
+            "home_at_seq0": self.home_at_seq0,
+            "final_ack": self.main.final_ack,
+            "upload": stats_to_dict(self.stats),
+            "verify": parts[self.main.mission_type]["verify"],
+            "parts": parts,
+        }
+
 
 @dataclass(frozen=True)
 class PartTransfer:
@@ -102,6 +153,25 @@ class DownloadReport:
     def stats(self) -> TransferStats:
         return (self.part("mission") or self.parts[0]).stats
 
+    def to_dict(self) -> dict[str, Any]:
+        """The report as ``download --json`` prints it (after its command and file keys)."""
+        mission = self.mission
+        return {
+            "vehicle": vehicle_to_dict(self.vehicle),
+            "firmware": self.firmware,
+            "types": [part.mission_type for part in self.parts],
+            "wire_items": len(self.wire_items),
+            "mission_items": len(mission.items),
+            "fence_zones": len(mission.fence.polygons) + len(mission.fence.circles),
+            "rally_points": len(mission.rally),
+            "home_source": self.home_source,
+            "download": stats_to_dict(self.stats),
+            "parts": {
+                part.mission_type: {"wire_items": len(part.wire_items), **stats_to_dict(part.stats)}
+                for part in self.parts
+            },
+        }
+
 
 @dataclass(frozen=True)
 class ClearReport:
@@ -111,3 +181,11 @@ class ClearReport:
     @property
     def stats(self) -> TransferStats:
         return self.parts[0].stats
+
+    def to_dict(self) -> dict[str, Any]:
+        """The report as ``clear --json`` prints it (after its command key)."""
+        return {
+            "vehicle": vehicle_to_dict(self.vehicle),
+            "types": [part.mission_type for part in self.parts],
+            "clear": stats_to_dict(self.stats),
+        }

@@ -1,0 +1,123 @@
+"""The run API's vehicle side: upload a mission to a vehicle, download its mission, clear it.
+
+    from uavplan.vehicle import upload, download, clear
+
+    report = upload(run.mission, "udpout:127.0.0.1:14550")        # -> UploadReport
+    print(report.wire_items, report.verify.compared)
+    held = download("udpout:127.0.0.1:14550", types=("mission", "fence")).mission
+    clear("udpout:127.0.0.1:14550")                                 # -> ClearReport
+
+The CLI's ``upload``, ``download``, ``clear`` and ``plan --upload`` call these and print. Each
+returns the frozen report of :mod:`uavplan.mavlink.reports` (``to_dict()`` is what the
+command's ``--json`` prints) and raises uavplan errors: LinkError (exit 3) when the link fails,
+VehicleRefusedError (exit 1) on a refusal or a read-back that differs, InputError (exit 2) on
+bad options. Nothing here prints. (The emulated vehicle the tests fly against is
+:mod:`uavplan.mavlink.vehicle`.)
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import IO, TYPE_CHECKING
+
+from uavplan.errors import InputError
+
+if TYPE_CHECKING:
+    from uavplan.mavlink.link import Session
+    from uavplan.mavlink.options import ConnectOptions, TransferOptions
+    from uavplan.mavlink.reports import ClearReport, DownloadReport, UploadReport
+    from uavplan.mission.items import Mission
+
+# pymavlink is imported only when one of these runs (by uavplan.mavlink.transfer).
+
+Progress = Callable[[int, int], None]
+LogPath = str | os.PathLike[str] | None
+
+
+@contextmanager
+def log_trace(log: LogPath) -> Iterator[Callable[[str], None] | None]:
+    """A trace that writes every MAVLink message exchanged to ``log``, one a line; or None."""
+    if log is None:
+        yield None
+        return
+    try:
+        stream: IO[str] = open(log, "w", encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"--log {log}: {exc.strerror or exc}") from exc
+    with stream:
+        yield lambda line: stream.write(line + "\n")
+
+
+def upload(
+    mission: Mission,
+    connection: str | Session,
+    *,
+    types: str | Sequence[str] | None = None,
+    verify: bool = True,
+    connect: ConnectOptions | None = None,
+    transfer: TransferOptions | None = None,
+    log: LogPath = None,
+    on_progress: Progress | None = None,
+) -> UploadReport:
+    """Upload ``mission``'s ``types`` ("mission,fence" or a sequence; default: what it holds)
+    to the vehicle on ``connection`` and, unless ``verify`` is off, read each back and compare."""
+    from uavplan.mavlink.transfer import parse_types, types_held, upload_mission
+
+    chosen = types_held(mission) if types is None else parse_types(types)
+    with log_trace(log) as trace:
+        return upload_mission(
+            mission,
+            connection,
+            types=chosen,
+            connect_options=connect,
+            transfer=transfer,
+            verify=verify,
+            on_progress=on_progress,
+            trace=trace,
+        )
+
+
+def download(
+    connection: str | Session,
+    *,
+    types: str | Sequence[str] | None = None,
+    connect: ConnectOptions | None = None,
+    transfer: TransferOptions | None = None,
+    log: LogPath = None,
+    on_progress: Progress | None = None,
+) -> DownloadReport:
+    """Download the vehicle's ``types`` (default: the mission) as ``report.mission``."""
+    from uavplan.mavlink.transfer import download_mission, parse_types
+
+    with log_trace(log) as trace:
+        return download_mission(
+            connection,
+            types=("mission",) if types is None else parse_types(types),
+            connect_options=connect,
+            transfer=transfer,
+            on_progress=on_progress,
+            trace=trace,
+        )
+
+
+def clear(
+    connection: str | Session,
+    *,
+    types: str | Sequence[str] | None = None,
+    connect: ConnectOptions | None = None,
+    transfer: TransferOptions | None = None,
+    log: LogPath = None,
+) -> ClearReport:
+    """Clear the vehicle's ``types`` (default: the mission) with MISSION_CLEAR_ALL."""
+    from uavplan.mavlink.transfer import clear_mission, parse_types
+
+    with log_trace(log) as trace:
+        return clear_mission(
+            connection,
+            types=("mission",) if types is None else parse_types(types),
+            connect_options=connect,
+            transfer=transfer,
+            trace=trace,
+        )
