@@ -25,6 +25,7 @@ def test_bench_main_prints_json(capsys):
     (line,) = capsys.readouterr().out.splitlines()
     result = json.loads(line)
     assert result["ok"] and result["items"] == 10 and result["transfer_s"] > 0
+    assert result["schema"] == 1
 
 
 def test_reliability_counts_verified_uploads_through_loss():

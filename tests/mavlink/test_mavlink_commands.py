@@ -46,7 +46,7 @@ def test_upload_json_mission_with_json_output(make_vehicle, tmp_path):
     )
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
-    assert report["ok"] and report["command"] == "upload"
+    assert report["ok"] and report["command"] == "upload" and report["schema"] == 1
     assert report["vehicle"]["firmware"] == ARDUPILOT and report["home_at_seq0"]
     assert report["wire_items"] == 21 and report["verify"]["compared"] == 21
     assert result.stderr == ""  # no progress under --json
@@ -120,6 +120,7 @@ def test_download_to_json_then_upload_that_file(make_vehicle, tmp_path):
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["mission_items"] == 12 and report["home_source"] == "seq0"
+    assert report["schema"] == 1 and report["command"] == "download"
     assert json.loads(out.read_text(encoding="utf-8"))["mission"]["home"]["lat_e7"] == (
         VEHICLE_HOME.lat_e7
     )
@@ -246,6 +247,7 @@ def test_vehicle_command_serves_an_upload(tmp_path):
         stdout, stderr = process.communicate(timeout=20)
     assert process.returncode == 0, stderr
     summary = json.loads(stdout)
+    assert summary["schema"] == 1 and summary["command"] == "vehicle"
     kinds = [event["kind"] for event in summary["events"]]
     assert kinds[:2] == ["upload", "download"] and "refused" in kinds
     assert summary["mission_items"] == 6
@@ -299,3 +301,13 @@ def test_plan_strict_never_uploads_a_violating_mission(make_vehicle, tmp_path):
     uploaded = CliRunner().invoke(cli_app, [*args, "--upload", address(vehicle)])
     assert uploaded.exit_code == 0, uploaded.output
     assert vehicle.events_of("upload") and len(vehicle.mission) > 1
+
+
+def test_clear_json_is_one_versioned_object(make_vehicle):
+    vehicle = make_vehicle(PX4)
+    args = ["--timeout", "0.1", "--heartbeat-timeout", "3", "--json", "--types", "mission,rally"]
+    result = invoke("clear", "-c", address(vehicle), *args)
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["schema"] == 1 and report["command"] == "clear" and report["ok"]
+    assert report["types"] == ["mission", "rally"] and report["vehicle"]["firmware"] == PX4

@@ -38,6 +38,9 @@ if TYPE_CHECKING:
 
 MISSION_SUFFIXES = (".plan", ".waypoints", ".json")
 
+# Version of the --json objects of upload, download, clear and vehicle (a key of each).
+REPORT_SCHEMA = 1
+
 
 class VehicleFirmware(str, Enum):
     ardupilot = "ardupilot"
@@ -148,7 +151,7 @@ def _describe(vehicle: VehicleInfo) -> str:
 
 
 def _emit_json(payload: dict[str, Any]) -> None:
-    typer.echo(json.dumps(payload, allow_nan=False))
+    typer.echo(json.dumps({"schema": REPORT_SCHEMA, **payload}, allow_nan=False))
 
 
 def _print_upload(report: UploadReport, mission: Mission | None = None) -> None:

@@ -51,6 +51,7 @@ from uavplan.mission.items import DEFAULT_HOME, FIRMWARES, PX4, Command, Frame, 
 CLEAN_TRANSFER = TransferOptions()  # the spec's 1.5 s / 0.25 s / 5 retries
 LOSSY_TRANSFER = TransferOptions(timeout=0.1, item_timeout=0.01, retries=25)
 LOSSY_VEHICLE_ITEM_TIMEOUT = 0.01
+BENCH_JSON_SCHEMA = 1  # version of the objects --json prints, one a line (a key of each)
 
 
 @dataclass(frozen=True)
@@ -338,7 +339,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             retries=args.retries,
             seed=args.seed,
         )
-        print(json.dumps(asdict(outcome)) if args.json else format_reliability(outcome))
+        line = json.dumps({"schema": BENCH_JSON_SCHEMA, **asdict(outcome)})
+        print(line if args.json else format_reliability(outcome))
         return 0 if outcome.wrong == 0 and outcome.verified == outcome.runs else 1
     results = run_transfer_bench(
         args.items,
@@ -349,7 +351,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     if args.json:
         for result in results:
-            print(json.dumps({**asdict(result), "transfer_s": result.transfer_s}))
+            record = {"schema": BENCH_JSON_SCHEMA, **asdict(result), "transfer_s": result.transfer_s}
+            print(json.dumps(record))
     else:
         print(format_results(results))
     return 0 if all(result.ok for result in results) else 1
