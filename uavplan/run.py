@@ -197,7 +197,8 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
 def write_mission_file(
     path: str | os.PathLike[str], mission: Mission, warn: Callable[[str], None] | None = None
 ) -> None:
-    """Write ``mission`` as .plan or .waypoints (by extension), atomically."""
+    """Write ``mission`` as .plan, .waypoints or uavplan's mission .json (by extension),
+    atomically; ``warn`` hears what a .waypoints file leaves out."""
     from uavplan.mission.files import write_mission
 
     write_mission(Path(path), mission, on_warning=warn or (lambda line: None))

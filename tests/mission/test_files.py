@@ -13,7 +13,7 @@ from support import DATA, as_dict, as_waypoints_keep_it, random_mission
 
 from uavplan.errors import InputError
 from uavplan.mission.build import MissionSettings, build_mission
-from uavplan.mission.files import read_mission, write_mission
+from uavplan.mission.files import mission_format, read_mission, write_mission
 from uavplan.mission.items import Command, Frame, Mission, MissionItem
 from uavplan.mission.serialize import mission_from_dict, mission_to_dict
 
@@ -32,17 +32,58 @@ def test_format_follows_the_extension(tmp_path, name):
     assert [p.name for p in tmp_path.iterdir()] == [name]  # no temporary file left behind
 
 
-@pytest.mark.parametrize("name", ["mission.txt", "mission.json", "mission", "plan."])
+@pytest.mark.parametrize("name", ["mission.txt", "mission.yaml", "mission", "plan."])
 def test_other_extensions_are_refused_by_name(tmp_path, name):
     mission = build_mission(PATH, MissionSettings())
     with pytest.raises(InputError) as caught:
-        write_mission(tmp_path / name, mission)
+        write_mission(tmp_path / name, mission, option="--output")
     message = str(caught.value)
     suffix = (tmp_path / name).suffix
+    assert message.startswith(f"--output: {tmp_path / name}: unknown extension ")
     assert (repr(suffix) if suffix else "no extension") in message
-    assert "use .plan or .waypoints" in message
-    with pytest.raises(InputError, match="is not a mission file type"):
+    assert message.endswith("(use .plan, .waypoints or .json)")
+    with pytest.raises(InputError, match="unknown extension"):
         read_mission(tmp_path / name)
+    assert not (tmp_path / name).exists()
+
+
+@pytest.mark.parametrize("name", ["m.plan", "M.PLAN", "m.waypoints", "m.json", "m.JSON"])
+def test_mission_format_names_the_format(name):
+    assert mission_format(name).value == name.lower()[name.index("."):]
+
+
+def test_json_mission_file_round_trips_and_plan_results_are_read(tmp_path):
+    rng = np.random.default_rng(15)
+    mission = random_mission(rng, finish="rtl")
+    write_mission(tmp_path / "m.json", mission)
+    document = json.loads((tmp_path / "m.json").read_text(encoding="utf-8"))
+    assert document == {"schema": 1, "mission": mission_to_dict(mission)}
+    assert as_dict(read_mission(tmp_path / "m.json")) == as_dict(mission)
+    # A plan result holds the mission among its other keys; it is written as given.
+    result = {"schema": 1, "planner": "baifr", "mission": mission_to_dict(mission)}
+    write_mission(tmp_path / "r.json", mission, document=result)
+    assert json.loads((tmp_path / "r.json").read_text(encoding="utf-8")) == result
+    assert as_dict(read_mission(tmp_path / "r.json")) == as_dict(mission)
+    # A bare mission dict, as mission_to_dict gives it, is read too.
+    (tmp_path / "bare.json").write_text(json.dumps(mission_to_dict(mission)), encoding="utf-8")
+    assert as_dict(read_mission(tmp_path / "bare.json")) == as_dict(mission)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("{ not json", "bad.json: not valid JSON: Expecting property name"),
+        ('{"planner": "baifr", "success": false}', "bad.json: mission: missing (was the plan"),
+        ('{"mission": {"firmware": "apm"}}', "bad.json: mission: firmware: 'apm' is not one of"),
+    ],
+)
+def test_broken_json_missions_are_one_line(tmp_path, text, expected):
+    path = tmp_path / "bad.json"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError) as caught:
+        read_mission(path)
+    assert str(caught.value).startswith(str(tmp_path)) and expected in str(caught.value)
+    assert "\n" not in str(caught.value)
 
 
 def test_unwritable_and_missing_paths_are_input_errors(tmp_path):

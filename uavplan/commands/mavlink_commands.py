@@ -28,15 +28,12 @@ from uavplan.commands.link_options import (
     link_options,
 )
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text, read_text_file
 
 if TYPE_CHECKING:
     from uavplan.mavlink.link import VehicleInfo
     from uavplan.mavlink.options import ConnectOptions, TransferOptions
     from uavplan.mavlink.reports import UploadReport
     from uavplan.mission.items import Mission
-
-MISSION_SUFFIXES = (".plan", ".waypoints", ".json")
 
 # Version of the --json objects of upload, download, clear and vehicle (a key of each).
 REPORT_SCHEMA = 1
@@ -61,52 +58,17 @@ def _warn(line: str) -> None:
 # -- mission files ------------------------------------------------------------------------------
 
 
-def _check_suffix(path: Path, what: str) -> str:
-    suffix = path.suffix.lower()
-    if suffix not in MISSION_SUFFIXES:
-        raise InputError(
-            f"{path}: {what} must be a .plan, .waypoints or .json file, "
-            f"not {suffix or 'no suffix'!r}"
-        )
-    return suffix
-
-
 def load_mission(path: Path) -> Mission:
     """A mission from a .plan, a .waypoints or a plan result / mission .json file."""
-    suffix = _check_suffix(path, "the mission")
-    if suffix == ".json":
-        from uavplan.mission.serialize import mission_from_dict
+    from uavplan.mission.files import read_mission
 
-        try:
-            data = json.loads(read_text_file(path))
-        except json.JSONDecodeError as exc:
-            raise InputError(f"{path}: not JSON: {exc.msg} at line {exc.lineno}") from exc
-        if isinstance(data, dict) and "mission" in data:
-            data = data["mission"]  # a plan result: {"mission": mission_to_dict(...), ...}
-        return mission_from_dict(data, source=str(path))
-    try:
-        from uavplan.mission.files import read_mission
-    except ImportError as exc:  # pragma: no cover - until the file readers land
-        raise InputError(f"{path}: reading {suffix} files is not available yet") from exc
     return read_mission(path, on_warning=_warn)
 
 
 def save_mission(path: Path, mission: Mission) -> None:
-    suffix = _check_suffix(path, "--output")
-    if suffix == ".json":
-        from uavplan.mission.serialize import mission_to_dict
+    from uavplan.mission.files import write_mission
 
-        text = json.dumps({"mission": mission_to_dict(mission)}, indent=2, allow_nan=False)
-        try:
-            atomic_write_text(path, text + "\n")
-        except OSError as exc:
-            raise InputError(f"--output {path}: {exc.strerror or exc}") from exc
-        return
-    try:
-        from uavplan.mission.files import write_mission
-    except ImportError as exc:  # pragma: no cover - until the file writers land
-        raise InputError(f"{path}: writing {suffix} files is not available yet") from exc
-    write_mission(path, mission, on_warning=_warn)
+    write_mission(path, mission, option="--output", on_warning=_warn)
 
 
 # -- output -------------------------------------------------------------------------------------
@@ -283,9 +245,10 @@ def download(
     link: LinkChoices = LinkChoices(),
 ) -> None:
     """Download the vehicle's mission (and with --types its fence and rally points)."""
+    from uavplan.mission.files import mission_format
     from uavplan.vehicle import download as download_from
 
-    _check_suffix(output, "--output")
+    mission_format(output, "--output")  # before any link is opened
     connect, transfer = link.connect_options(), link.transfer_options()
     with _progress("download", not link.json_output) as progress:
         report = download_from(

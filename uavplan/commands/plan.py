@@ -13,6 +13,7 @@ from uavplan.run import DEFAULT_FIRST_SOLUTION_ITERATIONS
 from uavplan.settings import DEFAULTS
 
 if TYPE_CHECKING:
+    from uavplan.mission.files import MissionFormat
     from uavplan.planning.search import SearchResult
     from uavplan.postprocess import PostprocessResult
 
@@ -40,18 +41,13 @@ def export_command(
     ),
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
-    from uavplan.fileio import read_text_file
-    from uavplan.mission.serialize import mission_from_dict
+    from uavplan.mission.files import mission_from_document, read_json_document
 
     kind = output_kind(output)
-    text = read_text_file(result_file)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise InputError(f"{result_file}: not a plan result (JSON): {error}") from None
+    data = read_json_document(result_file)
     if not isinstance(data, dict) or "mission" not in data:
         raise InputError(f"{result_file}: mission: missing (was the plan solved?)")
-    mission = mission_from_dict(data["mission"], f"{result_file}: mission")
+    mission = mission_from_document(data, str(result_file))
     write_output(output, kind, data, mission)
 
 
@@ -145,6 +141,7 @@ def plan_command(
     """Plan a collision-free path through WORLD and turn it into a mission."""
     from uavplan.mission.config import load_mission_config
     from uavplan.mission.fence import fence_summary
+    from uavplan.mission.files import MissionFormat
     from uavplan.run import RunSettings, parse_param_options, plan_mission
     from uavplan.settings import RunChoices
     from uavplan.world import load_world
@@ -185,7 +182,8 @@ def plan_command(
         if settings.strict and mission
         else None
     )
-    if output is not None and mission is not None and refusal is None or kind == "json":
+    written = output is not None and mission is not None and refusal is None
+    if written or kind is MissionFormat.JSON:
         write_output(output, kind, data, mission)
     if plot_file is not None:
         from uavplan.plot import plot_result
@@ -213,16 +211,18 @@ def plan_command(
 
 
 def _strict_refusal(
-    world_file, processed: PostprocessResult, upload: str | None, kind: str | None
+    world_file, processed: PostprocessResult, upload: str | None, kind: MissionFormat | None
 ) -> str | None:
     """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
     or None if it has none."""
+    from uavplan.mission.files import MissionFormat
+
     report = processed.report
     if report.ok:
         return None
     first = report.violations[0]
     withheld = (["nothing was uploaded"] if upload is not None else []) + (
-        ["no mission file was written"] if kind in ("plan", "waypoints") else []
+        ["no mission file was written"] if kind not in (None, MissionFormat.JSON) else []
     )
     return (
         f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
@@ -231,32 +231,24 @@ def _strict_refusal(
     )
 
 
-OUTPUT_KINDS = {".json": "json", ".plan": "plan", ".waypoints": "waypoints"}
+def output_kind(output: Path | None) -> MissionFormat | None:
+    """The format of ``--output`` by its extension (checked before planning), or None."""
+    from uavplan.mission.files import mission_format
+
+    return None if output is None else mission_format(output, "--output")
 
 
-def output_kind(output: Path | None) -> str | None:
-    if output is None:
-        return None
-    kind = OUTPUT_KINDS.get(output.suffix.lower())
-    if kind is None:
-        raise InputError(
-            f"--output: {output}: unknown extension {output.suffix!r} (use .json, .plan or .waypoints)"
-        )
-    return kind
+def write_output(output: Path, kind: MissionFormat, data: dict[str, Any], mission) -> None:
+    """Write the plan result (.json) or its mission (.plan, .waypoints), atomically."""
+    from uavplan.mission.files import MissionFormat, write_mission
 
-
-def write_output(output: Path, kind: str, data: dict[str, Any], mission) -> None:
-    """Write the result (.json) or its mission (.plan, .waypoints), atomically."""
-    from uavplan.fileio import atomic_write_text
-    from uavplan.run import write_mission_file
-
-    try:
-        if kind == "json":
-            atomic_write_text(output, json.dumps(data, allow_nan=False) + "\n")
-        else:
-            write_mission_file(output, mission, warn=lambda line: typer.echo(line, err=True))
-    except OSError as error:
-        raise InputError(f"--output: {output}: cannot write: {error.strerror or error}") from None
+    write_mission(
+        output,
+        mission,
+        document=data if kind is MissionFormat.JSON else None,
+        option="--output",
+        on_warning=lambda line: typer.echo(line, err=True),
+    )
 
 
 def _summary(

@@ -1,30 +1,58 @@
-"""Mission files by extension: ``.plan`` (QGroundControl) and ``.waypoints`` (QGC WPL 110)."""
+"""Mission files by extension: the one reader and the one writer every command uses.
+
+``.plan`` (QGroundControl), ``.waypoints`` (QGC WPL 110) and ``.json`` (uavplan's own: a plan
+result, which holds the mission under ``"mission"``, or a mission file
+``{"schema": 1, "mission": {...}}``; see :mod:`.serialize`). :func:`mission_format` picks the
+format from the extension, and refuses any other with one line.
+"""
 
 from __future__ import annotations
 
+import json
 import os
+from enum import Enum
 from pathlib import Path
+from typing import Any
 
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_text
+from uavplan.fields import Where
+from uavplan.fileio import atomic_write_text, read_text_file
 from uavplan.mission.items import Mission
 from uavplan.mission.plan_file import WarningSink, format_plan, read_plan
+from uavplan.mission.serialize import mission_from_dict, mission_to_dict
 from uavplan.mission.waypoints_file import format_waypoints, read_waypoints
 
-PLAN_EXTENSION = ".plan"
-WAYPOINTS_EXTENSION = ".waypoints"
-MISSION_EXTENSIONS = (PLAN_EXTENSION, WAYPOINTS_EXTENSION)
+# Version of uavplan's own mission file (.json written by `download --output`), a key of it.
+MISSION_FILE_SCHEMA = 1
 
 
-def _extension(path: str | os.PathLike[str]) -> str:
+class MissionFormat(str, Enum):
+    """A mission file's format, named by its extension."""
+
+    PLAN = ".plan"
+    WAYPOINTS = ".waypoints"
+    JSON = ".json"
+
+
+MISSION_EXTENSIONS = tuple(kind.value for kind in MissionFormat)
+# Kept for callers that name the two QGroundControl formats.
+PLAN_EXTENSION = MissionFormat.PLAN.value
+WAYPOINTS_EXTENSION = MissionFormat.WAYPOINTS.value
+
+
+def mission_format(path: str | os.PathLike[str], option: str | None = None) -> MissionFormat:
+    """The format ``path``'s extension names; InputError (one line, naming ``option`` when the
+    path came from one) for any other extension."""
     extension = Path(path).suffix.lower()
-    if extension not in MISSION_EXTENSIONS:
-        shown = repr(extension) if extension else "no extension"
-        raise InputError(
-            f"{os.fspath(path)}: {shown} is not a mission file type "
-            f"(use {' or '.join(MISSION_EXTENSIONS)})"
-        )
-    return extension
+    for kind in MissionFormat:
+        if kind.value == extension:
+            return kind
+    shown = repr(extension) if extension else "no extension"
+    prefix = f"{option}: " if option else ""
+    raise InputError(
+        f"{prefix}{os.fspath(path)}: unknown extension {shown} "
+        f"(use {', '.join(MISSION_EXTENSIONS[:-1])} or {MISSION_EXTENSIONS[-1]})"
+    )
 
 
 def dropped_by_waypoints(mission: Mission) -> str | None:
@@ -40,28 +68,71 @@ def dropped_by_waypoints(mission: Mission) -> str | None:
 
 def write_mission(
     path: str | os.PathLike[str],
-    mission: Mission,
+    mission: Mission | None,
     *,
+    document: dict[str, Any] | None = None,
+    option: str | None = None,
     on_warning: WarningSink | None = None,
 ) -> None:
-    """Write ``mission`` in the format the extension names, atomically. A .waypoints file
-    holds the mission only: ``on_warning`` hears what it leaves out."""
-    plan = _extension(path) == PLAN_EXTENSION
-    if not plan and on_warning is not None:
+    """Write ``mission`` in the format the extension names, atomically.
+
+    A .json file is ``document`` when given (a plan result, which holds the mission itself, or
+    not when the plan was not solved), else uavplan's mission file. ``mission`` may be None
+    only then. A .waypoints file holds the mission only: ``on_warning`` hears what it leaves
+    out. ``option`` names the command-line option the path came from, in errors.
+    """
+    kind = mission_format(path, option)
+    if kind is MissionFormat.JSON:
+        if document is None:
+            if mission is None:
+                raise ValueError("write_mission: a .json file needs a mission or a document")
+            mission_file = {"schema": MISSION_FILE_SCHEMA, "mission": mission_to_dict(mission)}
+            text = json.dumps(mission_file, indent=2, allow_nan=False) + "\n"
+        else:
+            text = json.dumps(document, allow_nan=False) + "\n"
+    elif mission is None:
+        raise ValueError(f"write_mission: a {kind.value} file needs a mission")
+    elif kind is MissionFormat.PLAN:
+        text = format_plan(mission)
+    else:
         dropped = dropped_by_waypoints(mission)
-        if dropped is not None:
+        if dropped is not None and on_warning is not None:
             on_warning(f"{os.fspath(path)}: a .waypoints file holds the mission only: "
                        f"{dropped} not written (a .plan keeps them)")
-    text = format_plan(mission) if plan else format_waypoints(mission)
+        text = format_waypoints(mission)
     try:
         atomic_write_text(path, text)
     except OSError as error:
-        raise InputError(f"{os.fspath(path)}: cannot write: {error.strerror or error}") from None
+        prefix = f"{option}: " if option else ""
+        raise InputError(
+            f"{prefix}{os.fspath(path)}: cannot write: {error.strerror or error}"
+        ) from None
+
+
+def mission_from_document(data: Any, source: str) -> Mission:
+    """The mission of a uavplan JSON document: a plan result or a mission file (the mission
+    under ``"mission"``), or a bare mission dict; ``source`` names the document in errors."""
+    if isinstance(data, dict) and "mission" in data:
+        return mission_from_dict(data["mission"], f"{source}: mission")
+    if isinstance(data, dict) and "planner" in data:  # a plan result without a mission
+        (Where(source) / "mission").fail("missing (was the plan solved?)")
+    return mission_from_dict(data, source)
+
+
+def read_json_document(path: str | os.PathLike[str]) -> Any:
+    """A uavplan JSON file's content; InputError (one line) when it is not JSON."""
+    try:
+        return json.loads(read_text_file(path))
+    except json.JSONDecodeError as error:
+        Where(os.fspath(path)).fail(
+            f"not valid JSON: {error.msg} at line {error.lineno} column {error.colno}"
+        )
 
 
 def read_mission(
     path: str | os.PathLike[str],
     *,
+    option: str | None = None,
     skip_complex_items: bool = False,
     on_warning: WarningSink | None = None,
 ) -> Mission:
@@ -69,6 +140,9 @@ def read_mission(
 
     ``skip_complex_items`` and ``on_warning`` apply to .plan files (see plan_file).
     """
-    if _extension(path) == PLAN_EXTENSION:
+    kind = mission_format(path, option)
+    if kind is MissionFormat.JSON:
+        return mission_from_document(read_json_document(path), os.fspath(path))
+    if kind is MissionFormat.PLAN:
         return read_plan(path, skip_complex_items=skip_complex_items, on_warning=on_warning)
     return read_waypoints(path)

@@ -65,8 +65,6 @@ from uavplan.mission.items import (
     MAV_TYPE_QUADROTOR,
     PX4,
     Command,
-    FenceCircle,
-    FencePolygon,
     Frame,
     GeoFence,
     Home,
@@ -78,6 +76,7 @@ from uavplan.mission.items import (
     x_y_as_params,
     x_y_from_params,
 )
+from uavplan.mission.zones import ZoneLayout, read_circles, read_polygons
 
 PLAN_FILE_TYPE = "Plan"
 PLAN_FILE_VERSION = 1
@@ -381,36 +380,21 @@ def _section_version(document: dict[str, Any], key: str, root: Where, warn: Warn
     return section
 
 
+# QGroundControl's geoFence: {"polygon": [[lat, lon], ...]} and {"circle": {"center": [lat,
+# lon], "radius": m}}, each with "inclusion"; other keys (QGC's "version") are tolerated.
+_ZONES = ZoneLayout(vertices="polygon", circle="circle", center="center", radius="radius",
+                    point=_latlon_e7)
+
+
 def _read_fence(document: dict[str, Any], root: Where, warn: WarningSink) -> GeoFence:
     section = _section_version(document, "geoFence", root, warn)
     if section is None:
         return GeoFence()
     where = root / "geoFence"
-    polygons = []
-    for index, raw in enumerate(expect_list(section.get("polygons", []), where / "polygons")):
-        place = where / "polygons" / index
-        entry = expect_mapping(raw, place)
-        vertices = expect_list(entry.get("polygon"), place / "polygon")
-        if len(vertices) < 3:
-            (place / "polygon").fail(f"a polygon needs 3 or more vertices, got {len(vertices)}")
-        polygons.append(FencePolygon(
-            tuple(_latlon_e7(v, place / "polygon" / i) for i, v in enumerate(vertices)),
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
-    circles = []
-    for index, raw in enumerate(expect_list(section.get("circles", []), where / "circles")):
-        place = where / "circles" / index
-        entry = expect_mapping(raw, place)
-        circle = expect_mapping(entry.get("circle"), place / "circle")
-        radius = expect_number(circle.get("radius"), place / "circle" / "radius")
-        if not radius > 0:
-            (place / "circle" / "radius").fail(f"must be positive, got {radius!r}")
-        circles.append(FenceCircle(
-            _latlon_e7(circle.get("center"), place / "circle" / "center"),
-            float(radius),
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
-    return GeoFence(tuple(polygons), tuple(circles))
+    return GeoFence(
+        read_polygons(section.get("polygons", []), where / "polygons", _ZONES),
+        read_circles(section.get("circles", []), where / "circles", _ZONES),
+    )
 
 
 def _read_rally(document: dict[str, Any], root: Where, warn: WarningSink) -> tuple[RallyPoint, ...]:

@@ -28,8 +28,6 @@ from uavplan.fields import (
 )
 from uavplan.mission.items import (
     FIRMWARES,
-    FenceCircle,
-    FencePolygon,
     GeoFence,
     Home,
     Mission,
@@ -37,6 +35,7 @@ from uavplan.mission.items import (
     RallyPoint,
     e7_to_degrees,
 )
+from uavplan.mission.zones import ZoneLayout, read_circles, read_polygons
 
 _MISSION_KEYS = (
     "firmware", "vehicle_type", "cruise_speed", "hover_speed", "home", "items", "fence", "rally",
@@ -130,38 +129,20 @@ def _e7_pair(value: Any, where: Where) -> tuple[int, int]:
     return _int32(pair[0], where / 0), _int32(pair[1], where / 1)
 
 
+# uavplan's own: {"vertices": [[lat_e7, lon_e7], ...]} and {"center": [lat_e7, lon_e7],
+# "radius_m": m}, each with "inclusion"; no other keys.
+_ZONES = ZoneLayout(vertices="vertices", circle=None, center="center", radius="radius_m",
+                    point=_e7_pair,
+                    polygon_keys=_POLYGON_KEYS, circle_keys=_CIRCLE_KEYS)
+
+
 def _fence_from_dict(value: Any, where: Where) -> GeoFence:
     data = expect_mapping(value, where)
     check_keys(data, _FENCE_KEYS, where)
-    polygons = []
-    for i, raw in enumerate(expect_list(data.get("polygons", []), where / "polygons")):
-        place = where / "polygons" / i
-        entry = expect_mapping(raw, place)
-        check_keys(entry, _POLYGON_KEYS, place)
-        vertices = expect_list(entry.get("vertices", []), place / "vertices")
-        if len(vertices) < 3:
-            (place / "vertices").fail(f"a polygon needs 3 or more vertices, got {len(vertices)}")
-        polygons.append(FencePolygon(
-            tuple(_e7_pair(v, place / "vertices" / j) for j, v in enumerate(vertices)),
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
-    circles = []
-    for i, raw in enumerate(expect_list(data.get("circles", []), where / "circles")):
-        place = where / "circles" / i
-        entry = expect_mapping(raw, place)
-        check_keys(entry, _CIRCLE_KEYS, place)
-        radius = expect_number(entry.get("radius_m"), place / "radius_m")
-        if not radius > 0:
-            (place / "radius_m").fail(f"must be positive, got {radius!r}")
-        circles.append(FenceCircle(
-            _e7_pair(entry.get("center"), place / "center"),
-            radius,
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
     ceiling = data.get("ceiling_m")
     return GeoFence(
-        tuple(polygons),
-        tuple(circles),
+        read_polygons(data.get("polygons", []), where / "polygons", _ZONES),
+        read_circles(data.get("circles", []), where / "circles", _ZONES),
         None if ceiling is None else expect_number(ceiling, where / "ceiling_m"),
     )
 
