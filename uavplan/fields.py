@@ -88,7 +88,7 @@ def describe(value: Any) -> str:
 
 def expect_mapping(value: Any, where: Where) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        where.fail(f"expected a mapping, got {describe(value)}")
+        where.fail(f"must be a mapping, got {describe(value)}")
     for key in value:
         if not isinstance(key, str):
             (where / str(key)).fail("keys must be names (text)")
@@ -97,7 +97,7 @@ def expect_mapping(value: Any, where: Where) -> Mapping[str, Any]:
 
 def expect_list(value: Any, where: Where) -> list[Any]:
     if not isinstance(value, list):
-        where.fail(f"expected a list, got {describe(value)}")
+        where.fail(f"must be a list, got {describe(value)}")
     return value
 
 
@@ -106,7 +106,7 @@ def check_keys(mapping: Mapping[str, Any], allowed: Iterable[str], where: Where)
     known = tuple(allowed)
     for key in mapping:
         if key not in known:
-            (where / key).fail(f"unknown key (expected one of: {', '.join(known)})")
+            (where / key).fail(f"unknown key (allowed: {', '.join(known)})")
 
 
 TEXT_NUMBER_HINT = " (a number written as text)"
@@ -130,10 +130,10 @@ def expect_number(
             except ValueError:
                 pass
         kind = "a number or null" if null_is_nan else "a number"
-        where.fail(f"expected {kind}, got {describe(value)}{hint}")
+        where.fail(f"must be {kind}, got {describe(value)}{hint}")
     number = float(value)
     if not math.isfinite(number):
-        where.fail(f"expected a finite number, got {describe(value)}")
+        where.fail(f"must be a finite number, got {describe(value)}")
     return number
 
 
@@ -141,19 +141,19 @@ def expect_integer(value: Any, where: Where, *, text_hint: str = TEXT_NUMBER_HIN
     """A whole number; 3.0 is accepted (JSON writers may emit it), 3.5 is not."""
     number = expect_number(value, where, text_hint=text_hint)
     if not number.is_integer():
-        where.fail(f"expected a whole number, got {describe(value)}")
+        where.fail(f"must be a whole number, got {describe(value)}")
     return int(number)
 
 
 def expect_bool(value: Any, where: Where) -> bool:
     if not isinstance(value, bool):
-        where.fail(f"expected true or false, got {describe(value)}")
+        where.fail(f"must be true or false, got {describe(value)}")
     return value
 
 
 def expect_string(value: Any, where: Where) -> str:
     if not isinstance(value, str):
-        where.fail(f"expected text, got {describe(value)}")
+        where.fail(f"must be text, got {describe(value)}")
     return value
 
 

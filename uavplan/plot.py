@@ -155,7 +155,7 @@ def _points(result: dict[str, Any], key: str, source: str) -> np.ndarray | None:
         try:
             value = [[w["x"], w["y"], w["z"]] for w in value]
         except (KeyError, TypeError):
-            raise InputError(f"{source}: {key}: expected points [x, y, z]") from None
+            raise InputError(f"{source}: {key}: must be points [x, y, z]") from None
     points = _array(value, f"{source}: {key}", (-1, 3))
     return points if len(points) else None
 
@@ -164,14 +164,14 @@ def _array(value: Any, where: str, shape: tuple[int, ...]) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"{where}: expected numbers in the shape {_shape_text(shape)}") from None
+        raise InputError(f"{where}: must be numbers in the shape {_shape_text(shape)}") from None
     if array.size == 0 and len(shape) > 1:
         return np.zeros((0, *shape[1:]))
     if array.ndim != len(shape) or any(
         s != -1 and s != a for s, a in zip(shape, array.shape, strict=True)
     ):
         raise InputError(
-            f"{where}: expected the shape {_shape_text(shape)}, got {list(array.shape)}"
+            f"{where}: must have the shape {_shape_text(shape)}, got {list(array.shape)}"
         )
     if not np.all(np.isfinite(array)):
         raise InputError(f"{where}: every coordinate must be finite")

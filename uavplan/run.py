@@ -214,7 +214,7 @@ def parse_param_options(options: list[str]) -> dict[str, float]:
     for option in options:
         name, sep, text = option.partition("=")
         if not sep or not name:
-            raise InputError(f"--param: expected NAME=VALUE, got {option!r}")
+            raise InputError(f"--param: must be NAME=VALUE, got {option!r}")
         try:
             values[name.strip()] = float(text)
         except ValueError:

@@ -76,7 +76,7 @@ def test_planners_lists_every_preset():
         (["--iterations", "0"], "--iterations: must be > 0"),
         (["--param", "p1=2"], "--param: p1: must lie in [0, 1]"),
         (["--param", "colour=1"], "colour: unknown planner parameter"),
-        (["--param", "p1"], "expected NAME=VALUE"),
+        (["--param", "p1"], "must be NAME=VALUE"),
         (["--output", "x.txt"], "unknown extension '.txt'"),
         (["--plot", "fig.jpg"], "--plot: fig.jpg: unknown extension '.jpg'"),
         (["--param", "min_step=5", "--param", "max_step=1"], "min_step (5) must not exceed max_step (1)"),

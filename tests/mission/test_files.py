@@ -157,12 +157,12 @@ def test_dict_defaults_and_errors():
          "result: home.lat_e7: latitude 91.0 is outside"),
         ({**good, "items": [{"command": 16}]}, "result: items[0].frame: missing"),
         ({**good, "items": [{"command": 16, "frame": 3, "params": [0, 0]}]},
-         "result: items[0].params: expected 4 values"),
+         "result: items[0].params: must have 4 values"),
         ({**good, "items": [{"command": 16, "frame": 3, "lat_e7": 2**31}]},
          "result: items[0].lat_e7: 2147483648 does not fit in 32 bits"),
         ({**good, "items": [{"command": 16, "frame": 3, "autocontinue": 1}]},
-         "result: items[0].autocontinue: expected true or false"),
-        ([], "result: expected a mapping"),
+         "result: items[0].autocontinue: must be true or false"),
+        ([], "result: must be a mapping"),
     ]
     for data, expected in cases:
         with pytest.raises(InputError) as caught:

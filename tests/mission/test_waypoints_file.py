@@ -127,16 +127,16 @@ def line(*fields: object) -> str:
 HOME_LINE = line(0, 1, 0, 16, 0, 0, 0, 0, 47.5, 8.5, 400, 1)
 GOOD = line(1, 0, 3, 16, 0, 0, 0, 0, 47.5, 8.5, 20, 1)
 BROKEN = [
-    ("", "line 1: expected the header 'QGC WPL 110', found nothing"),
-    ("QGC WPL 120\n" + HOME_LINE, "line 1: expected the header 'QGC WPL 110', found 'QGC WPL 120'"),
+    ("", "line 1: must be the header 'QGC WPL 110', got nothing"),
+    ("QGC WPL 120\n" + HOME_LINE, "line 1: must be the header 'QGC WPL 110', got 'QGC WPL 120'"),
     ("QGC WPL 110\n", "no home line (seq 0)"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD[:-2], "line 3: expected 12 TAB-separated fields"),
+    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD[:-2], "line 3: must have 12 TAB-separated fields"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t3\t", "\tx\t", 1),
-     "line 3: frame: expected a whole number, got 'x'"),
+     "line 3: frame: must be a whole number, got 'x'"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t20\t", "\tinf\t"),
-     "line 3: altitude: expected a finite number, got 'inf'"),
+     "line 3: altitude: must be a finite number, got 'inf'"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("1\t", "2\t", 1),
-     "line 3: seq: expected 1, got 2"),
+     "line 3: seq: must be 1, got 2"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("47.5", "91.0"),
      "line 3: latitude: 91.0 is outside [-90, 90]"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("8.5", "-180.5"),

@@ -330,7 +330,7 @@ def parse_home(text: str) -> tuple[float, float, float]:
         lat, lon, alt = (float(part) for part in parts)
     except ValueError as exc:
         raise InputError(
-            f"--home {text!r} must be LAT,LON,ALT_AMSL (degrees, degrees, metres)"
+            f"--home: must be LAT,LON,ALT_AMSL (degrees, degrees, metres), got {text!r}"
         ) from exc
     if not (-90 <= lat <= 90 and -180 <= lon <= 180 and math.isfinite(alt)):
         raise InputError(f"--home {text!r} is not a position on Earth")

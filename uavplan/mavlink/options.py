@@ -35,22 +35,22 @@ class ConnectOptions:
 
     def __post_init__(self) -> None:
         if self.baud <= 0:
-            raise InputError(f"--baud must be positive, not {self.baud}")
+            raise InputError(f"--baud: must be positive, got {self.baud}")
         if not self.heartbeat_timeout > 0:
-            raise InputError(f"--heartbeat-timeout must be positive, not {self.heartbeat_timeout}")
+            raise InputError(f"--heartbeat-timeout: must be positive, got {self.heartbeat_timeout}")
         if not self.heartbeat_interval > 0:
-            raise InputError(f"heartbeat interval must be positive, not {self.heartbeat_interval}")
+            raise InputError(f"heartbeat_interval: must be positive, got {self.heartbeat_interval}")
         for name in ("target_system", "target_component"):
             value = getattr(self, name)
             if value is not None and not 1 <= value <= 255:
-                raise InputError(f"--{name.replace('_', '-')} must be 1..255, not {value}")
+                raise InputError(f"--{name.replace('_', '-')}: must be 1..255, got {value}")
         for name in ("source_system", "source_component"):
             value = getattr(self, name)
             if not 1 <= value <= 255:
-                raise InputError(f"--{name.replace('_', '-')} must be 1..255, not {value}")
+                raise InputError(f"--{name.replace('_', '-')}: must be 1..255, got {value}")
         if self.firmware is not None and self.firmware not in FIRMWARES:
             raise InputError(
-                f"--firmware must be one of {', '.join(FIRMWARES)} (or auto), not {self.firmware!r}"
+                f"--firmware: must be one of {', '.join(FIRMWARES)} (or auto), got {self.firmware!r}"
             )
 
 
@@ -66,9 +66,9 @@ class TransferOptions:
         for name in ("timeout", "item_timeout"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise InputError(f"--{name.replace('_', '-')} must be a positive number of seconds")
+                raise InputError(f"--{name.replace('_', '-')}: must be a positive number of seconds, got {value!r}")
         if not isinstance(self.retries, int) or self.retries < 0:
-            raise InputError(f"--retries must be a whole number >= 0, not {self.retries!r}")
+            raise InputError(f"--retries: must be a whole number >= 0, got {self.retries!r}")
 
     @property
     def attempts(self) -> int:

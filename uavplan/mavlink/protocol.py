@@ -171,4 +171,4 @@ def check_items(items: Sequence[MissionItem], what: str = "mission") -> None:
             if not -1_800_000_000 <= item.lon_e7 <= 1_800_000_000:
                 raise InputError(f"{where}: longitude {item.lon_e7 / 1e7} is outside -180..180")
         if not math.isfinite(item.alt_m):
-            raise InputError(f"{where}: altitude must be a finite number, not {item.alt_m}")
+            raise InputError(f"{where}: altitude: must be a finite number, got {item.alt_m}")

@@ -212,7 +212,7 @@ def _postprocess(value: Any, where: Where) -> dict[str, Any]:
 def _pair(value: Any, where: Where, latlon: bool) -> tuple[float, float]:
     pair = expect_list(value, where)
     if len(pair) != 2:
-        where.fail(f"expected [{'lat, lon' if latlon else 'x, y'}], got {len(pair)} values")
+        where.fail(f"must be [{'lat, lon' if latlon else 'x, y'}], got {len(pair)} values")
     a, b = _number(pair[0], where / 0), _number(pair[1], where / 1)
     if latlon:
         check_latitude(a, where / 0)
@@ -286,7 +286,7 @@ def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
         place = where / index
         if isinstance(raw, list):
             if len(raw) != 3:
-                place.fail(f"expected [x, y, z] world metres, got {len(raw)} values")
+                place.fail(f"must be [x, y, z] world metres, got {len(raw)} values")
             points.append(rally_point([_number(v, place / i) for i, v in enumerate(raw)], home))
             continue
         entry = expect_mapping(raw, place)
@@ -307,7 +307,7 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
     if data is None:  # an empty file: every default
         data = {}
     if not isinstance(data, Mapping):
-        root.fail(f"expected a mapping of mission settings, got {type(data).__name__}")
+        root.fail(f"must be a mapping of mission settings, got {type(data).__name__}")
     data = expect_mapping(data, root)
     check_keys(data, _TOP_KEYS, root)
     defaults = MissionConfig()

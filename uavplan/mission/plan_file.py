@@ -227,12 +227,12 @@ def _convert_legacy_item(entry: dict[str, Any], where: Where) -> dict[str, Any]:
         coordinate = expect_list(item.pop("coordinate"), where / "coordinate")
         if len(coordinate) != 3:
             (where / "coordinate").fail(
-                f"expected [latitude, longitude, altitude], got {len(coordinate)} values"
+                f"must be [latitude, longitude, altitude], got {len(coordinate)} values"
             )
         params = expect_list(item.get("params"), where / "params")
         if len(params) != 4:
             (where / "params").fail(
-                f"expected 4 values beside a coordinate array, got {len(params)}"
+                f"must have 4 values beside a coordinate array, got {len(params)}"
             )
         item["params"] = [*params, *coordinate]
     return item
@@ -254,7 +254,7 @@ def _simple_item(entry: dict[str, Any], where: Where, warn: WarningSink) -> Miss
         )
     raw_params = expect_list(entry["params"], where / "params")
     if len(raw_params) != 7:
-        (where / "params").fail(f"expected 7 values, got {len(raw_params)}")
+        (where / "params").fail(f"must have 7 values, got {len(raw_params)}")
     params = [
         expect_number(value, where / "params" / i, null_is_nan=True)
         for i, value in enumerate(raw_params)
@@ -328,7 +328,7 @@ def _read_items(
         place = where / index
         entry = dict(expect_mapping(raw, place))
         if "type" not in entry:
-            (place / "type").fail("missing (expected \"SimpleItem\" or \"ComplexItem\")")
+            (place / "type").fail("missing (must be \"SimpleItem\" or \"ComplexItem\")")
         item_type = expect_string(entry["type"], place / "type")
         if item_type in ("SimpleItem", "missionItem"):  # "missionItem": QGC's oldest name
             items.append(_simple_item(entry, place, warn))
@@ -349,7 +349,7 @@ def _read_items(
             warn(f"{place.source}: {place.path}: skipped ComplexItem {describe(kind)}")
         else:
             (place / "type").fail(
-                f"unknown item type {item_type!r} (expected \"SimpleItem\" or \"ComplexItem\")"
+                f"unknown item type {item_type!r} (must be \"SimpleItem\" or \"ComplexItem\")"
             )
     return _remap_do_jumps(items, jump_ids, file_indices, where)
 
@@ -357,7 +357,7 @@ def _read_items(
 def _latlon_e7(value: Any, where: Where) -> tuple[int, int]:
     pair = expect_list(value, where)
     if len(pair) != 2:
-        where.fail(f"expected [latitude, longitude], got {len(pair)} values")
+        where.fail(f"must be [latitude, longitude], got {len(pair)} values")
     lat = check_latitude(expect_number(pair[0], where / 0), where / 0)
     lon = check_longitude(expect_number(pair[1], where / 1), where / 1)
     return degrees_to_e7(lat), degrees_to_e7(lon)
@@ -407,7 +407,7 @@ def _read_rally(document: dict[str, Any], root: Where, warn: WarningSink) -> tup
         place = where / index
         point = expect_list(raw, place)
         if len(point) != 3:
-            place.fail(f"expected [latitude, longitude, altitude], got {len(point)} values")
+            place.fail(f"must be [latitude, longitude, altitude], got {len(point)} values")
         lat_e7, lon_e7 = _latlon_e7(point[:2], place)
         points.append(RallyPoint(lat_e7, lon_e7, expect_number(point[2], place / 2)))
     return tuple(points)
@@ -416,7 +416,7 @@ def _read_rally(document: dict[str, Any], root: Where, warn: WarningSink) -> tup
 def _home(value: Any, where: Where) -> Home:
     position = expect_list(value, where)
     if len(position) != 3:
-        where.fail(f"expected [latitude, longitude, altitude AMSL], got {len(position)} values")
+        where.fail(f"must be [latitude, longitude, altitude AMSL], got {len(position)} values")
     lat, lon, alt = (expect_number(v, where / i) for i, v in enumerate(position))
     check_latitude(lat, where / 0)
     check_longitude(lon, where / 1)

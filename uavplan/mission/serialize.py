@@ -108,7 +108,7 @@ def _item_from_dict(value: Any, where: Where) -> MissionItem:
             (where / key).fail("missing")
     params = expect_list(entry.get("params", [0.0, 0.0, 0.0, 0.0]), where / "params")
     if len(params) != 4:
-        (where / "params").fail(f"expected 4 values (param1..param4), got {len(params)}")
+        (where / "params").fail(f"must have 4 values (param1..param4), got {len(params)}")
     return MissionItem(
         command=expect_integer(entry["command"], where / "command"),
         frame=expect_integer(entry["frame"], where / "frame"),
@@ -125,7 +125,7 @@ def _item_from_dict(value: Any, where: Where) -> MissionItem:
 def _e7_pair(value: Any, where: Where) -> tuple[int, int]:
     pair = expect_list(value, where)
     if len(pair) != 2:
-        where.fail(f"expected [lat_e7, lon_e7], got {len(pair)} values")
+        where.fail(f"must be [lat_e7, lon_e7], got {len(pair)} values")
     return _int32(pair[0], where / 0), _int32(pair[1], where / 1)
 
 

@@ -112,9 +112,9 @@ def _parse_fields(fields: list[str], where: str) -> list[float]:
             value = float(text)
         except ValueError:
             kind = "a whole number" if index in _INTEGER_FIELDS else "a number"
-            raise InputError(f"{where}: {name}: expected {kind}, got {text!r}") from None
+            raise InputError(f"{where}: {name}: must be {kind}, got {text!r}") from None
         if math.isinf(value):
-            raise InputError(f"{where}: {name}: expected a finite number, got {text!r}")
+            raise InputError(f"{where}: {name}: must be a finite number, got {text!r}")
         values.append(value)
     return values
 
@@ -143,7 +143,7 @@ def parse_waypoints(text: str, source: str = "waypoints", *, firmware: str = ARD
     header = lines[0].strip() if lines else ""
     if header != HEADER:
         found = repr(header[:40]) if header else "nothing"
-        raise InputError(f"{source}: line 1: expected the header {HEADER!r}, found {found}")
+        raise InputError(f"{source}: line 1: must be the header {HEADER!r}, got {found}")
 
     home: Home | None = None
     items: list[MissionItem] = []
@@ -155,13 +155,13 @@ def parse_waypoints(text: str, source: str = "waypoints", *, firmware: str = ARD
         fields = stripped.split()
         if len(fields) != FIELD_COUNT:
             raise InputError(
-                f"{where}: expected {FIELD_COUNT} TAB-separated fields, got {len(fields)}"
+                f"{where}: must have {FIELD_COUNT} TAB-separated fields, got {len(fields)}"
             )
         values = _parse_fields(fields, where)
         seq, frame, command = int(values[0]), int(values[2]), int(values[3])
         expected_seq = 0 if home is None else len(items) + 1
         if seq != expected_seq:
-            raise InputError(f"{where}: seq: expected {expected_seq}, got {seq}")
+            raise InputError(f"{where}: seq: must be {expected_seq}, got {seq}")
         if frame not in SUPPORTED_FRAMES:
             raise InputError(
                 f"{where}: frame: MAV_FRAME {frame} is not supported (uavplan reads global "
