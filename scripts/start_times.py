@@ -3,11 +3,15 @@ the commands interleaved run by run so a change in the machine's load falls on a
 
     python scripts/start_times.py            # from the repository root, in the venv
 
-Prints one line per command: median and the five runs, in seconds.
+Prints the load average, then one line per command: the median wall time and the five runs,
+and the median CPU time (user + system) of the process, in seconds. On a loaded machine the
+CPU time is the steadier figure: waiting for a core counts in the wall time only.
 """
 
 from __future__ import annotations
 
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -24,23 +28,32 @@ COMMANDS = {
 RUNS = 5
 
 
-def wall(command: list[str]) -> float:
+def measure(command: list[str]) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) of one run of ``command``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - started
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:
     for command in COMMANDS.values():  # warm-up: the file cache, .pyc files
-        wall(command)
-    times: dict[str, list[float]] = {name: [] for name in COMMANDS}
+        measure(command)
+    walls: dict[str, list[float]] = {name: [] for name in COMMANDS}
+    cpus: dict[str, list[float]] = {name: [] for name in COMMANDS}
     for _ in range(RUNS):
         for name, command in COMMANDS.items():
-            times[name].append(wall(command))
+            wall, cpu = measure(command)
+            walls[name].append(wall)
+            cpus[name].append(cpu)
+    print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
     width = max(len(name) for name in COMMANDS)
-    for name, runs in times.items():
+    for name, runs in walls.items():
         shown = " ".join(f"{t:.3f}" for t in runs)
-        print(f"{name:<{width}}  median {statistics.median(runs):.3f} s  ({shown})")
+        print(f"{name:<{width}}  median {statistics.median(runs):.3f} s  ({shown})  "
+              f"CPU {statistics.median(cpus[name]):.3f} s")
 
 
 if __name__ == "__main__":

@@ -11,10 +11,16 @@ import pytest
 from support import ROOT
 
 HEAVY = ("numpy", "scipy", "skfuzzy", "networkx", "matplotlib", "pymavlink", "yaml", "pymap3d")
+# Typer coerces option values with pydantic, built on first use: ~0.14 s of imports that a
+# command with no option given must not pay (uavplan.cli gives --help a bool default).
+NOT_FOR_HELP = ("pydantic", "pydantic_core", "tempfile")
+# Modules of uavplan itself that --help and planners do not need (the link, the mission layer).
+NOT_FOR_HELP_INSIDE = ("uavplan.mavlink.link", "uavplan.mission.items", "uavplan.mission.files")
 
 
-def imported_by(args: list[str]) -> set[str]:
-    """Top-level packages in sys.modules after `uavplan ARGS` ran in a fresh interpreter."""
+def imported_by(args: list[str], *, full: bool = False) -> set[str]:
+    """Top-level packages (every module with ``full``) in sys.modules after `uavplan ARGS` ran
+    in a fresh interpreter."""
     code = (
         "import json, sys\n"
         "from uavplan.cli import main\n"
@@ -24,7 +30,8 @@ def imported_by(args: list[str]) -> set[str]:
         "except SystemExit:\n"
         "    pass\n"
         "finally:\n"
-        "    sys.stderr.write(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))\n"
+        f"    names = sys.modules if {full!r} else {{m.split('.')[0] for m in sys.modules}}\n"
+        "    sys.stderr.write(json.dumps(sorted(names)))\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
@@ -36,7 +43,15 @@ def imported_by(args: list[str]) -> set[str]:
     "args", [["--help"], ["planners"], ["plan", "--help"], ["bench", "--help"]]
 )
 def test_help_and_planners_import_no_heavy_library(args):
-    assert imported_by(args).isdisjoint(HEAVY)
+    modules = imported_by(args, full=True)
+    assert {m.split(".")[0] for m in modules}.isdisjoint(HEAVY + NOT_FOR_HELP)
+    assert modules.isdisjoint(NOT_FOR_HELP_INSIDE)
+
+
+def test_a_given_option_still_goes_through_typers_coercion():
+    # The other side of the --help default: an option with a value is still checked by typer.
+    modules = imported_by(["world", "generate", "paper", "--seed", "x"])
+    assert "pydantic" in modules
 
 
 def test_plan_does_not_import_scikit_fuzzy():

@@ -10,16 +10,42 @@ from __future__ import annotations
 import functools
 import os
 import sys
-import tempfile
 import time
-import traceback
 
 import typer
 from typer._click.globals import get_current_context  # typer vendors click (pyproject: >= 0.29)
+from typer.core import TyperCommand, TyperGroup
 
 from uavplan.errors import EXIT_BUG, UavplanError
 
+
+class _UnparsedHelpFlag:
+    """A command whose --help flag defaults to False, not None.
+
+    Typer coerces every option value that is not already a bool with a pydantic TypeAdapter,
+    built the first time; the help flag of every command is None when not given, so even
+    `uavplan planners` imported pydantic for it (measured: ~0.14 s of its ~0.3 s start). With
+    a False default the value is a bool and typer skips the coercion, as for any given flag;
+    the flag means the same (only a true value prints the help).
+    """
+
+    def get_help_option(self, ctx):
+        option = super().get_help_option(ctx)
+        if option is not None and option.default is None:
+            option.default = False
+        return option
+
+
+class _Group(_UnparsedHelpFlag, TyperGroup):
+    pass
+
+
+class _Command(_UnparsedHelpFlag, TyperCommand):
+    pass
+
+
 app = typer.Typer(
+    cls=_Group,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -67,6 +93,9 @@ def _funnel(callback):
 def _report_bug(command: str, error: Exception) -> str:
     """The one line for an unexpected exception; its traceback goes to stderr (--debug) or to
     a file in the temporary directory, which the line names."""
+    import tempfile  # here, not at the top: `uavplan --help` should not pay for them
+    import traceback
+
     text = "".join(traceback.format_exception(type(error), error, error.__traceback__))
     frame = traceback.extract_tb(error.__traceback__)[-1]
     where = f"{os.path.basename(frame.filename)}:{frame.lineno}"
@@ -95,9 +124,14 @@ def _register_commands() -> None:
     plot.register(app)
     mavlink_commands.register(app)
     world.register(app)
+    for group in app.registered_groups:
+        if group.cls in (None, TyperGroup) or not isinstance(group.cls, type):
+            group.cls = _Group  # None, or typer's Default(None) placeholder
     groups = [group.typer_instance for group in app.registered_groups]
     for info in [c for t in (app, *groups) for c in t.registered_commands]:
         info.callback = _funnel(info.callback)
+        if info.cls in (None, TyperCommand):
+            info.cls = _Command
 
 
 _register_commands()

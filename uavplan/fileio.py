@@ -4,7 +4,6 @@ and input read as text with one clear error line."""
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from uavplan.errors import InputError
@@ -12,6 +11,8 @@ from uavplan.errors import InputError
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    import tempfile  # here: `uavplan --help` imports this module and needs no temp file
+
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)

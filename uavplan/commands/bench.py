@@ -13,7 +13,6 @@ import typer
 
 from uavplan.errors import InputError
 from uavplan.planning.presets import MAIN_PRESETS
-from uavplan.run import make_budget, parse_param_options, planner_parameters
 
 if TYPE_CHECKING:
     from uavplan.bench.runner import BenchBudget, RunExecutor
@@ -138,6 +137,8 @@ def bench_command(
     chosen = _planner_names(planners)
     reference = _reference(against, chosen)
     budgets = _budgets(first_solution, iterations, time_s)
+    from uavplan.run import parse_param_options, planner_parameters
+
     parameters = planner_parameters(params_file, parse_param_options(param or []))
     # Ordered pairs (min_step <= max_step) with each world's defaults, before any run.
     for world in [load_world(w) for w in worlds or ()] + [g.world for g in generated]:
@@ -270,6 +271,7 @@ def _budgets(
 ) -> tuple[BenchBudget, ...]:
     """--first-solution (the default), --iterations N,M,... or --time S; --time also caps."""
     from uavplan.bench.runner import BenchBudget
+    from uavplan.run import make_budget
 
     counts = _iteration_list(iterations)
     if not first_solution and not counts and time_s is None:

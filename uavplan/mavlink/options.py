@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 from uavplan.errors import InputError
-from uavplan.mission.items import FIRMWARES
 
 MAV_COMP_ID_MISSIONPLANNER = 190  # common.xml: our component id as a ground station
 
@@ -48,6 +47,8 @@ class ConnectOptions:
             value = getattr(self, name)
             if not 1 <= value <= 255:
                 raise InputError(f"--{name.replace('_', '-')}: must be 1..255, got {value}")
+        from uavplan.mission.items import FIRMWARES  # here: `uavplan --help` needs no items
+
         if self.firmware is not None and self.firmware not in FIRMWARES:
             raise InputError(
                 f"--firmware: must be one of {', '.join(FIRMWARES)} (or auto), got {self.firmware!r}"
