@@ -24,6 +24,9 @@ COMMANDS = {
     "uavplan --help": [sys.executable, "-m", "uavplan", "--help"],
     "uavplan planners": [sys.executable, "-m", "uavplan", "planners"],
     "uavplan plan envs/A.yaml": [sys.executable, "-m", "uavplan", "plan", "envs/A.yaml"],
+    "uavplan plan envs/A.yaml --first-solution": [
+        sys.executable, "-m", "uavplan", "plan", "envs/A.yaml", "--first-solution"
+    ],
 }  # fmt: skip
 RUNS = 5
 

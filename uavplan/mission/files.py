@@ -12,15 +12,18 @@ import json
 import os
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from uavplan.errors import InputError
 from uavplan.fields import Where
 from uavplan.fileio import atomic_write_text, read_text_file
-from uavplan.mission.items import Mission
-from uavplan.mission.plan_file import WarningSink, format_plan, read_plan
-from uavplan.mission.serialize import mission_from_dict, mission_to_dict
-from uavplan.mission.waypoints_file import format_waypoints, read_waypoints
+
+if TYPE_CHECKING:
+    from uavplan.mission.items import Mission
+    from uavplan.mission.plan_file import WarningSink
+
+# The formats' modules are imported by the functions that read or write them: `uavplan plan`
+# names MissionFormat before it plans, and should not pay for three file formats to do so.
 
 # Version of uavplan's own mission file (.json written by `download --output`), a key of it.
 MISSION_FILE_SCHEMA = 1
@@ -35,9 +38,6 @@ class MissionFormat(str, Enum):
 
 
 MISSION_EXTENSIONS = tuple(kind.value for kind in MissionFormat)
-# Kept for callers that name the two QGroundControl formats.
-PLAN_EXTENSION = MissionFormat.PLAN.value
-WAYPOINTS_EXTENSION = MissionFormat.WAYPOINTS.value
 
 
 def mission_format(path: str | os.PathLike[str], option: str | None = None) -> MissionFormat:
@@ -83,6 +83,8 @@ def write_mission(
     """
     kind = mission_format(path, option)
     if kind is MissionFormat.JSON:
+        from uavplan.mission.serialize import mission_to_dict
+
         if document is None:
             if mission is None:
                 raise ValueError("write_mission: a .json file needs a mission or a document")
@@ -93,8 +95,12 @@ def write_mission(
     elif mission is None:
         raise ValueError(f"write_mission: a {kind.value} file needs a mission")
     elif kind is MissionFormat.PLAN:
+        from uavplan.mission.plan_file import format_plan
+
         text = format_plan(mission)
     else:
+        from uavplan.mission.waypoints_file import format_waypoints
+
         dropped = dropped_by_waypoints(mission)
         if dropped is not None and on_warning is not None:
             on_warning(f"{os.fspath(path)}: a .waypoints file holds the mission only: "
@@ -112,6 +118,8 @@ def write_mission(
 def mission_from_document(data: Any, source: str) -> Mission:
     """The mission of a uavplan JSON document: a plan result or a mission file (the mission
     under ``"mission"``), or a bare mission dict; ``source`` names the document in errors."""
+    from uavplan.mission.serialize import mission_from_dict
+
     if isinstance(data, dict) and "mission" in data:
         return mission_from_dict(data["mission"], f"{source}: mission")
     if isinstance(data, dict) and "planner" in data:  # a plan result without a mission
@@ -144,5 +152,9 @@ def read_mission(
     if kind is MissionFormat.JSON:
         return mission_from_document(read_json_document(path), os.fspath(path))
     if kind is MissionFormat.PLAN:
+        from uavplan.mission.plan_file import read_plan
+
         return read_plan(path, skip_complex_items=skip_complex_items, on_warning=on_warning)
+    from uavplan.mission.waypoints_file import read_waypoints
+
     return read_waypoints(path)
