@@ -10,6 +10,7 @@ from support import CONNECT, FAST, address, make_mission
 from uavplan.errors import InputError
 from uavplan.mavlink.reports import ClearReport, DownloadReport, UploadReport
 from uavplan.mavlink.transfer import compare_items
+from uavplan.mission.files import write_mission
 from uavplan.mission.items import ARDUPILOT, PX4, FencePolygon, GeoFence, RallyPoint
 from uavplan.vehicle import clear, download, upload
 
@@ -54,6 +55,17 @@ def test_upload_download_clear_round_trip(make_vehicle, tmp_path, firmware):
     # ArduPilot keeps its home at seq 0 through a clear
     assert len(vehicle.mission) == (firmware == ARDUPILOT) and len(vehicle.held("rally")) == 0
     assert len(vehicle.held("fence")) > 0  # not asked for: kept
+
+
+def test_a_mission_file_is_read_by_its_extension(make_vehicle, tmp_path):
+    vehicle = make_vehicle(PX4)
+    mission = fenced(6, PX4)
+    write_mission(tmp_path / "m.plan", mission)
+    report = upload(tmp_path / "m.plan", address(vehicle), connect=CONNECT, transfer=FAST)
+    assert [part.mission_type for part in report.parts] == ["mission", "fence", "rally"]
+    assert compare_items(mission.items, vehicle.mission) == ()
+    with pytest.raises(InputError, match="unknown extension"):
+        upload(tmp_path / "m.txt", address(vehicle), connect=CONNECT, transfer=FAST)
 
 
 def test_default_types_are_what_the_mission_holds_and_the_mission(make_vehicle):

@@ -3,6 +3,7 @@
     from uavplan.vehicle import upload, download, clear
 
     report = upload(run.mission, "udpout:127.0.0.1:14550")        # -> UploadReport
+    upload("demo.plan", "udpout:127.0.0.1:14550")                  # a file, by its extension
     print(report.wire_items, report.verify.compared)
     held = download("udpout:127.0.0.1:14550", types=("mission", "fence")).mission
     clear("udpout:127.0.0.1:14550")                                 # -> ClearReport
@@ -51,7 +52,7 @@ def log_trace(log: LogPath) -> Iterator[Callable[[str], None] | None]:
 
 
 def upload(
-    mission: Mission,
+    mission: Mission | str | os.PathLike[str],
     connection: str | Session,
     *,
     types: str | Sequence[str] | None = None,
@@ -62,9 +63,15 @@ def upload(
     on_progress: Progress | None = None,
 ) -> UploadReport:
     """Upload ``mission``'s ``types`` ("mission,fence" or a sequence; default: what it holds)
-    to the vehicle on ``connection`` and, unless ``verify`` is off, read each back and compare."""
+    to the vehicle on ``connection`` and, unless ``verify`` is off, read each back and compare.
+    ``mission`` may be a mission file (.plan, .waypoints or .json, read by its extension)."""
     from uavplan.mavlink.transfer import parse_types, types_held, upload_mission
+    from uavplan.mission.items import Mission
 
+    if not isinstance(mission, Mission):
+        from uavplan.mission.files import read_mission
+
+        mission = read_mission(mission)
     chosen = types_held(mission) if types is None else parse_types(types)
     with log_trace(log) as trace:
         return upload_mission(
