@@ -125,8 +125,8 @@ def _register_commands() -> None:
     mavlink_commands.register(app)
     world.register(app)
     for group in app.registered_groups:
-        if group.cls in (None, TyperGroup) or not isinstance(group.cls, type):
-            group.cls = _Group  # None, or typer's Default(None) placeholder
+        if not isinstance(group.cls, type) or group.cls is TyperGroup:
+            group.cls = _Group  # not chosen (typer's DefaultPlaceholder), or typer's own
     groups = [group.typer_instance for group in app.registered_groups]
     for info in [c for t in (app, *groups) for c in t.registered_commands]:
         info.callback = _funnel(info.callback)
