@@ -21,8 +21,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from uavplan.world import World
+
+
+class Guidance(Protocol):
+    """How X_rand is bent before steering: X_guided (3,) for X_rand = ``point`` (3,) and the
+    tree's ``target`` (3,); ``distances``: the point's (M,) signed distances, if known."""
+
+    def guide(
+        self,
+        world: World,
+        point: np.ndarray,
+        target: np.ndarray,
+        distances: np.ndarray | None = None,
+    ) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)

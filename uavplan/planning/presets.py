@@ -331,7 +331,12 @@ def build_strategy(
     p = params.resolved(world)
     if preset.partition:
         sampler = PartitionSampler(
-            p.p1, p.p2, p.r1, p.radius_coefficient, preset.informed, p.p2_optimising
+            p1=p.p1,
+            p2=p.p2,
+            r1=p.r1,
+            radius_coefficient=p.radius_coefficient,
+            informed=preset.informed,
+            p2_optimising=p.p2_optimising,
         )
     else:
         # The goal bias is the single-tree planners' (OMPL's RRT*): two trees grow toward
@@ -340,7 +345,13 @@ def build_strategy(
         sampler = UniformSampler(informed=preset.informed, goal_bias=bias)
     guidance = (
         APFGuidance(
-            p.k_att, p.k_rep, p.eta, p.influence, p.exponent, world.scale / 10.0, p.max_guidance
+            k_att=p.k_att,
+            k_rep=p.k_rep,
+            eta=p.eta,
+            influence=p.influence,
+            exponent=p.exponent,
+            unit=world.scale / 10.0,
+            max_shift=p.max_guidance,
         )
         if preset.apf
         else NoGuidance()
@@ -348,16 +359,21 @@ def build_strategy(
     if preset.fuzzy:
         if fuzzy_table is None:
             raise ValueError("the fuzzy step needs its table")
-        step = FuzzyStep(fuzzy_table, p.min_step, p.max_step, p.sensing_radius)
+        step = FuzzyStep(
+            table=fuzzy_table,
+            min_length=p.min_step,
+            max_length=p.max_step,
+            sensing_radius=p.sensing_radius,
+        )
     else:
-        step = FixedStep(p.step)
+        step = FixedStep(length=p.step)
     return Strategy(
-        preset.trees,
-        sampler,
-        guidance,
-        step,
-        p.rewire_radius,
-        p.limits,
+        trees=preset.trees,
+        sampler=sampler,
+        guidance=guidance,
+        step=step,
+        rewire_radius=p.rewire_radius,
+        limits=p.limits,
         prune=preset.prune,
         straight_halves=preset.straight_halves,
         release_middle=preset.release_middle,

@@ -33,7 +33,18 @@ class Sample(NamedTuple):
 
 
 class Sampler(Protocol):
+    """Where X_rand comes from, for a tree of ``pair`` growing toward ``target`` (3,)."""
+
     def sample(self, rng: np.random.Generator, pair: SearchPair, target: np.ndarray) -> Sample: ...
+
+
+class BackoffSampler(Sampler, Protocol):
+    """A sampler that can also draw a free random point, never the target: what a backed-off
+    target gives way to (``Strategy.target_backoff``)."""
+
+    def free_sample(
+        self, rng: np.random.Generator, pair: SearchPair, uniform: bool = False
+    ) -> Sample: ...
 
 
 def unit_ball(rng: np.random.Generator, count: int) -> np.ndarray:

@@ -23,14 +23,22 @@ import math
 import time
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from uavplan.geometry import inflation, orthonormal_frame, signed_distances
-from uavplan.kinematics import KinematicLimits, path_within, pitch_within, turn_within
+from uavplan.kinematics import KinematicLimits, path_within
 from uavplan.planning.tree import Tree
+from uavplan.planning.validator import MotionValidator
+from uavplan.planning.validator import repeat_rows as _stack
 from uavplan.polyline import path_length, prune_path, sample_polyline
 from uavplan.world import World
+
+if TYPE_CHECKING:
+    from uavplan.planning.guidance import Guidance
+    from uavplan.planning.samplers import Sampler
+    from uavplan.planning.steps import Step
 
 # Links of each half of the four-tree search paired when their cheapest ones turn too sharply
 # at the middle point.
@@ -77,9 +85,9 @@ class Strategy:
     """A planner as a composition: how many trees, and the sampler, guidance and step."""
 
     trees: int  # 1, 2 or 4
-    sampler: object
-    guidance: object
-    step: object
+    sampler: Sampler  # a samplers.BackoffSampler with target_backoff
+    guidance: Guidance
+    step: Step
     rewire_radius: float  # r_max
     limits: KinematicLimits = KinematicLimits()
     prune: bool = False  # prune each new path by the triangle inequality (section 4.5)
@@ -277,7 +285,9 @@ class Search:
         self.strategy = strategy
         self.pairs = pairs
         self.rng = rng
-        self.checker = world.segment_checker
+        # Every edge's segment test and kinematic limits, counted (choose-parent, rewiring,
+        # links, the joins at the middle point).
+        self.motion = MotionValidator(world.segment_checker, strategy.limits)
         self.connect_distance = strategy.step.max_length
         # γ of RRT* (Karaman & Frazzoli) from the volume of the bounds, with a 10% margin.
         volume = float(np.prod(world.extent))
@@ -286,10 +296,6 @@ class Search:
         )
         self.tiny = 1e-9 * world.scale
         self.inflation = inflation(world)
-        # With climb and descent limits of 90° or more every pitch passes (arctan2 of a
-        # non-negative horizontal length lies within ±90°): those tests are skipped.
-        limits = strategy.limits
-        self.any_pitch = limits.max_climb_deg >= 90.0 and limits.max_descent_deg >= 90.0
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
         self.growers = [(pair, side) for pair in pairs for side in sides]
@@ -375,7 +381,7 @@ class Search:
         conservative search: a join it misses is only a longer path found later, never an
         unflyable one)."""
         links = (np.array([first._best_link]), np.array([second._best_link]))
-        if self.strategy.limits.max_yaw_deg >= 180.0:  # any turn is flyable
+        if self.motion.any_turn:
             return first.link_cost + second.link_cost, (first._best_link, second._best_link)
         costs = (first.link_costs(), second.link_costs())
         for attempt in range(2):
@@ -383,12 +389,7 @@ class Search:
                 links = tuple(np.argsort(c, kind="stable")[:CHAIN_CANDIDATES] for c in costs)
             before = first.next_to_root(links[0], side=1)
             after = second.next_to_root(links[1], side=0)
-            ok = turn_within(
-                before[:, None, :],
-                first.root_b[None, None, :],
-                after[None, :, :],
-                self.strategy.limits,
-            )
+            ok = self.motion.joins_ok(before, first.root_b, after)
             total = np.where(ok, costs[0][links[0]][:, None] + costs[1][links[1]][None, :], np.inf)
             row, column = np.unravel_index(int(np.argmin(total)), total.shape)
             if np.isfinite(total[row, column]):
@@ -552,34 +553,6 @@ class Search:
         if self.strategy.target_backoff:
             self.target_failures[id(tree)] = 0 if added else self.target_failures.get(id(tree), 0) + 1
 
-    def _pitch_ok(self, side: int, first: np.ndarray, second: np.ndarray) -> np.ndarray:
-        """(K,) do the edges between (K, 3) ``first`` and ``second`` pitch within the limits,
-        flown first → second in tree a (``side`` 0) and second → first in tree b?"""
-        if self.any_pitch:
-            return np.ones(len(first), dtype=bool)
-        if side == 0:
-            return pitch_within(first, second, self.strategy.limits)
-        return pitch_within(second, first, self.strategy.limits)
-
-    def _edges_ok(
-        self, tree: Tree, side: int, parents: np.ndarray, child: np.ndarray
-    ) -> np.ndarray:
-        """(K,) may ``child`` hang below each of ``parents`` (kinematics only)?"""
-        limits = self.strategy.limits
-        positions = tree.positions[parents]
-        children = _stack(child, len(positions))
-        # Tree b is flown toward its root: its edges run child → parent.
-        ok = self._pitch_ok(side, positions, children)
-        grand = tree.parent[parents]
-        has_grand = grand >= 0
-        if has_grand.all():
-            ok &= turn_within(tree.positions[grand], positions, children, limits)
-        elif has_grand.any():
-            ok[has_grand] &= turn_within(
-                tree.positions[grand[has_grand]], positions[has_grand], children[has_grand], limits
-            )
-        return ok
-
     def _insert(
         self,
         tree: Tree,
@@ -600,14 +573,20 @@ class Search:
             near = np.append(near, nearest)
         distance = np.sqrt(squared[near])
         ends = np.concatenate([tree.positions[near], also])
-        free_all = self.checker.free(
+        free_all = self.motion.free(
             ends,
             _stack(x_new, len(ends)),
             np.concatenate([tree.distances[near], also_distances]),
             distances,
         )
         free, also_free = free_all[: len(near)], free_all[len(near) :]
-        valid = free & self._edges_ok(tree, side, near, x_new)
+        # Tree b is flown toward its root: the validator swaps its edges' direction.
+        valid = free & self.motion.edges_ok(
+            side,
+            tree.positions[near],
+            _stack(x_new, len(near)),
+            before=(tree.positions, tree.parent[near]),
+        )
         if not valid.any():
             return None, also_free
         through = np.where(valid, tree.cost[near] + distance, np.inf)
@@ -626,19 +605,16 @@ class Search:
     ) -> None:
         """Hang each of ``nodes`` below ``new`` at ``costs`` where that is still cheaper and the
         edge new→node, the turn at new and the turns onward from each node stay flyable."""
-        limits = self.strategy.limits
         x_new = tree.positions[new]
         x_nodes = tree.positions[nodes]
         starts = _stack(x_new, len(x_nodes))
-        ok = self._pitch_ok(side, starts, x_nodes)
         parent_of_new = int(tree.parent[new])
-        if parent_of_new >= 0:
-            ok &= turn_within(
-                _stack(tree.positions[parent_of_new], len(x_nodes)),
-                starts,
-                x_nodes,
-                limits,
-            )
+        ok = self.motion.edges_ok(
+            side,
+            starts,
+            x_nodes,
+            before=tree.positions[parent_of_new] if parent_of_new >= 0 else None,
+        )
         for index in ok.nonzero()[0]:
             node = int(nodes[index])
             # An earlier rewire in this loop may already have made the node cheaper.
@@ -648,11 +624,8 @@ class Search:
             if onward:
                 onward = np.array(onward)
                 count = len(onward)
-                if not turn_within(
-                    _stack(x_new, count),
-                    _stack(x_nodes[index], count),
-                    onward,
-                    limits,
+                if not self.motion.turns_ok(
+                    _stack(x_new, count), _stack(x_nodes[index], count), onward
                 ).all():
                     continue
             tree.rewire(node, new, float(costs[index]))
@@ -686,7 +659,7 @@ class Search:
             if len(ends_index) == 0:
                 return None
             length = np.sqrt(squared[ends_index])
-            free = self.checker.free(
+            free = self.motion.free(
                 other.positions[ends_index],
                 _stack(x_node, len(ends_index)),
                 other.distances[ends_index],
@@ -699,20 +672,16 @@ class Search:
         if not free.any():
             return None
         ends_index, length = ends_index[free], length[free]
-        limits = self.strategy.limits
         ends = other.positions[ends_index]
-        starts = _stack(x_node, len(ends))
-        # Flight runs from the a side to the b side.
-        ok = self._pitch_ok(side, starts, ends)
         parent = int(tree.parent[node])
-        if parent >= 0:
-            ok &= turn_within(_stack(tree.positions[parent], len(ends)), starts, ends, limits)
-        beyond = other.parent[ends_index]
-        has = beyond >= 0
-        if has.all():
-            ok &= turn_within(starts, ends, other.positions[beyond], limits)
-        elif has.any():
-            ok[has] &= turn_within(starts[has], ends[has], other.positions[beyond[has]], limits)
+        # Flight runs from the a side to the b side: the validator swaps for tree b.
+        ok = self.motion.edges_ok(
+            side,
+            _stack(x_node, len(ends)),
+            ends,
+            before=tree.positions[parent] if parent >= 0 else None,
+            after=(other.positions, other.parent[ends_index]),
+        )
         if not ok.any():
             return None
         picked = ok.nonzero()[0]
@@ -726,7 +695,7 @@ class Search:
         start-goal line may (which ``plan`` answers without any tree)."""
         a = np.vstack([pair.root_a for pair in self.pairs])
         b = np.vstack([pair.root_b for pair in self.pairs])
-        visible = self.checker.free(a, b) & pitch_within(a, b, self.strategy.limits)
+        visible = self.motion.free(a, b) & self.motion.pitch_ok(0, a, b)
         for pair, seen in zip(self.pairs, visible):
             if seen:
                 pair.add_link(0, 0, pair.c_min)
@@ -781,12 +750,6 @@ class Search:
                 self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
         return samples, first, history
-
-
-def _stack(point: np.ndarray, count: int) -> np.ndarray:
-    """(count, 3) copies of the (3,) ``point``: the values np.broadcast_to gives, for a
-    fraction of its cost (it builds an nditer per call)."""
-    return point[None].repeat(count, 0)
 
 
 def _tree_pair(first: SearchPair, side_a: int, second: SearchPair, side_b: int) -> SearchPair:

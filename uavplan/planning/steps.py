@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -13,6 +14,32 @@ from uavplan.planning.fuzzy import (
     normalise_distance,
     proximity_weight,
 )
+
+if TYPE_CHECKING:
+    from uavplan.world import World
+
+
+class Step(Protocol):
+    """How far X_new goes from X_nearest toward X_guided."""
+
+    @property
+    def max_length(self) -> float:
+        """The longest step (metres); also the reach of the links between a pair's trees."""
+        ...
+
+    def steer(
+        self,
+        world: World,
+        nearest: np.ndarray,
+        nearest_distances: np.ndarray,
+        guided: np.ndarray,
+        target: np.ndarray,
+        c_min: float,
+    ) -> np.ndarray:
+        """X_new (3,) from X_nearest (3,), whose (M,) signed distances to the obstacles are
+        ``nearest_distances``, toward X_guided (3,); ``target`` (3,) is the tree's target and
+        ``c_min`` the distance between the pair's roots."""
+        ...
 
 
 def _toward(origin: np.ndarray, goal: np.ndarray, length: float) -> np.ndarray:
