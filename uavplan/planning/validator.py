@@ -39,8 +39,10 @@ class MotionCounts:
     segments: int = 0  # segments tested
     edge_calls: int = 0  # calls judging edges' pitch and end turns
     edges: int = 0  # edges judged
-    turn_calls: int = 0  # calls judging turns alone (onward from a rewired node, joins)
+    turn_calls: int = 0  # calls judging turns alone (onward from a rewired node)
     turns: int = 0  # turns judged by those
+    join_calls: int = 0  # calls judging the joins of two legs (the middle point)
+    joins: int = 0  # pairings of the legs' links judged by those
 
 
 @dataclass(frozen=True)
@@ -153,8 +155,8 @@ class MotionValidator:
         """(P, Q) may a path arriving from before[p] ((P, 3)) at ``here`` (3,) go on to after[q]
         ((Q, 3)): the turn at a join of two legs (the middle point), every pairing at once."""
         counts = self.counts
-        counts.turn_calls += 1
-        counts.turns += len(before) * len(after)
+        counts.join_calls += 1
+        counts.joins += len(before) * len(after)
         return turn_within(before[:, None, :], here[None, None, :], after[None, :, :], self.limits)
 
 
