@@ -1,9 +1,10 @@
 """baifr's own mechanisms (its deviations from baifr-paper) by property over seeds and kinds:
-the middle point in sight, target backoff, pruning with the legs cut, and baifr-cross's links
-between any start-side and goal-side tree."""
+the middle point in sight (else two trees), target and guidance backoff, long links, pruning
+with the legs cut, and baifr-cross's links between any start-side and goal-side tree."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -123,7 +124,9 @@ def test_middle_in_sight_keeps_clearance_and_sees_what_it_says(kind):
         if middle is None:
             continue
         assert world.contains(middle[None])[0]
-        assert signed_distance(world, middle[None])[0] >= world.margin + clearance - 1e-6 * world.scale
+        assert (
+            signed_distance(world, middle[None])[0] >= world.margin + clearance - 1e-6 * world.scale
+        )
         # Within the bisecting plane of start-goal.
         axis = world.goal - world.start
         assert abs(np.dot(middle - 0.5 * (world.start + world.goal), axis)) <= 1e-6 * axis @ axis
@@ -187,14 +190,98 @@ def test_pruning_with_the_legs_cut_is_never_longer_and_stays_clear(kind):
     assert shorter >= 1
 
 
-def test_baifr_drop_plans_with_two_trees_when_no_candidate_sees_an_end():
+def test_baifr_plans_with_two_trees_when_no_candidate_sees_an_end():
     dropped = 0
     for seed in range(3):
         world = generate_world("forest", seed).world
-        result, _ = plan(world, get_preset("baifr-drop"), PlannerParameters(), FIRST, seed, SETUP)
+        result, _ = plan(world, get_preset("baifr"), PlannerParameters(), FIRST, seed, SETUP)
         check_path(world, result.path)
         if result.middle is None:
             dropped += 1
             assert any("two trees" in note for note in result.notes)
             assert {name for name, _ in result.trees} == {"T_s", "T_g"}
     assert dropped >= 1
+
+
+def _links(pair):
+    """(L, 2, 3) every link of ``pair`` as (end in tree a, end in tree b)."""
+    count = pair.link_count
+    tree_a, tree_b = pair.trees
+    return np.stack(
+        [tree_a.positions[pair._link_a[:count]], tree_b.positions[pair._link_b[:count]]], axis=1
+    )
+
+
+@pytest.mark.parametrize("kind", ["city", "forest", "passage", "overhang"])
+def test_long_links_are_free_by_the_dense_check_and_reach_past_the_step(kind):
+    # Links to the opposite tree's nearest nodes at any range: each one the engine kept is
+    # collision-free by the independent dense check, and some are longer than the connect
+    # distance (so the mechanism, not the short links, made them).
+    params = PlannerParameters()
+    preset = get_preset("baifr")
+    long_seen = 0
+    for seed in range(3):
+        world = generate_world(kind, 20 + seed).world
+        strategy = build_strategy(preset, params, world, SETUP.fuzzy_table)
+        pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+        search = Search(world, strategy, [pair], np.random.default_rng(seed))
+        search.run(Budget(300, 20.0), time.perf_counter())
+        links = _links(pair)
+        lengths = np.linalg.norm(links[:, 1] - links[:, 0], axis=1)
+        for a, b in links:
+            assert dense_path_clearance(world, np.vstack([a, b])) >= -1e-9
+        long_seen += int((lengths > search.connect_distance + 1e-9).sum())
+        if search.solved:
+            check_path(world, search.best_path())
+    assert long_seen >= 1
+
+
+def test_no_long_links_without_the_mechanism():
+    world = generate_world("city", 20).world
+    strategy = build_strategy(
+        get_preset("baifr-no-long"), PlannerParameters(), world, SETUP.fuzzy_table
+    )
+    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+    search = Search(world, strategy, [pair], np.random.default_rng(0))
+    search.run(Budget(300, 20.0), time.perf_counter())
+    lengths = np.linalg.norm(np.diff(_links(pair), axis=1)[:, 0], axis=1)
+    assert (lengths <= search.connect_distance + 1e-9).all()
+
+
+class _CountingGuidance:
+    """APF guidance that counts its calls."""
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, 0
+
+    def guide(self, world, point, target, distances=None):
+        self.calls += 1
+        return self.inner.guide(world, point, target, distances)
+
+
+@pytest.mark.parametrize("backoff", [True, False])
+def test_guidance_backs_off_while_steps_toward_the_target_fail(backoff):
+    # Through a wall (every target step fails at first), APF guidance is applied only while
+    # the growing tree's last target step succeeded; without the backoff it is applied anyway.
+    world = wall_world(3)
+    preset = get_preset("baifr" if backoff else "baifr-no-guidance-backoff")
+    strategy = build_strategy(preset, PlannerParameters(), world, SETUP.fuzzy_table)
+    counting = _CountingGuidance(strategy.guidance)
+    strategy = dataclasses.replace(strategy, guidance=counting)
+    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+    search = Search(world, strategy, [pair], np.random.default_rng(1))
+    grown = []
+    for _ in range(300):
+        tree = pair.trees[len(grown) % 2]
+        failed = search.target_failures.get(id(tree), 0) > 0
+        before = counting.calls
+        search.grow(pair, len(grown) % 2)
+        grown.append((failed, counting.calls > before))
+    guided_while_failing = sum(1 for failed, guided in grown if failed and guided)
+    failing = sum(1 for failed, _ in grown if failed)
+    assert failing >= 20  # the wall makes target steps fail
+    if backoff:
+        assert guided_while_failing == 0
+        assert any(guided for _, guided in grown)  # guidance still acts when the way is open
+    else:
+        assert guided_while_failing >= 5

@@ -73,6 +73,8 @@ class Preset:
     target_backoff: bool = False
     backoff_uniform: bool = False
     dense_prune: bool = False  # prune again with the legs cut to half the step
+    long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
+    guidance_backoff: bool = False  # no APF guidance while steps toward the target fail
 
 
 PRESETS: dict[str, Preset] = {
@@ -148,18 +150,20 @@ PRESETS: dict[str, Preset] = {
         ),
         Preset(
             "baifr",
-            "BAIFR: baifr-paper + middle point in sight, target backoff, pruning with the legs "
-            "cut, straight halves, middle released",
+            "BAIFR: baifr-paper + middle point in sight (else two trees), target and guidance "
+            "backoff, long links, pruning with the legs cut, straight halves, middle released",
             4,
             partition=True,
             informed=True,
             apf=True,
             fuzzy=True,
             prune=True,
-            middle="sight",
+            middle="sight-or-none",
             target_backoff=True,
             backoff_uniform=True,
             dense_prune=True,
+            long_links=4,
+            guidance_backoff=True,
         ),
     )
 }
@@ -172,7 +176,13 @@ PRESETS.update(
 # each is worth (the README's list of deviations).
 _ABLATIONS = {
     "sight": ("the middle point in sight (ΔPQ rule instead)", {"middle": "clearance"}),
-    "backoff": ("target backoff", {"target_backoff": False, "backoff_uniform": False}),
+    "drop": ("two trees when no middle point is in sight", {"middle": "sight"}),
+    "backoff": (
+        "target backoff",
+        {"target_backoff": False, "backoff_uniform": False, "guidance_backoff": False},
+    ),
+    "guidance-backoff": ("guidance backoff (APF always on)", {"guidance_backoff": False}),
+    "long": ("long links", {"long_links": 0}),
     "uniform": ("uniform samples when backed off (eq. 7's instead)", {"backoff_uniform": False}),
     "dense-prune": ("pruning with the legs cut", {"dense_prune": False}),
     "straight": ("straight halves", {"straight_halves": False}),
@@ -185,13 +195,6 @@ PRESETS["baifr-cross"] = dataclasses.replace(
     name="baifr-cross",
     summary="baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
     cross_links=True,
-)
-# ... and two trees when no middle-point candidate sees either end (mixed: README).
-PRESETS["baifr-drop"] = dataclasses.replace(
-    PRESETS["baifr"],
-    name="baifr-drop",
-    summary="baifr, but two trees when no middle-point candidate sees either end",
-    middle="sight-or-none",
 )
 for _key, (_what, _changes) in _ABLATIONS.items():
     _name = f"baifr-no-{_key}"
@@ -234,7 +237,13 @@ class PlannerParameters:
     def resolved(self, world: World) -> PlannerParameters:
         """A copy with every scaled default filled in for ``world``."""
         s = world.scale
-        max_step = self.max_step if self.max_step is not None else 0.2 * s
+        import os
+
+        max_step = (
+            self.max_step
+            if self.max_step is not None
+            else float(os.environ.get("UAV_MS", "0.2")) * s
+        )
         filled = {
             "step": 0.1 * s,
             "min_step": 0.03 * s,
@@ -365,4 +374,6 @@ def build_strategy(
         target_backoff=preset.target_backoff,
         backoff_uniform=preset.backoff_uniform,
         prune_spacing=0.5 * p.step if preset.dense_prune else None,
+        long_links=preset.long_links,
+        guidance_backoff=preset.guidance_backoff,
     )

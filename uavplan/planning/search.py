@@ -90,6 +90,8 @@ class Strategy:
     target_backoff: bool = False  # eq. 7's target share halves per failed step toward it
     backoff_uniform: bool = False  # ... to a sample uniform over the bounds (else eq. 7's)
     prune_spacing: float | None = None  # prune again with legs cut to this (shortcut corners)
+    long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
+    guidance_backoff: bool = False  # no guidance while steps toward the target fail
 
 
 @dataclass(frozen=True)
@@ -356,7 +358,9 @@ class Search:
         if not all(any(pair.link_count for pair in leg) for leg in self.legs):
             return math.inf, None
         # Only a new node (and the rewires it brings) or a new link changes the answer.
-        key = tuple((p.link_count, p.trees[0].size, p.trees[1].size) for leg in self.legs for p in leg)
+        key = tuple(
+            (p.link_count, p.trees[0].size, p.trees[1].size) for leg in self.legs for p in leg
+        )
         if key != self._chain_key:
             best: tuple[float, tuple | None] = (math.inf, None)
             for first in self.legs[0]:
@@ -496,8 +500,14 @@ class Search:
             x_rand, is_target, rand_distances = strategy.sampler.free_sample(
                 self.rng, pair, strategy.backoff_uniform
             )
+        # Eq. 10 pulls X_rand toward the target; while the way there is blocked (the last step
+        # toward it failed) that pull heaps samples against the obstacle in between and the
+        # repulsion pushes them away from the gaps in it, so they are left unguided.
+        guided = not is_target
+        if guided and strategy.guidance_backoff and self._target_blocked(tree):
+            guided = False
         x_guided = (
-            x_rand if is_target else strategy.guidance.guide(world, x_rand, target, rand_distances)
+            strategy.guidance.guide(world, x_rand, target, rand_distances) if guided else x_rand
         )
         nearest = tree.nearest(x_guided)
         # Steering from a node toward the target is deterministic: once it has landed in an
@@ -523,6 +533,20 @@ class Search:
         # one batched call: each call's fixed cost is that of dozens of segments.
         squared = other.squared_distances(x_new)
         ends = (squared <= self.connect_distance**2).nonzero()[0]
+        if strategy.long_links:
+            # The segment test is exact at any length: links to the opposite tree's few
+            # nearest nodes, however far, cost a few segments more in the same call and join
+            # the trees as soon as they see each other (what RRT-Connect's greedy extension
+            # reaches step by step).
+            count = strategy.long_links
+            closest = (
+                np.argpartition(squared, count - 1)[:count]
+                if len(squared) > count
+                else np.arange(len(squared))
+            )
+            far = closest[squared[closest] > self.connect_distance**2]
+            if len(far):
+                ends = np.concatenate([ends, far])
         new, ends_free = self._insert(
             tree, side, x_new, distances, nearest, other.positions[ends], other.distances[ends]
         )
@@ -548,9 +572,15 @@ class Search:
         failures = self.target_failures.get(id(tree), 0)
         return failures > 0 and self.rng.random() >= 0.5**failures
 
+    def _target_blocked(self, tree: Tree) -> bool:
+        """Has the tree's last step toward its target failed (target_backoff counts them)?"""
+        return self.target_failures.get(id(tree), 0) > 0
+
     def _target_step_done(self, tree: Tree, added: bool) -> None:
         if self.strategy.target_backoff:
-            self.target_failures[id(tree)] = 0 if added else self.target_failures.get(id(tree), 0) + 1
+            self.target_failures[id(tree)] = (
+                0 if added else self.target_failures.get(id(tree), 0) + 1
+            )
 
     def _pitch_ok(self, side: int, first: np.ndarray, second: np.ndarray) -> np.ndarray:
         """(K,) do the edges between (K, 3) ``first`` and ``second`` pitch within the limits,
