@@ -22,6 +22,7 @@ What a plan figure shows, in the paper's colours where it names them:
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uavplan.errors import InputError
-from uavplan.fileio import atomic_write_bytes
+from uavplan.fileio import atomic_write_bytes, read_text_file
 from uavplan.geometry import orthonormal_frame
 from uavplan.planning.presets import PRESETS, PlannerParameters
 from uavplan.world import World
@@ -279,18 +280,69 @@ def _pair_lengths(path: np.ndarray, middle: np.ndarray | None) -> list[float]:
 # The plan figure
 
 
+# A plan result has these keys (uavplan plan --output RESULT.json); a JSON without them is not one.
+RESULT_KEYS = ("planner", "success", "path")
+
+
+def other_world(
+    world: World, world_file: Path, result: dict[str, Any], result_file: Path
+) -> str | None:
+    """A sentence if ``result`` was planned on another world than ``world`` (by content:
+    the result's world digest, or for older results its start and goal), else None."""
+    named = result.get("world_name") or result.get("world") or "another world"
+    digest = result.get("world_digest")
+    if isinstance(digest, str):
+        same = digest == world.digest
+    else:
+        path = result.get("path")
+        ends = (path[0], path[-1]) if isinstance(path, list) and len(path) >= 2 else None
+        same = ends is None or (
+            np.allclose(ends[0], world.start) and np.allclose(ends[1], world.goal)
+        )
+    if same:
+        return None
+    return (
+        f"--result: {result_file} was planned on another world ({named}), not {world_file}: "
+        "its paths are drawn among obstacles they were not planned around"
+    )
+
+
+def read_result(path: Path) -> dict[str, Any]:
+    """The plan result JSON at ``path``; any problem is one InputError line naming the file."""
+    text = read_text_file(path, "--result: ")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InputError(
+            f"--result: {path}: not valid JSON "
+            f"(line {error.lineno}, column {error.colno}): {error.msg}"
+        ) from None
+    if not isinstance(data, dict):
+        raise InputError(f"--result: {path}: must be a JSON object (a plan result)")
+    missing = [key for key in RESULT_KEYS if key not in data]
+    if missing:
+        raise InputError(
+            f"--result: {path}: not a plan result (no {', '.join(missing)}; "
+            "write one with uavplan plan WORLD --output RESULT.json)"
+        )
+    return data
+
+
 def plot_result(
     world: World,
-    result: dict[str, Any] | None,
+    result: dict[str, Any] | Any | None,
     path: str | os.PathLike[str],
     view: str = "all",
     trees: bool = True,
     domains: bool = True,
     option: str = "--output",
 ) -> Path:
-    """Draw ``world`` and, if given, a plan result (the JSON of ``uavplan plan``) into ``path``
-    (.png, .pdf or .svg). ``view``: 3d, top, front, or all three side by side. ``option`` names
-    the path in error messages."""
+    """Draw ``world`` and, if given, a plan result (the JSON of ``uavplan plan``, as read by
+    ``read_result``, or a ``uavplan.run.MissionRun``) into ``path`` (.png, .pdf or .svg).
+    ``view``: 3d, top, front, or all three side by side. ``option`` names the path in error
+    messages."""
+    if result is not None and not isinstance(result, dict):
+        result = result.to_dict()  # a MissionRun: its JSON plan result
     check_view(view)
     target = check_figure_path(path, option)
     data = PlotData.from_result(result)

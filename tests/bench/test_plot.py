@@ -235,3 +235,18 @@ def test_plot_uses_the_recorded_partition_radius(world, baifr_result):
         for d in sampling_domains(world, default)
         if d.kind == "cylinder"
     )
+
+
+def test_plot_takes_a_mission_run_as_its_result(world_b, tmp_path):
+    # The run API's result draws as its JSON plan result does, and that JSON reads back.
+    from uavplan.plot import read_result
+    from uavplan.run import RunSettings, plan_mission
+    from uavplan.settings import RunChoices
+
+    world = load_world(world_b)
+    run = plan_mission(world, RunSettings.resolve(overrides=RunChoices(first_solution=True)))
+    figure = plot_result(world, run, tmp_path / "run.png", view="top")
+    assert_png(figure)
+    saved = tmp_path / "run.json"
+    saved.write_text(json.dumps(run.to_dict()))
+    assert read_result(saved)["path"] == run.to_dict()["path"]
