@@ -91,10 +91,35 @@ def dense_path_clearance(world: World, path: np.ndarray, spacing: float = 0.002)
 # point included); smoothing can still exceed them slightly. These runs do (searched for once;
 # the first that still violates is used, and at least one must).
 STRICT_CASES = [
-    ["envs/paper-like/3.yaml", "--planner", "bi-rrt-star", "--seed", "3", "--param", "max_yaw_deg=20"],
-    ["envs/paper-like/5.yaml", "--planner", "bi-rrt-star", "--seed", "3", "--param", "max_yaw_deg=20"],
-    ["envs/C.yaml", "--planner", "bi-rrt-star", "--seed", "1", "--param", "max_climb_deg=15",
-     "--param", "max_descent_deg=10"],
+    [
+        "envs/paper-like/3.yaml",
+        "--planner",
+        "bi-rrt-star",
+        "--seed",
+        "3",
+        "--param",
+        "max_yaw_deg=20",
+    ],
+    [
+        "envs/paper-like/5.yaml",
+        "--planner",
+        "bi-rrt-star",
+        "--seed",
+        "3",
+        "--param",
+        "max_yaw_deg=20",
+    ],
+    [
+        "envs/C.yaml",
+        "--planner",
+        "bi-rrt-star",
+        "--seed",
+        "1",
+        "--param",
+        "max_climb_deg=15",
+        "--param",
+        "max_descent_deg=10",
+    ],
 ]
 
 
@@ -188,9 +213,7 @@ def _jittered(world: World, rng: np.random.Generator, path: np.ndarray, size: fl
     return path
 
 
-def corner_world(
-    margin: float = 0.0, start: tuple = (1, 3, 5), goal: tuple = (7.5, 9, 5)
-) -> World:
+def corner_world(margin: float = 0.0, start: tuple = (1, 3, 5), goal: tuple = (7.5, 9, 5)) -> World:
     """A tall box x, y ∈ [4, 6]; paths in the plane z = 5 turn left around its edge (6, 4)."""
     return world_from_data(
         {

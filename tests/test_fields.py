@@ -34,6 +34,8 @@ def test_good_yaml_loads_plain_values(tmp_path):
 
 def test_where_names_file_and_field_path():
     where = Where("m.yaml") / "fence" / "circles" / 0 / "radius"
-    assert str(where.error("must be positive")) == "m.yaml: fence.circles[0].radius: must be positive"
+    assert (
+        str(where.error("must be positive")) == "m.yaml: fence.circles[0].radius: must be positive"
+    )
     with pytest.raises(InputError, match=r"^m.yaml: bad$"):
         Where("m.yaml").fail("bad")

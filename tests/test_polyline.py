@@ -1,10 +1,11 @@
-"""Polyline pruning: the one-call path (short paths) and the per-point path (long paths) agree."""
+"""Polyline pruning: the one-call path (short paths) and the per-point path (long paths) agree;
+pulling a path taut never lengthens it and keeps it collision-free."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from support import random_world
+from support import dense_path_clearance, random_world, roadmap_path
 
 from uavplan import polyline
 from uavplan.geometry import segments_free
@@ -32,3 +33,20 @@ def test_short_and_long_pruning_take_the_same_jumps(seed, monkeypatch):
         monkeypatch.undo()
         assert np.array_equal(all_pairs, per_point)
         assert polyline.path_length(all_pairs) <= polyline.path_length(path) + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_path_pulled_taut_is_shorter_free_and_keeps_its_ends(seed):
+    # By the independent dense check, on tortuous roadmap paths that hug obstacles.
+    rng = np.random.default_rng(100 + seed)
+    world = random_world(rng)
+    path = roadmap_path(world, rng)
+    taut = polyline.shorten_path(world, path, sweeps=8)
+    assert taut.shape == path.shape
+    assert np.array_equal(taut[0], path[0]) and np.array_equal(taut[-1], path[-1])
+    assert dense_path_clearance(world, taut) >= -1e-9
+    assert polyline.path_length(taut) < polyline.path_length(path) - 1e-6
+    # More sweeps never undo fewer: each sweep only shortens.
+    assert polyline.path_length(polyline.shorten_path(world, path, sweeps=16)) <= (
+        polyline.path_length(taut) + 1e-9
+    )

@@ -23,7 +23,10 @@ def test_later_layers_win_and_none_is_not_a_choice():
         RunChoices(seed=9, smooth=None, spacing=0.5),
     )
     assert (merged.planner, merged.seed, merged.smooth, merged.spacing) == (
-        "rrt-star", 9, False, 0.5,
+        "rrt-star",
+        9,
+        False,
+        0.5,
     )
     assert merged.prune is DEFAULTS.prune and merged.iterations is None
 

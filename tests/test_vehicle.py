@@ -18,10 +18,14 @@ from uavplan.vehicle import clear, download, upload
 def fenced(count: int, firmware: str):
     mission = make_mission(count, firmware)
     home = mission.home
-    square = tuple((home.lat_e7 + dy, home.lon_e7 + dx) for dy, dx in
-                   ((-900, -900), (-900, 900), (900, 900), (900, -900)))
+    square = tuple(
+        (home.lat_e7 + dy, home.lon_e7 + dx)
+        for dy, dx in ((-900, -900), (-900, 900), (900, 900), (900, -900))
+    )
     return mission.__class__(
-        items=mission.items, home=home, firmware=firmware,
+        items=mission.items,
+        home=home,
+        firmware=firmware,
         fence=GeoFence(polygons=(FencePolygon(square, True),)),
         rally=(RallyPoint(home.lat_e7 + 50, home.lon_e7 - 50, 20.0),),
     )
@@ -72,10 +76,15 @@ def test_default_types_are_what_the_mission_holds_and_the_mission(make_vehicle):
     vehicle = make_vehicle(PX4)
     report = upload(make_mission(5, PX4), address(vehicle), connect=CONNECT, transfer=FAST)
     assert [part.mission_type for part in report.parts] == ["mission"]
-    assert upload(fenced(5, PX4), address(vehicle), connect=CONNECT, transfer=FAST,
-                  verify=False).verify is None
-    assert [p.mission_type for p in download(address(vehicle), connect=CONNECT,
-                                             transfer=FAST).parts] == ["mission"]
+    assert (
+        upload(
+            fenced(5, PX4), address(vehicle), connect=CONNECT, transfer=FAST, verify=False
+        ).verify
+        is None
+    )
+    assert [
+        p.mission_type for p in download(address(vehicle), connect=CONNECT, transfer=FAST).parts
+    ] == ["mission"]
 
 
 def test_bad_types_and_log_are_input_errors_before_any_link(tmp_path):

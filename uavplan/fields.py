@@ -30,7 +30,9 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             line = key_node.start_mark.line + 1
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line})",
+                    None,
+                    None,
+                    f"key {key!r} given twice (lines {seen[key]} and {line})",
                     key_node.start_mark,
                 )
             seen[key] = line

@@ -124,9 +124,7 @@ class PointField:
             p0, p1 = np.maximum(q0, 0.0), np.maximum(q1, 0.0)
             p0 *= p0
             p1 *= p1
-            np.add(
-                np.sqrt(p0 + p1), np.minimum(np.maximum(q0, q1), 0.0), out=out[:, ns : ns + nc]
-            )
+            np.add(np.sqrt(p0 + p1), np.minimum(np.maximum(q0, q1), 0.0), out=out[:, ns : ns + nc])
         if nb:
             q = np.sqrt(squared[:, :, ns + nc :]) - half[:, :, ns + nc :]
             positive = np.maximum(q, 0.0)

@@ -92,3 +92,35 @@ def sample_polyline(path: np.ndarray, spacing: float) -> np.ndarray:
     fraction = (np.arange(pieces.sum()) - first) / np.repeat(pieces, pieces)
     points = path[leg] + fraction[:, None] * (path[leg + 1] - path[leg])
     return np.vstack([points, path[-1:]])
+
+
+def shorten_path(world: World, path: np.ndarray, sweeps: int, pull: float = 0.5) -> np.ndarray:
+    """(N, 3) ``path`` shortened by moving its interior vertices, first and last kept exact.
+
+    Each sweep pulls every interior vertex ``pull`` of the way toward the midpoint of its two
+    neighbours (which shortens its two legs, by the triangle inequality) where both new legs
+    are free, then at a quarter of that where they are not. Vertices of one parity move
+    together: their legs are disjoint, so one batched segment test decides them all. Stops
+    after ``sweeps`` sweeps or when no vertex moves.
+    """
+    path = np.array(path, dtype=float)
+    count = len(path)
+    for _ in range(sweeps):
+        moved = False
+        for parity in (1, 2):
+            index = np.arange(parity, count - 1, 2)
+            for share in (pull, 0.25 * pull):
+                if len(index) == 0:
+                    break
+                before, after = path[index - 1], path[index + 1]
+                candidate = path[index] + share * (0.5 * (before + after) - path[index])
+                free = segments_free(
+                    world, np.vstack([before, candidate]), np.vstack([candidate, after])
+                )
+                ok = free[: len(index)] & free[len(index) :]
+                path[index[ok]] = candidate[ok]
+                moved |= bool(ok.any())
+                index = index[~ok]
+        if not moved:
+            break
+    return path

@@ -157,8 +157,18 @@ def test_bench_plot_with_equal_runs_and_failed_runs(world_b, tmp_path, runs):
     # rrt-star with 3 samples fails every run and draws no bar.
     chart = tmp_path / "bars.png"
     result = invoke(
-        "bench", world_b, "--planners", "baifr,rrt-star", "--iterations", "3",
-        "--runs", str(runs), "--workers", "1", "--plot", chart,
+        "bench",
+        world_b,
+        "--planners",
+        "baifr,rrt-star",
+        "--iterations",
+        "3",
+        "--runs",
+        str(runs),
+        "--workers",
+        "1",
+        "--plot",
+        chart,
     )
     assert result.exit_code == 0, result.output
     assert_png(chart)

@@ -79,7 +79,10 @@ def test_planners_lists_every_preset():
         (["--param", "p1"], "must be NAME=VALUE"),
         (["--output", "x.txt"], "unknown extension '.txt'"),
         (["--plot", "fig.jpg"], "--plot: fig.jpg: unknown extension '.jpg'"),
-        (["--param", "min_step=5", "--param", "max_step=1"], "min_step (5) must not exceed max_step (1)"),
+        (
+            ["--param", "min_step=5", "--param", "max_step=1"],
+            "min_step (5) must not exceed max_step (1)",
+        ),
         # A's max_step defaults to 0.2 x scale = 2 m: a larger min_step is out of order too.
         (["--param", "min_step=5"], "min_step (5 m) must not exceed max_step (2 m, its default"),
     ],

@@ -100,7 +100,9 @@ def test_export_refuses_a_broken_result(tmp_path):
 
 def test_a_violation_is_reported_and_strict_makes_it_exit_1(tmp_path):
     args = violating_plan_args(runner, app)
-    violations = json.loads(runner.invoke(app, [*args, "--json"]).stdout)["constraints"]["violations"]
+    violations = json.loads(runner.invoke(app, [*args, "--json"]).stdout)["constraints"][
+        "violations"
+    ]
     assert violations[0]["angle_deg"] > violations[0]["limit_deg"]
     plan_file = tmp_path / "m.plan"
     strict = runner.invoke(app, [*args, "--strict", "--output", str(plan_file)])

@@ -40,10 +40,19 @@ def fenced_mission(firmware: str = PX4):
     lat, lon = mission.home.lat_e7, mission.home.lon_e7
     fence = GeoFence(
         polygons=(
-            FencePolygon(((lat - 900, lon - 900), (lat - 900, lon + 9000), (lat + 9000, lon + 9000),
-                          (lat + 9000, lon - 900)), inclusion=True),
-            FencePolygon(((lat + 300, lon + 300), (lat + 300, lon + 500), (lat + 500, lon + 400)),
-                         inclusion=False),
+            FencePolygon(
+                (
+                    (lat - 900, lon - 900),
+                    (lat - 900, lon + 9000),
+                    (lat + 9000, lon + 9000),
+                    (lat + 9000, lon - 900),
+                ),
+                inclusion=True,
+            ),
+            FencePolygon(
+                ((lat + 300, lon + 300), (lat + 300, lon + 500), (lat + 500, lon + 400)),
+                inclusion=False,
+            ),
         ),
         circles=(FenceCircle((lat + 2000, lon + 2000), 1.5, inclusion=False),),
     )
@@ -68,7 +77,9 @@ def test_mission_fence_and_rally_round_trip(make_vehicle, firmware):
     assert vehicle.held("rally") == rally_items(mission.rally)
 
     down = download_mission(
-        address(vehicle), types=("mission", "fence", "rally"), connect_options=CONNECT,
+        address(vehicle),
+        types=("mission", "fence", "rally"),
+        connect_options=CONNECT,
         transfer=FAST,
     )
     assert down.mission.fence == mission.fence and down.mission.rally == mission.rally
@@ -76,8 +87,12 @@ def test_mission_fence_and_rally_round_trip(make_vehicle, firmware):
 
     clear_mission(address(vehicle), types=("fence",), connect_options=CONNECT, transfer=FAST)
     assert vehicle.held("fence") == () and vehicle.held("rally") == rally_items(mission.rally)
-    assert compare_items(mission.items, vehicle.mission[1:] if firmware == ARDUPILOT
-                         else vehicle.mission) == ()
+    assert (
+        compare_items(
+            mission.items, vehicle.mission[1:] if firmware == ARDUPILOT else vehicle.mission
+        )
+        == ()
+    )
 
 
 @pytest.mark.parametrize("firmware", FIRMWARES)
@@ -114,8 +129,15 @@ def test_upload_and_download_commands_with_types(make_vehicle, tmp_path):
     assert "verified: the vehicle holds the same 8 fence items" in result.stdout
 
     result = invoke(
-        "download", "-c", address(vehicle), "-o", tmp_path / "back.plan", *FAST_ARGS,
-        "--types", "mission,fence,rally", "--json",
+        "download",
+        "-c",
+        address(vehicle),
+        "-o",
+        tmp_path / "back.plan",
+        *FAST_ARGS,
+        "--types",
+        "mission,fence,rally",
+        "--json",
     )
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
@@ -124,14 +146,30 @@ def test_upload_and_download_commands_with_types(make_vehicle, tmp_path):
     back = read_mission(tmp_path / "back.plan")
     assert back.fence == mission.fence and back.rally == mission.rally
 
-    result = invoke("clear", "-c", address(vehicle), "--timeout", "0.1", "--heartbeat-timeout",
-                    "3", "--types", "fence,rally")
+    result = invoke(
+        "clear",
+        "-c",
+        address(vehicle),
+        "--timeout",
+        "0.1",
+        "--heartbeat-timeout",
+        "3",
+        "--types",
+        "fence,rally",
+    )
     assert result.exit_code == 0, result.output
     assert "cleared the fence, rally" in result.stdout
     assert vehicle.held("fence") == () and vehicle.held("rally") == ()
 
-    result = invoke("upload", tmp_path / "m.plan", "-c", address(vehicle), *FAST_ARGS,
-                    "--types", "mission,geofence")
+    result = invoke(
+        "upload",
+        tmp_path / "m.plan",
+        "-c",
+        address(vehicle),
+        *FAST_ARGS,
+        "--types",
+        "mission,geofence",
+    )
     assert result.exit_code == 2 and "--types" in result.output
 
 

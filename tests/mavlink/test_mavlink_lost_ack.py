@@ -31,9 +31,7 @@ def held(vehicle, firmware):
 
 
 @pytest.mark.parametrize("firmware", FIRMWARES)
-def test_a_lost_final_ack_ends_verified_when_the_vehicle_holds_the_mission(
-    make_vehicle, firmware
-):
+def test_a_lost_final_ack_ends_verified_when_the_vehicle_holds_the_mission(make_vehicle, firmware):
     vehicle = make_vehicle(firmware, Faults(drop_final_acks=1))
     mission = make_mission(19)
     report = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
@@ -68,9 +66,7 @@ def test_a_lost_final_ack_and_a_different_mission_is_a_failure(make_vehicle, fir
 
 
 def test_a_lost_final_ack_and_a_failed_read_back_is_a_link_failure(make_vehicle):
-    faults = Faults(
-        drop_final_acks=1, reject=Rejection(MAV_MISSION_DENIED, on="download")
-    )
+    faults = Faults(drop_final_acks=1, reject=Rejection(MAV_MISSION_DENIED, on="download"))
     vehicle = make_vehicle(ARDUPILOT, faults)
     with pytest.raises(UavplanError) as caught:
         upload_mission(make_mission(8), address(vehicle), connect_options=CONNECT, transfer=FAST)
@@ -83,7 +79,10 @@ def test_without_verify_a_lost_final_ack_is_the_old_link_error_on_ardupilot(make
     vehicle = make_vehicle(ARDUPILOT, Faults(drop_final_acks=1))
     with pytest.raises(LinkError, match="no MISSION_ACK after the last one"):
         upload_mission(
-            make_mission(6), address(vehicle), connect_options=CONNECT, transfer=FAST,
+            make_mission(6),
+            address(vehicle),
+            connect_options=CONNECT,
+            transfer=FAST,
             verify=False,
         )
 

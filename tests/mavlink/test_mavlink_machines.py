@@ -196,6 +196,7 @@ def test_download_re_requests_sooner_once_round_trips_are_measured():
     machine.on_tick(0.04)
     assert machine.wake_at == pytest.approx(0.10)
 
+
 def test_a_stale_error_during_a_download_does_not_end_it():
     """PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR."""
     machine = DownloadMachine(PEER, OPTIONS, DIALECT)

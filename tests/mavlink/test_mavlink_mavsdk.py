@@ -189,8 +189,10 @@ def test_fence_and_rally_round_trip_against_mavsdk(mavsdk_vehicle, session, firm
     assert all(result == MissionRawServerResult.SUCCESS for result, _ in received)
     mission_raw, fence_raw, rally_raw = (plan.mission_items for _, plan in received)
     assert len(mission_raw) == len(mission.items) + (firmware == ARDUPILOT)
-    for raw, sent, kind in ((fence_raw, fence_items(mission.fence), 1),
-                            (rally_raw, rally_items(mission.rally), 2)):
+    for raw, sent, kind in (
+        (fence_raw, fence_items(mission.fence), 1),
+        (rally_raw, rally_items(mission.rally), 2),
+    ):
         assert [item.seq for item in raw] == list(range(len(sent)))
         assert all(item.mission_type == kind for item in raw)
         assert [(i.command, i.frame, i.x, i.y) for i in raw] == [

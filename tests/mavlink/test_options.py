@@ -12,14 +12,24 @@ from uavplan.mavlink.options import ConnectOptions, TransferOptions
     ("make", "message"),
     [
         (lambda: ConnectOptions(baud=0), "--baud: must be positive, got 0"),
-        (lambda: ConnectOptions(heartbeat_timeout=-1), "--heartbeat-timeout: must be positive, got -1"),
+        (
+            lambda: ConnectOptions(heartbeat_timeout=-1),
+            "--heartbeat-timeout: must be positive, got -1",
+        ),
         (lambda: ConnectOptions(target_system=256), "--target-system: must be 1..255, got 256"),
         (lambda: ConnectOptions(source_system=0), "--source-system: must be 1..255, got 0"),
-        (lambda: ConnectOptions(firmware="apm"),
-         "--firmware: must be one of ardupilot, px4 (or auto), got 'apm'"),
-        (lambda: TransferOptions(timeout=0), "--timeout: must be a positive number of seconds, got 0"),
-        (lambda: TransferOptions(item_timeout=float("nan")),
-         "--item-timeout: must be a positive number of seconds, got nan"),
+        (
+            lambda: ConnectOptions(firmware="apm"),
+            "--firmware: must be one of ardupilot, px4 (or auto), got 'apm'",
+        ),
+        (
+            lambda: TransferOptions(timeout=0),
+            "--timeout: must be a positive number of seconds, got 0",
+        ),
+        (
+            lambda: TransferOptions(item_timeout=float("nan")),
+            "--item-timeout: must be a positive number of seconds, got nan",
+        ),
         (lambda: TransferOptions(retries=-1), "--retries: must be a whole number >= 0, got -1"),
     ],
 )

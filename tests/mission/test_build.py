@@ -22,8 +22,10 @@ def commands(mission) -> list[int]:
 def test_default_mission_is_takeoff_speed_waypoints_land():
     mission = build_mission(PATH, MissionSettings())
     assert commands(mission) == [
-        Command.NAV_TAKEOFF, Command.DO_CHANGE_SPEED,
-        *[Command.NAV_WAYPOINT] * len(PATH), Command.NAV_LAND,
+        Command.NAV_TAKEOFF,
+        Command.DO_CHANGE_SPEED,
+        *[Command.NAV_WAYPOINT] * len(PATH),
+        Command.NAV_LAND,
     ]
     assert mission.home == DEFAULT_HOME
     assert mission.firmware == "ardupilot"
@@ -83,7 +85,10 @@ def test_finish_land_at_the_goal_rtl_or_nothing():
     goal = enu_to_geodetic(PATH[-1], DEFAULT_HOME)
     assert land.command == Command.NAV_LAND and land.frame == Frame.GLOBAL_RELATIVE_ALT
     assert (land.lat_e7, land.lon_e7, land.alt_m) == (
-        degrees_to_e7(goal[0]), degrees_to_e7(goal[1]), 0.0)
+        degrees_to_e7(goal[0]),
+        degrees_to_e7(goal[1]),
+        0.0,
+    )
     rtl = build_mission(PATH, MissionSettings(finish="rtl")).items[-1]
     assert rtl.command == Command.NAV_RETURN_TO_LAUNCH and rtl.frame == Frame.MISSION
     none = build_mission(PATH, MissionSettings(finish="none")).items[-1]
@@ -97,21 +102,34 @@ def test_firmware_and_speeds_go_to_the_mission():
 
 def test_a_single_waypoint_is_a_mission():
     mission = build_mission(PATH[:1], MissionSettings())
-    assert commands(mission) == [Command.NAV_TAKEOFF, Command.DO_CHANGE_SPEED,
-                                 Command.NAV_WAYPOINT, Command.NAV_LAND]
+    assert commands(mission) == [
+        Command.NAV_TAKEOFF,
+        Command.DO_CHANGE_SPEED,
+        Command.NAV_WAYPOINT,
+        Command.NAV_LAND,
+    ]
 
 
-@pytest.mark.parametrize("waypoints", [np.zeros((0, 3)), np.zeros((3, 2)), np.zeros(3),
-                                       np.array([[0.0, 0.0, math.inf]])])
+@pytest.mark.parametrize(
+    "waypoints", [np.zeros((0, 3)), np.zeros((3, 2)), np.zeros(3), np.array([[0.0, 0.0, math.inf]])]
+)
 def test_bad_waypoints_are_refused(waypoints):
     with pytest.raises(ValueError):
         build_mission(waypoints, MissionSettings())
 
 
-@pytest.mark.parametrize("settings", [
-    {"finish": "crash"}, {"firmware": "inav"}, {"cruise_speed": 0.0}, {"hover_speed": -1.0},
-    {"acceptance_radius_m": -0.1}, {"takeoff_alt_m": math.nan}, {"cruise_speed": math.inf},
-])
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"finish": "crash"},
+        {"firmware": "inav"},
+        {"cruise_speed": 0.0},
+        {"hover_speed": -1.0},
+        {"acceptance_radius_m": -0.1},
+        {"takeoff_alt_m": math.nan},
+        {"cruise_speed": math.inf},
+    ],
+)
 def test_bad_settings_are_refused(settings):
     with pytest.raises(ValueError):
         MissionSettings(**settings)

@@ -37,7 +37,9 @@ def test_an_empty_file_is_all_defaults(tmp_path):
 
 
 def test_every_key(tmp_path):
-    path = write(tmp_path, """
+    path = write(
+        tmp_path,
+        """
 world: worlds/city.yaml
 home: {lat: 47.397742, lon: 8.545594, alt: 488}
 takeoff: false
@@ -51,7 +53,8 @@ planner: {name: rrt-star, seed: 7, iterations: 5000, time: 2.5, first_solution: 
           params: {step: 1, p1: 0.7}}
 postprocess: {prune: false, smooth: false, spacing: 2.0, max_waypoints: 50, adaptive: true,
               strict: false}
-""")
+""",
+    )
     config = load_mission_config(path)
     assert config.world == tmp_path / "worlds" / "city.yaml"
     assert config.home == Home.from_degrees(47.397742, 8.545594, 488.0)
@@ -59,17 +62,31 @@ postprocess: {prune: false, smooth: false, spacing: 2.0, max_waypoints: 50, adap
     assert (config.cruise_speed, config.hover_speed, config.acceptance_radius_m) == (8, 4.5, 0)
     assert (config.finish, config.firmware) == ("rtl", "px4")
     assert config.run == RunChoices(
-        planner="rrt-star", seed=7, iterations=5000, time_s=2.5, first_solution=True,
-        params={"step": 1.0, "p1": 0.7}, prune=False, smooth=False, spacing=2.0,
-        max_waypoints=50, adaptive=True, strict=False,
+        planner="rrt-star",
+        seed=7,
+        iterations=5000,
+        time_s=2.5,
+        first_solution=True,
+        params={"step": 1.0, "p1": 0.7},
+        prune=False,
+        smooth=False,
+        spacing=2.0,
+        max_waypoints=50,
+        adaptive=True,
+        strict=False,
     )
     settings = config.mission_settings()
     assert (settings.include_takeoff, settings.finish, settings.acceptance_radius_m) == (
-        False, "rtl", 0.0)
+        False,
+        "rtl",
+        0.0,
+    )
 
 
 def test_fence_and_rally_sections(tmp_path):
-    path = write(tmp_path, """
+    path = write(
+        tmp_path,
+        """
 home: {lat: -35.363261, lon: 149.165230, alt: 584}
 fence:
   margin: 5
@@ -83,7 +100,8 @@ fence:
 rally:
   - [10, 0, 15]
   - {lat: -35.3632, lon: 149.1652, alt: 20}
-""")
+""",
+    )
     config = load_mission_config(path)
     fence = config.fence
     assert fence.enabled and fence.margin_m == 5.0
@@ -173,17 +191,27 @@ REJECTED = [
     ("fence: {margin: -1}", "fence.margin: must not be negative, got -1.0"),
     ("fence: {marg: 1}", "fence.marg: unknown key (allowed: enabled, margin,"),
     ("fence: 3", "fence: must be a mapping, got 3"),
-    ("fence: {polygons: [{points: [[0, 0], [1, 1]]}]}",
-     "fence.polygons[0].points: a polygon needs 3 or more vertices, got 2"),
-    ("fence: {polygons: [{inclusion: true}]}",
-     "fence.polygons[0]: give one of points (world metres) or latlon (degrees)"),
-    ("fence: {polygons: [{latlon: [[91, 0], [0, 1], [1, 1]]}]}",
-     "fence.polygons[0].latlon[0][0]: latitude"),
+    (
+        "fence: {polygons: [{points: [[0, 0], [1, 1]]}]}",
+        "fence.polygons[0].points: a polygon needs 3 or more vertices, got 2",
+    ),
+    (
+        "fence: {polygons: [{inclusion: true}]}",
+        "fence.polygons[0]: give one of points (world metres) or latlon (degrees)",
+    ),
+    (
+        "fence: {polygons: [{latlon: [[91, 0], [0, 1], [1, 1]]}]}",
+        "fence.polygons[0].latlon[0][0]: latitude",
+    ),
     ("fence: {circles: [{center: [1, 2]}]}", "fence.circles[0].radius: missing (metres)"),
-    ("fence: {circles: [{center: [1, 2], radius: 0}]}",
-     "fence.circles[0].radius: must be positive, got 0.0"),
-    ("fence: {circles: [{center: [1, 2, 3], radius: 1}]}",
-     "fence.circles[0].center: must be [x, y], got 3 values"),
+    (
+        "fence: {circles: [{center: [1, 2], radius: 0}]}",
+        "fence.circles[0].radius: must be positive, got 0.0",
+    ),
+    (
+        "fence: {circles: [{center: [1, 2, 3], radius: 1}]}",
+        "fence.circles[0].center: must be [x, y], got 3 values",
+    ),
     ("rally: [[1, 2]]", "rally[0]: must be [x, y, z] world metres, got 2 values"),
     ("rally: [{lat: 1, lon: 2}]", "rally[0].alt: missing"),
     ("rally: [{lat: 1, lon: 200, alt: 3}]", "rally[0].lon: longitude"),

@@ -89,10 +89,16 @@ SQUARE = [[0, 0], [2, 0], [2, 2], [0, 2]]
         (polygon(SQUARE), [[-1, 0, 0], [3, 0, 0]], False),  # along an edge: allowed
         (polygon(SQUARE), [[-1, 3, 0], [3, 3, 0]], False),
         # An L-shaped inclusion: a leg across the notch leaves it though both ends are in.
-        (polygon([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]], inclusion=True),
-         [[3, 0.5, 0], [0.5, 3, 0]], True),
-        (polygon([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]], inclusion=True),
-         [[3, 0.5, 0], [0.5, 0.5, 0], [0.5, 3, 0]], False),
+        (
+            polygon([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]], inclusion=True),
+            [[3, 0.5, 0], [0.5, 3, 0]],
+            True,
+        ),
+        (
+            polygon([[0, 0], [4, 0], [4, 1], [1, 1], [1, 4], [0, 4]], inclusion=True),
+            [[3, 0.5, 0], [0.5, 0.5, 0], [0.5, 3, 0]],
+            False,
+        ),
     ],
 )
 def test_the_check_finds_every_waypoint_and_leg_a_zone_excludes(zone, path, excluded):
@@ -105,19 +111,30 @@ def random_pillar_world(rng: np.random.Generator, margin: float):
         x, y = rng.uniform(3, 17, size=2)
         if rng.random() < 0.5:
             r = float(rng.uniform(0.5, 2.0))
-            obstacles.append({"cylinder": {"center": [x, y], "radius": r, "z_min": 0,
-                                           "z_max": float(rng.choice([10, 12, 5]))}})
+            obstacles.append(
+                {
+                    "cylinder": {
+                        "center": [x, y],
+                        "radius": r,
+                        "z_min": 0,
+                        "z_max": float(rng.choice([10, 12, 5])),
+                    }
+                }
+            )
         else:
             w, h = rng.uniform(0.5, 3.0, size=2)
-            obstacles.append({"box": {"min": [x, y, 0], "max": [x + w, y + h,
-                                                               float(rng.choice([10, 14, 4]))]}})
-    return world_from_data({
-        "bounds": {"min": [0, 0, 0], "max": [20, 20, 10]},
-        "start": [0, 0, 1],
-        "goal": [20, 20, 9],
-        "safety_margin": margin,
-        "obstacles": obstacles,
-    })
+            obstacles.append(
+                {"box": {"min": [x, y, 0], "max": [x + w, y + h, float(rng.choice([10, 14, 4]))]}}
+            )
+    return world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [20, 20, 10]},
+            "start": [0, 0, 1],
+            "goal": [20, 20, 9],
+            "safety_margin": margin,
+            "obstacles": obstacles,
+        }
+    )
 
 
 def random_free_path(rng: np.random.Generator, world) -> np.ndarray | None:
@@ -166,8 +183,11 @@ def test_a_zone_from_the_mission_file_that_excludes_the_path_is_an_input_error()
     world = pillar_world()
     path = np.array([[1, 1, 2], [1, 19, 2], [19, 19, 5]])
     zone = Zone(inclusion=False, label="fence.circles[0]", center=(1.0, 10.0), radius_m=2.0)
-    with pytest.raises(InputError, match=r"fence\.circles\[0\] \(exclusion\) excludes the leg "
-                                         r"from waypoint 0 to 1"):
+    with pytest.raises(
+        InputError,
+        match=r"fence\.circles\[0\] \(exclusion\) excludes the leg "
+        r"from waypoint 0 to 1",
+    ):
         build_fence(world, path, HOME, FenceSettings(zones=(zone,)))
 
 

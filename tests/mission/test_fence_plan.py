@@ -56,8 +56,9 @@ def folder(tmp_path_factory) -> Path:
 def plan(folder: Path, seed: int, output: str, *extra: str):
     mission = folder / f"mission{seed}.yaml"
     mission.write_text(MISSION.replace("SEED", str(seed)), encoding="utf-8")
-    return runner.invoke(app, ["plan", "--mission", str(mission), "-o", str(folder / output),
-                               *extra])
+    return runner.invoke(
+        app, ["plan", "--mission", str(mission), "-o", str(folder / output), *extra]
+    )
 
 
 def local_zones(fence, home) -> list[Zone]:
@@ -71,8 +72,14 @@ def local_zones(fence, home) -> list[Zone]:
             np.array([e7_to_degrees(c.center[0]), e7_to_degrees(c.center[1]), 0.0]), home
         )
         # 1e-7 degree rounding moves a centre by up to ~1 cm: allow for it.
-        zones.append(Zone(c.inclusion, "file", center=(centre[0], centre[1]),
-                          radius_m=c.radius_m - 2 * FENCE_TOLERANCE_M))
+        zones.append(
+            Zone(
+                c.inclusion,
+                "file",
+                center=(centre[0], centre[1]),
+                radius_m=c.radius_m - 2 * FENCE_TOLERANCE_M,
+            )
+        )
     return zones
 
 
@@ -84,8 +91,9 @@ def test_the_written_fence_never_excludes_the_planned_waypoints(folder, seed):
     assert "GF_MAX_VER_DIST=8" in result.stdout and "FENCE_ALT_MAX=8" in result.stdout
     data = json.loads((folder / f"p{seed}.json").read_text())
     waypoints = np.array(data["waypoints"])
-    result = runner.invoke(app, ["export", str(folder / f"p{seed}.json"),
-                                 "-o", str(folder / f"p{seed}.plan")])
+    result = runner.invoke(
+        app, ["export", str(folder / f"p{seed}.json"), "-o", str(folder / f"p{seed}.plan")]
+    )
     assert result.exit_code == 0, result.output
     mission = read_mission(folder / f"p{seed}.plan")
     # The bounds and the box (polygons), the two floor-to-ceiling cylinders and the mission
@@ -99,8 +107,9 @@ def test_the_written_fence_never_excludes_the_planned_waypoints(folder, seed):
 
 def test_a_mission_file_zone_on_the_path_is_refused(folder):
     mission = folder / "bad.yaml"
-    mission.write_text(MISSION.replace("SEED", "0").replace("[18, 2], radius: 1.0",
-                                                             "[0, 0], radius: 1.0"))
+    mission.write_text(
+        MISSION.replace("SEED", "0").replace("[18, 2], radius: 1.0", "[0, 0], radius: 1.0")
+    )
     result = runner.invoke(app, ["plan", "--mission", str(mission)])
     assert result.exit_code == 2
     assert "fence: fence.circles[0] (exclusion) excludes waypoint 0" in result.output
@@ -109,8 +118,10 @@ def test_a_mission_file_zone_on_the_path_is_refused(folder):
 def test_waypoints_output_says_what_it_leaves_out(folder):
     result = plan(folder, 0, "p.waypoints")
     assert result.exit_code == 0, result.output
-    assert "a .waypoints file holds the mission only: the geofence (5 zones) and 1 rally " \
-           "point not written" in result.stderr
+    assert (
+        "a .waypoints file holds the mission only: the geofence (5 zones) and 1 rally "
+        "point not written" in result.stderr
+    )
 
 
 def test_the_top_view_draws_the_fence(folder):

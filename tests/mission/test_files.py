@@ -49,7 +49,7 @@ def test_other_extensions_are_refused_by_name(tmp_path, name):
 
 @pytest.mark.parametrize("name", ["m.plan", "M.PLAN", "m.waypoints", "m.json", "m.JSON"])
 def test_mission_format_names_the_format(name):
-    assert mission_format(name).value == name.lower()[name.index("."):]
+    assert mission_format(name).value == name.lower()[name.index(".") :]
 
 
 def test_json_mission_file_round_trips_and_plan_results_are_read(tmp_path):
@@ -110,7 +110,8 @@ def test_qgc_samples_convert_to_waypoints(tmp_path):
     write_mission(tmp_path / "square.waypoints", mission)
     again = read_mission(tmp_path / "square.waypoints")
     assert [(i.lat_e7, i.lon_e7, i.alt_m) for i in again.items] == [
-        (i.lat_e7, i.lon_e7, i.alt_m) for i in mission.items]
+        (i.lat_e7, i.lon_e7, i.alt_m) for i in mission.items
+    ]
     assert again.home == mission.home
 
 
@@ -136,10 +137,13 @@ def test_dict_is_strict_json_and_round_trips():
 
 
 def test_dict_keeps_nan_as_none():
-    mission = Mission(items=(
-        MissionItem(Command.NAV_WAYPOINT, Frame.GLOBAL, (math.nan, 1.0, 0.0, math.nan),
-                    1, 2, math.nan),
-    ))
+    mission = Mission(
+        items=(
+            MissionItem(
+                Command.NAV_WAYPOINT, Frame.GLOBAL, (math.nan, 1.0, 0.0, math.nan), 1, 2, math.nan
+            ),
+        )
+    )
     item = mission_to_dict(mission)["items"][0]
     assert item["params"] == [None, 1.0, 0.0, None] and item["alt_m"] is None
     back = mission_from_dict(mission_to_dict(mission)).items[0]
@@ -153,15 +157,23 @@ def test_dict_defaults_and_errors():
         ({**good, "extra": 1}, "result: extra: unknown key"),
         ({**good, "firmware": "apm"}, "result: firmware: 'apm' is not one of"),
         ({**good, "home": {"lat_e7": 1, "lon_e7": 2}}, "result: home.alt_amsl_m: missing"),
-        ({**good, "home": {"lat_e7": 910_000_000, "lon_e7": 2, "alt_amsl_m": 0}},
-         "result: home.lat_e7: latitude 91.0 is outside"),
+        (
+            {**good, "home": {"lat_e7": 910_000_000, "lon_e7": 2, "alt_amsl_m": 0}},
+            "result: home.lat_e7: latitude 91.0 is outside",
+        ),
         ({**good, "items": [{"command": 16}]}, "result: items[0].frame: missing"),
-        ({**good, "items": [{"command": 16, "frame": 3, "params": [0, 0]}]},
-         "result: items[0].params: must have 4 values"),
-        ({**good, "items": [{"command": 16, "frame": 3, "lat_e7": 2**31}]},
-         "result: items[0].lat_e7: 2147483648 does not fit in 32 bits"),
-        ({**good, "items": [{"command": 16, "frame": 3, "autocontinue": 1}]},
-         "result: items[0].autocontinue: must be true or false"),
+        (
+            {**good, "items": [{"command": 16, "frame": 3, "params": [0, 0]}]},
+            "result: items[0].params: must have 4 values",
+        ),
+        (
+            {**good, "items": [{"command": 16, "frame": 3, "lat_e7": 2**31}]},
+            "result: items[0].lat_e7: 2147483648 does not fit in 32 bits",
+        ),
+        (
+            {**good, "items": [{"command": 16, "frame": 3, "autocontinue": 1}]},
+            "result: items[0].autocontinue: must be true or false",
+        ),
         ([], "result: must be a mapping"),
     ]
     for data, expected in cases:

@@ -74,8 +74,9 @@ def test_round_trip_is_exact_in_degrees_e7():
 
 def test_shapes_are_kept_and_bad_input_refused():
     assert enu_to_geodetic(np.zeros((4, 3)), DEFAULT_HOME).shape == (4, 3)
-    assert geodetic_to_enu(np.array([DEFAULT_HOME.lat, DEFAULT_HOME.lon, 5.0]),
-                           DEFAULT_HOME).shape == (3,)
+    assert geodetic_to_enu(
+        np.array([DEFAULT_HOME.lat, DEFAULT_HOME.lon, 5.0]), DEFAULT_HOME
+    ).shape == (3,)
     with pytest.raises(ValueError, match="shape"):
         enu_to_geodetic(np.zeros((4, 2)), DEFAULT_HOME)
     with pytest.raises(ValueError, match="finite"):

@@ -86,8 +86,9 @@ def test_written_plan_is_strict_json_qgroundcontrol_accepts(tmp_path):
 
 def test_plan_fields_match_the_mission():
     home = Home.from_degrees(47.397742, 8.545594, 488.0)
-    mission = build_mission(PATH, MissionSettings(home=home, firmware=PX4, cruise_speed=4.0,
-                                                  hover_speed=2.5))
+    mission = build_mission(
+        PATH, MissionSettings(home=home, firmware=PX4, cruise_speed=4.0, hover_speed=2.5)
+    )
     plan = mission_to_plan(mission)["mission"]
     assert (plan["version"], plan["firmwareType"], plan["vehicleType"]) == (2, 12, 2)
     assert (plan["cruiseSpeed"], plan["hoverSpeed"]) == (4.0, 2.5)
@@ -96,12 +97,17 @@ def test_plan_fields_match_the_mission():
     assert [item["doJumpId"] for item in plan["items"]] == list(range(1, len(mission.items) + 1))
     for entry, item in zip(plan["items"], mission.items, strict=True):
         assert (entry["command"], entry["frame"], entry["autoContinue"]) == (
-            item.command, item.frame, True)
+            item.command,
+            item.frame,
+            True,
+        )
         params = entry["params"]
         if item.has_position:
             # Degrees in params 5/6 give back the very same integers.
             assert (degrees_to_e7(params[4]), degrees_to_e7(params[5])) == (
-                item.lat_e7, item.lon_e7)
+                item.lat_e7,
+                item.lon_e7,
+            )
             assert params[6] == entry["Altitude"] == item.alt_m
             assert (entry["AltitudeMode"], entry["AMSLAltAboveTerrain"]) == (1, None)
             assert params[3] is None  # NaN yaw written as null
@@ -127,10 +133,22 @@ def test_round_trip_is_exact(tmp_path):
 def test_other_items_and_nan_survive_a_round_trip(tmp_path):
     mission = Mission(
         items=(
-            MissionItem(Command.NAV_WAYPOINT, Frame.GLOBAL, (math.nan, 1.5, math.nan, 90.0),
-                        -353632610, 1491652300, 700.25),
-            MissionItem(Command.NAV_WAYPOINT, Frame.GLOBAL_TERRAIN_ALT, lat_e7=1, lon_e7=-1,
-                        alt_m=math.nan, autocontinue=False),
+            MissionItem(
+                Command.NAV_WAYPOINT,
+                Frame.GLOBAL,
+                (math.nan, 1.5, math.nan, 90.0),
+                -353632610,
+                1491652300,
+                700.25,
+            ),
+            MissionItem(
+                Command.NAV_WAYPOINT,
+                Frame.GLOBAL_TERRAIN_ALT,
+                lat_e7=1,
+                lon_e7=-1,
+                alt_m=math.nan,
+                autocontinue=False,
+            ),
             MissionItem(Command.DO_JUMP, Frame.MISSION, (1.0, 3.0, 0.0, 0.0)),
             MissionItem(205, Frame.MISSION, (0.0, 0.0, 0.0, 0.0), 7, -3, 2.0),
         ),
@@ -175,12 +193,24 @@ def test_px4_square_sample():
 
 def test_ardupilot_sample_with_every_altitude_mode():
     messages: list[str] = []
-    mission = read_plan(DATA / "qgc_test_plans_ArduPilotSITL-ArduCopter.plan",
-                        on_warning=messages.append)
+    mission = read_plan(
+        DATA / "qgc_test_plans_ArduPilotSITL-ArduCopter.plan", on_warning=messages.append
+    )
     assert mission.firmware == "ardupilot"
     assert mission.home == Home.from_degrees(-35.363261, 149.16523, 584.0)
-    assert [item.command for item in mission.items] == [22, 16, 178, 16, 201, 16, 19, 16, 82,
-                                                        16, 21]
+    assert [item.command for item in mission.items] == [
+        22,
+        16,
+        178,
+        16,
+        201,
+        16,
+        19,
+        16,
+        82,
+        16,
+        21,
+    ]
     assert [item.frame for item in mission.items] == [3, 3, 2, 0, 3, 0, 3, 10, 3, 3, 3]
     assert mission.items[2].params == (1.0, 10.0, -1.0, 0.0)
     assert mission.items[3].alt_m == 734.0
@@ -201,8 +231,7 @@ def test_legacy_coordinate_sample():
 
 def test_the_sample_geofence_is_read():
     messages: list[str] = []
-    mission = read_plan(DATA / "qgc_custom_res_geofence_polygons.plan",
-                        on_warning=messages.append)
+    mission = read_plan(DATA / "qgc_custom_res_geofence_polygons.plan", on_warning=messages.append)
     assert mission.items == () and mission.home.alt_amsl_m == 30
     inclusion, exclusion = mission.fence.polygons
     assert inclusion.inclusion and not exclusion.inclusion
@@ -232,10 +261,19 @@ def test_fence_and_rally_at_version_1_are_read_past_with_a_warning(tmp_path):
 def test_a_fence_and_rally_points_round_trip_through_a_plan(tmp_path):
     fence = GeoFence(
         polygons=(
-            FencePolygon(((-353632610, 1491652300), (-353632000, 1491653000),
-                          (-353631000, 1491652000)), inclusion=True),
-            FencePolygon(((-353632400, 1491652400), (-353632300, 1491652500),
-                          (-353632200, 1491652400), (-353632300, 1491652300)), inclusion=False),
+            FencePolygon(
+                ((-353632610, 1491652300), (-353632000, 1491653000), (-353631000, 1491652000)),
+                inclusion=True,
+            ),
+            FencePolygon(
+                (
+                    (-353632400, 1491652400),
+                    (-353632300, 1491652500),
+                    (-353632200, 1491652400),
+                    (-353632300, 1491652300),
+                ),
+                inclusion=False,
+            ),
         ),
         circles=(FenceCircle((-353632500, 1491652600), 2.5, inclusion=False),),
     )
@@ -248,8 +286,10 @@ def test_a_fence_and_rally_points_round_trip_through_a_plan(tmp_path):
     assert_qgroundcontrol_would_load_fence_and_rally(document)
     again = read_plan(path)
     assert again.fence == fence and again.rally == rally
-    assert as_dict(again) == {**as_dict(mission), "fence": {**as_dict(mission)["fence"],
-                                                            "ceiling_m": None}}
+    assert as_dict(again) == {
+        **as_dict(mission),
+        "fence": {**as_dict(mission)["fence"], "ceiling_m": None},
+    }
 
 
 def assert_qgroundcontrol_would_load_fence_and_rally(document: dict) -> None:
@@ -301,11 +341,13 @@ def test_complex_item_is_refused_by_default(tmp_path):
 
 def test_complex_item_can_be_skipped_with_a_warning(tmp_path):
     messages: list[str] = []
-    mission = read_plan(plan_with_survey(tmp_path), skip_complex_items=True,
-                        on_warning=messages.append)
+    mission = read_plan(
+        plan_with_survey(tmp_path), skip_complex_items=True, on_warning=messages.append
+    )
     assert len(mission.items) == 5
-    assert messages == [f"{tmp_path / 'survey.plan'}: mission.items[2]: skipped ComplexItem "
-                        "'survey'"]
+    assert messages == [
+        f"{tmp_path / 'survey.plan'}: mission.items[2]: skipped ComplexItem 'survey'"
+    ]
 
 
 def test_do_jump_targets_become_item_numbers():
@@ -313,8 +355,16 @@ def test_do_jump_targets_become_item_numbers():
     items = document["mission"]["items"]
     for item, jump_id in zip(items, (10, 20, 30, 40, 50), strict=True):
         item["doJumpId"] = jump_id
-    items.append({"autoContinue": True, "command": 177, "doJumpId": 60, "frame": 2,
-                  "params": [20, 3, 0, 0, 0, 0, 0], "type": "SimpleItem"})
+    items.append(
+        {
+            "autoContinue": True,
+            "command": 177,
+            "doJumpId": 60,
+            "frame": 2,
+            "params": [20, 3, 0, 0, 0, 0, 0],
+            "type": "SimpleItem",
+        }
+    )
     mission = parse_plan(json.dumps(document), "jumps.plan")
     assert mission.items[-1].params[:2] == (2.0, 3.0)  # doJumpId 20 is the second item
     again = parse_plan(format_plan(mission), "again.plan")
@@ -349,28 +399,48 @@ BROKEN = [
     (mutate(lambda d: d.pop("fileType")), "fileType: missing"),
     (mutate(lambda d: d.__setitem__("version", 2)), "version: plan file version 2"),
     (mutate(lambda d: d.pop("mission")), "mission: missing"),
-    (mutate(lambda d: d["mission"].__setitem__("version", 1)),
-     "mission.version: mission version 1"),
-    (mutate(lambda d: d["mission"].__setitem__("firmwareType", 0)),
-     "mission.firmwareType: 0 is neither ArduPilot (3) nor PX4 (12)"),
-    (mutate(lambda d: d["mission"].__setitem__("firmwareType", "px4")),
-     "mission.firmwareType: must be a number, got 'px4'"),
-    (mutate(lambda d: d["mission"].pop("plannedHomePosition")),
-     "mission.plannedHomePosition: missing"),
-    (mutate(lambda d: d["mission"].__setitem__("plannedHomePosition", [1, 2])),
-     "mission.plannedHomePosition: must be [latitude, longitude, altitude AMSL]"),
-    (mutate(lambda d: d["mission"]["plannedHomePosition"].__setitem__(0, 95)),
-     "mission.plannedHomePosition[0]: latitude 95.0 is outside [-90, 90]"),
-    (mutate(lambda d: d["mission"].__setitem__("items", {})),
-     "mission.items: must be a list, got a mapping"),
-    (mutate(lambda d: d["mission"]["items"].__setitem__(0, 3)),
-     "mission.items[0]: must be a mapping, got 3"),
-    (mutate(lambda d: d["mission"]["items"][1].pop("command")),
-     "mission.items[1].command: missing"),
+    (
+        mutate(lambda d: d["mission"].__setitem__("version", 1)),
+        "mission.version: mission version 1",
+    ),
+    (
+        mutate(lambda d: d["mission"].__setitem__("firmwareType", 0)),
+        "mission.firmwareType: 0 is neither ArduPilot (3) nor PX4 (12)",
+    ),
+    (
+        mutate(lambda d: d["mission"].__setitem__("firmwareType", "px4")),
+        "mission.firmwareType: must be a number, got 'px4'",
+    ),
+    (
+        mutate(lambda d: d["mission"].pop("plannedHomePosition")),
+        "mission.plannedHomePosition: missing",
+    ),
+    (
+        mutate(lambda d: d["mission"].__setitem__("plannedHomePosition", [1, 2])),
+        "mission.plannedHomePosition: must be [latitude, longitude, altitude AMSL]",
+    ),
+    (
+        mutate(lambda d: d["mission"]["plannedHomePosition"].__setitem__(0, 95)),
+        "mission.plannedHomePosition[0]: latitude 95.0 is outside [-90, 90]",
+    ),
+    (
+        mutate(lambda d: d["mission"].__setitem__("items", {})),
+        "mission.items: must be a list, got a mapping",
+    ),
+    (
+        mutate(lambda d: d["mission"]["items"].__setitem__(0, 3)),
+        "mission.items[0]: must be a mapping, got 3",
+    ),
+    (
+        mutate(lambda d: d["mission"]["items"][1].pop("command")),
+        "mission.items[1].command: missing",
+    ),
     (mutate(lambda d: d["mission"]["items"][1].pop("type")), "mission.items[1].type: missing"),
     (mutate(set_item(1, "type", "Weird")), "mission.items[1].type: unknown item type 'Weird'"),
-    (mutate(set_item(1, "params", [0, 0, 0, 0, 47, 8])),
-     "mission.items[1].params: must have 7 values, got 6"),
+    (
+        mutate(set_item(1, "params", [0, 0, 0, 0, 47, 8])),
+        "mission.items[1].params: must have 7 values, got 6",
+    ),
     (mutate(set_param(1, 4, 91)), "mission.items[1].params[4]: latitude 91.0 is outside"),
     (mutate(set_param(1, 5, -181)), "mission.items[1].params[5]: longitude -181.0 is outside"),
     (mutate(set_param(1, 5, "8.5")), "mission.items[1].params[5]: must be a number or null"),
@@ -379,8 +449,10 @@ BROKEN = [
     (mutate(set_item(1, "command", 70000)), "mission.items[1].command: 70000 is not a MAV_CMD"),
     (mutate(set_item(1, "command", 16.5)), "mission.items[1].command: must be a whole number"),
     (mutate(set_item(1, "autoContinue", "yes")), "mission.items[1].autoContinue: must be true"),
-    (mutate(lambda d: d["mission"].__setitem__("cruiseSpeed", -1)),
-     "mission.cruiseSpeed: speed -1.0 is negative"),
+    (
+        mutate(lambda d: d["mission"].__setitem__("cruiseSpeed", -1)),
+        "mission.cruiseSpeed: speed -1.0 is negative",
+    ),
 ]
 
 
@@ -399,4 +471,3 @@ def test_broken_plan_gives_one_line_naming_file_and_field(tmp_path, text, expect
 def test_missing_file_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="cannot read"):
         read_plan(tmp_path / "nowhere.plan")
-

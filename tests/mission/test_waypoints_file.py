@@ -30,8 +30,20 @@ def test_layout_header_home_line_then_items():
     rows = [line.split("\t") for line in lines[1:-1]]
     assert all(len(row) == 12 for row in rows)
     assert len(rows) == len(mission.items) + 1
-    assert rows[0] == ["0", "1", "0", "16", "0.000000", "0.000000", "0.000000", "0.000000",
-                       "-35.3632610", "149.1652300", "584.000000", "1"]
+    assert rows[0] == [
+        "0",
+        "1",
+        "0",
+        "16",
+        "0.000000",
+        "0.000000",
+        "0.000000",
+        "0.000000",
+        "-35.3632610",
+        "149.1652300",
+        "584.000000",
+        "1",
+    ]
     assert [row[0] for row in rows] == [str(seq) for seq in range(len(rows))]
     assert all(row[1] == "0" for row in rows[1:])
     takeoff = rows[1]
@@ -48,12 +60,36 @@ def test_round_trip_keeps_positions_exactly_and_the_rest_to_6_decimals(tmp_path)
         assert as_dict(read_waypoints(path)) == as_waypoints_keep_it(mission)
 
 
-@pytest.mark.parametrize("value_e7", [0, 1, -1, 9, -9, 10_000_000, -10_000_000, 899_999_999,
-                                      -900_000_000, 1_800_000_000, -1_799_999_999, 123_456_789])
+@pytest.mark.parametrize(
+    "value_e7",
+    [
+        0,
+        1,
+        -1,
+        9,
+        -9,
+        10_000_000,
+        -10_000_000,
+        899_999_999,
+        -900_000_000,
+        1_800_000_000,
+        -1_799_999_999,
+        123_456_789,
+    ],
+)
 def test_degrees_e7_are_written_exactly(value_e7):
     lat_e7 = max(-900_000_000, min(900_000_000, value_e7))
-    mission = Mission(items=(MissionItem(Command.NAV_WAYPOINT, Frame.GLOBAL_RELATIVE_ALT,
-                                         lat_e7=lat_e7, lon_e7=value_e7, alt_m=12.34),))
+    mission = Mission(
+        items=(
+            MissionItem(
+                Command.NAV_WAYPOINT,
+                Frame.GLOBAL_RELATIVE_ALT,
+                lat_e7=lat_e7,
+                lon_e7=value_e7,
+                alt_m=12.34,
+            ),
+        )
+    )
     item = parse_waypoints(format_waypoints(mission)).items[0]
     assert (item.lat_e7, item.lon_e7) == (lat_e7, value_e7)
     assert item.alt_m == pytest.approx(12.34, abs=0.01)
@@ -63,8 +99,10 @@ def test_pymavlink_loads_the_same_items(tmp_path):
     os.environ["MAVLINK20"] = "1"  # before pymavlink is imported (design.md)
     mavwp = pytest.importorskip("pymavlink.mavwp")
     home = Home.from_degrees(47.397742, 8.545594, 488.0)
-    mission = build_mission(np.random.default_rng(3).uniform(-500, 500, (12, 3)) + [0, 0, 600],
-                            MissionSettings(home=home, finish="rtl", acceptance_radius_m=1.25))
+    mission = build_mission(
+        np.random.default_rng(3).uniform(-500, 500, (12, 3)) + [0, 0, 600],
+        MissionSettings(home=home, finish="rtl", acceptance_radius_m=1.25),
+    )
     path = tmp_path / "mission.waypoints"
     write_waypoints(path, mission)
     loader = mavwp.MAVWPLoader()
@@ -77,7 +115,12 @@ def test_pymavlink_loads_the_same_items(tmp_path):
     for seq, item in enumerate(expected, start=1):
         wp = loader.wp(seq)
         assert (wp.seq, wp.current, wp.frame, wp.command, wp.autocontinue) == (
-            seq, 0, item["frame"], item["command"], 1)
+            seq,
+            0,
+            item["frame"],
+            item["command"],
+            1,
+        )
         assert [wp.param1, wp.param2, wp.param3, wp.param4] == pytest.approx(item["params"])
         if item["frame"] == Frame.MISSION:
             assert (wp.x, wp.y) == (0, 0)
@@ -113,8 +156,10 @@ def test_mission_planner_sample():
 
 
 def test_comments_blank_lines_spaces_and_nan_are_read():
-    text = ("QGC WPL 110\r\n# written by hand\r\n0 1 0 16 0 0 0 0 1.5 2.5 10 1\r\n\r\n"
-            "1\t0\t3\t16\t0\t2\t0\tnan\t1.5\t2.5\t20\t0\r\n")
+    text = (
+        "QGC WPL 110\r\n# written by hand\r\n0 1 0 16 0 0 0 0 1.5 2.5 10 1\r\n\r\n"
+        "1\t0\t3\t16\t0\t2\t0\tnan\t1.5\t2.5\t20\t0\r\n"
+    )
     mission = parse_waypoints(text, firmware="px4")
     item = mission.items[0]
     assert mission.firmware == "px4" and math.isnan(item.params[3]) and not item.autocontinue
@@ -131,20 +176,34 @@ BROKEN = [
     ("QGC WPL 120\n" + HOME_LINE, "line 1: must be the header 'QGC WPL 110', got 'QGC WPL 120'"),
     ("QGC WPL 110\n", "no home line (seq 0)"),
     ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD[:-2], "line 3: must have 12 TAB-separated fields"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t3\t", "\tx\t", 1),
-     "line 3: frame: must be a whole number, got 'x'"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t20\t", "\tinf\t"),
-     "line 3: altitude: must be a finite number, got 'inf'"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("1\t", "2\t", 1),
-     "line 3: seq: must be 1, got 2"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("47.5", "91.0"),
-     "line 3: latitude: 91.0 is outside [-90, 90]"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("8.5", "-180.5"),
-     "line 3: longitude: -180.5 is outside [-180, 180]"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t3\t", "\t1\t", 1),
-     "line 3: frame: MAV_FRAME 1 is not supported"),
-    ("QGC WPL 110\n" + HOME_LINE + "\n" + line(1, 0, 2, 178, 1, 5, -1, 0, 0.5, 0, 0, 1),
-     "line 3: param5/param6 of a MAV_FRAME_MISSION item must be whole numbers"),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t3\t", "\tx\t", 1),
+        "line 3: frame: must be a whole number, got 'x'",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t20\t", "\tinf\t"),
+        "line 3: altitude: must be a finite number, got 'inf'",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("1\t", "2\t", 1),
+        "line 3: seq: must be 1, got 2",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("47.5", "91.0"),
+        "line 3: latitude: 91.0 is outside [-90, 90]",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("8.5", "-180.5"),
+        "line 3: longitude: -180.5 is outside [-180, 180]",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + GOOD.replace("\t3\t", "\t1\t", 1),
+        "line 3: frame: MAV_FRAME 1 is not supported",
+    ),
+    (
+        "QGC WPL 110\n" + HOME_LINE + "\n" + line(1, 0, 2, 178, 1, 5, -1, 0, 0.5, 0, 0, 1),
+        "line 3: param5/param6 of a MAV_FRAME_MISSION item must be whole numbers",
+    ),
     ("QGC WPL 110\n" + HOME_LINE.replace("400", "nan"), "line 2: altitude: home's altitude"),
 ]
 

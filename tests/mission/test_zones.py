@@ -11,8 +11,12 @@ from uavplan.mission.items import FenceCircle, FencePolygon, GeoFence, Mission
 from uavplan.mission.plan_file import format_plan, parse_plan
 from uavplan.mission.serialize import mission_from_dict, mission_to_dict
 
-SQUARE = ((-353600000, 1491600000), (-353600000, 1491610000), (-353610000, 1491610000),
-          (-353610000, 1491600000))
+SQUARE = (
+    (-353600000, 1491600000),
+    (-353600000, 1491610000),
+    (-353610000, 1491610000),
+    (-353610000, 1491600000),
+)
 FENCE = GeoFence(
     polygons=(FencePolygon(SQUARE, True), FencePolygon(SQUARE[:3], False)),
     circles=(FenceCircle((-353605000, 1491605000), 25.5, False),),

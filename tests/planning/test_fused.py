@@ -285,3 +285,23 @@ def test_guidance_backs_off_while_steps_toward_the_target_fail(backoff):
         assert any(guided for _, guided in grown)  # guidance still acts when the way is open
     else:
         assert guided_while_failing >= 5
+
+
+@pytest.mark.parametrize("kind", ["city", "forest", "overhang"])
+def test_refined_paths_pulled_taut_stay_clear_and_flyable_and_leave_the_first_path(kind):
+    # Pulling taut acts only once the first path is found: to it both runs are the same; the
+    # final path is collision-free by the dense check and within the kinematic limits.
+    params = PlannerParameters(max_yaw_deg=60.0, max_climb_deg=45.0, max_descent_deg=45.0)
+    plain = get_preset("baifr-no-taut")
+    budget = Budget(400, 20.0)
+    for seed in range(3):
+        world = generate_world(kind, 30 + seed).world
+        taut, _ = plan(world, get_preset("baifr"), params, budget, seed, SETUP)
+        loose, _ = plan(world, plain, params, budget, seed, SETUP)
+        first, other = taut.first_solution, loose.first_solution
+        assert (first.samples, first.length_m) == (other.samples, other.length_m)
+        check_path(world, taut.path)
+        assert np.abs(pitch_angles(taut.path[:-1], taut.path[1:])).max() <= 45.0 + 1e-6
+        assert turn_angles(taut.path[:-2], taut.path[1:-1], taut.path[2:]).max(initial=0.0) <= (
+            60.0 + 1e-6
+        )

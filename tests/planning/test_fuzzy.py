@@ -305,4 +305,3 @@ def test_the_regeneration_script_writes_the_same_table(tmp_path):
     with np.load(target) as arrays:
         assert np.array_equal(arrays["table"], built.table)
         assert np.array_equal(arrays["density_axis"], built.density_axis)
-

@@ -74,7 +74,10 @@ def plan_command(
         help="Mission config (YAML): home, speeds, finish, planner, post-processing.",
     ),
     planner: str | None = typer.Option(
-        None, "--planner", "-p", help=f"Preset (default {DEFAULTS.planner}); see `uavplan planners`."
+        None,
+        "--planner",
+        "-p",
+        help=f"Preset (default {DEFAULTS.planner}); see `uavplan planners`.",
     ),
     seed: int | None = typer.Option(
         None, "--seed", help=f"Seed of every random choice (default {DEFAULTS.seed})."
@@ -105,7 +108,9 @@ def plan_command(
         None, "--params", help="YAML file of planner parameters (name: number)."
     ),
     prune: bool | None = typer.Option(
-        None, "--prune/--no-prune", help=f"Triangle-inequality pruning (default {_on(DEFAULTS.prune)})."
+        None,
+        "--prune/--no-prune",
+        help=f"Triangle-inequality pruning (default {_on(DEFAULTS.prune)}).",
     ),
     smooth: bool | None = typer.Option(
         None, "--smooth/--no-smooth", help=f"B-spline smoothing (default {_on(DEFAULTS.smooth)})."
@@ -188,13 +193,15 @@ def plan_command(
     if plot_file is not None:
         from uavplan.plot import plot_result
 
-        plot_result(run.world, data, plot_file, view="all", trees=True, domains=True,
-                    option="--plot")
+        plot_result(
+            run.world, data, plot_file, view="all", trees=True, domains=True, option="--plot"
+        )
     if as_json:
         typer.echo(json.dumps(data, allow_nan=False))
     else:
-        typer.echo(_summary(world_file, settings.planner, settings.seed, result, run.setup_s,
-                            processed))
+        typer.echo(
+            _summary(world_file, settings.planner, settings.seed, result, run.setup_s, processed)
+        )
         if mission is not None and fence_summary(mission.fence):
             typer.echo(f"fence    {fence_summary(mission.fence)}")
     if not result.solved:

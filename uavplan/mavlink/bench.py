@@ -351,7 +351,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     if args.json:
         for result in results:
-            record = {"schema": BENCH_JSON_SCHEMA, **asdict(result), "transfer_s": result.transfer_s}
+            record = {
+                "schema": BENCH_JSON_SCHEMA,
+                **asdict(result),
+                "transfer_s": result.transfer_s,
+            }
             print(json.dumps(record))
     else:
         print(format_results(results))

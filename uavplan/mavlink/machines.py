@@ -512,8 +512,9 @@ class DownloadMachine(Machine):
         self.served_requests = 0
         # Re-ask for an item for as long as the retries at ``timeout`` would wait (at least
         # ``attempts`` tries): loss costs a resend timeout per try, not a failure after six.
-        self.item_budget = max(options.attempts * options.timeout,
-                               options.attempts * options.item_timeout)
+        self.item_budget = max(
+            options.attempts * options.timeout, options.attempts * options.item_timeout
+        )
 
     def _list(self) -> Any:
         return self.dialect.MAVLink_mission_request_list_message(

@@ -67,7 +67,9 @@ class TransferOptions:
         for name in ("timeout", "item_timeout"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise InputError(f"--{name.replace('_', '-')}: must be a positive number of seconds, got {value!r}")
+                raise InputError(
+                    f"--{name.replace('_', '-')}: must be a positive number of seconds, got {value!r}"
+                )
         if not isinstance(self.retries, int) or self.retries < 0:
             raise InputError(f"--retries: must be a whole number >= 0, got {self.retries!r}")
 

@@ -28,8 +28,11 @@ MAV_MISSION_OPERATION_CANCELLED = 15
 MAV_MISSION_TYPE_MISSION = 0
 MAV_MISSION_TYPE_FENCE = 1
 MAV_MISSION_TYPE_RALLY = 2
-MISSION_TYPES = {"mission": MAV_MISSION_TYPE_MISSION, "fence": MAV_MISSION_TYPE_FENCE,
-                 "rally": MAV_MISSION_TYPE_RALLY}
+MISSION_TYPES = {
+    "mission": MAV_MISSION_TYPE_MISSION,
+    "fence": MAV_MISSION_TYPE_FENCE,
+    "rally": MAV_MISSION_TYPE_RALLY,
+}
 MISSION_TYPE_NAMES = {number: name for name, number in MISSION_TYPES.items()}
 MAV_CMD_REQUEST_MESSAGE = 512
 MAVLINK_MSG_ID_HOME_POSITION = 242
@@ -49,7 +52,6 @@ _TO_INT_FRAME = {
 }
 _FROM_INT_FRAME = {wire: int(plain) for plain, wire in _TO_INT_FRAME.items()}
 GLOBAL_FRAMES = frozenset(_TO_INT_FRAME) | frozenset(_FROM_INT_FRAME)
-
 
 
 def mission_result_name(code: int) -> str:

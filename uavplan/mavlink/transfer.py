@@ -87,22 +87,70 @@ from uavplan.mission.fence import fence_from_items, rally_from_items
 from uavplan.mission.items import DEFAULT_HOME, Home, Mission, MissionItem
 
 __all__ = [
-    "ALTITUDE_TOLERANCE_M", "ARDUPILOT_POLICY", "FINAL_ACK_LOST", "FINAL_ACK_RECEIVED",
-    "MAVLINK_MSG_ID_HOME_POSITION", "MAV_CMD_REQUEST_MESSAGE", "MAV_FRAME_GLOBAL_INT",
-    "MAV_FRAME_GLOBAL_RELATIVE_ALT_INT", "MAV_FRAME_GLOBAL_TERRAIN_ALT",
-    "MAV_FRAME_GLOBAL_TERRAIN_ALT_INT", "MAV_MISSION_ACCEPTED", "MAV_MISSION_DENIED",
-    "MAV_MISSION_ERROR", "MAV_MISSION_INVALID_PARAM1", "MAV_MISSION_INVALID_SEQUENCE",
-    "MAV_MISSION_NO_SPACE", "MAV_MISSION_OPERATION_CANCELLED", "MAV_MISSION_TYPE_FENCE",
-    "MAV_MISSION_TYPE_MISSION", "MAV_MISSION_TYPE_RALLY", "MAV_MISSION_UNSUPPORTED_FRAME",
-    "MISSION_TYPES", "MISSION_TYPE_NAMES", "PX4_POLICY", "ClearMachine", "ClearReport",
-    "DownloadMachine", "DownloadReport", "FirmwarePolicy", "ItemDifference", "Machine",
-    "PartTransfer", "PartUpload", "Peer", "Progress", "RoundTrips", "Step", "TransferOptions",
-    "TransferStats", "UploadMachine", "UploadReport", "VerifyError", "VerifyReport",
-    "check_items", "clear_items", "clear_mission", "compare_items", "download_items",
-    "download_mission", "home_item", "int_frame", "item_from_message", "item_message",
-    "mission_result_name", "mission_result_text", "normalise_frame", "parse_types",
-    "policy_for", "run_machine", "types_held", "upload_items", "upload_mission",
-    "verify_items", "wire_frame",
+    "ALTITUDE_TOLERANCE_M",
+    "ARDUPILOT_POLICY",
+    "FINAL_ACK_LOST",
+    "FINAL_ACK_RECEIVED",
+    "MAVLINK_MSG_ID_HOME_POSITION",
+    "MAV_CMD_REQUEST_MESSAGE",
+    "MAV_FRAME_GLOBAL_INT",
+    "MAV_FRAME_GLOBAL_RELATIVE_ALT_INT",
+    "MAV_FRAME_GLOBAL_TERRAIN_ALT",
+    "MAV_FRAME_GLOBAL_TERRAIN_ALT_INT",
+    "MAV_MISSION_ACCEPTED",
+    "MAV_MISSION_DENIED",
+    "MAV_MISSION_ERROR",
+    "MAV_MISSION_INVALID_PARAM1",
+    "MAV_MISSION_INVALID_SEQUENCE",
+    "MAV_MISSION_NO_SPACE",
+    "MAV_MISSION_OPERATION_CANCELLED",
+    "MAV_MISSION_TYPE_FENCE",
+    "MAV_MISSION_TYPE_MISSION",
+    "MAV_MISSION_TYPE_RALLY",
+    "MAV_MISSION_UNSUPPORTED_FRAME",
+    "MISSION_TYPES",
+    "MISSION_TYPE_NAMES",
+    "PX4_POLICY",
+    "ClearMachine",
+    "ClearReport",
+    "DownloadMachine",
+    "DownloadReport",
+    "FirmwarePolicy",
+    "ItemDifference",
+    "Machine",
+    "PartTransfer",
+    "PartUpload",
+    "Peer",
+    "Progress",
+    "RoundTrips",
+    "Step",
+    "TransferOptions",
+    "TransferStats",
+    "UploadMachine",
+    "UploadReport",
+    "VerifyError",
+    "VerifyReport",
+    "check_items",
+    "clear_items",
+    "clear_mission",
+    "compare_items",
+    "download_items",
+    "download_mission",
+    "home_item",
+    "int_frame",
+    "item_from_message",
+    "item_message",
+    "mission_result_name",
+    "mission_result_text",
+    "normalise_frame",
+    "parse_types",
+    "policy_for",
+    "run_machine",
+    "types_held",
+    "upload_items",
+    "upload_mission",
+    "verify_items",
+    "wire_frame",
 ]
 
 TYPE_ORDER = ("mission", "fence", "rally")
@@ -132,9 +180,9 @@ def types_held(mission: Mission) -> tuple[str, ...]:
 
 
 def _what(mission_type: int) -> str:
-    return "mission" if mission_type == MAV_MISSION_TYPE_MISSION else MISSION_TYPE_NAMES[
-        mission_type
-    ]
+    return (
+        "mission" if mission_type == MAV_MISSION_TYPE_MISSION else MISSION_TYPE_NAMES[mission_type]
+    )
 
 
 # -- operations on a session -----------------------------------------------------------------
@@ -299,8 +347,7 @@ def upload_part(
     return PartUpload(
         mission_type=what,
         wire_items=len(wire),
-        home_at_seq0=policy_for(session.vehicle.firmware).has_home(mission_type)
-        and bool(wire),
+        home_at_seq0=policy_for(session.vehicle.firmware).has_home(mission_type) and bool(wire),
         stats=stats,
         verify=report,
         final_ack=final_ack,
@@ -466,4 +513,3 @@ def clear_mission(
         return ClearReport(vehicle=opened.session.vehicle, parts=parts)
     finally:
         opened.close()
-

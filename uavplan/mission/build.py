@@ -85,8 +85,9 @@ class MissionSettings:
             raise ValueError(f"takeoff_alt_m must be finite, got {self.takeoff_alt_m!r}")
 
 
-def _positioned(command: Command, params: tuple[float, float, float, float],
-                lat: float, lon: float, alt: float) -> MissionItem:
+def _positioned(
+    command: Command, params: tuple[float, float, float, float], lat: float, lon: float, alt: float
+) -> MissionItem:
     return MissionItem(
         command=int(command),
         frame=int(Frame.GLOBAL_RELATIVE_ALT),
@@ -124,15 +125,18 @@ def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Missi
                 "set takeoff_alt to a positive height"
             )
         # param1 pitch (planes only), param4 yaw NaN = keep the current heading.
-        items.append(_positioned(Command.NAV_TAKEOFF, (0.0, 0.0, 0.0, NAN),
-                                 start[0], start[1], takeoff_alt))
+        items.append(
+            _positioned(Command.NAV_TAKEOFF, (0.0, 0.0, 0.0, NAN), start[0], start[1], takeoff_alt)
+        )
 
     if settings.include_speed_change:
-        items.append(MissionItem(
-            command=int(Command.DO_CHANGE_SPEED),
-            frame=int(Frame.MISSION),
-            params=(SPEED_TYPE_GROUND, float(settings.cruise_speed), THROTTLE_UNCHANGED, 0.0),
-        ))
+        items.append(
+            MissionItem(
+                command=int(Command.DO_CHANGE_SPEED),
+                frame=int(Frame.MISSION),
+                params=(SPEED_TYPE_GROUND, float(settings.cruise_speed), THROTTLE_UNCHANGED, 0.0),
+            )
+        )
 
     # param1 hold 0 s, param2 acceptance radius, param3 pass radius 0 (through the point),
     # param4 yaw NaN.
@@ -144,8 +148,9 @@ def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Missi
         # param1 abort altitude 0 (default), param2 precision landing off, param4 yaw NaN.
         items.append(_positioned(Command.NAV_LAND, (0.0, 0.0, 0.0, NAN), goal[0], goal[1], 0.0))
     elif settings.finish == FINISH_RTL:
-        items.append(MissionItem(command=int(Command.NAV_RETURN_TO_LAUNCH),
-                                 frame=int(Frame.MISSION)))
+        items.append(
+            MissionItem(command=int(Command.NAV_RETURN_TO_LAUNCH), frame=int(Frame.MISSION))
+        )
 
     return Mission(
         items=tuple(items),

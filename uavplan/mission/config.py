@@ -107,8 +107,19 @@ class MissionConfig:
 
 
 _TOP_KEYS = (
-    "world", "home", "takeoff", "takeoff_alt", "cruise_speed", "hover_speed", "finish",
-    "firmware", "acceptance_radius", "planner", "postprocess", "fence", "rally",
+    "world",
+    "home",
+    "takeoff",
+    "takeoff_alt",
+    "cruise_speed",
+    "hover_speed",
+    "finish",
+    "firmware",
+    "acceptance_radius",
+    "planner",
+    "postprocess",
+    "fence",
+    "rally",
 )
 _FENCE_KEYS = ("enabled", "margin", "polygons", "circles")
 _POLYGON_KEYS = ("inclusion", "points", "latlon")
@@ -182,8 +193,7 @@ def _planner(value: Any, where: Where) -> dict[str, Any]:
         (where / "seed").fail(f"must not be negative, got {seed}")
     params_data = expect_mapping(data.get("params") or {}, where / "params")
     params = {
-        name_: _number(number, where / "params" / name_)
-        for name_, number in params_data.items()
+        name_: _number(number, where / "params" / name_) for name_, number in params_data.items()
     }
     return {
         "planner": name,
@@ -257,8 +267,9 @@ def _zone_circle(value: Any, where: Where, home: Home) -> Zone:
         (where / "radius").fail("missing (metres)")
     radius = _positive(entry["radius"], where / "radius")
     inclusion = _optional(entry, "inclusion", where, expect_bool, False)
-    return Zone(inclusion=inclusion, label=where.path, center=(center[0], center[1]),
-                radius_m=radius)
+    return Zone(
+        inclusion=inclusion, label=where.path, center=(center[0], center[1]), radius_m=radius
+    )
 
 
 def _fence(value: Any, where: Where, home: Home) -> FenceSettings:
@@ -296,8 +307,9 @@ def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
                 (place / key).fail("missing (a rally point needs lat, lon and alt above home)")
         lat = check_latitude(_number(entry["lat"], place / "lat"), place / "lat")
         lon = check_longitude(_number(entry["lon"], place / "lon"), place / "lon")
-        points.append(RallyPoint(degrees_to_e7(lat), degrees_to_e7(lon),
-                                 _number(entry["alt"], place / "alt")))
+        points.append(
+            RallyPoint(degrees_to_e7(lat), degrees_to_e7(lon), _number(entry["alt"], place / "alt"))
+        )
     return tuple(points)
 
 
@@ -328,12 +340,15 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
         takeoff_alt_m=_optional(data, "takeoff_alt", root, _positive, None),
         cruise_speed=_optional(data, "cruise_speed", root, _positive, defaults.cruise_speed),
         hover_speed=_optional(data, "hover_speed", root, _positive, defaults.hover_speed),
-        finish=_optional(data, "finish", root,
-                         lambda v, w: expect_choice(v, FINISHES, w), defaults.finish),
-        firmware=_optional(data, "firmware", root,
-                           lambda v, w: expect_choice(v, FIRMWARES, w), defaults.firmware),
-        acceptance_radius_m=_optional(data, "acceptance_radius", root, _non_negative,
-                                      defaults.acceptance_radius_m),
+        finish=_optional(
+            data, "finish", root, lambda v, w: expect_choice(v, FINISHES, w), defaults.finish
+        ),
+        firmware=_optional(
+            data, "firmware", root, lambda v, w: expect_choice(v, FIRMWARES, w), defaults.firmware
+        ),
+        acceptance_radius_m=_optional(
+            data, "acceptance_radius", root, _non_negative, defaults.acceptance_radius_m
+        ),
         run=RunChoices(
             **_optional(data, "planner", root, _planner, {}),
             **_optional(data, "postprocess", root, _postprocess, {}),

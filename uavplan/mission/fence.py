@@ -104,31 +104,38 @@ def world_zones(world: World, margin_m: float = DEFAULT_FENCE_MARGIN_M) -> list[
         Zone(
             inclusion=True,
             label=f"the world's bounds + {m:g} m",
-            vertices=np.array([[x0 - m, y0 - m], [x1 + m, y0 - m], [x1 + m, y1 + m],
-                               [x0 - m, y1 + m]]),
+            vertices=np.array(
+                [[x0 - m, y0 - m], [x1 + m, y0 - m], [x1 + m, y1 + m], [x0 - m, y1 + m]]
+            ),
             from_world=True,
         )
     ]
     c = world.cylinders
     for index in range(len(c.radii)):
         if c.z_min[index] <= floor and c.z_max[index] >= ceiling:
-            zones.append(Zone(
-                inclusion=False,
-                label=f"cylinder {index}",
-                center=(float(c.centers[index][0]), float(c.centers[index][1])),
-                radius_m=float(c.radii[index]),
-                from_world=True,
-            ))
+            zones.append(
+                Zone(
+                    inclusion=False,
+                    label=f"cylinder {index}",
+                    center=(float(c.centers[index][0]), float(c.centers[index][1])),
+                    radius_m=float(c.radii[index]),
+                    from_world=True,
+                )
+            )
     b = world.boxes
     for index in range(len(b.mins)):
         (bx0, by0, bz0), (bx1, by1, bz1) = b.mins[index], b.maxs[index]
         if bz0 <= floor and bz1 >= ceiling:
-            zones.append(Zone(
-                inclusion=False,
-                label=f"box {index}",
-                vertices=np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]], dtype=float),
-                from_world=True,
-            ))
+            zones.append(
+                Zone(
+                    inclusion=False,
+                    label=f"box {index}",
+                    vertices=np.array(
+                        [[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]], dtype=float
+                    ),
+                    from_world=True,
+                )
+            )
     return zones
 
 
@@ -255,16 +262,19 @@ def fence_local_outlines(fence: GeoFence, home: Home) -> list[tuple[bool, np.nda
     """Each zone's outline in world metres, for plotting: (inclusion, (K, 2) x, y), closed."""
     outlines = []
     for polygon in fence.polygons:
-        geodetic = np.array([[e7_to_degrees(a), e7_to_degrees(b), 0.0] for a, b in
-                             polygon.vertices])
+        geodetic = np.array(
+            [[e7_to_degrees(a), e7_to_degrees(b), 0.0] for a, b in polygon.vertices]
+        )
         xy = geodetic_to_enu(geodetic, home)[:, :2]
         outlines.append((polygon.inclusion, np.vstack([xy, xy[:1]])))
     for circle in fence.circles:
-        c = geodetic_to_enu(np.array([e7_to_degrees(circle.center[0]),
-                                      e7_to_degrees(circle.center[1]), 0.0]), home)
+        c = geodetic_to_enu(
+            np.array([e7_to_degrees(circle.center[0]), e7_to_degrees(circle.center[1]), 0.0]), home
+        )
         angle = np.linspace(0.0, 2 * math.pi, 73)
-        xy = np.column_stack([c[0] + circle.radius_m * np.cos(angle),
-                              c[1] + circle.radius_m * np.sin(angle)])
+        xy = np.column_stack(
+            [c[0] + circle.radius_m * np.cos(angle), c[1] + circle.radius_m * np.sin(angle)]
+        )
         outlines.append((circle.inclusion, xy))
     return outlines
 
@@ -279,13 +289,17 @@ def rally_point(point_enu: Sequence[float], home: Home) -> RallyPoint:
 
 
 def _vertex_command(inclusion: bool) -> int:
-    return int(Command.NAV_FENCE_POLYGON_VERTEX_INCLUSION if inclusion
-               else Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+    return int(
+        Command.NAV_FENCE_POLYGON_VERTEX_INCLUSION
+        if inclusion
+        else Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+    )
 
 
 def _circle_command(inclusion: bool) -> int:
-    return int(Command.NAV_FENCE_CIRCLE_INCLUSION if inclusion
-               else Command.NAV_FENCE_CIRCLE_EXCLUSION)
+    return int(
+        Command.NAV_FENCE_CIRCLE_INCLUSION if inclusion else Command.NAV_FENCE_CIRCLE_EXCLUSION
+    )
 
 
 def fence_items(fence: GeoFence) -> tuple[MissionItem, ...]:
@@ -294,12 +308,27 @@ def fence_items(fence: GeoFence) -> tuple[MissionItem, ...]:
     for polygon in fence.polygons:
         count = float(len(polygon.vertices))
         for lat_e7, lon_e7 in polygon.vertices:
-            items.append(MissionItem(_vertex_command(polygon.inclusion), int(Frame.GLOBAL),
-                                     (count, 0.0, 0.0, 0.0), lat_e7, lon_e7, 0.0))
+            items.append(
+                MissionItem(
+                    _vertex_command(polygon.inclusion),
+                    int(Frame.GLOBAL),
+                    (count, 0.0, 0.0, 0.0),
+                    lat_e7,
+                    lon_e7,
+                    0.0,
+                )
+            )
     for circle in fence.circles:
-        items.append(MissionItem(_circle_command(circle.inclusion), int(Frame.GLOBAL),
-                                 (float(circle.radius_m), 0.0, 0.0, 0.0),
-                                 circle.center[0], circle.center[1], 0.0))
+        items.append(
+            MissionItem(
+                _circle_command(circle.inclusion),
+                int(Frame.GLOBAL),
+                (float(circle.radius_m), 0.0, 0.0, 0.0),
+                circle.center[0],
+                circle.center[1],
+                0.0,
+            )
+        )
     return tuple(items)
 
 
@@ -319,25 +348,33 @@ def fence_from_items(items: Sequence[MissionItem], source: str = "fence") -> Geo
         if command in _VERTEX_COMMANDS:
             count = item.params[0]
             if not (math.isfinite(count) and float(count).is_integer() and count >= 3):
-                raise InputError(f"{source}: item {index}: a polygon needs param1 = its vertex "
-                                 f"count (3 or more), not {count}")
-            run = items[index:index + int(count)]
+                raise InputError(
+                    f"{source}: item {index}: a polygon needs param1 = its vertex "
+                    f"count (3 or more), not {count}"
+                )
+            run = items[index : index + int(count)]
             if len(run) < count or any(
                 int(v.command) != command or v.params[0] != count for v in run
             ):
-                raise InputError(f"{source}: item {index}: the polygon of {int(count)} vertices "
-                                 "is not followed by that many of its kind")
-            polygons.append(FencePolygon(tuple((v.lat_e7, v.lon_e7) for v in run),
-                                         _VERTEX_COMMANDS[command]))
+                raise InputError(
+                    f"{source}: item {index}: the polygon of {int(count)} vertices "
+                    "is not followed by that many of its kind"
+                )
+            polygons.append(
+                FencePolygon(tuple((v.lat_e7, v.lon_e7) for v in run), _VERTEX_COMMANDS[command])
+            )
             index += int(count)
             continue
         if command in _CIRCLE_COMMANDS:
             radius = item.params[0]
             if not (math.isfinite(radius) and radius > 0):
-                raise InputError(f"{source}: item {index}: a circle needs a positive radius "
-                                 f"(param1), not {radius}")
-            circles.append(FenceCircle((item.lat_e7, item.lon_e7), float(radius),
-                                       _CIRCLE_COMMANDS[command]))
+                raise InputError(
+                    f"{source}: item {index}: a circle needs a positive radius "
+                    f"(param1), not {radius}"
+                )
+            circles.append(
+                FenceCircle((item.lat_e7, item.lon_e7), float(radius), _CIRCLE_COMMANDS[command])
+            )
         elif command != Command.NAV_FENCE_RETURN_POINT:
             raise InputError(f"{source}: item {index}: command {command} is not a fence item")
         index += 1
@@ -347,8 +384,14 @@ def fence_from_items(items: Sequence[MissionItem], source: str = "fence") -> Geo
 def rally_items(points: Sequence[RallyPoint]) -> tuple[MissionItem, ...]:
     """Rally points as the items of mission_type RALLY."""
     return tuple(
-        MissionItem(int(Command.NAV_RALLY_POINT), int(Frame.GLOBAL_RELATIVE_ALT),
-                    (0.0, 0.0, 0.0, 0.0), p.lat_e7, p.lon_e7, float(p.alt_m))
+        MissionItem(
+            int(Command.NAV_RALLY_POINT),
+            int(Frame.GLOBAL_RELATIVE_ALT),
+            (0.0, 0.0, 0.0, 0.0),
+            p.lat_e7,
+            p.lon_e7,
+            float(p.alt_m),
+        )
         for p in points
     )
 
@@ -358,8 +401,7 @@ def rally_from_items(items: Sequence[MissionItem], source: str = "rally") -> tup
     points = []
     for index, item in enumerate(items):
         if int(item.command) != Command.NAV_RALLY_POINT:
-            raise InputError(f"{source}: item {index}: command {item.command} is not a rally "
-                             "point")
+            raise InputError(f"{source}: item {index}: command {item.command} is not a rally point")
         points.append(RallyPoint(item.lat_e7, item.lon_e7, float(item.alt_m)))
     return tuple(points)
 

@@ -103,8 +103,10 @@ def write_mission(
 
         dropped = dropped_by_waypoints(mission)
         if dropped is not None and on_warning is not None:
-            on_warning(f"{os.fspath(path)}: a .waypoints file holds the mission only: "
-                       f"{dropped} not written (a .plan keeps them)")
+            on_warning(
+                f"{os.fspath(path)}: a .waypoints file holds the mission only: "
+                f"{dropped} not written (a .plan keeps them)"
+            )
         text = format_waypoints(mission)
     try:
         atomic_write_text(path, text)

@@ -64,9 +64,7 @@ def geodetic_to_enu(points_geodetic: np.ndarray, home: Home) -> np.ndarray:
     # correct by the plane's height above the ellipsoid there.
     height = np.full(len(flat), home.alt_amsl_m)
     for _ in range(_INVERSE_STEPS):
-        east, north, _ = pymap3d.geodetic2enu(
-            lat, lon, height, home.lat, home.lon, home.alt_amsl_m
-        )
+        east, north, _ = pymap3d.geodetic2enu(lat, lon, height, home.lat, home.lon, home.alt_amsl_m)
         _, _, height = pymap3d.enu2geodetic(
             east, north, np.zeros(len(flat)), home.lat, home.lon, home.alt_amsl_m
         )

@@ -168,8 +168,9 @@ def fence_to_plan(fence: GeoFence) -> dict[str, Any]:
 def rally_to_plan(points: tuple[RallyPoint, ...]) -> dict[str, Any]:
     """QGroundControl's ``rallyPoints`` section (version 2)."""
     return {
-        "points": [[e7_to_degrees(p.lat_e7), e7_to_degrees(p.lon_e7), float(p.alt_m)]
-                   for p in points],
+        "points": [
+            [e7_to_degrees(p.lat_e7), e7_to_degrees(p.lon_e7), float(p.alt_m)] for p in points
+        ],
         "version": FENCE_RALLY_VERSION,
     }
 
@@ -328,7 +329,7 @@ def _read_items(
         place = where / index
         entry = dict(expect_mapping(raw, place))
         if "type" not in entry:
-            (place / "type").fail("missing (must be \"SimpleItem\" or \"ComplexItem\")")
+            (place / "type").fail('missing (must be "SimpleItem" or "ComplexItem")')
         item_type = expect_string(entry["type"], place / "type")
         if item_type in ("SimpleItem", "missionItem"):  # "missionItem": QGC's oldest name
             items.append(_simple_item(entry, place, warn))
@@ -349,7 +350,7 @@ def _read_items(
             warn(f"{place.source}: {place.path}: skipped ComplexItem {describe(kind)}")
         else:
             (place / "type").fail(
-                f"unknown item type {item_type!r} (must be \"SimpleItem\" or \"ComplexItem\")"
+                f'unknown item type {item_type!r} (must be "SimpleItem" or "ComplexItem")'
             )
     return _remap_do_jumps(items, jump_ids, file_indices, where)
 
@@ -363,8 +364,9 @@ def _latlon_e7(value: Any, where: Where) -> tuple[int, int]:
     return degrees_to_e7(lat), degrees_to_e7(lon)
 
 
-def _section_version(document: dict[str, Any], key: str, root: Where, warn: WarningSink
-                     ) -> dict[str, Any] | None:
+def _section_version(
+    document: dict[str, Any], key: str, root: Where, warn: WarningSink
+) -> dict[str, Any] | None:
     """The section ``key`` if it is at version 2; None (with a warning if it holds anything)
     when it is absent or at another version, which QGroundControl ignores too."""
     if key not in document:
@@ -374,16 +376,19 @@ def _section_version(document: dict[str, Any], key: str, root: Where, warn: Warn
     if version != FENCE_RALLY_VERSION:
         lists = ("circles", "polygons", "polygon", "points")
         if any(isinstance(section.get(name), list) and section[name] for name in lists):
-            warn(f"{root.source}: {key}: version {version} not read (QGroundControl reads "
-                 f"version {FENCE_RALLY_VERSION} only)")
+            warn(
+                f"{root.source}: {key}: version {version} not read (QGroundControl reads "
+                f"version {FENCE_RALLY_VERSION} only)"
+            )
         return None
     return section
 
 
 # QGroundControl's geoFence: {"polygon": [[lat, lon], ...]} and {"circle": {"center": [lat,
 # lon], "radius": m}}, each with "inclusion"; other keys (QGC's "version") are tolerated.
-_ZONES = ZoneLayout(vertices="polygon", circle="circle", center="center", radius="radius",
-                    point=_latlon_e7)
+_ZONES = ZoneLayout(
+    vertices="polygon", circle="circle", center="center", radius="radius", point=_latlon_e7
+)
 
 
 def _read_fence(document: dict[str, Any], root: Where, warn: WarningSink) -> GeoFence:
@@ -451,7 +456,7 @@ def parse_plan(
     document = dict(expect_mapping(data, root))
 
     if "fileType" not in document:
-        (root / "fileType").fail(f"missing (a QGroundControl plan has \"{PLAN_FILE_TYPE}\")")
+        (root / "fileType").fail(f'missing (a QGroundControl plan has "{PLAN_FILE_TYPE}")')
     file_type = expect_string(document["fileType"], root / "fileType")
     if file_type != PLAN_FILE_TYPE:
         (root / "fileType").fail(f"{file_type!r} is not {PLAN_FILE_TYPE!r}")
@@ -488,12 +493,19 @@ def parse_plan(
         if speeds[key] < 0:
             (where / key).fail(f"speed {speeds[key]!r} is negative")
     return Mission(
-        items=tuple(_read_items(expect_list(mission["items"], where / "items"), where / "items",
-                                skip_complex_items, warn)),
+        items=tuple(
+            _read_items(
+                expect_list(mission["items"], where / "items"),
+                where / "items",
+                skip_complex_items,
+                warn,
+            )
+        ),
         home=_home(mission["plannedHomePosition"], where / "plannedHomePosition"),
         firmware=_FIRMWARE_BY_TYPE[firmware_type],
-        vehicle_type=expect_integer(mission.get("vehicleType", MAV_TYPE_QUADROTOR),
-                                    where / "vehicleType"),
+        vehicle_type=expect_integer(
+            mission.get("vehicleType", MAV_TYPE_QUADROTOR), where / "vehicleType"
+        ),
         cruise_speed=speeds["cruiseSpeed"],
         hover_speed=speeds["hoverSpeed"],
         fence=fence,

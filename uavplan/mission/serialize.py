@@ -38,7 +38,14 @@ from uavplan.mission.items import (
 from uavplan.mission.zones import ZoneLayout, read_circles, read_polygons
 
 _MISSION_KEYS = (
-    "firmware", "vehicle_type", "cruise_speed", "hover_speed", "home", "items", "fence", "rally",
+    "firmware",
+    "vehicle_type",
+    "cruise_speed",
+    "hover_speed",
+    "home",
+    "items",
+    "fence",
+    "rally",
 )
 _FENCE_KEYS = ("polygons", "circles", "ceiling_m")
 _POLYGON_KEYS = ("inclusion", "vertices")
@@ -131,9 +138,15 @@ def _e7_pair(value: Any, where: Where) -> tuple[int, int]:
 
 # uavplan's own: {"vertices": [[lat_e7, lon_e7], ...]} and {"center": [lat_e7, lon_e7],
 # "radius_m": m}, each with "inclusion"; no other keys.
-_ZONES = ZoneLayout(vertices="vertices", circle=None, center="center", radius="radius_m",
-                    point=_e7_pair,
-                    polygon_keys=_POLYGON_KEYS, circle_keys=_CIRCLE_KEYS)
+_ZONES = ZoneLayout(
+    vertices="vertices",
+    circle=None,
+    center="center",
+    radius="radius_m",
+    point=_e7_pair,
+    polygon_keys=_POLYGON_KEYS,
+    circle_keys=_CIRCLE_KEYS,
+)
 
 
 def _fence_from_dict(value: Any, where: Where) -> GeoFence:
@@ -152,11 +165,13 @@ def _rally_from_dict(value: Any, where: Where) -> tuple[RallyPoint, ...]:
     for i, raw in enumerate(expect_list(value, where)):
         entry = expect_mapping(raw, where / i)
         check_keys(entry, _RALLY_KEYS, where / i)
-        points.append(RallyPoint(
-            _int32(entry.get("lat_e7"), where / i / "lat_e7"),
-            _int32(entry.get("lon_e7"), where / i / "lon_e7"),
-            expect_number(entry.get("alt_m"), where / i / "alt_m"),
-        ))
+        points.append(
+            RallyPoint(
+                _int32(entry.get("lat_e7"), where / i / "lat_e7"),
+                _int32(entry.get("lon_e7"), where / i / "lon_e7"),
+                expect_number(entry.get("alt_m"), where / i / "alt_m"),
+            )
+        )
     return tuple(points)
 
 
@@ -187,14 +202,18 @@ def mission_from_dict(data: Any, source: str = "mission") -> Mission:
     return Mission(
         items=tuple(_item_from_dict(item, root / "items" / i) for i, item in enumerate(items)),
         home=home,
-        firmware=expect_choice(document.get("firmware", defaults.firmware), FIRMWARES,
-                               root / "firmware"),
-        vehicle_type=expect_integer(document.get("vehicle_type", defaults.vehicle_type),
-                                    root / "vehicle_type"),
-        cruise_speed=expect_number(document.get("cruise_speed", defaults.cruise_speed),
-                                   root / "cruise_speed"),
-        hover_speed=expect_number(document.get("hover_speed", defaults.hover_speed),
-                                  root / "hover_speed"),
+        firmware=expect_choice(
+            document.get("firmware", defaults.firmware), FIRMWARES, root / "firmware"
+        ),
+        vehicle_type=expect_integer(
+            document.get("vehicle_type", defaults.vehicle_type), root / "vehicle_type"
+        ),
+        cruise_speed=expect_number(
+            document.get("cruise_speed", defaults.cruise_speed), root / "cruise_speed"
+        ),
+        hover_speed=expect_number(
+            document.get("hover_speed", defaults.hover_speed), root / "hover_speed"
+        ),
         fence=_fence_from_dict(document.get("fence", {}), root / "fence"),
         rally=_rally_from_dict(document.get("rally", []), root / "rally"),
     )

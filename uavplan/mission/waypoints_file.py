@@ -48,8 +48,18 @@ from uavplan.mission.items import (
 HEADER = "QGC WPL 110"
 FIELD_COUNT = 12
 _FIELD_NAMES = (
-    "seq", "current", "frame", "command", "param1", "param2", "param3", "param4",
-    "latitude", "longitude", "altitude", "autocontinue",
+    "seq",
+    "current",
+    "frame",
+    "command",
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "latitude",
+    "longitude",
+    "altitude",
+    "autocontinue",
 )
 _INTEGER_FIELDS = frozenset({0, 1, 2, 3, 11})
 # Global frames (x/y are latitude/longitude) and MAV_FRAME_MISSION, as the .plan reader.
@@ -73,9 +83,14 @@ def _line(seq: int, current: int, item: MissionItem) -> str:
     else:  # MAV_FRAME_MISSION: x/y are plain integers
         x_text, y_text = str(int(item.lat_e7)), str(int(item.lon_e7))
     fields = [
-        str(seq), str(current), str(int(item.frame)), str(int(item.command)),
+        str(seq),
+        str(current),
+        str(int(item.frame)),
+        str(int(item.command)),
         *(_number_text(p) for p in item.params),
-        x_text, y_text, _number_text(item.alt_m),
+        x_text,
+        y_text,
+        _number_text(item.alt_m),
         "1" if item.autocontinue else "0",
     ]
     return "\t".join(fields)
@@ -174,15 +189,17 @@ def parse_waypoints(text: str, source: str = "waypoints", *, firmware: str = ARD
             home = Home(lat_e7, lon_e7, values[10])
             continue
         lat_e7, lon_e7 = _check_position(frame, values, where)
-        items.append(MissionItem(
-            command=command,
-            frame=frame,
-            params=(values[4], values[5], values[6], values[7]),
-            lat_e7=lat_e7,
-            lon_e7=lon_e7,
-            alt_m=values[10],
-            autocontinue=values[11] != 0,
-        ))
+        items.append(
+            MissionItem(
+                command=command,
+                frame=frame,
+                params=(values[4], values[5], values[6], values[7]),
+                lat_e7=lat_e7,
+                lon_e7=lon_e7,
+                alt_m=values[10],
+                autocontinue=values[11] != 0,
+            )
+        )
     if home is None:
         raise InputError(f"{source}: no home line (seq 0) after the header")
     return Mission(items=tuple(items), home=home, firmware=firmware)

@@ -52,10 +52,12 @@ def read_polygons(value: Any, where: Where, layout: ZoneLayout) -> tuple[FencePo
         vertices = expect_list(entry.get(layout.vertices, []), at)
         if len(vertices) < 3:
             at.fail(f"a polygon needs 3 or more vertices, got {len(vertices)}")
-        polygons.append(FencePolygon(
-            tuple(layout.point(v, at / i) for i, v in enumerate(vertices)),
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
+        polygons.append(
+            FencePolygon(
+                tuple(layout.point(v, at / i) for i, v in enumerate(vertices)),
+                expect_bool(entry.get("inclusion", True), place / "inclusion"),
+            )
+        )
     return tuple(polygons)
 
 
@@ -74,9 +76,11 @@ def read_circles(value: Any, where: Where, layout: ZoneLayout) -> tuple[FenceCir
         radius = expect_number(body.get(layout.radius), at / layout.radius)
         if not radius > 0:
             (at / layout.radius).fail(f"must be positive, got {radius!r}")
-        circles.append(FenceCircle(
-            layout.point(body.get(layout.center), at / layout.center),
-            float(radius),
-            expect_bool(entry.get("inclusion", True), place / "inclusion"),
-        ))
+        circles.append(
+            FenceCircle(
+                layout.point(body.get(layout.center), at / layout.center),
+                float(radius),
+                expect_bool(entry.get("inclusion", True), place / "inclusion"),
+            )
+        )
     return tuple(circles)

@@ -106,7 +106,9 @@ def choose_middle_in_sight(
     candidates = candidates[world.contains(candidates)]
     candidates = candidates[signed_distance(world, candidates) >= keep]
     if len(candidates) == 0:
-        return (None, "no free middle point candidate: two trees") if drop_blind else (fallback, note)
+        return (
+            (None, "no free middle point candidate: two trees") if drop_blind else (fallback, note)
+        )
     count = len(candidates)
     starts = np.vstack([np.broadcast_to(start, (count, 3)), candidates])
     ends = np.vstack([candidates, np.broadcast_to(goal, (count, 3))])

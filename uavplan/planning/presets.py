@@ -75,6 +75,7 @@ class Preset:
     dense_prune: bool = False  # prune again with the legs cut to half the step
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no APF guidance while steps toward the target fail
+    taut: bool = False  # after the first path, each new best path is also pulled taut
 
 
 PRESETS: dict[str, Preset] = {
@@ -151,7 +152,8 @@ PRESETS: dict[str, Preset] = {
         Preset(
             "baifr",
             "BAIFR: baifr-paper + middle point in sight (else two trees), target and guidance "
-            "backoff, long links, pruning with the legs cut, straight halves, middle released",
+            "backoff, long links, pruning with the legs cut, straight halves, middle released, "
+            "refined paths pulled taut",
             4,
             partition=True,
             informed=True,
@@ -164,6 +166,7 @@ PRESETS: dict[str, Preset] = {
             dense_prune=True,
             long_links=4,
             guidance_backoff=True,
+            taut=True,
         ),
     )
 }
@@ -183,6 +186,7 @@ _ABLATIONS = {
     ),
     "guidance-backoff": ("guidance backoff (APF always on)", {"guidance_backoff": False}),
     "long": ("long links", {"long_links": 0}),
+    "taut": ("pulling the refined paths taut", {"taut": False}),
     "uniform": ("uniform samples when backed off (eq. 7's instead)", {"backoff_uniform": False}),
     "dense-prune": ("pruning with the legs cut", {"dense_prune": False}),
     "straight": ("straight halves", {"straight_halves": False}),
@@ -201,6 +205,9 @@ for _key, (_what, _changes) in _ABLATIONS.items():
     PRESETS[_name] = dataclasses.replace(
         PRESETS["baifr"], name=_name, summary=f"ablation: baifr without {_what}", **_changes
     )
+
+# Sweeps of shorten_path on each refined path (taut): 16 measured no better than 8.
+TAUT_SWEEPS = 8
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -392,4 +399,5 @@ def build_strategy(
         prune_spacing=0.5 * p.step if preset.dense_prune else None,
         long_links=preset.long_links,
         guidance_backoff=preset.guidance_backoff,
+        shorten_sweeps=TAUT_SWEEPS if preset.taut else 0,
     )

@@ -32,7 +32,7 @@ from uavplan.kinematics import KinematicLimits, path_within
 from uavplan.planning.tree import Tree
 from uavplan.planning.validator import MotionValidator
 from uavplan.planning.validator import repeat_rows as _stack
-from uavplan.polyline import path_length, prune_path, sample_polyline
+from uavplan.polyline import path_length, prune_path, sample_polyline, shorten_path
 from uavplan.world import World
 
 if TYPE_CHECKING:
@@ -100,6 +100,7 @@ class Strategy:
     prune_spacing: float | None = None  # prune again with legs cut to this (shortcut corners)
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no guidance while steps toward the target fail
+    shorten_sweeps: int = 0  # each incumbent is also pulled taut by this many sweeps
 
 
 @dataclass(frozen=True)
@@ -317,6 +318,9 @@ class Search:
         # A pruned path (strategy.prune) cheaper than any in the trees: (K, 3) and its length.
         self.incumbent: np.ndarray | None = None
         self.incumbent_cost = math.inf
+        # After the first path (the refine phase): each new pruned path is also pulled taut.
+        self.refining = False
+        self.pruned_cost = math.inf
         self._chain_key: tuple | None = None
         self._chain_value: tuple[float, tuple | None] = (math.inf, None)
 
@@ -453,6 +457,11 @@ class Search:
         if self.strategy.prune_spacing is not None:
             path = self._prune_densified(path)
         cost = path_length(path)
+        if self.refining and self.strategy.shorten_sweeps and cost < self.pruned_cost:
+            # Only a pruned path better than every earlier one is worth pulling taut.
+            self.pruned_cost = cost
+            path = self._shortened(path)
+            cost = path_length(path)
         if cost >= self.incumbent_cost or not path_within(path, self.strategy.limits):
             return
         self.incumbent, self.incumbent_cost = path, cost
@@ -471,6 +480,28 @@ class Search:
         """
         dense = prune_path(self.world, sample_polyline(path, self.strategy.prune_spacing))
         return dense if path_length(dense) < path_length(path) else path
+
+    def _shorten_incumbent(self) -> None:
+        """Pull the first path taut as the refine phase starts (shorten_sweeps)."""
+        path = self._shortened(self.incumbent)
+        cost = path_length(path)
+        if cost < self.incumbent_cost:
+            self.incumbent, self.incumbent_cost = path, cost
+            if self.cross is not None:
+                self.cross.bound = min(self.cross.bound, cost)
+            elif len(self.pairs) == 1:
+                self.pairs[0].bound = min(self.pairs[0].bound, cost)
+        self.pruned_cost = min(self.pruned_cost, self.incumbent_cost)
+
+    def _shortened(self, path: np.ndarray) -> np.ndarray:
+        """(K, 3) ``path`` cut into legs of at most ``prune_spacing``, its vertices pulled taut
+        (``shorten_path``) and pruned again, if that is shorter and flyable; else ``path``."""
+        spacing = self.strategy.prune_spacing or 0.05 * self.world.scale
+        dense = sample_polyline(path, spacing)
+        taut = prune_path(self.world, shorten_path(self.world, dense, self.strategy.shorten_sweeps))
+        if path_length(taut) < path_length(path) and path_within(taut, self.strategy.limits):
+            return taut
+        return path
 
     def _open_cross_pair(self) -> None:
         """Optimise the four-tree path without its middle point.
@@ -761,6 +792,9 @@ class Search:
                     deadline = min(math.inf if deadline is None else deadline, clock_start + until)
                     if self.strategy.release_middle and self.direct is not None:
                         self._open_cross_pair()
+                    if self.strategy.shorten_sweeps and self.incumbent is not None:
+                        self.refining = True
+                        self._shorten_incumbent()
             if limit is not None and samples >= limit:
                 break
             if deadline is not None and time.perf_counter() >= deadline:

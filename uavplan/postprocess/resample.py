@@ -226,7 +226,10 @@ def _merge_collinear(world: World, points: np.ndarray, tolerance_deg: float) -> 
 
 def _with_note(result: ResampleResult, note: str) -> ResampleResult:
     return ResampleResult(
-        result.waypoints, result.spacing, result.restored_points, result.merged_points,
+        result.waypoints,
+        result.spacing,
+        result.restored_points,
+        result.merged_points,
         result.notes + (note,),
     )
 
