@@ -83,7 +83,12 @@ def test_same_seed_same_path_and_other_seeds_differ():
     b = run(world, "baifr", 7, Budget(200, 20.0))
     c = run(world, "baifr", 8, Budget(200, 20.0))
     assert np.array_equal(a.path, b.path)
-    assert not np.array_equal(a.path, c.path)
+    assert all(np.array_equal(x, y) for (_, x), (_, y) in zip(a.trees, b.trees))
+    # Another seed grows other trees (its path may still be the same taut one: on A the
+    # refined path converges to one shortest way around the obstacles).
+    assert not all(
+        x.shape == y.shape and np.array_equal(x, y) for (_, x), (_, y) in zip(a.trees, c.trees)
+    )
 
 
 def test_sealed_goal_ends_within_budget():
