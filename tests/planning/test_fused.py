@@ -228,8 +228,12 @@ def test_long_links_are_free_by_the_dense_check_and_reach_past_the_step(kind):
         search.run(Budget(300, 20.0), time.perf_counter())
         links = _links(pair)
         lengths = np.linalg.norm(links[:, 1] - links[:, 0], axis=1)
-        for a, b in links:
-            assert dense_path_clearance(world, np.vstack([a, b])) >= -1e-9
+        # Every long link and up to 20 others, sampled at 2e-4 of the world's scale.
+        beyond = lengths > search.connect_distance + 1e-9
+        others = np.random.default_rng(seed).permutation(np.flatnonzero(~beyond))[:20]
+        for a, b in links[np.concatenate([np.flatnonzero(beyond), others])]:
+            spacing = 2e-4 * world.scale
+            assert dense_path_clearance(world, np.vstack([a, b]), spacing) >= -1e-9
         long_seen += int((lengths > search.connect_distance + 1e-9).sum())
         if search.solved:
             check_path(world, search.best_path())

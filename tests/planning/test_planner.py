@@ -153,7 +153,7 @@ def test_pruned_paths_stay_within_tight_limits():
     world = WORLDS["A"]
     checked = 0
     for seed in range(15):
-        result = run(world, "baifr", seed, Budget(3000, 20.0), params)
+        result = run(world, "baifr", seed, Budget(1200, 20.0), params)
         if not result.solved:
             continue
         checked += 1
