@@ -244,13 +244,7 @@ class PlannerParameters:
     def resolved(self, world: World) -> PlannerParameters:
         """A copy with every scaled default filled in for ``world``."""
         s = world.scale
-        import os
-
-        max_step = (
-            self.max_step
-            if self.max_step is not None
-            else float(os.environ.get("UAV_MS", "0.2")) * s
-        )
+        max_step = self.max_step if self.max_step is not None else 0.2 * s
         filled = {
             "step": 0.1 * s,
             "min_step": 0.03 * s,
