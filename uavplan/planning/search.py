@@ -464,6 +464,10 @@ class Search:
             cost = path_length(path)
         if cost >= self.incumbent_cost or not path_within(path, self.strategy.limits):
             return
+        self._keep_incumbent(path, cost)
+
+    def _keep_incumbent(self, path: np.ndarray, cost: float) -> None:
+        """Make the flyable ``path`` of length ``cost`` the incumbent; it bounds C_best."""
         self.incumbent, self.incumbent_cost = path, cost
         # The four-tree halves keep their own C_best until the cross pair opens (bounded then).
         if self.cross is not None:
@@ -483,14 +487,10 @@ class Search:
 
     def _shorten_incumbent(self) -> None:
         """Pull the first path taut as the refine phase starts (shorten_sweeps)."""
-        path = self._shortened(self.incumbent)
+        path = self._shortened(self.incumbent)  # flyable: _shortened keeps only such paths
         cost = path_length(path)
         if cost < self.incumbent_cost:
-            self.incumbent, self.incumbent_cost = path, cost
-            if self.cross is not None:
-                self.cross.bound = min(self.cross.bound, cost)
-            elif len(self.pairs) == 1:
-                self.pairs[0].bound = min(self.pairs[0].bound, cost)
+            self._keep_incumbent(path, cost)
         self.pruned_cost = min(self.pruned_cost, self.incumbent_cost)
 
     def _shortened(self, path: np.ndarray) -> np.ndarray:
