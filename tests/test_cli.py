@@ -52,6 +52,13 @@ def test_bad_input_keeps_exit_2_and_its_line(tmp_path):
     assert len(result.stderr.strip().splitlines()) == 1 and "bug" not in result.stderr
 
 
+def test_a_bad_option_value_is_typers_usage_error():
+    result = runner.invoke(app, ["plan", WORLD_A, "--iterations", "x"])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert "Invalid value for '--iterations'" in result.stderr
+    assert "Traceback" not in result.stderr and "bug" not in result.stderr
+
+
 def test_exit_statuses_are_the_readme_table():
     from uavplan.errors import ExitStatus
 

@@ -11,9 +11,10 @@ import pytest
 from support import ROOT
 
 HEAVY = ("numpy", "scipy", "skfuzzy", "networkx", "matplotlib", "pymavlink", "yaml", "pymap3d")
-# Typer coerces option values with pydantic, built on first use: ~0.14 s of imports that a
-# command with no option given must not pay (uavplan.cli gives --help a bool default).
-NOT_FOR_HELP = ("pydantic", "pydantic_core", "tempfile")
+# Typer 0.29 checks option values with pydantic (~0.1-0.15 s of imports; pyproject keeps typer
+# below 0.29), and rich renders help and errors when asked to (uavplan.cli does not ask).
+NOT_FOR_ANY = ("pydantic", "pydantic_core", "rich")
+NOT_FOR_HELP = (*NOT_FOR_ANY, "tempfile")
 # Modules of uavplan itself that --help and planners do not need (the link, the mission layer).
 NOT_FOR_HELP_INSIDE = ("uavplan.mavlink.link", "uavplan.mission.items", "uavplan.mission.files")
 
@@ -48,13 +49,16 @@ def test_help_and_planners_import_no_heavy_library(args):
     assert modules.isdisjoint(NOT_FOR_HELP_INSIDE)
 
 
-def test_a_given_option_still_goes_through_typers_coercion():
-    # The other side of the --help default: an option with a value is still checked by typer.
-    modules = imported_by(["world", "generate", "paper", "--seed", "x"])
-    assert "pydantic" in modules
+@pytest.mark.parametrize(
+    "args",
+    [["world", "generate", "paper", "--seed", "x"], ["plan", "envs/A.yaml", "--iterations", "x"]],
+)
+def test_a_bad_option_value_imports_no_pydantic_nor_rich(args):
+    # Typer still rejects the value (test_cli.py), with neither.
+    assert imported_by(args).isdisjoint(NOT_FOR_ANY)
 
 
 def test_plan_does_not_import_scikit_fuzzy():
-    modules = imported_by(["plan", "envs/A.yaml", "--iterations", "50"])
+    modules = imported_by(["plan", "envs/A.yaml", "--iterations", "50", "--seed", "1"])
     assert "numpy" in modules and "scipy" in modules  # it did plan and smooth
-    assert modules.isdisjoint({"skfuzzy", "networkx", "matplotlib", "pymavlink"})
+    assert modules.isdisjoint({"skfuzzy", "networkx", "matplotlib", "pymavlink", *NOT_FOR_ANY})

@@ -13,7 +13,7 @@ import sys
 import time
 
 import typer
-from typer._click.globals import get_current_context  # typer vendors click (pyproject: >= 0.29)
+from typer._click.globals import get_current_context  # typer vendors click (pyproject: >= 0.27.2)
 from typer.core import TyperCommand, TyperGroup
 
 from uavplan.errors import EXIT_BUG, UavplanError
