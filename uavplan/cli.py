@@ -14,38 +14,10 @@ import time
 
 import typer
 from typer._click.globals import get_current_context  # typer vendors click (pyproject: >= 0.27.2)
-from typer.core import TyperCommand, TyperGroup
 
 from uavplan.errors import EXIT_BUG, UavplanError
 
-
-class _UnparsedHelpFlag:
-    """A command whose --help flag defaults to False, not None.
-
-    Typer coerces every option value that is not already a bool with a pydantic TypeAdapter,
-    built the first time; the help flag of every command is None when not given, so even
-    `uavplan planners` imported pydantic for it (measured: ~0.14 s of its ~0.3 s start). With
-    a False default the value is a bool and typer skips the coercion, as for any given flag;
-    the flag means the same (only a true value prints the help).
-    """
-
-    def get_help_option(self, ctx):
-        option = super().get_help_option(ctx)
-        if option is not None and option.default is None:
-            option.default = False
-        return option
-
-
-class _Group(_UnparsedHelpFlag, TyperGroup):
-    pass
-
-
-class _Command(_UnparsedHelpFlag, TyperCommand):
-    pass
-
-
 app = typer.Typer(
-    cls=_Group,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -124,14 +96,9 @@ def _register_commands() -> None:
     plot.register(app)
     mavlink_commands.register(app)
     world.register(app)
-    for group in app.registered_groups:
-        if not isinstance(group.cls, type) or group.cls is TyperGroup:
-            group.cls = _Group  # not chosen (typer's DefaultPlaceholder), or typer's own
     groups = [group.typer_instance for group in app.registered_groups]
     for info in [c for t in (app, *groups) for c in t.registered_commands]:
         info.callback = _funnel(info.callback)
-        if info.cls in (None, TyperCommand):
-            info.cls = _Command
 
 
 _register_commands()
