@@ -9,6 +9,7 @@ from support import dense_path_clearance, random_world, roadmap_path
 
 from uavplan import polyline
 from uavplan.geometry import segments_free
+from uavplan.world import world_from_data
 
 
 def _random_free_path(world, rng, count):
@@ -36,6 +37,41 @@ def test_short_and_long_pruning_take_the_same_jumps(seed, monkeypatch):
 
 
 @pytest.mark.parametrize("seed", range(10))
+def test_long_paths_tested_in_chunks_from_the_far_end_take_the_same_jumps(seed, monkeypatch):
+    rng = np.random.default_rng(100 + seed)
+    world = random_world(rng)
+    for count in (20, 40, 70):  # beyond one chunk, and not a multiple of it
+        path = _random_free_path(world, rng, count)
+        chunked = polyline.prune_path(world, path)
+        monkeypatch.setattr(polyline, "_SIGHT_CHUNK", count)  # every later point in one call
+        whole = polyline.prune_path(world, path)
+        monkeypatch.undo()
+        assert np.array_equal(chunked, whole)
+
+
+def test_a_long_path_through_a_window_is_pruned_as_with_every_point_at_once(monkeypatch):
+    """From the path's first points the far end is behind the wall: the farthest point they
+    see lies chunks before it, where the chunked test must still find it."""
+    wall = [([4.8, 0, 0], [5.2, 7, 10]), ([4.8, 9, 0], [5.2, 10, 10]),
+            ([4.8, 7, 0], [5.2, 9, 1]), ([4.8, 7, 3], [5.2, 9, 10])]  # fmt: skip
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [1, 1, 1],
+            "goal": [9, 9, 9],
+            "obstacles": [{"box": {"min": low, "max": high}} for low, high in wall],
+        }
+    )
+    corners = np.array([[1.0, 1, 1], [2, 5, 6], [4, 8, 2], [6, 8, 2], [9, 2, 8], [9, 9, 9]])
+    path = polyline.sample_polyline(corners, 0.25)
+    assert len(path) > 3 * polyline._SIGHT_CHUNK
+    chunked = polyline.prune_path(world, path)
+    monkeypatch.setattr(polyline, "_SIGHT_CHUNK", len(path))
+    assert np.array_equal(chunked, polyline.prune_path(world, path))
+    assert dense_path_clearance(world, chunked) >= -1e-9
+
+
+@pytest.mark.parametrize("seed", range(12))
 def test_a_path_pulled_taut_is_shorter_free_and_keeps_its_ends(seed):
     # By the independent dense check, on tortuous roadmap paths that hug obstacles.
     rng = np.random.default_rng(100 + seed)

@@ -682,17 +682,33 @@ def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np
             a, d, centers, radii + delta, z_min - delta, z_max + delta
         )
     # The inflated capped cylinder is the union of the radially widened cylinder, the
-    # vertically stretched one, and two solid tori around the rims.
-    hit = _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)
-    hit |= _pairs_enter_open_cylinder(a, d, centers, radii, z_min - delta, z_max + delta)
-    for rim_z in (z_min, z_max):
-        # Only pairs that reach the rim's bounding ring need the quartic.
-        near = ~hit & _pairs_enter_open_cylinder(
-            a, d, centers, radii + delta, rim_z - delta, rim_z + delta
-        )
-        if near.any():
-            rim_centers = np.column_stack([centers[near], rim_z[near]])
-            hit[near] = _pairs_enter_tori(a[near], d[near], rim_centers, radii[near], delta)
+    # vertically stretched one, and two solid tori around the rims. Each of those tests, and
+    # the rims' rings, says "enters" only where the widened and stretched cylinder that holds
+    # them all does (same arithmetic on a narrower radius or z range, and every operation is
+    # monotone in those), so the pairs that miss it are free, and the rest go on only while
+    # not yet hit.
+    hit = np.zeros(len(a), dtype=bool)
+    pick = np.flatnonzero(
+        _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min - delta, z_max + delta)
+    )
+    for piece in ("widened", "stretched", "rim low", "rim high"):
+        if len(pick) == 0:
+            break
+        aa, dd, cc, rr, low, high = a[pick], d[pick], centers[pick], radii[pick], z_min[pick], z_max[pick]
+        if piece == "widened":
+            inside = _pairs_enter_open_cylinder(aa, dd, cc, rr + delta, low, high)
+        elif piece == "stretched":
+            inside = _pairs_enter_open_cylinder(aa, dd, cc, rr, low - delta, high + delta)
+        else:
+            rim_z = low if piece == "rim low" else high
+            # Only pairs that reach the rim's bounding ring need the quartic.
+            near = _pairs_enter_open_cylinder(aa, dd, cc, rr + delta, rim_z - delta, rim_z + delta)
+            inside = np.zeros(len(pick), dtype=bool)
+            if near.any():
+                rim_centers = np.column_stack([cc[near], rim_z[near]])
+                inside[near] = _pairs_enter_tori(aa[near], dd[near], rim_centers, rr[near], delta)
+        hit[pick[inside]] = True
+        pick = pick[~inside]
     return hit
 
 

@@ -59,8 +59,19 @@ def prune_path(world: World, path: np.ndarray) -> np.ndarray:
     else:
 
         def sight(here: int) -> np.ndarray:
-            later = path[here + 1 :]
-            return segments_free(world, np.broadcast_to(path[here], later.shape), later)
+            # Only the farthest visible point matters: the later points are tested in chunks
+            # from the far end, and the first chunk that sees any holds it.
+            stop = count
+            while stop > here + 1:
+                begin = max(here + 1, stop - _SIGHT_CHUNK)
+                later = path[begin:stop]
+                seen = segments_free(world, np.broadcast_to(path[here], later.shape), later)
+                if seen.any():
+                    visible = np.zeros(count - here - 1, dtype=bool)
+                    visible[begin - here - 1 : stop - here - 1] = seen
+                    return visible
+                stop = begin
+            return np.zeros(count - here - 1, dtype=bool)
 
     kept = [0]
     here = 0
@@ -71,6 +82,10 @@ def prune_path(world: World, path: np.ndarray) -> np.ndarray:
         here = here + 1 + (int(seen[-1]) if len(seen) else 0)
         kept.append(here)
     return path[kept].copy()
+
+
+# A long path's points are tested for sight this many at a time, from its far end.
+_SIGHT_CHUNK = 16
 
 
 def path_length(path: np.ndarray) -> float:

@@ -107,10 +107,12 @@ def test_a_malformed_result_is_an_input_error(result, message):
 
 
 def test_domains_follow_the_planner_and_split_the_path_at_the_middle(world, world_b, baifr_result):
-    # The first path runs through the middle point: two pairs, two domains of each kind.
+    # The first path runs through the middle point (pruned at its vertices only: cut into
+    # legs, it may cut the corner there): two pairs, two domains of each kind.
     data = PlotData.from_result(
-        planned(world, world_b, "baifr", iterations=2000, first_solution=True)
+        planned(world, world_b, "baifr-no-dense-prune", iterations=2000, first_solution=True)
     )
+    assert np.min(np.linalg.norm(data.path - data.middle, axis=1)) <= 1e-9
     domains = sampling_domains(world, data)
     cylinders = [d for d in domains if d.kind == "cylinder"]
     ellipsoids = [d for d in domains if d.kind == "ellipsoid"]

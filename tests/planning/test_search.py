@@ -7,7 +7,11 @@ import pytest
 from support import random_world
 
 from uavplan.geometry import signed_distances
-from uavplan.planning.search import SearchPair
+from uavplan.kinematics import turn_angles
+from uavplan.planning.planner import Setup
+from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
+from uavplan.planning.search import Search, SearchPair, _cheapest
+from uavplan.world import world_from_data
 
 
 def _grown_pair(world, rng, nodes=40):
@@ -48,3 +52,91 @@ def test_add_links_is_add_link_in_turn(seed):
     one.refresh_best()
     batch.refresh_best()
     assert (one.link_cost, one._best_link) == (batch.link_cost, batch._best_link)
+
+
+def _walk_to_root_child(tree, node: int) -> int:
+    while node > 0 and tree.parent[node] > 0:
+        node = int(tree.parent[node])
+    return node
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_nodes_branch_is_its_ancestor_next_to_the_root_through_rewires(seed):
+    rng = np.random.default_rng(800 + seed)
+    world = random_world(rng)
+    tree = SearchPair(world, world.start, world.goal, ("a", "b")).trees[0]
+    for _ in range(300):  # past the first capacity, so the arrays grow
+        if tree.size > 3 and rng.random() < 0.3:
+            node = int(rng.integers(1, tree.size))
+            below = {node}
+            stack = [node]
+            while stack:
+                below.update(tree.children[stack[-1]])
+                stack.extend(tree.children[stack.pop()])
+            allowed = [n for n in range(tree.size) if n not in below]
+            tree.rewire(node, int(rng.choice(allowed)), float(rng.uniform(0, 9)))
+        else:
+            point = rng.uniform(world.bounds_min, world.bounds_max)
+            parent = int(rng.integers(tree.size))
+            tree.add(point, signed_distances(world, point)[0], parent, float(rng.uniform(0, 9)))
+    assert tree.rewires > 0
+    walked = [_walk_to_root_child(tree, node) for node in range(tree.size)]
+    assert tree.branch[: tree.size].tolist() == walked
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_cheapest_is_the_head_of_a_stable_sort(seed):
+    rng = np.random.default_rng(seed)
+    for count in (1, 5, 64):
+        for size in (1, 10, 64, 65, 500):
+            costs = rng.integers(0, 7, size).astype(float)  # many ties
+            costs[rng.random(size) < 0.1] = np.inf
+            assert np.array_equal(
+                _cheapest(costs, count), np.argsort(costs, kind="stable")[:count]
+            )
+
+
+def test_the_chain_finds_a_flyable_join_behind_many_cheaper_unflyable_ones():
+    """Half one's 100 cheapest links arrive at the middle point heading +y, half two's only
+    link leaves it heading about -76°: a 166° turn. One dearer link of half one arrives
+    heading +x (a 76° turn): the join must be found, however many cheaper links precede it."""
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 5, 5],
+            "goal": [10, 5, 5],
+            "obstacles": [{"sphere": {"center": [9, 9, 9], "radius": 0.5}}],
+        }
+    )
+    middle = np.array([5.0, 5, 5])
+    params = PlannerParameters(max_yaw_deg=90.0).resolved(world)
+    baifr = get_preset("baifr")
+    strategy = build_strategy(baifr, params, world, Setup.for_preset(baifr).fuzzy_table)
+    first = SearchPair(world, world.start, middle, ("T_s", "T_m1"))
+    second = SearchPair(world, middle, world.goal, ("T_m2", "T_g"))
+    search = Search(world, strategy, [first, second], np.random.default_rng(0))
+
+    def add(tree, point, parent):
+        point = np.asarray(point, dtype=float)
+        cost = tree.cost[parent] + float(np.linalg.norm(point - tree.positions[parent]))
+        return tree.add(point, signed_distances(world, point)[0], parent, cost)
+
+    t_s, t_m1 = first.trees
+    south = add(t_m1, [5, 3, 5], 0)  # arriving from here: heading +y at the middle point
+    for k in range(100):
+        node = add(t_s, [1 + 0.02 * k, 4, 5], 0)
+        first.add_link(node, south, float(np.linalg.norm(t_s.positions[node] - [5, 3, 5])))
+    west = add(t_m1, [4, 5, 5], 0)  # heading +x at the middle point
+    detour = add(t_s, [2, 8, 5], 0)
+    first.add_link(detour, west, float(np.linalg.norm(t_s.positions[detour] - [4, 5, 5])))
+    t_m2, t_g = second.trees
+    away = add(t_m2, [5.5, 3, 5], 0)
+    second.add_link(away, 0, float(np.linalg.norm(t_m2.positions[away] - world.goal)))
+    for pair in (first, second):
+        pair.refresh_best()
+    via_west = first.link_costs()[-1] + second.link_cost
+    assert first.link_cost < first.link_costs()[-1]  # the flyable join is not the cheapest
+    assert search.chained_cost == pytest.approx(via_west)
+    path = search.tree_path()  # the hand-made branches' own turns are not the point here
+    at = next(i for i, point in enumerate(path) if np.array_equal(point, middle))
+    assert turn_angles(path[at - 1], path[at], path[at + 1]) <= 90.0

@@ -78,7 +78,11 @@ _DETOUR = 1.2
 
 
 def choose_middle_in_sight(
-    world: World, clearance: float, limits: KinematicLimits, drop_blind: bool = False
+    world: World,
+    clearance: float,
+    limits: KinematicLimits,
+    drop_blind: bool = False,
+    march: bool = True,
 ) -> tuple[np.ndarray | None, str]:
     """The middle point chosen among candidates in the bisecting plane by what they see.
 
@@ -90,10 +94,18 @@ def choose_middle_in_sight(
     times it, so a far detour in plain sight loses to a near point with a leg blocked. If the
     winner sees neither end, the ``choose_middle_point`` answer stands. The test is one
     batched segment check, cheaper than a few samples.
+
+    With ``drop_blind`` there is no middle point (None) when the winner sees neither end, and
+    without ``march`` the midpoint (if clear) stands for ``choose_middle_point``'s candidate:
+    its march out of the obstacles costs more than the segment check (forest worlds: 1.3 of
+    2.9 ms CPU) and its point is rarely the winner.
     """
-    fallback, note = choose_middle_point(world, clearance)
     start, goal = world.start, world.goal
     midpoint = 0.5 * (start + goal)
+    if march or not drop_blind:
+        fallback, note = choose_middle_point(world, clearance)
+    else:  # a candidate only (kept if clear): the answer never falls back to it
+        fallback, note = midpoint, ""
     half = 0.5 * float(np.linalg.norm(goal - start))
     in_plane = orthonormal_frame((goal - start) / (2.0 * half))[:, 1:]
     angles = 2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS

@@ -98,6 +98,7 @@ def plan(
                 resolved.middle_clearance,
                 strategy.limits,
                 drop_blind=preset.middle == "sight-or-none",
+                march=preset.sight_march,
             )
         else:
             middle, note = choose_middle_point(

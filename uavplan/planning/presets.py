@@ -76,6 +76,9 @@ class Preset:
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no APF guidance while steps toward the target fail
     taut: bool = False  # after the first path, each new best path is also pulled taut
+    # middle="sight*": the ΔPQ rule's point (marched out of the obstacles) is a candidate too;
+    # else only a clear midpoint is.
+    sight_march: bool = True
 
 
 PRESETS: dict[str, Preset] = {
@@ -167,6 +170,7 @@ PRESETS: dict[str, Preset] = {
             long_links=4,
             guidance_backoff=True,
             taut=True,
+            sight_march=False,
         ),
     )
 }

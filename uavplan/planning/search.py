@@ -43,6 +43,8 @@ if TYPE_CHECKING:
 # Links of each half of the four-tree search paired when their cheapest ones turn too sharply
 # at the middle point.
 CHAIN_CANDIDATES = 64
+# Sectors of heading at the middle point in which the cheapest link is also tried at a join.
+HEADING_BINS = 72
 
 
 class PlannerStatus(str, Enum):
@@ -267,15 +269,10 @@ class SearchPair:
         tree, other = self.trees[side], self.trees[1 - side]
         own = (self._link_a, self._link_b)[side][links]
         far = (self._link_b, self._link_a)[side][links]
-        points = np.empty((len(links), 3))
-        for row, (node, beyond) in enumerate(zip(own.tolist(), far.tolist())):
-            if node == 0:  # the link leaves the root itself
-                points[row] = other.positions[beyond]
-                continue
-            while tree.parent[node] > 0:
-                node = int(tree.parent[node])
-            points[row] = tree.positions[node]
-        return points
+        # A link that leaves the root itself turns there toward its node in the other tree.
+        return np.where(
+            (own == 0)[:, None], other.positions[far], tree.positions[tree.branch[own]]
+        )
 
 
 class Search:
@@ -367,9 +364,10 @@ class Search:
             return self.pairs[0].best_cost, None
         if not all(any(pair.link_count for pair in leg) for leg in self.legs):
             return math.inf, None
-        # Only a new node (and the rewires it brings) or a new link changes the answer.
+        # Only a new link or a rewire changes the answer: a new node alone changes neither a
+        # link's cost nor the branch it runs along.
         key = tuple(
-            (p.link_count, p.trees[0].size, p.trees[1].size) for leg in self.legs for p in leg
+            (p.link_count, p.trees[0].rewires, p.trees[1].rewires) for leg in self.legs for p in leg
         )
         if key != self._chain_key:
             best: tuple[float, tuple | None] = (math.inf, None)
@@ -394,7 +392,10 @@ class Search:
         costs = (first.link_costs(), second.link_costs())
         for attempt in range(2):
             if attempt == 1:
-                links = tuple(np.argsort(c, kind="stable")[:CHAIN_CANDIDATES] for c in costs)
+                links = (
+                    _join_candidates(first, costs[0], side=1),
+                    _join_candidates(second, costs[1], side=0),
+                )
             before = first.next_to_root(links[0], side=1)
             after = second.next_to_root(links[1], side=0)
             ok = self.motion.joins_ok(before, first.root_b, after)
@@ -814,6 +815,50 @@ class Search:
                 self.cross.bound = min(self.cross.bound, self.chained_cost)
                 self.cross.refresh_best()
         return samples, first, history
+
+
+def _join_candidates(pair: SearchPair, costs: np.ndarray, side: int) -> np.ndarray:
+    """Links of ``pair`` worth trying at a join at its root on ``side`` (the middle point):
+    the ``CHAIN_CANDIDATES`` cheapest, and the cheapest of each heading its path flies at
+    the root (``HEADING_BINS`` sectors, and one for a vertical leg). The turn at a join
+    depends on those headings alone, so when the cheapest links all turn too sharply (their
+    branches all leave the middle point one way) a dearer branch that leaves it another way
+    is still tried; the cheapest links alone miss it however many links pile up."""
+    count = len(costs)
+    cheapest = _cheapest(costs, CHAIN_CANDIDATES)
+    if count <= CHAIN_CANDIDATES:
+        return cheapest
+    links = np.arange(count)
+    root = (pair.root_a, pair.root_b)[side]
+    beside = pair.next_to_root(links, side)
+    # The leg's heading toward the root (side 1: arriving) or away from it (side 0): a sector
+    # of either works, since only equal headings share one.
+    leg = (beside - root)[:, :2]
+    heading = np.arctan2(leg[:, 1], leg[:, 0])
+    sector = np.minimum((heading + np.pi) * (HEADING_BINS / (2.0 * np.pi)), HEADING_BINS - 1)
+    sector = sector.astype(np.int64)
+    sector[np.hypot(leg[:, 0], leg[:, 1]) <= 1e-9 * pair.c_min] = HEADING_BINS
+    # The first link (in link order) at each sector's least cost: O(L), no sort of all links.
+    least = np.full(HEADING_BINS + 1, np.inf)
+    np.minimum.at(least, sector, costs)
+    at_least = np.flatnonzero(costs == least[sector])
+    _, first = np.unique(sector[at_least], return_index=True)
+    # The cheapest first, in their order: a tie between joins goes to them, as before sectors.
+    extra = at_least[first]
+    return np.concatenate([cheapest, extra[~np.isin(extra, cheapest)]])
+
+
+def _cheapest(costs: np.ndarray, count: int) -> np.ndarray:
+    """The indices of the ``count`` smallest of ``costs`` (L,), cheapest first, ties in index
+    order: ``np.argsort(costs, kind="stable")[:count]``, without sorting all L (links pile up
+    by the hundred thousand while no join at the middle point is flyable)."""
+    if len(costs) <= count:
+        return np.argsort(costs, kind="stable")
+    # Every one of the first ``count`` is at most the count-th smallest value; the stable sort
+    # of those candidates, taken in index order, orders them as the full stable sort does.
+    threshold = np.partition(costs, count - 1)[count - 1]
+    candidates = np.flatnonzero(costs <= threshold)
+    return candidates[np.argsort(costs[candidates], kind="stable")[:count]]
 
 
 def _tree_pair(first: SearchPair, side_a: int, second: SearchPair, side_b: int) -> SearchPair:

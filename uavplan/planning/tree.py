@@ -22,6 +22,9 @@ class Tree:
         self.distances = np.empty((capacity, len(root_distances)))
         self.distances[0] = root_distances
         self.parent = np.full(capacity, -1, dtype=np.int64)
+        # (capacity,) each node's ancestor that is a child of the root (the root: 0): the
+        # branch a path from the root to the node leaves the root by.
+        self.branch = np.zeros(capacity, dtype=np.int64)
         self.cost = np.zeros(capacity)
         self.children: list[list[int]] = [[]]
         # Positions each node is linked to in an opposite tree: a rewire must keep those
@@ -58,6 +61,7 @@ class Tree:
         self.positions[index] = point
         self.distances[index] = distances
         self.parent[index] = parent
+        self.branch[index] = index if parent == 0 else self.branch[parent]
         self.cost[index] = cost
         self.children.append([])
         self.children[parent].append(index)
@@ -70,11 +74,13 @@ class Tree:
         self.children[new_parent].append(node)
         self.parent[node] = new_parent
         change = new_cost - self.cost[node]
+        branch = node if new_parent == 0 else int(self.branch[new_parent])
         self.rewires += 1
         stack = [node]
         while stack:
             current = stack.pop()
             self.cost[current] += change
+            self.branch[current] = branch
             stack.extend(self.children[current])
 
     def path_from_root(self, node: int) -> np.ndarray:
@@ -96,9 +102,11 @@ class Tree:
         positions[: self.size] = self.positions[: self.size]
         parent = np.full(capacity, -1, dtype=np.int64)
         parent[: self.size] = self.parent[: self.size]
+        branch = np.zeros(capacity, dtype=np.int64)
+        branch[: self.size] = self.branch[: self.size]
         cost = np.zeros(capacity)
         cost[: self.size] = self.cost[: self.size]
         distances = np.empty((capacity, self.distances.shape[1]))
         distances[: self.size] = self.distances[: self.size]
-        self.positions, self.parent, self.cost = positions, parent, cost
+        self.positions, self.parent, self.branch, self.cost = positions, parent, branch, cost
         self.distances = distances
