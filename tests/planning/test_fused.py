@@ -309,3 +309,52 @@ def test_refined_paths_pulled_taut_stay_clear_and_flyable_and_leave_the_first_pa
         assert turn_angles(taut.path[:-2], taut.path[1:-1], taut.path[2:]).max(initial=0.0) <= (
             60.0 + 1e-6
         )
+
+
+class _RecordingSampler:
+    """The real sampler, recording which draws were a target and which free samples uniform."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.draws: list[str] = []
+
+    def sample(self, rng, pair, target):
+        drawn = self.inner.sample(rng, pair, target)
+        self.draws.append("target" if drawn.is_target else "region")
+        return drawn
+
+    def free_sample(self, rng, pair, uniform=False):
+        self.draws.append("uniform" if uniform else "region-free")
+        return self.inner.free_sample(rng, pair, uniform)
+
+
+@pytest.mark.parametrize("blocked_uniform", [True, False])
+def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_uniform):
+    # Through a wall: a random point of eq. 7's regions drawn while the tree's last target step
+    # failed gives way to a uniform one (the draw after it), and only then.
+    world = wall_world(4)
+    preset = get_preset("baifr" if blocked_uniform else "baifr-no-blocked-uniform")
+    strategy = build_strategy(preset, PlannerParameters(), world, SETUP.fuzzy_table)
+    recording = _RecordingSampler(strategy.sampler)
+    strategy = dataclasses.replace(strategy, sampler=recording)
+    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+    search = Search(world, strategy, [pair], np.random.default_rng(2))
+    replaced = kept = open_kept = 0
+    for step in range(300):
+        tree = pair.trees[step % 2]
+        failed = search.target_failures.get(id(tree), 0) > 0
+        before = len(recording.draws)
+        search.grow(pair, step % 2)
+        draws = recording.draws[before:]
+        if draws[0] != "region":
+            continue
+        if failed:
+            replaced += draws[1:] == ["uniform"]
+            kept += len(draws) == 1
+        else:
+            open_kept += len(draws) == 1
+    if blocked_uniform:
+        assert replaced >= 10 and kept == 0
+    else:
+        assert replaced == 0 and kept >= 10
+    assert open_kept >= 1  # with the way open, eq. 7's regions stand

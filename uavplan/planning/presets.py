@@ -79,6 +79,7 @@ class Preset:
     # middle="sight*": the ΔPQ rule's point (marched out of the obstacles) is a candidate too;
     # else only a clear midpoint is.
     sight_march: bool = True
+    blocked_uniform: bool = False  # every random point uniform while target steps fail
 
 
 PRESETS: dict[str, Preset] = {
@@ -155,8 +156,8 @@ PRESETS: dict[str, Preset] = {
         Preset(
             "baifr",
             "BAIFR: baifr-paper + middle point in sight (else two trees), target and guidance "
-            "backoff, long links, pruning with the legs cut, straight halves, middle released, "
-            "refined paths pulled taut",
+            "backoff (uniform samples while blocked), long links, pruning with the legs cut, "
+            "straight halves, middle released, refined paths pulled taut",
             4,
             partition=True,
             informed=True,
@@ -171,6 +172,7 @@ PRESETS: dict[str, Preset] = {
             guidance_backoff=True,
             taut=True,
             sight_march=False,
+            blocked_uniform=True,
         ),
     )
 }
@@ -186,7 +188,16 @@ _ABLATIONS = {
     "drop": ("two trees when no middle point is in sight", {"middle": "sight"}),
     "backoff": (
         "target backoff",
-        {"target_backoff": False, "backoff_uniform": False, "guidance_backoff": False},
+        {
+            "target_backoff": False,
+            "backoff_uniform": False,
+            "guidance_backoff": False,
+            "blocked_uniform": False,
+        },
+    ),
+    "blocked-uniform": (
+        "uniform random points while target steps fail (eq. 7's regions)",
+        {"blocked_uniform": False},
     ),
     "guidance-backoff": ("guidance backoff (APF always on)", {"guidance_backoff": False}),
     "long": ("long links", {"long_links": 0}),
@@ -394,6 +405,7 @@ def build_strategy(
         cross_links=preset.cross_links,
         target_backoff=preset.target_backoff,
         backoff_uniform=preset.backoff_uniform,
+        blocked_uniform=preset.blocked_uniform,
         prune_spacing=0.5 * p.step if preset.dense_prune else None,
         long_links=preset.long_links,
         guidance_backoff=preset.guidance_backoff,

@@ -103,6 +103,7 @@ class Strategy:
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no guidance while steps toward the target fail
     shorten_sweeps: int = 0  # each incumbent is also pulled taut by this many sweeps
+    blocked_uniform: bool = False  # every random point uniform while steps toward the target fail
 
 
 @dataclass(frozen=True)
@@ -532,6 +533,12 @@ class Search:
         if is_target and strategy.target_backoff and self._back_off(tree, target):
             x_rand, is_target, rand_distances = strategy.sampler.free_sample(
                 self.rng, pair, strategy.backoff_uniform
+            )
+        elif not is_target and strategy.blocked_uniform and self._target_blocked(tree):
+            # Eq. 7's centre region lies around the line to the target: while that way is
+            # blocked its points heap up in front of the obstacle, like the target's own.
+            x_rand, is_target, rand_distances = strategy.sampler.free_sample(
+                self.rng, pair, True
             )
         # Eq. 10 pulls X_rand toward the target; while the way there is blocked (the last step
         # toward it failed) that pull heaps samples against the obstacle in between and the
