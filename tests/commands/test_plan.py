@@ -15,6 +15,7 @@ from uavplan.world import load_world
 
 runner = CliRunner()
 WORLD_A = str(ROOT / "envs" / "A.yaml")
+WORLD_BLIND = str(ROOT / "envs" / "paper-like" / "0.yaml")
 
 
 def strict_json(text):
@@ -121,21 +122,23 @@ def test_no_path_exits_1_in_bounded_time(tmp_path):
 
 
 def test_the_result_records_parameters_and_budget_and_replays(tmp_path):
+    # A world where the 150 samples (refining a first path found with none) give another path
+    # with other parameters, so that the replay's equality means something (on A they do not).
     saved = tmp_path / "result.json"
-    args = ["plan", WORLD_A, "--seed", "4", "-n", "150", "--param", "p2=0.45"]
+    args = ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--param", "p2=0.45"]
     result = runner.invoke(app, [*args, "--param", "max_step=1.5", "--output", str(saved)])
     assert result.exit_code == 0, result.output
     data = strict_json(saved.read_text())
     assert data["parameters"]["p2"] == 0.45 and data["parameters"]["max_step"] == 1.5
-    assert data["parameters"]["r1"] == pytest.approx(0.2 * load_world(WORLD_A).scale)
+    assert data["parameters"]["r1"] == pytest.approx(0.2 * load_world(WORLD_BLIND).scale)
     budget = data["budget"]
     assert (budget["iterations"], budget["time_s"], budget["first_solution"]) == (150, 30.0, False)
-    assert data["world_digest"] == load_world(WORLD_A).digest
+    assert data["world_digest"] == load_world(WORLD_BLIND).digest
     # The file replays the run: its parameters (all of them, resolved) give the same path.
     replay = runner.invoke(
-        app, ["plan", WORLD_A, "--seed", "4", "-n", "150", "--params", str(saved), "--json"]
+        app, ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--params", str(saved), "--json"]
     )
     assert replay.exit_code == 0, replay.output
     assert strict_json(replay.stdout)["path"] == data["path"]
-    other = runner.invoke(app, ["plan", WORLD_A, "--seed", "4", "-n", "150", "--json"])
+    other = runner.invoke(app, ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--json"])
     assert strict_json(other.stdout)["path"] != data["path"]
