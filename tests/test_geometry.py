@@ -328,3 +328,79 @@ def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch
     general = field.signed_distances(points)
     assert split.tobytes() == general.tobytes()
     assert (general < 0).any() and (general > 0).any()
+
+
+def _box_pairs(rng, count, delta, slack, scale=None):
+    """(a, d, mins, maxs, scale): ``count`` segment-box pairs, a third random, the rest by
+    construction: segments passing a box (its face, edge or corner) at distance reach, or at
+    the prefilter's own thresholds (reach + slack, reach − slack), to within ±1e-7 .. ±1e-12
+    relative; through the box or grazing it; zero-length, axis-parallel, on thin boxes."""
+    scale = 10.0 ** rng.uniform(-1, 3) if scale is None else scale
+    delta, slack = delta * scale, slack * scale  # given per unit of scale
+    shrink, reach = max(-delta, 0.0), max(delta, 0.0)
+    mins = rng.uniform(-scale, scale, (count, 3))
+    size = rng.uniform(0, 0.4 * scale, (count, 3))
+    size[rng.random((count, 3)) < 0.05] = 0.0  # flat and thin boxes
+    maxs = mins + size
+    a = rng.uniform(-1.5 * scale, 1.5 * scale, (count, 3))
+    d = rng.normal(0, 0.4 * scale, (count, 3))
+    built = rng.random(count) < 0.7
+    # The nearest point of the measured box (shrunk by -delta) to a random point, and the
+    # outward direction from it; every tenth segment through a point inside the box.
+    low, high = mins + shrink, maxs - shrink
+    near = np.clip(a, low, np.maximum(low, high))
+    normal = a - near
+    length = np.linalg.norm(normal, axis=-1, keepdims=True)
+    normal = np.where(length > 0, normal / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+    gap = rng.choice([reach, reach + slack, max(reach - slack, 0.0), 0.0, 0.5 * slack], count)
+    gap = gap * (1.0 + rng.choice([0, 1e-7, -1e-7, 1e-9, -1e-9, 1e-12, -1e-12], count))
+    gap += rng.choice([0.0, 1e-12 * scale, -1e-12 * scale], count)
+    closest = near + gap[:, None] * normal
+    # Along a direction perpendicular to the normal, centred on the closest point.
+    along = d - np.einsum("pj,pj->p", d, normal)[:, None] * normal
+    through = rng.random(count) < 0.1
+    closest[through] = rng.uniform(low, np.maximum(low, high))[through]
+    a[built] = (closest - rng.uniform(0, 1, (count, 1)) * along)[built]
+    d[built] = along[built]
+    flat = rng.random((count, 3)) < 0.15
+    d[flat & ~built[:, None]] = 0.0  # axis-parallel (and, now and then, zero-length)
+    d[rng.random(count) < 0.03] = 0.0
+    return a, d, mins, maxs, scale
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_box_prefilter_gives_the_exact_tests_answers(seed):
+    # The prefilter decides most segment-box pairs without the exact test; where it decides,
+    # its answer must be the exact test's, bit for bit, whatever the sign of delta.
+    rng = np.random.default_rng(900 + seed)
+    decided = 0
+    for delta_unit in (0.3, 0.02, 1.5e-6, 0.0, -1e-9, -0.05):
+        a, d, mins, maxs, scale = _box_pairs(rng, 3000, delta_unit, 1e-6)
+        delta, slack = delta_unit * scale, 1e-6 * scale
+        exact = geometry._pairs_hit_boxes(a, d, mins, maxs, delta)
+        planes = geometry._box_prefilter_planes(mins, maxs, delta, slack)
+        hit, undecided = geometry._box_verdicts(a, d, *planes)
+        assert not (hit & undecided).any()
+        assert np.array_equal(hit, exact & ~undecided), delta_unit
+        assert 0 < exact.sum() < len(a) and undecided.any()
+        decided += (~undecided).sum()
+    assert decided > 0.4 * 6 * 3000
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.4])
+def test_segment_checker_box_answers_are_the_exact_tests(margin):
+    rng = np.random.default_rng(950)
+    world = one_obstacle(BOX, margin)
+    checker = world.segment_checker
+    scale = world.scale
+    a, d, mins, maxs, _ = _box_pairs(rng, 3000, checker.delta / scale, 1e-6, scale)
+    # Move each pair's box onto the world's one box (the segments with it).
+    a = a - mins + world.boxes.mins[0]
+    d = d * (world.boxes.maxs[0] - world.boxes.mins[0]) / np.maximum(maxs - mins, 1e-9)
+    box = np.zeros(len(a), dtype=np.int64)
+    exact = geometry._pairs_hit_boxes(
+        a, d, world.boxes.mins[box], world.boxes.maxs[box], checker.delta
+    )
+    assert np.array_equal(checker._pairs_hit_boxes(a, d, box), exact)
+    assert np.array_equal(checker.collide_each(a, a + d)[:, 0], exact)
+    assert np.array_equal(checker.free(a, a + d), ~exact)

@@ -448,6 +448,7 @@ class SegmentChecker:
         self.bound_radii2 = np.square(self.bound_radii)
         self.exact_radii2 = np.square(self.exact_radii)
         self.cylinder_reach2 = np.square(c.radii + self.xy_reach)
+        self.box_planes = _box_prefilter_planes(b.mins, b.maxs, self.delta, 1e-6 * world.scale)
         # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
         # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
         self.grid = (
@@ -485,8 +486,20 @@ class SegmentChecker:
             )
         k, m = np.nonzero(near[:, first_box:])
         if len(k):
-            hit[k, m + first_box] = _pairs_hit_boxes(
-                a[k], d[k], self.boxes.mins[m], self.boxes.maxs[m], self.delta
+            hit[k, m + first_box] = self._pairs_hit_boxes(a[k], d[k], m)
+        return hit
+
+    def _pairs_hit_boxes(self, a: np.ndarray, d: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """(P,) ``_pairs_hit_boxes`` for segment p (a, d: (P, 3)) and box j[p], its answers
+        exactly: the prefilter (``_box_verdicts``) decides most pairs, the exact test the rest."""
+        hit, undecided = _box_verdicts(a, d, *(plane[j] for plane in self.box_planes))
+        if undecided.any():
+            hit[undecided] = _pairs_hit_boxes(
+                a[undecided],
+                d[undecided],
+                self.boxes.mins[j[undecided]],
+                self.boxes.maxs[j[undecided]],
+                self.delta,
             )
         return hit
 
@@ -570,9 +583,18 @@ class SegmentChecker:
         pick = (near & (m >= first_box) & ~settled[k]).nonzero()[0]
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
-            hit[pick] = _pairs_hit_boxes(
-                a[kk], d[kk], self.boxes.mins[j], self.boxes.maxs[j], self.delta
+            certain, undecided = _box_verdicts(
+                a[kk], d[kk], *(plane[j] for plane in self.box_planes)
             )
+            hit[pick] = certain
+            # The prefilter's hits settle their segments before any exact test.
+            settled[kk[certain]] = True
+            undecided &= ~settled[kk]
+            if undecided.any():
+                pick, j, kk = pick[undecided], j[undecided], kk[undecided]
+                hit[pick] = _pairs_hit_boxes(
+                    a[kk], d[kk], self.boxes.mins[j], self.boxes.maxs[j], self.delta
+                )
         return hit
 
 
@@ -725,6 +747,56 @@ def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
     points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
     ring = np.hypot(np.hypot(points[..., 0], points[..., 1]) - major[:, None], points[..., 2])
     return (ring < tube).any(axis=1)
+
+
+def _box_prefilter_planes(
+    mins: np.ndarray, maxs: np.ndarray, delta: float, slack: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(B, S, 3) low and high corners of the S boxes ``_box_verdicts`` tests each of the B
+    boxes' segments against: first the box ``_pairs_hit_boxes`` measures (the obstacle shrunk
+    by max(−δ, 0)) grown by reach + slack on every side (reach = max(δ, 0)), then that box
+    shrunk by ``slack``, then, when reach ≥ 2 slack, the box grown by reach − slack along one
+    axis only (three boxes: their union lies within reach − slack of the box)."""
+    shrink, reach = max(-delta, 0.0), max(delta, 0.0)
+    low, high = mins + shrink, maxs - shrink
+    grow = [np.full(3, reach + slack), np.full(3, -slack)]
+    if reach >= 2.0 * slack:
+        grow += list((reach - slack) * np.eye(3))
+    grow = np.array(grow)  # (S, 3)
+    return low[:, None, :] - grow, high[:, None, :] + grow
+
+
+def _box_verdicts(
+    a: np.ndarray, d: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(P,) hit and (P,) undecided: a conservative prefilter for ``_pairs_hit_boxes``, whose
+    answer it gives wherever it decides (``low``, ``high``: (P, S, 3), ``_box_prefilter_planes``).
+
+    A slab test says whether segment p meets each closed box s. Its rounding moves the planes
+    by ε ≈ 4u·|d| (u = 2⁻⁵³), far below the slack σ = 1e-6·scale. Free: the segment misses the
+    box grown by reach + σ, so its Euclidean distance to the measured box exceeds reach + σ − ε,
+    and every candidate point of the exact test (a point of the segment, up to rounding) gives
+    a gap above reach² and above 0. Hit, through the box shrunk by σ: the depth along the
+    chord is concave (a minimum of linear functions), so at the chord's midpoint it is at least
+    (σ − ε)/2; the exact test's piece around that midpoint has its ends within rounding of the
+    chord's (no breakpoint lies inside a chord), so its midpoint lies in the box as computed,
+    no face is active there, and its gap is exactly 0 (a hit for any δ). Hit, through a box
+    grown along one axis (only when reach ≥ 2σ): the distance is at most reach − σ + ε, and
+    the exact test's gap is the squared distance up to rounding (the convention of the other
+    slacks here), below reach². Everything else is undecided and goes to the exact test.
+    """
+    a3, d3 = a[:, None, :], d[:, None, :]
+    # A stationary coordinate divides by a tiny positive number: its slab is then all t or
+    # none as a lies in it or not (to within 1e-300, far below ε), with no inf − inf or 0/0.
+    step = np.where(d3 != 0, d3, 1e-300)
+    to_low = (low - a3) / step
+    to_high = (high - a3) / step
+    forward = step > 0
+    first = np.maximum(np.where(forward, to_low, to_high).max(-1), 0.0)  # (P, S)
+    last = np.minimum(np.where(forward, to_high, to_low).min(-1), 1.0)
+    meets = first <= last
+    hit = meets[:, 1:].any(-1)
+    return hit, meets[:, 0] & ~hit
 
 
 def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
