@@ -345,13 +345,17 @@ def _box_pairs(rng, count, delta, slack, scale=None):
     a = rng.uniform(-1.5 * scale, 1.5 * scale, (count, 3))
     d = rng.normal(0, 0.4 * scale, (count, 3))
     built = rng.random(count) < 0.7
-    # The nearest point of the measured box (shrunk by -delta) to a random point, and the
-    # outward direction from it; every tenth segment through a point inside the box.
+    # A point of the measured box (shrunk by -delta) on a face, an edge or a corner, and an
+    # outward normal there; every tenth segment through a point inside the box.
     low, high = mins + shrink, maxs - shrink
-    near = np.clip(a, low, np.maximum(low, high))
-    normal = a - near
-    length = np.linalg.norm(normal, axis=-1, keepdims=True)
-    normal = np.where(length > 0, normal / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+    high = np.maximum(low, high)
+    sign = rng.choice([-1.0, 1.0], (count, 3))
+    active = rng.random((count, 3)) < rng.choice([0.0, 0.5, 1.0], (count, 1))
+    active[np.arange(count), rng.integers(0, 3, count)] = True  # at least one axis
+    near = np.where(active, np.where(sign > 0, high, low), rng.uniform(low, high))
+    normal = np.where(active, sign * rng.uniform(0.1, 1.0, (count, 3)), 0.0)
+    normal[active.sum(-1) == 1] = np.sign(normal[active.sum(-1) == 1])  # a face: exact
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
     gap = rng.choice([reach, reach + slack, max(reach - slack, 0.0), 0.0, 0.5 * slack], count)
     gap = gap * (1.0 + rng.choice([0, 1e-7, -1e-7, 1e-9, -1e-9, 1e-12, -1e-12], count))
     gap += rng.choice([0.0, 1e-12 * scale, -1e-12 * scale], count)
@@ -359,7 +363,7 @@ def _box_pairs(rng, count, delta, slack, scale=None):
     # Along a direction perpendicular to the normal, centred on the closest point.
     along = d - np.einsum("pj,pj->p", d, normal)[:, None] * normal
     through = rng.random(count) < 0.1
-    closest[through] = rng.uniform(low, np.maximum(low, high))[through]
+    closest[through] = rng.uniform(low, high)[through]
     a[built] = (closest - rng.uniform(0, 1, (count, 1)) * along)[built]
     d[built] = along[built]
     flat = rng.random((count, 3)) < 0.15
@@ -404,3 +408,47 @@ def test_segment_checker_box_answers_are_the_exact_tests(margin):
     assert np.array_equal(checker._pairs_hit_boxes(a, d, box), exact)
     assert np.array_equal(checker.collide_each(a, a + d)[:, 0], exact)
     assert np.array_equal(checker.free(a, a + d), ~exact)
+    # The same through the certificate's path (the ends' distances), which settles a
+    # segment by the prefilter's hits before any exact test.
+    b = a + d
+    distances = [geometry.signed_distances(world, p) for p in (a, b)]
+    assert np.array_equal(checker.free(a, b, *distances), ~exact)
+
+
+def _exact_reference(world, a, b):
+    """(K,) segments free by the exact tests alone: every pair, no prefilter of any kind."""
+    checker = world.segment_checker
+    k, m = np.divmod(np.arange(len(a) * checker.obstacle_count), checker.obstacle_count)
+    d = b - a
+    s, c, boxes = world.spheres, world.cylinders, world.boxes
+    ns, nc = len(s.radii), len(c.radii)
+    hit = np.zeros(len(k), dtype=bool)
+    sphere = m < ns
+    dd = np.einsum("kj,kj->k", d, d)
+    gap = geometry._pairs_center_gap2(a, d, dd, k[sphere], s.centers[m[sphere]])
+    hit[sphere] = gap < np.square(np.maximum(s.radii[m[sphere]] + checker.delta, 0.0))
+    cyl = (m >= ns) & (m < ns + nc)
+    j = m[cyl] - ns
+    hit[cyl] = geometry._pairs_hit_cylinders(
+        a[k[cyl]], d[k[cyl]], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], checker.delta
+    )
+    box = m >= ns + nc
+    j = m[box] - ns - nc
+    hit[box] = geometry._pairs_hit_boxes(
+        a[k[box]], d[k[box]], boxes.mins[j], boxes.maxs[j], checker.delta
+    )
+    return ~hit.reshape(len(a), -1).any(axis=1)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_checker_keeps_the_exact_tests_answers_among_many_boxes(seed):
+    rng = np.random.default_rng(970 + seed)
+    world = random_world(rng, margin=[0.0, 0.2][seed % 2], count=[10, 120][seed // 2])
+    a, b = _segments_near_surfaces(world, rng, 600)
+    reference = _exact_reference(world, a, b)
+    assert 0 < reference.sum() < len(a)
+    checker = world.segment_checker
+    assert np.array_equal(checker.free(a, b), reference)
+    assert np.array_equal(~checker.collide_each(a, b).any(axis=1), reference)
+    distances = [geometry.signed_distances(world, p) for p in (a, b)]
+    assert np.array_equal(checker.free(a, b, *distances), reference)
