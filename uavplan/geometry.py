@@ -492,7 +492,7 @@ class SegmentChecker:
     def _pairs_hit_boxes(self, a: np.ndarray, d: np.ndarray, j: np.ndarray) -> np.ndarray:
         """(P,) ``_pairs_hit_boxes`` for segment p (a, d: (P, 3)) and box j[p], its answers
         exactly: the prefilter (``_box_verdicts``) decides most pairs, the exact test the rest."""
-        hit, undecided = _box_verdicts(a, d, *(plane[j] for plane in self.box_planes))
+        hit, undecided = _box_verdicts(a, d, *(plane[:, j] for plane in self.box_planes))
         if undecided.any():
             hit[undecided] = _pairs_hit_boxes(
                 a[undecided],
@@ -560,31 +560,38 @@ class SegmentChecker:
         ).all(axis=-1)
         spheres = self.sphere_count
         first_box = spheres + self.cylinder_count
-        is_sphere = m < spheres
-        # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
-        hit = near & is_sphere & (gap < self.exact_radii2[m])
         # Only whether each segment is free is asked: once one obstacle is hit, the segment's
-        # other pairs need no exact test (their answer cannot change it).
+        # other pairs need no exact test (their answer cannot change it). A kind the world
+        # lacks is skipped outright (the same pairs, the same answers, fewer numpy calls).
         settled = np.zeros(len(a), dtype=bool)
-        settled[k[hit]] = True
-        pick = (near & ~is_sphere & (m < first_box) & ~settled[k]).nonzero()[0]
-        if len(pick):
-            c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
-            # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
-            # stays, seen from above, farther from the axis than the inflated radius (plus
-            # a slack well above rounding), which the exact test would find free.
-            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
-            pick, j, kk = pick[~far], j[~far], kk[~far]
+        if spheres:
+            # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
+            hit = near & (m < spheres) & (gap < self.exact_radii2[m])
+            settled[k[hit]] = True
+        else:
+            hit = np.zeros(len(m), dtype=bool)
+        if self.cylinder_count:
+            pick = (near & (m >= spheres) & (m < first_box) & ~settled[k]).nonzero()[0]
             if len(pick):
-                hit[pick] = _pairs_hit_cylinders(
-                    a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
-                )
-        settled[k[hit]] = True
-        pick = (near & (m >= first_box) & ~settled[k]).nonzero()[0]
+                c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
+                # A tall cylinder's bounding sphere is loose: first drop the pairs whose
+                # segment stays, seen from above, farther from the axis than the inflated
+                # radius (plus a slack well above rounding), which the exact test would find
+                # free.
+                far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
+                pick, j, kk = pick[~far], j[~far], kk[~far]
+                if len(pick):
+                    hit[pick] = _pairs_hit_cylinders(
+                        a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
+                    )
+            settled[k[hit]] = True
+        pick = (
+            (near & (m >= first_box) & ~settled[k]).nonzero()[0] if first_box else near.nonzero()[0]
+        )
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
             certain, undecided = _box_verdicts(
-                a[kk], d[kk], *(plane[j] for plane in self.box_planes)
+                a[kk], d[kk], *(plane[:, j] for plane in self.box_planes)
             )
             hit[pick] = certain
             # The prefilter's hits settle their segments before any exact test.
@@ -752,25 +759,26 @@ def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
 def _box_prefilter_planes(
     mins: np.ndarray, maxs: np.ndarray, delta: float, slack: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(B, S, 3) low and high corners of the S boxes ``_box_verdicts`` tests each of the B
-    boxes' segments against: first the box ``_pairs_hit_boxes`` measures (the obstacle shrunk
-    by max(−δ, 0)) grown by reach + slack on every side (reach = max(δ, 0)), then that box
-    shrunk by ``slack``, then, when reach ≥ 2 slack, the box grown by reach − slack along one
-    axis only (three boxes: their union lies within reach − slack of the box)."""
+    """(3, B, S) low and high corners, coordinate-major, of the S boxes ``_box_verdicts``
+    tests each of the B boxes' segments against: first the box ``_pairs_hit_boxes`` measures
+    (the obstacle shrunk by max(−δ, 0)) grown by reach + slack on every side (reach =
+    max(δ, 0)), then that box shrunk by ``slack``, then, when reach ≥ 2 slack, the box grown
+    by reach − slack along one axis only (three boxes: their union lies within reach − slack
+    of the box)."""
     shrink, reach = max(-delta, 0.0), max(delta, 0.0)
     low, high = mins + shrink, maxs - shrink
     grow = [np.full(3, reach + slack), np.full(3, -slack)]
     if reach >= 2.0 * slack:
         grow += list((reach - slack) * np.eye(3))
-    grow = np.array(grow)  # (S, 3)
-    return low[:, None, :] - grow, high[:, None, :] + grow
+    grow = np.array(grow).T[:, None, :]  # (3, 1, S)
+    return low.T[:, :, None] - grow, high.T[:, :, None] + grow
 
 
 def _box_verdicts(
     a: np.ndarray, d: np.ndarray, low: np.ndarray, high: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """(P,) hit and (P,) undecided: a conservative prefilter for ``_pairs_hit_boxes``, whose
-    answer it gives wherever it decides (``low``, ``high``: (P, S, 3), ``_box_prefilter_planes``).
+    answer it gives wherever it decides (``low``, ``high``: (3, P, S), ``_box_prefilter_planes``).
 
     A slab test says whether segment p meets each closed box s. Its rounding moves the planes
     by ε ≈ 4u·|d| (u = 2⁻⁵³), far below the slack σ = 1e-6·scale. Free: the segment misses the
@@ -785,15 +793,15 @@ def _box_verdicts(
     the exact test's gap is the squared distance up to rounding (the convention of the other
     slacks here), below reach². Everything else is undecided and goes to the exact test.
     """
-    a3, d3 = a[:, None, :], d[:, None, :]
+    a3, d3 = a.T[:, :, None], d.T[:, :, None]  # coordinate-major: fast on the short axes
     # A stationary coordinate divides by a tiny positive number: its slab is then all t or
     # none as a lies in it or not (to within 1e-300, far below ε), with no inf − inf or 0/0.
     step = np.where(d3 != 0, d3, 1e-300)
     to_low = (low - a3) / step
     to_high = (high - a3) / step
     forward = step > 0
-    first = np.maximum(np.where(forward, to_low, to_high).max(-1), 0.0)  # (P, S)
-    last = np.minimum(np.where(forward, to_high, to_low).min(-1), 1.0)
+    first = np.maximum(np.where(forward, to_low, to_high).max(0), 0.0)  # (P, S)
+    last = np.minimum(np.where(forward, to_high, to_low).min(0), 1.0)
     meets = first <= last
     hit = meets[:, 1:].any(-1)
     return hit, meets[:, 0] & ~hit
