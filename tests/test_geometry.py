@@ -307,12 +307,44 @@ def test_grid_of_large_overlapping_obstacles_stays_bounded(monkeypatch):
     assert np.array_equal(checker.free(a, b), ~checker.collide_each(a, b).any(axis=1))
 
 
+def _one_kind_world(world, kind):
+    """``world`` with its obstacles of ``kind`` alone."""
+    s, c, b = world.spheres, world.cylinders, world.boxes
+    obstacles = {
+        "sphere": [
+            {"sphere": {"center": x.tolist(), "radius": float(r)}}
+            for x, r in zip(s.centers, s.radii)
+        ],
+        "cylinder": [
+            {"cylinder": {"center": x.tolist(), "radius": float(r), "z_min": lo, "z_max": hi}}
+            for x, r, lo, hi in zip(c.centers, c.radii, c.z_min.tolist(), c.z_max.tolist())
+        ],
+        "box": [
+            {"box": {"min": lo.tolist(), "max": hi.tolist()}} for lo, hi in zip(b.mins, b.maxs)
+        ],
+    }[kind]
+    return world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 1],
+            "goal": [10, 10, 9],
+            "safety_margin": world.margin,
+            "obstacles": obstacles,
+        }
+    )
+
+
+@pytest.mark.parametrize("kind", [None, "sphere", "cylinder", "box"])
 @pytest.mark.parametrize("seed", range(6))
-def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch):
-    # Many point-obstacle pairs go kind by kind; the values must be the general formula's to
-    # the last bit (planners' decisions and fingerprints depend on them).
+def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, kind, monkeypatch):
+    # Many point-obstacle pairs, and any in a world of one kind, go kind by kind; the values
+    # must be the general formula's to the last bit (planners' decisions and fingerprints
+    # depend on them).
     rng = np.random.default_rng(500 + seed)
     world = random_world(rng, margin=0.1, count=[5, 40, 150][seed % 3])
+    if kind is not None:
+        world = _one_kind_world(random_world(rng, margin=0.1, count=[15, 120, 450][seed % 3]), kind)
+        assert world.point_field._one_kind
     field = world.point_field
     points = np.concatenate(
         [
@@ -325,8 +357,12 @@ def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch
     monkeypatch.setattr(geometry, "SPLIT_MIN", 0)
     split = field.signed_distances(points)
     monkeypatch.setattr(geometry, "SPLIT_MIN", 10**12)
-    general = field.signed_distances(points)
+    assert field.signed_distances(points).tobytes() == split.tobytes()
+    general = field._general_distances(points)
     assert split.tobytes() == general.tobytes()
+    # One point at a time too (the planners' commonest call).
+    single = np.concatenate([field.signed_distances(p) for p in points[:50]])
+    assert single.tobytes() == general[:50].tobytes()
     assert (general < 0).any() and (general > 0).any()
 
 

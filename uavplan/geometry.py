@@ -81,16 +81,25 @@ class PointField:
         self._mixing_t = tuple(mixing_t[j][:, None, :] for j in range(3))
         self._half_t = np.ascontiguousarray(self.half.T)[:, None, :]
         self._kinds = (ns, nc, nb)
+        # One kind alone: kind by kind is one kind's formula, fewer operations and no more
+        # calls than the general one, so it is taken however few the pairs.
+        self._one_kind = sum(n > 0 for n in self._kinds) == 1
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
-        if len(p) * len(self.half) >= SPLIT_MIN:
+        if self._one_kind or len(p) * len(self.half) >= SPLIT_MIN:
             return self._split_distances(p)
-        # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3.
-        offset = p.T[:, :, None] - self._centers_t
+        return self._general_distances(p)
+
+    def _general_distances(self, p: np.ndarray) -> np.ndarray:
+        """``signed_distances`` by the general formula, for (N, 3) points."""
+        # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3. The
+        # points are copied coordinate-major first, so that every plane below is C-contiguous
+        # (p.T's strides would make them column-major, and each operation slower).
+        offset = np.ascontiguousarray(p.T)[:, :, None] - self._centers_t
         squared = offset * offset
         mix0, mix1, mix2 = self._mixing_t
         q = np.sqrt(squared[0] * mix0 + squared[1] * mix1 + squared[2] * mix2)
@@ -102,13 +111,13 @@ class PointField:
         )
 
     def _split_distances(self, p: np.ndarray) -> np.ndarray:
-        """``signed_distances`` kind by kind, for many obstacles: the mixing weights are 0 or
+        """``signed_distances`` kind by kind, for many pairs or one kind: the mixing weights are 0 or
         1, so the general formula's products by 0 and sums with 0, and the components at
         −1e30 that never win a max, drop out exactly. The bits are the general formula's
         (x·1 = x, x + 0 = x for x ≥ 0, max(q, −1e30) = q); a test holds the two equal."""
         ns, nc, nb = self._kinds
         out = np.empty((len(p), ns + nc + nb))
-        offset = p.T[:, :, None] - self._centers_t  # (3, N, M)
+        offset = np.ascontiguousarray(p.T)[:, :, None] - self._centers_t  # (3, N, M)
         squared = offset * offset
         half = self._half_t
         if ns:
