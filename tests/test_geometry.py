@@ -488,3 +488,47 @@ def test_checker_keeps_the_exact_tests_answers_among_many_boxes(seed):
     assert np.array_equal(~checker.collide_each(a, b).any(axis=1), reference)
     distances = [geometry.signed_distances(world, p) for p in (a, b)]
     assert np.array_equal(checker.free(a, b, *distances), reference)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cylinder_parts_tested_on_the_rest_keep_the_union(seed):
+    # The inflated cylinder's parts are tested only on the pairs the earlier parts left free;
+    # the answers must be the union of all parts on all pairs (the plain definition).
+    rng = np.random.default_rng(990 + seed)
+    count = 4000
+    centers = rng.uniform(-1, 1, (count, 2))
+    radii = rng.uniform(0.2, 1.5, count)
+    z_min = rng.uniform(-1, 1, count)
+    z_max = z_min + rng.uniform(0.1, 3, count)
+    # Segments aimed at the rims, the caps and the side, and at random.
+    angle = rng.uniform(0, 2 * np.pi, count)
+    rim = np.column_stack(
+        [
+            centers + radii[:, None] * np.column_stack([np.cos(angle), np.sin(angle)]),
+            np.where(rng.random(count) < 0.5, z_min, z_max),
+        ]
+    )
+    a = rim + rng.normal(0, 1.0, (count, 3))
+    d = 2 * (rim + rng.normal(0, 0.3, (count, 3)) - a)
+    d[rng.random((count, 3)) < 0.1] = 0.0
+    for delta in (0.3, 0.05, -1e-8):
+        union = geometry._pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)
+        if delta > 0:
+            union |= geometry._pairs_enter_open_cylinder(
+                a, d, centers, radii, z_min - delta, z_max + delta
+            )
+            for rim_z in (z_min, z_max):  # as before the change, ring by ring on all pairs
+                near = ~union & geometry._pairs_enter_open_cylinder(
+                    a, d, centers, radii + delta, rim_z - delta, rim_z + delta
+                )
+                rim_centers = np.column_stack([centers[near], rim_z[near]])
+                union[near] = geometry._pairs_enter_tori(
+                    a[near], d[near], rim_centers, radii[near], delta
+                )
+        else:
+            union = geometry._pairs_enter_open_cylinder(
+                a, d, centers, radii + delta, z_min - delta, z_max + delta
+            )
+        hit = geometry._pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta)
+        assert np.array_equal(hit, union)
+        assert 0.1 < hit.mean() < 0.9

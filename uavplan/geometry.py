@@ -720,15 +720,30 @@ def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np
             a, d, centers, radii + delta, z_min - delta, z_max + delta
         )
     # The inflated capped cylinder is the union of the radially widened cylinder, the
-    # vertically stretched one, and two solid tori around the rims.
+    # vertically stretched one, and two solid tori around the rims. Each part is tested only
+    # on the pairs the parts before it left free (every test is pair by pair, so a pair's
+    # answer is the same in a subset; the tori see the very pairs they saw on all pairs).
     hit = _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)
-    hit |= _pairs_enter_open_cylinder(a, d, centers, radii, z_min - delta, z_max + delta)
-    for rim_z in (z_min, z_max):
-        # Only pairs that reach the rim's bounding ring need the quartic.
-        near = ~hit & _pairs_enter_open_cylinder(
-            a, d, centers, radii + delta, rim_z - delta, rim_z + delta
+    rest = (~hit).nonzero()[0]
+    if len(rest):
+        hit[rest] = _pairs_enter_open_cylinder(
+            a[rest], d[rest], centers[rest], radii[rest], z_min[rest] - delta, z_max[rest] + delta
         )
-        if near.any():
+    for rim_z in (z_min, z_max):
+        rest = rest[~hit[rest]]
+        if not len(rest):
+            break
+        # Only pairs that reach the rim's bounding ring need the quartic.
+        ring = _pairs_enter_open_cylinder(
+            a[rest],
+            d[rest],
+            centers[rest],
+            radii[rest] + delta,
+            rim_z[rest] - delta,
+            rim_z[rest] + delta,
+        )
+        near = rest[ring]
+        if len(near):
             rim_centers = np.column_stack([centers[near], rim_z[near]])
             hit[near] = _pairs_enter_tori(a[near], d[near], rim_centers, radii[near], delta)
     return hit
