@@ -805,7 +805,8 @@ def _box_verdicts(
     answer it gives wherever it decides (``low``, ``high``: (3, P, S), ``_box_prefilter_planes``).
 
     A slab test says whether segment p meets each closed box s. Its rounding moves the planes
-    by ε ≈ 4u·|d| (u = 2⁻⁵³), far below the slack σ = 1e-6·scale. Free: the segment misses the
+    by ε, a few units in the last place of the coordinates (a crossing t in [0, 1] is off by
+    about 2u·|t·d|, u = 2⁻⁵³), far below the slack σ = 1e-6·scale. Free: the segment misses the
     box grown by reach + σ, so its Euclidean distance to the measured box exceeds reach + σ − ε,
     and every candidate point of the exact test (a point of the segment, up to rounding) gives
     a gap above reach² and above 0. Hit, through the box shrunk by σ: the depth along the
