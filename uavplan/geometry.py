@@ -501,7 +501,8 @@ class SegmentChecker:
     def _pairs_hit_boxes(self, a: np.ndarray, d: np.ndarray, j: np.ndarray) -> np.ndarray:
         """(P,) ``_pairs_hit_boxes`` for segment p (a, d: (P, 3)) and box j[p], its answers
         exactly: the prefilter (``_box_verdicts``) decides most pairs, the exact test the rest."""
-        hit, undecided = _box_verdicts(a, d, *(plane[:, j] for plane in self.box_planes))
+        low, high = self.box_planes
+        hit, undecided = _box_verdicts(a, d, low[:, j], high[:, j])
         if undecided.any():
             hit[undecided] = _pairs_hit_boxes(
                 a[undecided],
@@ -599,9 +600,8 @@ class SegmentChecker:
         )
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
-            certain, undecided = _box_verdicts(
-                a[kk], d[kk], *(plane[:, j] for plane in self.box_planes)
-            )
+            corners_low, corners_high = self.box_planes
+            certain, undecided = _box_verdicts(a[kk], d[kk], corners_low[:, j], corners_high[:, j])
             hit[pick] = certain
             # The prefilter's hits settle their segments before any exact test.
             settled[kk[certain]] = True
