@@ -307,12 +307,44 @@ def test_grid_of_large_overlapping_obstacles_stays_bounded(monkeypatch):
     assert np.array_equal(checker.free(a, b), ~checker.collide_each(a, b).any(axis=1))
 
 
+def _one_kind_world(world, kind):
+    """``world`` with its obstacles of ``kind`` alone."""
+    s, c, b = world.spheres, world.cylinders, world.boxes
+    obstacles = {
+        "sphere": [
+            {"sphere": {"center": x.tolist(), "radius": float(r)}}
+            for x, r in zip(s.centers, s.radii)
+        ],
+        "cylinder": [
+            {"cylinder": {"center": x.tolist(), "radius": float(r), "z_min": lo, "z_max": hi}}
+            for x, r, lo, hi in zip(c.centers, c.radii, c.z_min.tolist(), c.z_max.tolist())
+        ],
+        "box": [
+            {"box": {"min": lo.tolist(), "max": hi.tolist()}} for lo, hi in zip(b.mins, b.maxs)
+        ],
+    }[kind]
+    return world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 1],
+            "goal": [10, 10, 9],
+            "safety_margin": world.margin,
+            "obstacles": obstacles,
+        }
+    )
+
+
+@pytest.mark.parametrize("kind", [None, "sphere", "cylinder", "box"])
 @pytest.mark.parametrize("seed", range(6))
-def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch):
-    # Many point-obstacle pairs go kind by kind; the values must be the general formula's to
-    # the last bit (planners' decisions and fingerprints depend on them).
+def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, kind, monkeypatch):
+    # Many point-obstacle pairs, and any in a world of one kind, go kind by kind; the values
+    # must be the general formula's to the last bit (planners' decisions and fingerprints
+    # depend on them).
     rng = np.random.default_rng(500 + seed)
     world = random_world(rng, margin=0.1, count=[5, 40, 150][seed % 3])
+    if kind is not None:
+        world = _one_kind_world(random_world(rng, margin=0.1, count=[15, 120, 450][seed % 3]), kind)
+        assert world.point_field._one_kind
     field = world.point_field
     points = np.concatenate(
         [
@@ -325,6 +357,178 @@ def test_distances_kind_by_kind_have_the_general_formulas_bits(seed, monkeypatch
     monkeypatch.setattr(geometry, "SPLIT_MIN", 0)
     split = field.signed_distances(points)
     monkeypatch.setattr(geometry, "SPLIT_MIN", 10**12)
-    general = field.signed_distances(points)
+    assert field.signed_distances(points).tobytes() == split.tobytes()
+    general = field._general_distances(points)
     assert split.tobytes() == general.tobytes()
+    # One point at a time too (the planners' commonest call).
+    single = np.concatenate([field.signed_distances(p) for p in points[:50]])
+    assert single.tobytes() == general[:50].tobytes()
     assert (general < 0).any() and (general > 0).any()
+
+
+def _box_pairs(rng, count, delta, slack, scale=None):
+    """(a, d, mins, maxs, scale): ``count`` segment-box pairs, a third random, the rest by
+    construction: segments passing a box (its face, edge or corner) at distance reach, or at
+    the prefilter's own thresholds (reach + slack, reach − slack), to within ±1e-7 .. ±1e-12
+    relative; through the box or grazing it; zero-length, axis-parallel, on thin boxes."""
+    scale = 10.0 ** rng.uniform(-1, 3) if scale is None else scale
+    delta, slack = delta * scale, slack * scale  # given per unit of scale
+    shrink, reach = max(-delta, 0.0), max(delta, 0.0)
+    mins = rng.uniform(-scale, scale, (count, 3))
+    size = rng.uniform(0, 0.4 * scale, (count, 3))
+    size[rng.random((count, 3)) < 0.05] = 0.0  # flat and thin boxes
+    maxs = mins + size
+    a = rng.uniform(-1.5 * scale, 1.5 * scale, (count, 3))
+    d = rng.normal(0, 0.4 * scale, (count, 3))
+    built = rng.random(count) < 0.7
+    # A point of the measured box (shrunk by -delta) on a face, an edge or a corner, and an
+    # outward normal there; every tenth segment through a point inside the box.
+    low, high = mins + shrink, maxs - shrink
+    high = np.maximum(low, high)
+    sign = rng.choice([-1.0, 1.0], (count, 3))
+    active = rng.random((count, 3)) < rng.choice([0.0, 0.5, 1.0], (count, 1))
+    active[np.arange(count), rng.integers(0, 3, count)] = True  # at least one axis
+    near = np.where(active, np.where(sign > 0, high, low), rng.uniform(low, high))
+    normal = np.where(active, sign * rng.uniform(0.1, 1.0, (count, 3)), 0.0)
+    normal[active.sum(-1) == 1] = np.sign(normal[active.sum(-1) == 1])  # a face: exact
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    gap = rng.choice([reach, reach + slack, max(reach - slack, 0.0), 0.0, 0.5 * slack], count)
+    gap = gap * (1.0 + rng.choice([0, 1e-7, -1e-7, 1e-9, -1e-9, 1e-12, -1e-12], count))
+    gap += rng.choice([0.0, 1e-12 * scale, -1e-12 * scale], count)
+    closest = near + gap[:, None] * normal
+    # Along a direction perpendicular to the normal, centred on the closest point.
+    along = d - np.einsum("pj,pj->p", d, normal)[:, None] * normal
+    through = rng.random(count) < 0.1
+    closest[through] = rng.uniform(low, high)[through]
+    a[built] = (closest - rng.uniform(0, 1, (count, 1)) * along)[built]
+    d[built] = along[built]
+    flat = rng.random((count, 3)) < 0.15
+    d[flat & ~built[:, None]] = 0.0  # axis-parallel (and, now and then, zero-length)
+    d[rng.random(count) < 0.03] = 0.0
+    return a, d, mins, maxs, scale
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_box_prefilter_gives_the_exact_tests_answers(seed):
+    # The prefilter decides most segment-box pairs without the exact test; where it decides,
+    # its answer must be the exact test's, bit for bit, whatever the sign of delta.
+    rng = np.random.default_rng(900 + seed)
+    decided = 0
+    for delta_unit in (0.3, 0.02, 1.5e-6, 0.0, -1e-9, -0.05):
+        a, d, mins, maxs, scale = _box_pairs(rng, 3000, delta_unit, 1e-6)
+        delta, slack = delta_unit * scale, 1e-6 * scale
+        exact = geometry._pairs_hit_boxes(a, d, mins, maxs, delta)
+        planes = geometry._box_prefilter_planes(mins, maxs, delta, slack)
+        hit, undecided = geometry._box_verdicts(a, d, *planes)
+        assert not (hit & undecided).any()
+        assert np.array_equal(hit, exact & ~undecided), delta_unit
+        assert 0 < exact.sum() < len(a) and undecided.any()
+        decided += (~undecided).sum()
+    assert decided > 0.4 * 6 * 3000
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.4])
+def test_segment_checker_box_answers_are_the_exact_tests(margin):
+    rng = np.random.default_rng(950)
+    world = one_obstacle(BOX, margin)
+    checker = world.segment_checker
+    scale = world.scale
+    a, d, mins, maxs, _ = _box_pairs(rng, 3000, checker.delta / scale, 1e-6, scale)
+    # Move each pair's box onto the world's one box (the segments with it).
+    a = a - mins + world.boxes.mins[0]
+    d = d * (world.boxes.maxs[0] - world.boxes.mins[0]) / np.maximum(maxs - mins, 1e-9)
+    box = np.zeros(len(a), dtype=np.int64)
+    exact = geometry._pairs_hit_boxes(
+        a, d, world.boxes.mins[box], world.boxes.maxs[box], checker.delta
+    )
+    assert np.array_equal(checker._pairs_hit_boxes(a, d, box), exact)
+    assert np.array_equal(checker.collide_each(a, a + d)[:, 0], exact)
+    assert np.array_equal(checker.free(a, a + d), ~exact)
+    # The same through the certificate's path (the ends' distances), which settles a
+    # segment by the prefilter's hits before any exact test.
+    b = a + d
+    distances = [geometry.signed_distances(world, p) for p in (a, b)]
+    assert np.array_equal(checker.free(a, b, *distances), ~exact)
+
+
+def _exact_reference(world, a, b):
+    """(K,) segments free by the exact tests alone: every pair, no prefilter of any kind."""
+    checker = world.segment_checker
+    k, m = np.divmod(np.arange(len(a) * checker.obstacle_count), checker.obstacle_count)
+    d = b - a
+    s, c, boxes = world.spheres, world.cylinders, world.boxes
+    ns, nc = len(s.radii), len(c.radii)
+    hit = np.zeros(len(k), dtype=bool)
+    sphere = m < ns
+    dd = np.einsum("kj,kj->k", d, d)
+    gap = geometry._pairs_center_gap2(a, d, dd, k[sphere], s.centers[m[sphere]])
+    hit[sphere] = gap < np.square(np.maximum(s.radii[m[sphere]] + checker.delta, 0.0))
+    cyl = (m >= ns) & (m < ns + nc)
+    j = m[cyl] - ns
+    hit[cyl] = geometry._pairs_hit_cylinders(
+        a[k[cyl]], d[k[cyl]], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], checker.delta
+    )
+    box = m >= ns + nc
+    j = m[box] - ns - nc
+    hit[box] = geometry._pairs_hit_boxes(
+        a[k[box]], d[k[box]], boxes.mins[j], boxes.maxs[j], checker.delta
+    )
+    return ~hit.reshape(len(a), -1).any(axis=1)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_checker_keeps_the_exact_tests_answers_among_many_boxes(seed):
+    rng = np.random.default_rng(970 + seed)
+    world = random_world(rng, margin=[0.0, 0.2][seed % 2], count=[10, 120][seed // 2])
+    a, b = _segments_near_surfaces(world, rng, 600)
+    reference = _exact_reference(world, a, b)
+    assert 0 < reference.sum() < len(a)
+    checker = world.segment_checker
+    assert np.array_equal(checker.free(a, b), reference)
+    assert np.array_equal(~checker.collide_each(a, b).any(axis=1), reference)
+    distances = [geometry.signed_distances(world, p) for p in (a, b)]
+    assert np.array_equal(checker.free(a, b, *distances), reference)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_cylinder_parts_tested_on_the_rest_keep_the_union(seed):
+    # The inflated cylinder's parts are tested only on the pairs the earlier parts left free;
+    # the answers must be the union of all parts on all pairs (the plain definition).
+    rng = np.random.default_rng(990 + seed)
+    count = 4000
+    centers = rng.uniform(-1, 1, (count, 2))
+    radii = rng.uniform(0.2, 1.5, count)
+    z_min = rng.uniform(-1, 1, count)
+    z_max = z_min + rng.uniform(0.1, 3, count)
+    # Segments aimed at the rims, the caps and the side, and at random.
+    angle = rng.uniform(0, 2 * np.pi, count)
+    rim = np.column_stack(
+        [
+            centers + radii[:, None] * np.column_stack([np.cos(angle), np.sin(angle)]),
+            np.where(rng.random(count) < 0.5, z_min, z_max),
+        ]
+    )
+    a = rim + rng.normal(0, 1.0, (count, 3))
+    d = 2 * (rim + rng.normal(0, 0.3, (count, 3)) - a)
+    d[rng.random((count, 3)) < 0.1] = 0.0
+    for delta in (0.3, 0.05, -1e-8):
+        union = geometry._pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min, z_max)
+        if delta > 0:
+            union |= geometry._pairs_enter_open_cylinder(
+                a, d, centers, radii, z_min - delta, z_max + delta
+            )
+            for rim_z in (z_min, z_max):  # as before the change, ring by ring on all pairs
+                near = ~union & geometry._pairs_enter_open_cylinder(
+                    a, d, centers, radii + delta, rim_z - delta, rim_z + delta
+                )
+                rim_centers = np.column_stack([centers[near], rim_z[near]])
+                union[near] = geometry._pairs_enter_tori(
+                    a[near], d[near], rim_centers, radii[near], delta
+                )
+        else:
+            union = geometry._pairs_enter_open_cylinder(
+                a, d, centers, radii + delta, z_min - delta, z_max + delta
+            )
+        hit = geometry._pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta)
+        assert np.array_equal(hit, union)
+        assert 0.1 < hit.mean() < 0.9

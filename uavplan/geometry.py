@@ -81,16 +81,25 @@ class PointField:
         self._mixing_t = tuple(mixing_t[j][:, None, :] for j in range(3))
         self._half_t = np.ascontiguousarray(self.half.T)[:, None, :]
         self._kinds = (ns, nc, nb)
+        # One kind alone: kind by kind is one kind's formula, fewer operations and no more
+        # calls than the general one, so it is taken however few the pairs.
+        self._one_kind = sum(n > 0 for n in self._kinds) == 1
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
-        if len(p) * len(self.half) >= SPLIT_MIN:
+        if self._one_kind or len(p) * len(self.half) >= SPLIT_MIN:
             return self._split_distances(p)
-        # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3.
-        offset = p.T[:, :, None] - self._centers_t
+        return self._general_distances(p)
+
+    def _general_distances(self, p: np.ndarray) -> np.ndarray:
+        """``signed_distances`` by the general formula, for (N, 3) points."""
+        # Coordinate-major (3, N, M) planes: numpy is slow on a trailing axis of length 3. The
+        # points are copied coordinate-major first, so that every plane below is C-contiguous
+        # (p.T's strides would make them column-major, and each operation slower).
+        offset = np.ascontiguousarray(p.T)[:, :, None] - self._centers_t
         squared = offset * offset
         mix0, mix1, mix2 = self._mixing_t
         q = np.sqrt(squared[0] * mix0 + squared[1] * mix1 + squared[2] * mix2)
@@ -102,13 +111,13 @@ class PointField:
         )
 
     def _split_distances(self, p: np.ndarray) -> np.ndarray:
-        """``signed_distances`` kind by kind, for many obstacles: the mixing weights are 0 or
+        """``signed_distances`` kind by kind, for many pairs or one kind: the mixing weights are 0 or
         1, so the general formula's products by 0 and sums with 0, and the components at
         −1e30 that never win a max, drop out exactly. The bits are the general formula's
         (x·1 = x, x + 0 = x for x ≥ 0, max(q, −1e30) = q); a test holds the two equal."""
         ns, nc, nb = self._kinds
         out = np.empty((len(p), ns + nc + nb))
-        offset = p.T[:, :, None] - self._centers_t  # (3, N, M)
+        offset = np.ascontiguousarray(p.T)[:, :, None] - self._centers_t  # (3, N, M)
         squared = offset * offset
         half = self._half_t
         if ns:
@@ -448,6 +457,7 @@ class SegmentChecker:
         self.bound_radii2 = np.square(self.bound_radii)
         self.exact_radii2 = np.square(self.exact_radii)
         self.cylinder_reach2 = np.square(c.radii + self.xy_reach)
+        self.box_planes = _box_prefilter_planes(b.mins, b.maxs, self.delta, 1e-6 * world.scale)
         # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
         # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
         self.grid = (
@@ -485,8 +495,21 @@ class SegmentChecker:
             )
         k, m = np.nonzero(near[:, first_box:])
         if len(k):
-            hit[k, m + first_box] = _pairs_hit_boxes(
-                a[k], d[k], self.boxes.mins[m], self.boxes.maxs[m], self.delta
+            hit[k, m + first_box] = self._pairs_hit_boxes(a[k], d[k], m)
+        return hit
+
+    def _pairs_hit_boxes(self, a: np.ndarray, d: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """(P,) ``_pairs_hit_boxes`` for segment p (a, d: (P, 3)) and box j[p], its answers
+        exactly: the prefilter (``_box_verdicts``) decides most pairs, the exact test the rest."""
+        low, high = self.box_planes
+        hit, undecided = _box_verdicts(a, d, low[:, j], high[:, j])
+        if undecided.any():
+            hit[undecided] = _pairs_hit_boxes(
+                a[undecided],
+                d[undecided],
+                self.boxes.mins[j[undecided]],
+                self.boxes.maxs[j[undecided]],
+                self.delta,
             )
         return hit
 
@@ -547,32 +570,47 @@ class SegmentChecker:
         ).all(axis=-1)
         spheres = self.sphere_count
         first_box = spheres + self.cylinder_count
-        is_sphere = m < spheres
-        # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
-        hit = near & is_sphere & (gap < self.exact_radii2[m])
         # Only whether each segment is free is asked: once one obstacle is hit, the segment's
-        # other pairs need no exact test (their answer cannot change it).
+        # other pairs need no exact test (their answer cannot change it). A kind the world
+        # lacks is skipped outright (the same pairs, the same answers, fewer numpy calls).
         settled = np.zeros(len(a), dtype=bool)
-        settled[k[hit]] = True
-        pick = (near & ~is_sphere & (m < first_box) & ~settled[k]).nonzero()[0]
-        if len(pick):
-            c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
-            # A tall cylinder's bounding sphere is loose: first drop the pairs whose segment
-            # stays, seen from above, farther from the axis than the inflated radius (plus
-            # a slack well above rounding), which the exact test would find free.
-            far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
-            pick, j, kk = pick[~far], j[~far], kk[~far]
+        if spheres:
+            # Spheres are their own bounding spheres: the same gap decides (as in collide_each).
+            hit = near & (m < spheres) & (gap < self.exact_radii2[m])
+            settled[k[hit]] = True
+        else:
+            hit = np.zeros(len(m), dtype=bool)
+        if self.cylinder_count:
+            pick = (near & (m >= spheres) & (m < first_box) & ~settled[k]).nonzero()[0]
             if len(pick):
-                hit[pick] = _pairs_hit_cylinders(
-                    a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
-                )
-        settled[k[hit]] = True
-        pick = (near & (m >= first_box) & ~settled[k]).nonzero()[0]
+                c, j, kk = self.cylinders, m[pick] - spheres, k[pick]
+                # A tall cylinder's bounding sphere is loose: first drop the pairs whose
+                # segment stays, seen from above, farther from the axis than the inflated
+                # radius (plus a slack well above rounding), which the exact test would find
+                # free.
+                far = _xy_gap2(a[kk], d[kk], c.centers[j]) >= self.cylinder_reach2[j]
+                pick, j, kk = pick[~far], j[~far], kk[~far]
+                if len(pick):
+                    hit[pick] = _pairs_hit_cylinders(
+                        a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
+                    )
+            settled[k[hit]] = True
+        pick = (
+            (near & (m >= first_box) & ~settled[k]).nonzero()[0] if first_box else near.nonzero()[0]
+        )
         if len(pick):
             j, kk = m[pick] - first_box, k[pick]
-            hit[pick] = _pairs_hit_boxes(
-                a[kk], d[kk], self.boxes.mins[j], self.boxes.maxs[j], self.delta
-            )
+            corners_low, corners_high = self.box_planes
+            certain, undecided = _box_verdicts(a[kk], d[kk], corners_low[:, j], corners_high[:, j])
+            hit[pick] = certain
+            # The prefilter's hits settle their segments before any exact test.
+            settled[kk[certain]] = True
+            undecided &= ~settled[kk]
+            if undecided.any():
+                pick, j, kk = pick[undecided], j[undecided], kk[undecided]
+                hit[pick] = _pairs_hit_boxes(
+                    a[kk], d[kk], self.boxes.mins[j], self.boxes.maxs[j], self.delta
+                )
         return hit
 
 
@@ -686,7 +724,7 @@ def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np
     # the rims' rings, says "enters" only where the widened and stretched cylinder that holds
     # them all does (same arithmetic on a narrower radius or z range, and every operation is
     # monotone in those), so the pairs that miss it are free, and the rest go on only while
-    # not yet hit.
+    # not yet hit (every test is pair by pair: a pair's answer is the same in a subset).
     hit = np.zeros(len(a), dtype=bool)
     pick = np.flatnonzero(
         _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min - delta, z_max + delta)
@@ -694,7 +732,8 @@ def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np
     for piece in ("widened", "stretched", "rim low", "rim high"):
         if len(pick) == 0:
             break
-        aa, dd, cc, rr, low, high = a[pick], d[pick], centers[pick], radii[pick], z_min[pick], z_max[pick]
+        aa, dd, cc, rr = a[pick], d[pick], centers[pick], radii[pick]
+        low, high = z_min[pick], z_max[pick]
         if piece == "widened":
             inside = _pairs_enter_open_cylinder(aa, dd, cc, rr + delta, low, high)
         elif piece == "stretched":
@@ -741,6 +780,58 @@ def _pairs_enter_tori(a, d, centers, major, tube: float) -> np.ndarray:
     points = p0[:, None, :] + candidates[..., None] * d[:, None, :]
     ring = np.hypot(np.hypot(points[..., 0], points[..., 1]) - major[:, None], points[..., 2])
     return (ring < tube).any(axis=1)
+
+
+def _box_prefilter_planes(
+    mins: np.ndarray, maxs: np.ndarray, delta: float, slack: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(3, B, S) low and high corners, coordinate-major, of the S boxes ``_box_verdicts``
+    tests each of the B boxes' segments against: first the box ``_pairs_hit_boxes`` measures
+    (the obstacle shrunk by max(−δ, 0)) grown by reach + slack on every side (reach =
+    max(δ, 0)), then that box shrunk by ``slack``, then, when reach ≥ 2 slack, the box grown
+    by reach − slack along one axis only (three boxes: their union lies within reach − slack
+    of the box)."""
+    shrink, reach = max(-delta, 0.0), max(delta, 0.0)
+    low, high = mins + shrink, maxs - shrink
+    grow = [np.full(3, reach + slack), np.full(3, -slack)]
+    if reach >= 2.0 * slack:
+        grow += list((reach - slack) * np.eye(3))
+    grow = np.array(grow).T[:, None, :]  # (3, 1, S)
+    return low.T[:, :, None] - grow, high.T[:, :, None] + grow
+
+
+def _box_verdicts(
+    a: np.ndarray, d: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(P,) hit and (P,) undecided: a conservative prefilter for ``_pairs_hit_boxes``, whose
+    answer it gives wherever it decides (``low``, ``high``: (3, P, S), ``_box_prefilter_planes``).
+
+    A slab test says whether segment p meets each closed box s. Its rounding moves the planes
+    by ε, a few units in the last place of the coordinates (a crossing t in [0, 1] is off by
+    about 2u·|t·d|, u = 2⁻⁵³), far below the slack σ = 1e-6·scale. Free: the segment misses the
+    box grown by reach + σ, so its Euclidean distance to the measured box exceeds reach + σ − ε,
+    and every candidate point of the exact test (a point of the segment, up to rounding) gives
+    a gap above reach² and above 0. Hit, through the box shrunk by σ: the depth along the
+    chord is concave (a minimum of linear functions), so at the chord's midpoint it is at least
+    (σ − ε)/2; the exact test's piece around that midpoint has its ends within rounding of the
+    chord's (no breakpoint lies inside a chord), so its midpoint lies in the box as computed,
+    no face is active there, and its gap is exactly 0 (a hit for any δ). Hit, through a box
+    grown along one axis (only when reach ≥ 2σ): the distance is at most reach − σ + ε, and
+    the exact test's gap is the squared distance up to rounding (the convention of the other
+    slacks here), below reach². Everything else is undecided and goes to the exact test.
+    """
+    a3, d3 = a.T[:, :, None], d.T[:, :, None]  # coordinate-major: fast on the short axes
+    # A stationary coordinate divides by a tiny positive number: its slab is then all t or
+    # none as a lies in it or not (to within 1e-300, far below ε), with no inf − inf or 0/0.
+    step = np.where(d3 != 0, d3, 1e-300)
+    to_low = (low - a3) / step
+    to_high = (high - a3) / step
+    forward = step > 0
+    first = np.maximum(np.where(forward, to_low, to_high).max(0), 0.0)  # (P, S)
+    last = np.minimum(np.where(forward, to_high, to_low).min(0), 1.0)
+    meets = first <= last
+    hit = meets[:, 1:].any(-1)
+    return hit, meets[:, 0] & ~hit
 
 
 def _pairs_hit_boxes(a, d, mins, maxs, delta: float) -> np.ndarray:
