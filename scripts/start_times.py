@@ -29,13 +29,19 @@ COMMANDS = {
     ],
 }  # fmt: skip
 RUNS = 5
+# The warm-up writes .pyc files, as any installed run does: a session that forbids them
+# (PYTHONDONTWRITEBYTECODE) would compile uavplan's own modules (an editable install) on every
+# run, ~0.07 s that no user pays.
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 
 
 def measure(command: list[str]) -> tuple[float, float]:
     """Wall time and CPU time (user + system) of one run of ``command``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(
+        command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=CHILD_ENV
+    )
     wall = time.perf_counter() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -52,6 +58,8 @@ def main() -> None:
             walls[name].append(wall)
             cpus[name].append(cpu)
     print("load average (1, 5, 15 min): " + ", ".join(f"{v:.2f}" for v in os.getloadavg()))
+    if "PYTHONDONTWRITEBYTECODE" in os.environ:
+        print("(PYTHONDONTWRITEBYTECODE is set here; the runs measured write .pyc files)")
     width = max(len(name) for name in COMMANDS)
     for name, runs in walls.items():
         shown = " ".join(f"{t:.3f}" for t in runs)
