@@ -40,9 +40,10 @@ _ALL_PAIRS_LIMIT = 66  # a path of 12 points
 def prune_path(world: World, path: np.ndarray) -> np.ndarray:
     """The (K, 3) pruned path, K ≤ N, of a collision-free (N, 3) path; first and last kept exact.
 
-    A short path tests all its point pairs in one batched call; a longer one makes one batched
-    call per kept point (from it to every later point), so N points cost K vectorised calls,
-    not N² single tests. Either way each jump goes to the farthest point visible.
+    A short path tests all its point pairs in one batched call; a longer one makes batched calls
+    per kept point, from it to the later points in chunks from the far end until one chunk
+    sees any (most jumps are long, so one or two calls), not N² single tests. Either way each
+    jump goes to the farthest point visible.
     """
     path = drop_repeated_points(path)
     count = len(path)
