@@ -265,21 +265,31 @@ class _CountingGuidance:
         return self.inner.guide(world, point, target, distances)
 
 
+def _wall_pair_search(world_seed: int, preset: str, seed: int, wrap):
+    """A two-tree Search (T_s, T_g) of ``preset`` through ``wall_world(world_seed)``, not yet
+    run, its strategy passed through ``wrap`` (to count or record a part of it)."""
+    world = wall_world(world_seed)
+    strategy = build_strategy(get_preset(preset), PlannerParameters(), world, SETUP.fuzzy_table)
+    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+    return Search(world, wrap(strategy), [pair], np.random.default_rng(seed)), pair
+
+
 @pytest.mark.parametrize("backoff", [True, False])
 def test_guidance_backs_off_while_steps_toward_the_target_fail(backoff):
     # Through a wall (every target step fails at first), APF guidance is applied only while
     # the growing tree's last target step succeeded; without the backoff it is applied anyway.
-    world = wall_world(3)
-    preset = get_preset("baifr" if backoff else "baifr-no-guidance-backoff")
-    strategy = build_strategy(preset, PlannerParameters(), world, SETUP.fuzzy_table)
-    counting = _CountingGuidance(strategy.guidance)
-    strategy = dataclasses.replace(strategy, guidance=counting)
-    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
-    search = Search(world, strategy, [pair], np.random.default_rng(1))
+    counting = None
+
+    def wrap(strategy):
+        nonlocal counting
+        counting = _CountingGuidance(strategy.guidance)
+        return dataclasses.replace(strategy, guidance=counting)
+
+    preset = "baifr" if backoff else "baifr-no-guidance-backoff"
+    search, pair = _wall_pair_search(3, preset, 1, wrap)
     grown = []
     for _ in range(300):
-        tree = pair.trees[len(grown) % 2]
-        failed = search.target_failures.get(id(tree), 0) > 0
+        failed = search._target_blocked(pair.trees[len(grown) % 2])
         before = counting.calls
         search.grow(pair, len(grown) % 2)
         grown.append((failed, counting.calls > before))
@@ -340,17 +350,18 @@ class _RecordingSampler:
 def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_uniform):
     # Through a wall: a random point of eq. 7's regions drawn while the tree's last target step
     # failed gives way to a uniform one (the draw after it), and only then.
-    world = wall_world(4)
-    preset = get_preset("baifr" if blocked_uniform else "baifr-no-blocked-uniform")
-    strategy = build_strategy(preset, PlannerParameters(), world, SETUP.fuzzy_table)
-    recording = _RecordingSampler(strategy.sampler)
-    strategy = dataclasses.replace(strategy, sampler=recording)
-    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
-    search = Search(world, strategy, [pair], np.random.default_rng(2))
+    recording = None
+
+    def wrap(strategy):
+        nonlocal recording
+        recording = _RecordingSampler(strategy.sampler)
+        return dataclasses.replace(strategy, sampler=recording)
+
+    preset = "baifr" if blocked_uniform else "baifr-no-blocked-uniform"
+    search, pair = _wall_pair_search(4, preset, 2, wrap)
     replaced = kept = open_kept = 0
     for step in range(300):
-        tree = pair.trees[step % 2]
-        failed = search.target_failures.get(id(tree), 0) > 0
+        failed = search._target_blocked(pair.trees[step % 2])
         before = len(recording.draws)
         search.grow(pair, step % 2)
         draws = recording.draws[before:]

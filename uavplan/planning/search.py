@@ -384,9 +384,8 @@ class Search:
     def _best_chain(self, first: SearchPair, second: SearchPair) -> tuple[float, tuple]:
         """The cheapest flyable join of a pair of the first half and one of the second at the
         middle point. The cheapest link of each is tried first; if they turn too sharply at
-        the middle point, the cheapest ``CHAIN_CANDIDATES`` links of each are paired (a
-        conservative search: a join it misses is only a longer path found later, never an
-        unflyable one)."""
+        the middle point, ``_join_candidates`` of each are paired (a conservative search: a
+        join it misses is only a longer path found later, never an unflyable one)."""
         links = (np.array([first._best_link]), np.array([second._best_link]))
         if self.motion.any_turn:
             return first.link_cost + second.link_cost, (first._best_link, second._best_link)
