@@ -17,7 +17,7 @@ from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
 from uavplan.planning.samplers import PartitionSampler
-from uavplan.planning.search import Budget, Search, SearchPair
+from uavplan.planning.search import BRIDGE_MIN_NODES, Budget, Search, SearchPair
 from uavplan.world import world_from_data
 from uavplan.worldgen import generate_world
 
@@ -167,6 +167,8 @@ def test_target_backoff_gives_way_while_steps_toward_the_target_fail():
     middle, _ = choose_middle_point(world, 0.02 * world.scale)
     search = four_tree_search(world, PlannerParameters(), 0, middle)
     tree = search.pairs[0].trees[0]
+    # Without bridge points (drawn toward the window, which this tree may not yet reach).
+    search.strategy = dataclasses.replace(search.strategy, bridge=False)
     search.run(Budget(200, 20.0), time.perf_counter())
     assert tree.size > 20
     # The known-blocked nearest node always gives way.
@@ -335,15 +337,17 @@ class _RecordingSampler:
     def __init__(self, inner):
         self.inner = inner
         self.draws: list[str] = []
+        self.bridge_offered: list[bool] = []  # per free sample: was the bridge pool offered?
 
     def sample(self, rng, pair, target):
         drawn = self.inner.sample(rng, pair, target)
         self.draws.append("target" if drawn.is_target else "region")
         return drawn
 
-    def free_sample(self, rng, pair, uniform=False):
+    def free_sample(self, rng, pair, uniform=False, bridge=None):
         self.draws.append("uniform" if uniform else "region-free")
-        return self.inner.free_sample(rng, pair, uniform)
+        self.bridge_offered.append(bridge is not None)
+        return self.inner.free_sample(rng, pair, uniform, bridge)
 
 
 @pytest.mark.parametrize("blocked_uniform", [True, False])
@@ -377,3 +381,32 @@ def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_un
     else:
         assert replaced == 0 and kept >= 10
     assert open_kept >= 1  # with the way open, eq. 7's regions stand
+
+
+@pytest.mark.parametrize("preset", ["baifr", "baifr-no-bridge"])
+def test_bridge_points_are_offered_only_to_blocked_trees_that_have_grown(preset):
+    # Through a wall: the bridge pool is offered to a free sample only while the tree's target
+    # step has failed and the tree holds BRIDGE_MIN_NODES nodes; never without the deviation.
+    recording = None
+
+    def wrap(strategy):
+        nonlocal recording
+        recording = _RecordingSampler(strategy.sampler)
+        return dataclasses.replace(strategy, sampler=recording)
+
+    search, pair = _wall_pair_search(5, preset, 3, wrap)
+    offered_grown = offered_small = withheld_grown = 0
+    for step in range(600):
+        tree = pair.trees[step % 2]
+        blocked, grown = search._target_blocked(tree), tree.size >= BRIDGE_MIN_NODES
+        before = len(recording.bridge_offered)
+        search.grow(pair, step % 2)
+        for offered in recording.bridge_offered[before:]:
+            offered_grown += offered and blocked and grown
+            offered_small += offered and not (blocked and grown)
+            withheld_grown += not offered and blocked and grown
+    assert offered_small == 0
+    if preset == "baifr":
+        assert offered_grown >= 10 and withheld_grown == 0
+    else:
+        assert offered_grown == 0 and withheld_grown >= 10

@@ -9,7 +9,12 @@ from support import BUNDLED_WORLDS, random_world
 from uavplan.geometry import points_free, signed_distances
 from uavplan.planning.guidance import APFGuidance
 from uavplan.planning.middle import choose_middle_point
-from uavplan.planning.samplers import PartitionSampler, ellipsoid_points, inside_ellipsoid
+from uavplan.planning.samplers import (
+    PartitionSampler,
+    bridge_samples,
+    ellipsoid_points,
+    inside_ellipsoid,
+)
 from uavplan.planning.search import SearchPair
 from uavplan.world import load_world, world_from_data
 
@@ -23,6 +28,54 @@ def pair_with_cost(world, cost=None):
     if cost is not None:
         pair.bound = cost
     return pair
+
+
+def _window_world(seed: int, margin: float):
+    """A 0.4 m wall of four boxes across the 10 m cube around one 0.8 m window at a random place;
+    returns the world and the window's (low, high) corners."""
+    rng = np.random.default_rng(seed)
+    y, z = rng.uniform(1.5, 8.5, 2)
+    low, high = np.array([4.8, y - 0.4, z - 0.4]), np.array([5.2, y + 0.4, z + 0.4])
+    boxes = [
+        ([4.8, 0, 0], [5.2, low[1], 10]),
+        ([4.8, high[1], 0], [5.2, 10, 10]),
+        ([4.8, low[1], 0], [5.2, high[1], low[2]]),
+        ([4.8, low[1], high[2]], [5.2, high[1], 10]),
+    ]
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0, 0, 2],
+            "goal": [10, 10, 5],
+            "safety_margin": margin,
+            "obstacles": [{"box": {"min": a, "max": b}} for a, b in boxes],
+        }
+    )
+    return world, (low, high)
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.1])
+def test_bridge_points_lie_free_in_the_window_of_a_wall(margin):
+    # Both ends of a bridge lie in the wall's slab (widened by the margin), so its free midpoint
+    # can only be in the window: every point the test yields is there, is free, and carries its
+    # true distances.
+    found = 0
+    for seed in range(20):
+        world, (low, high) = _window_world(seed, margin)
+        low, high = low - [margin, 0, 0], high + [margin, 0, 0]
+        rng = np.random.default_rng(seed)
+        for _ in range(5):
+            for point, is_target, distances in bridge_samples(rng, world, sigma=1.0):
+                found += 1
+                assert not is_target
+                assert points_free(world, point[None])[0]
+                assert np.all(point >= low - 1e-9) and np.all(point <= high + 1e-9)
+                np.testing.assert_array_equal(distances, signed_distances(world, point[None])[0])
+    assert found >= 50  # the window is found, not missed
+
+
+def test_bridge_test_yields_nothing_without_obstacles():
+    assert bridge_samples(np.random.default_rng(0), EMPTY, sigma=1.0) == []
 
 
 @pytest.mark.parametrize("p1, p2", [(0.7, 0.3), (0.5, 0.8), (0.9, 0.1)])

@@ -80,6 +80,7 @@ class Preset:
     # else only a clear midpoint is.
     sight_march: bool = True
     blocked_uniform: bool = False  # every random point uniform while target steps fail
+    bridge: bool = False  # blocked trees of some size draw a share of points by the bridge test
 
 
 PRESETS: dict[str, Preset] = {
@@ -173,6 +174,7 @@ PRESETS: dict[str, Preset] = {
             taut=True,
             sight_march=False,
             blocked_uniform=True,
+            bridge=True,
         ),
     )
 }
@@ -193,8 +195,10 @@ _ABLATIONS = {
             "backoff_uniform": False,
             "guidance_backoff": False,
             "blocked_uniform": False,
+            "bridge": False,
         },
     ),
+    "bridge": ("bridge-test samples while blocked (uniform ones only)", {"bridge": False}),
     "blocked-uniform": (
         "uniform random points while target steps fail (eq. 7's regions)",
         {"blocked_uniform": False},
@@ -220,6 +224,11 @@ for _key, (_what, _changes) in _ABLATIONS.items():
     PRESETS[_name] = dataclasses.replace(
         PRESETS["baifr"], name=_name, summary=f"ablation: baifr without {_what}", **_changes
     )
+
+# The bridge test (bridge): the share of a blocked tree's free points it draws, and its pairs'
+# spread as a multiple of world.scale (1 m in the 10 m cube, about a window's width).
+BRIDGE_SHARE = 0.75
+BRIDGE_SIGMA = 0.1
 
 # Sweeps of shorten_path on each refined path (taut): 16 measured no better than 8.
 TAUT_SWEEPS = 8
@@ -362,6 +371,8 @@ def build_strategy(
             radius_coefficient=p.radius_coefficient,
             informed=preset.informed,
             p2_optimising=p.p2_optimising,
+            bridge_share=BRIDGE_SHARE if preset.bridge else 0.0,
+            bridge_sigma=BRIDGE_SIGMA * world.scale,
         )
     else:
         # The goal bias is the single-tree planners' (OMPL's RRT*): two trees grow toward
@@ -410,4 +421,5 @@ def build_strategy(
         long_links=preset.long_links,
         guidance_backoff=preset.guidance_backoff,
         shorten_sweeps=TAUT_SWEEPS if preset.taut else 0,
+        bridge=preset.bridge,
     )

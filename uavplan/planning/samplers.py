@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 
-from uavplan.geometry import points_free_and_distances
+from uavplan.geometry import inflation, points_free_and_distances, signed_distances
 
 if TYPE_CHECKING:
     from uavplan.planning.search import SearchPair
@@ -43,7 +43,11 @@ class BackoffSampler(Sampler, Protocol):
     target gives way to (``Strategy.target_backoff``)."""
 
     def free_sample(
-        self, rng: np.random.Generator, pair: SearchPair, uniform: bool = False
+        self,
+        rng: np.random.Generator,
+        pair: SearchPair,
+        uniform: bool = False,
+        bridge: list[Sample] | None = None,
     ) -> Sample: ...
 
 
@@ -101,6 +105,44 @@ def _rejection(world: World, draw) -> Sample:
     return Sample(last if last is not None else 0.5 * (world.bounds_min + world.bounds_max), False)
 
 
+# Bridge-test pairs drawn at once, and the batches tried before giving up (uniform instead).
+_BRIDGE_BATCH = 256
+_BRIDGE_ROUNDS = 4
+
+
+def bridge_samples(rng: np.random.Generator, world: World, sigma: float) -> list[Sample]:
+    """Free points midway between two blocked ones (the bridge test, Hsu et al. 2003): x1
+    uniform inside a random obstacle's bounding box (by volume), x2 = x1 + N(0, sigma²) inside
+    an obstacle too, and their midpoint free. Such points lie in the gaps between obstacles (a
+    window in a wall). Every one a batch of pairs yields, from the first batch that yields
+    any; [] if a few batches yield none."""
+    checker = world.segment_checker
+    if checker.obstacle_count == 0:
+        return []
+    low = np.maximum(checker.box_low, world.bounds_min)
+    high = np.minimum(checker.box_high, world.bounds_max)
+    volume = np.prod(np.maximum(high - low, 0.0), axis=1)
+    total = volume.sum()
+    if total <= 0:
+        return []
+    cumulative = np.cumsum(volume) / total
+    delta = inflation(world)
+    for _ in range(_BRIDGE_ROUNDS):
+        which = np.minimum(np.searchsorted(cumulative, rng.random(_BRIDGE_BATCH)), len(volume) - 1)
+        x1 = low[which] + rng.random((_BRIDGE_BATCH, 3)) * (high[which] - low[which])
+        x2 = x1 + rng.normal(0.0, sigma, (_BRIDGE_BATCH, 3))
+        blocked = signed_distances(world, np.vstack([x1, x2])).min(axis=1) < delta
+        keep = blocked[:_BRIDGE_BATCH] & blocked[_BRIDGE_BATCH:] & world.contains(x2)
+        if not keep.any():
+            continue
+        middle = 0.5 * (x1[keep] + x2[keep])
+        free, distances = points_free_and_distances(world, middle)
+        found = free.nonzero()[0]
+        if len(found):
+            return [Sample(middle[k], False, distances[k]) for k in found]
+    return []
+
+
 @dataclass(frozen=True)
 class UniformSampler:
     """Uniform over free space; inside the informed ellipsoid once a path exists (if informed).
@@ -148,6 +190,8 @@ class PartitionSampler:
     radius_coefficient: float
     informed: bool = True
     p2_optimising: float | None = None  # P2 once a path exists; None: the same P2
+    bridge_share: float = 0.0  # free_sample(bridge=True): the bridge test's share
+    bridge_sigma: float = 0.0  # its pairs' spread (metres)
 
     def sample(self, rng, pair, target):
         optimising = self.informed and pair.solved
@@ -157,12 +201,21 @@ class PartitionSampler:
             return Sample(target, True)
         return self._region_point(rng, pair, centre_region, optimising)
 
-    def free_sample(self, rng, pair, uniform: bool = False) -> Sample:
+    def free_sample(
+        self, rng, pair, uniform: bool = False, bridge: list[Sample] | None = None
+    ) -> Sample:
         """A free random point, never the target (what a backed-off target gives way to):
         eq. 7's regions, the centre with probability P1, else the edge; with ``uniform``,
-        while searching, a free point uniform over the bounds instead."""
+        while searching, a free point uniform over the bounds instead. Given ``bridge`` as
+        well (the run's pool of unused bridge-test points, refilled here when empty), with
+        probability ``bridge_share`` the point is one of those (``bridge_samples``)."""
         if uniform and not (self.informed and pair.solved):
             world = pair.world
+            if bridge is not None and self.bridge_share > 0 and rng.random() < self.bridge_share:
+                if not bridge:
+                    bridge.extend(bridge_samples(rng, world, self.bridge_sigma))
+                if bridge:
+                    return bridge.pop()
             return _rejection(
                 world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))
             )

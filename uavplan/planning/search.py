@@ -104,6 +104,8 @@ class Strategy:
     guidance_backoff: bool = False  # no guidance while steps toward the target fail
     shorten_sweeps: int = 0  # each incumbent is also pulled taut by this many sweeps
     blocked_uniform: bool = False  # every random point uniform while steps toward the target fail
+    # While blocked, once a tree has grown: a share of those points from the bridge test.
+    bridge: bool = False
 
 
 @dataclass(frozen=True)
@@ -276,6 +278,10 @@ class SearchPair:
         )
 
 
+# Nodes a tree holds before its blocked samples may come from the bridge test (bridge).
+BRIDGE_MIN_NODES = 20
+
+
 class Search:
     """One run of the engine over a set of pairs."""
 
@@ -313,6 +319,8 @@ class Search:
             self._add_cross_pairs()
         # Failed steps toward the target in a row, per tree (target_backoff).
         self.target_failures: dict[int, int] = {}
+        # Unused bridge-test points, shared by the trees (strategy.bridge; the sampler refills).
+        self.bridge_points: list = []
         # A pruned path (strategy.prune) cheaper than any in the trees: (K, 3) and its length.
         self.incumbent: np.ndarray | None = None
         self.incumbent_cost = math.inf
@@ -531,13 +539,13 @@ class Search:
         x_rand, is_target, rand_distances = strategy.sampler.sample(self.rng, pair, target)
         if is_target and strategy.target_backoff and self._back_off(tree, target):
             x_rand, is_target, rand_distances = strategy.sampler.free_sample(
-                self.rng, pair, strategy.backoff_uniform
+                self.rng, pair, strategy.backoff_uniform, self._bridge_pool(tree)
             )
         elif not is_target and strategy.blocked_uniform and self._target_blocked(tree):
             # Eq. 7's centre region lies around the line to the target: while that way is
             # blocked its points heap up in front of the obstacle, like the target's own.
             x_rand, is_target, rand_distances = strategy.sampler.free_sample(
-                self.rng, pair, True
+                self.rng, pair, True, self._bridge_pool(tree)
             )
         # Eq. 10 pulls X_rand toward the target; while the way there is blocked (the last step
         # toward it failed) that pull heaps samples against the obstacle in between and the
@@ -595,6 +603,14 @@ class Search:
             self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
             for cross, cross_side in self.links_of.get(id(tree), ()):
                 self._link(cross, cross_side, new, None)
+
+    def _bridge_pool(self, tree: Tree) -> list | None:
+        """The bridge-test points for a blocked ``tree``'s free samples (``Strategy.bridge``),
+        or None. Only once the tree holds ``BRIDGE_MIN_NODES``: a search that joins within a
+        few dozen samples (streets, forests) has no narrow passage worth the test's cost."""
+        if self.strategy.bridge and tree.size >= BRIDGE_MIN_NODES and self._target_blocked(tree):
+            return self.bridge_points
+        return None
 
     def _back_off(self, tree: Tree, target: np.ndarray) -> bool:
         """Should a drawn target give way to a free random point (target_backoff)?
