@@ -162,18 +162,33 @@ def test_free_sample_is_never_the_target():
 
 def test_target_backoff_gives_way_while_steps_toward_the_target_fail():
     # A wall across the line: every step from the root toward the target is blocked, so after
-    # the first failure the target gives way to free samples (the tree grows instead of idling).
+    # the first failure the target gives way to free samples (the tree grows instead of idling:
+    # over 6 seeds T_s holds 86 nodes after 200 samples with the backoff, 50 without, measured).
     world = generate_world("passage", 1).world
     middle, _ = choose_middle_point(world, 0.02 * world.scale)
-    search = four_tree_search(world, PlannerParameters(), 0, middle)
-    tree = search.pairs[0].trees[0]
-    # Without bridge points (drawn toward the window, which this tree may not yet reach).
-    search.strategy = dataclasses.replace(search.strategy, bridge=False)
-    search.run(Budget(200, 20.0), time.perf_counter())
-    assert tree.size > 20
+    grown = {}
+    for backoff in (True, False):
+        sizes = []
+        for seed in range(6):
+            search = four_tree_search(world, PlannerParameters(), seed, middle)
+            # Without bridge points (drawn toward the window, which this tree may not reach).
+            search.strategy = dataclasses.replace(
+                search.strategy,
+                bridge=False,
+                target_backoff=backoff,
+                backoff_uniform=backoff,
+                blocked_uniform=backoff,
+                guidance_backoff=backoff,
+            )
+            search.run(Budget(200, 20.0), time.perf_counter())
+            sizes.append(search.pairs[0].trees[0].size)
+        grown[backoff] = sum(sizes)
+    assert grown[True] >= 70 and grown[True] > 1.3 * grown[False]
     # The known-blocked nearest node always gives way.
+    tree = search.pairs[0].trees[0]
     nearest = tree.nearest(search.pairs[0].root_b)
     tree.blocked_toward_target.add(nearest)
+    search.strategy = dataclasses.replace(search.strategy, target_backoff=True)
     assert search._back_off(tree, search.pairs[0].root_b)
 
 
@@ -339,9 +354,13 @@ class _RecordingSampler:
         self.draws: list[str] = []
         self.bridge_offered: list[bool] = []  # per free sample: was the bridge pool offered?
 
-    def sample(self, rng, pair, target):
-        drawn = self.inner.sample(rng, pair, target)
-        self.draws.append("target" if drawn.is_target else "region")
+    def sample(self, rng, pair, target, uniform=False, bridge=None):
+        if uniform:
+            drawn = self.inner.sample(rng, pair, target, uniform=True, bridge=bridge)
+        else:
+            drawn = self.inner.sample(rng, pair, target)
+        self.draws.append("target" if drawn.is_target else ("uniform" if uniform else "region"))
+        self.bridge_offered.append(bridge is not None)
         return drawn
 
     def free_sample(self, rng, pair, uniform=False, bridge=None):
@@ -352,8 +371,8 @@ class _RecordingSampler:
 
 @pytest.mark.parametrize("blocked_uniform", [True, False])
 def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_uniform):
-    # Through a wall: a random point of eq. 7's regions drawn while the tree's last target step
-    # failed gives way to a uniform one (the draw after it), and only then.
+    # Through a wall: a random point drawn while the tree's last target step failed is uniform
+    # (not from eq. 7's regions), and only then.
     recording = None
 
     def wrap(strategy):
@@ -368,14 +387,15 @@ def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_un
         failed = search._target_blocked(pair.trees[step % 2])
         before = len(recording.draws)
         search.grow(pair, step % 2)
-        draws = recording.draws[before:]
-        if draws[0] != "region":
+        drawn = recording.draws[before]  # eq. 7's draw (a backed-off target draws again)
+        if drawn == "target":
             continue
         if failed:
-            replaced += draws[1:] == ["uniform"]
-            kept += len(draws) == 1
+            replaced += drawn == "uniform"
+            kept += drawn == "region"
         else:
-            open_kept += len(draws) == 1
+            open_kept += drawn == "region"
+            assert drawn == "region"
     if blocked_uniform:
         assert replaced >= 10 and kept == 0
     else:

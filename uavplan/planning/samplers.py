@@ -42,6 +42,18 @@ class BackoffSampler(Sampler, Protocol):
     """A sampler that can also draw a free random point, never the target: what a backed-off
     target gives way to (``Strategy.target_backoff``)."""
 
+    def sample(
+        self,
+        rng: np.random.Generator,
+        pair: SearchPair,
+        target: np.ndarray,
+        uniform: bool = False,
+        bridge: list[Sample] | None = None,
+    ) -> Sample:
+        """``Sampler.sample``; with ``uniform`` a random point is ``free_sample``'s with
+        ``uniform`` and ``bridge`` (a target is still the target)."""
+        ...
+
     def free_sample(
         self,
         rng: np.random.Generator,
@@ -193,12 +205,18 @@ class PartitionSampler:
     bridge_share: float = 0.0  # free_sample(bridge=True): the bridge test's share
     bridge_sigma: float = 0.0  # its pairs' spread (metres)
 
-    def sample(self, rng, pair, target):
+    def sample(
+        self, rng, pair, target, uniform: bool = False, bridge: list[Sample] | None = None
+    ) -> Sample:
+        """Eq. 7's draw; with ``uniform`` (and ``bridge``) its random point is
+        ``free_sample(uniform=True, bridge)``'s instead of the region's."""
         optimising = self.informed and pair.solved
         p2 = self.p2 if not optimising or self.p2_optimising is None else self.p2_optimising
         centre_region = rng.random() <= self.p1
         if rng.random() > p2:
             return Sample(target, True)
+        if uniform:
+            return self.free_sample(rng, pair, True, bridge)
         return self._region_point(rng, pair, centre_region, optimising)
 
     def free_sample(

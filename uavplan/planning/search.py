@@ -536,17 +536,25 @@ class Search:
         world = self.world
         tree, other = pair.trees[side], pair.trees[1 - side]
         target = other.root
-        x_rand, is_target, rand_distances = strategy.sampler.sample(self.rng, pair, target)
-        if is_target and strategy.target_backoff and self._back_off(tree, target):
-            x_rand, is_target, rand_distances = strategy.sampler.free_sample(
-                self.rng, pair, strategy.backoff_uniform, self._bridge_pool(tree)
-            )
-        elif not is_target and strategy.blocked_uniform and self._target_blocked(tree):
+        if strategy.blocked_uniform and self._target_blocked(tree):
             # Eq. 7's centre region lies around the line to the target: while that way is
-            # blocked its points heap up in front of the obstacle, like the target's own.
-            x_rand, is_target, rand_distances = strategy.sampler.free_sample(
-                self.rng, pair, True, self._bridge_pool(tree)
+            # blocked its points heap up in front of the obstacle, like the target's own, so a
+            # random point is drawn uniform instead (eq. 7's choice of region is still drawn).
+            x_rand, is_target, rand_distances = strategy.sampler.sample(
+                self.rng, pair, target, uniform=True, bridge=self._bridge_pool(tree)
             )
+        else:
+            x_rand, is_target, rand_distances = strategy.sampler.sample(self.rng, pair, target)
+        # The node nearest to the target, if the backoff asked for it: a target sample that
+        # stands steers from it (unguided, X_guided is the target).
+        toward_target = None
+        if is_target and strategy.target_backoff and strategy.trees > 1:
+            toward_target = tree.nearest(target)
+            if self._back_off(tree, target, toward_target):
+                toward_target = None
+                x_rand, is_target, rand_distances = strategy.sampler.free_sample(
+                    self.rng, pair, strategy.backoff_uniform, self._bridge_pool(tree)
+                )
         # Eq. 10 pulls X_rand toward the target; while the way there is blocked (the last step
         # toward it failed) that pull heaps samples against the obstacle in between and the
         # repulsion pushes them away from the gaps in it, so they are left unguided.
@@ -556,7 +564,7 @@ class Search:
         x_guided = (
             strategy.guidance.guide(world, x_rand, target, rand_distances) if guided else x_rand
         )
-        nearest = tree.nearest(x_guided)
+        nearest = tree.nearest(x_guided) if toward_target is None else toward_target
         # Steering from a node toward the target is deterministic: once it has landed in an
         # obstacle it always will, so the sample is counted but not recomputed.
         if is_target and nearest in tree.blocked_toward_target:
@@ -612,17 +620,20 @@ class Search:
             return self.bridge_points
         return None
 
-    def _back_off(self, tree: Tree, target: np.ndarray) -> bool:
+    def _back_off(self, tree: Tree, target: np.ndarray, nearest: int | None = None) -> bool:
         """Should a drawn target give way to a free random point (target_backoff)?
 
         Eq. 7 aims 1 − P2 of the samples at the target. Where the way there is blocked (a wall,
         a building) those samples are wasted, so the target's share halves with every step
         toward it that failed in a row, and the target gives way at once when the step from
-        the tree's node nearest to it is already known to fail.
+        the tree's node nearest to it is already known to fail. ``nearest``: the tree's node
+        nearest to ``target``, if known.
         """
         if self.strategy.trees == 1:
             return False
-        if tree.nearest(target) in tree.blocked_toward_target:
+        if nearest is None:
+            nearest = tree.nearest(target)
+        if nearest in tree.blocked_toward_target:
             return True
         failures = self.target_failures.get(id(tree), 0)
         return failures > 0 and self.rng.random() >= 0.5**failures
