@@ -285,8 +285,15 @@ def test_normalisation_helpers() -> None:
             fuzzy.normalise_distance(1.0, bad)
 
 
-def test_the_shipped_table_is_a_fresh_build_bit_for_bit():
-    """scikit-fuzzy stays the source of truth: the package data equals a build from it."""
+def test_the_shipped_table_is_a_fresh_build():
+    """scikit-fuzzy stays the source of truth: the package data equals a build from it.
+
+    The axes exactly; the table to a few units in the last place: numpy's ``exp`` (inside
+    ``gaussmf``) has its own float64 code for AVX-512, whose last bits differ from libm's
+    (measured: a build on an AVX2 machine differs from the shipped one in 322 of 5,151 entries, by
+    up to 3 ulp, alike with numpy 2.3.5, 2.4.1 and 2.4.6). Every machine
+    plans with the shipped table, so results stay bit-identical by seed across machines; any
+    change to the rules or terms moves entries by far more than this."""
     from uavplan.planning.fuzzy_table import load_fuzzy_step_table
 
     shipped = load_fuzzy_step_table()
@@ -294,7 +301,11 @@ def test_the_shipped_table_is_a_fresh_build_bit_for_bit():
     for name in ("density_axis", "distance_axis", "table"):
         a, b = getattr(shipped, name), getattr(fresh, name)
         assert a.dtype == b.dtype == np.float64 and a.shape == b.shape
-        assert np.array_equal(a, b), name  # exactly: results stay bit-identical by seed
+        if name == "table":
+            ulp = np.spacing(np.maximum(np.abs(a), np.abs(b)))
+            assert np.all(np.abs(a - b) <= 16 * ulp), name
+        else:
+            assert np.array_equal(a, b), name
 
 
 def test_the_regeneration_script_writes_the_same_table(tmp_path):
