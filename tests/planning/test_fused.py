@@ -17,7 +17,7 @@ from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
 from uavplan.planning.samplers import PartitionSampler
-from uavplan.planning.search import BRIDGE_MIN_NODES, Budget, Search, SearchPair
+from uavplan.planning.search import BALANCE_RUN, BRIDGE_MIN_NODES, Budget, Search, SearchPair
 from uavplan.world import world_from_data
 from uavplan.worldgen import generate_world
 
@@ -430,3 +430,58 @@ def test_bridge_points_are_offered_only_to_blocked_trees_that_have_grown(preset)
         assert offered_grown >= 10 and withheld_grown == 0
     else:
         assert offered_grown == 0 and withheld_grown >= 10
+
+
+def _grown_sides(world, preset: str, seed: int, samples: int) -> list[tuple[int, int, int]]:
+    """(side grown, its tree's size, the other's size) at every turn of a two-tree ``preset``
+    Search (T_s, T_g) over ``world`` until its first path or ``samples``."""
+    strategy = build_strategy(get_preset(preset), PlannerParameters(), world, SETUP.fuzzy_table)
+    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
+    search = Search(world, strategy, [pair], np.random.default_rng(seed))
+    turns = []
+    grow = search.grow
+
+    def recording(grown_pair, side):
+        trees = grown_pair.trees
+        turns.append((side, trees[side].size, trees[1 - side].size))
+        grow(grown_pair, side)
+
+    search.grow = recording
+    search.run(Budget(samples, 20.0, first_solution=True), time.perf_counter())
+    return turns
+
+
+def _runs(sides: list[int]) -> list[tuple[int, int]]:
+    """(side, length) of each run of equal consecutive sides."""
+    runs: list[tuple[int, int]] = []
+    for side in sides:
+        if runs and runs[-1][0] == side:
+            runs[-1] = (side, runs[-1][1] + 1)
+        else:
+            runs.append((side, 1))
+    return runs
+
+
+@pytest.mark.parametrize("kind", ["passage", "forest", "overhang"])
+def test_balanced_growth_gives_the_smaller_tree_its_turns_without_starving_the_larger(kind):
+    # With balanced growth, a tree more than 1.5 times the other's size grows only after the
+    # other has had BALANCE_RUN turns in a row, and no tree grows more than BALANCE_RUN + 1
+    # turns in a row: so where one tree is that much larger, the smaller takes most turns (3
+    # of 4 in a steady state). Without it the two trees strictly alternate.
+    balanced_smaller = balanced_differ = 0
+    for seed in range(8):
+        world = generate_world(kind, 40 + seed).world
+        turns = _grown_sides(world, "baifr", seed, 400)
+        sides = [side for side, _, _ in turns]
+        for index, (side, size, other) in enumerate(turns):
+            if size > 1.5 * other:
+                before = sides[max(0, index - BALANCE_RUN) : index]
+                assert before == [1 - side] * BALANCE_RUN, (seed, index)
+            if max(size, other) > 1.5 * min(size, other):
+                balanced_differ += 1
+                balanced_smaller += size < other
+        assert max(length for _, length in _runs(sides)) <= BALANCE_RUN + 1
+        plain = [side for side, _, _ in _grown_sides(world, "baifr-no-balance", seed, 400)]
+        assert plain == [index % 2 for index in range(len(plain))]
+    assert balanced_differ >= 10
+    assert balanced_smaller >= 0.7 * balanced_differ

@@ -81,6 +81,7 @@ class Preset:
     sight_march: bool = True
     blocked_uniform: bool = False  # every random point uniform while target steps fail
     bridge: bool = False  # blocked trees of some size draw a share of points by the bridge test
+    balance: bool = False  # while searching, the smaller tree of a pair grows more often
 
 
 PRESETS: dict[str, Preset] = {
@@ -158,7 +159,7 @@ PRESETS: dict[str, Preset] = {
             "baifr",
             "BAIFR: baifr-paper + middle point in sight (else two trees), target and guidance "
             "backoff (uniform samples while blocked), long links, pruning with the legs cut, "
-            "straight halves, middle released, refined paths pulled taut",
+            "straight halves, balanced growth, middle released, refined paths pulled taut",
             4,
             partition=True,
             informed=True,
@@ -175,6 +176,7 @@ PRESETS: dict[str, Preset] = {
             sight_march=False,
             blocked_uniform=True,
             bridge=True,
+            balance=True,
         ),
     )
 }
@@ -199,6 +201,7 @@ _ABLATIONS = {
         },
     ),
     "bridge": ("bridge-test samples while blocked (uniform ones only)", {"bridge": False}),
+    "balance": ("balanced growth (the two trees strictly alternate)", {"balance": False}),
     "blocked-uniform": (
         "uniform random points while target steps fail (eq. 7's regions)",
         {"blocked_uniform": False},
@@ -229,6 +232,10 @@ for _key, (_what, _changes) in _ABLATIONS.items():
 # spread as a multiple of world.scale (1 m in the 10 m cube, about a window's width).
 BRIDGE_SHARE = 0.75
 BRIDGE_SIGMA = 0.1
+
+# Balanced growth (balance): a tree this many times the other's size gives the other its turn
+# (tuning seeds 100-109: 1, 1.5 and 2 alike within noise; 1.5 kept).
+BALANCE_RATIO = 1.5
 
 # Sweeps of shorten_path on each refined path (taut): 16 measured no better than 8.
 TAUT_SWEEPS = 8
@@ -422,4 +429,5 @@ def build_strategy(
         guidance_backoff=preset.guidance_backoff,
         shorten_sweeps=TAUT_SWEEPS if preset.taut else 0,
         bridge=preset.bridge,
+        balance=BALANCE_RATIO if preset.balance else 0.0,
     )

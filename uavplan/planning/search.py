@@ -106,6 +106,9 @@ class Strategy:
     blocked_uniform: bool = False  # every random point uniform while steps toward the target fail
     # While blocked, once a tree has grown: a share of those points from the bridge test.
     bridge: bool = False
+    # While searching, a tree more than this many times the other's size gives the other its
+    # turn (balanced growth); 0: the two trees of a pair strictly alternate.
+    balance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -280,6 +283,9 @@ class SearchPair:
 
 # Nodes a tree holds before its blocked samples may come from the bridge test (bridge).
 BRIDGE_MIN_NODES = 20
+# Balanced growth (Strategy.balance): a larger tree gives its turn away only while the other has
+# had fewer than this many turns in a row, so it still grows once in every few turns.
+BALANCE_RUN = 3
 
 
 class Search:
@@ -529,6 +535,26 @@ class Search:
         for tree in self.cross.trees:
             tree.blocked_toward_target.clear()  # their target is now the far root
             self.target_failures.pop(id(tree), None)
+
+    def _balanced_side(self, pair: SearchPair, side: int, run_of: tuple[int, int]) -> int:
+        """The side of ``pair`` to grow on ``side``'s turn (``Strategy.balance``).
+
+        A tree more than ``balance`` times the other's size gives the other its turn, as
+        RRT-Connect's balanced variant grows the smaller tree: a tree that is boxed in (its
+        steps fail, so it stays small) gets more of the samples instead of the open tree
+        growing on alone. Not while the other has had ``BALANCE_RUN`` turns in a row (``run_of``:
+        the last grown side and its turns in a row), so a tree that cannot grow never starves
+        the other (in a steady state the smaller tree takes three turns of every four).
+        """
+        ratio = self.strategy.balance
+        other = 1 - side
+        if (
+            ratio > 0
+            and pair.trees[side].size > ratio * pair.trees[other].size
+            and not (run_of[0] == other and run_of[1] >= BALANCE_RUN)
+        ):
+            return other
+        return side
 
     def grow(self, pair: SearchPair, side: int) -> None:
         """One growth step of tree ``side`` of ``pair`` (one sample)."""
@@ -804,6 +830,7 @@ class Search:
         best = math.inf
         best_in_trees = math.inf
         turn = 0
+        run_of = (-1, 0)  # (side, turns in a row) of the last growth, for balanced growth
         limit = budget.iterations
         deadline = None if budget.time_s is None else clock_start + budget.time_s
         if len(self.pairs) > 1 and self.strategy.straight_halves:
@@ -837,6 +864,9 @@ class Search:
             growers = [g for g in self.growers if not self._leg_solved(g[0])] or self.growers
             pair, side = growers[turn % len(growers)]
             turn += 1
+            if first is None and len(growers) == 2 and growers[0][0] is growers[1][0]:
+                side = self._balanced_side(pair, side, run_of)
+            run_of = (side, run_of[1] + 1) if run_of[0] == side else (side, 1)
             self.grow(pair, side)
             samples += 1
             # Only the grown tree changed (new node, rewires); refresh the pairs that hold it.
