@@ -540,7 +540,7 @@ class Search:
         """The side of ``pair`` to grow on ``side``'s turn (``Strategy.balance``).
 
         A tree more than ``balance`` times the other's size gives the other its turn, as
-        RRT-Connect's balanced variant grows the smaller tree: a tree that is boxed in (its
+        balanced bidirectional RRTs extend the smaller tree: a tree that is boxed in (its
         steps fail, so it stays small) gets more of the samples instead of the open tree
         growing on alone. Not while the other has had ``BALANCE_RUN`` turns in a row (``run_of``:
         the last grown side and its turns in a row), so a tree that cannot grow never starves
