@@ -687,6 +687,13 @@ def _segment_center_gap2(a: np.ndarray, d: np.ndarray, centers: np.ndarray) -> n
 
 def _pairs_enter_open_cylinder(a, d, centers, radius, z_low, z_high) -> np.ndarray:
     """(P,): does segment p enter the open capped cylinder (centre, radius, z_low..z_high)?"""
+    return _entered(_radial_span(a, d, centers, radius), _vertical_span(a, d, z_low, z_high))
+
+
+def _radial_span(a, d, centers, radius) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t0, t1, ok), each (P,): segment p's line is inside the infinite vertical cylinder
+    (centre, radius) for t0 < t < t1, where ok; pair by pair, so a subset's span is the
+    whole set's span indexed."""
     qx = a[:, 0] - centers[:, 0]
     qy = a[:, 1] - centers[:, 1]
     dx, dy = d[:, 0], d[:, 1]
@@ -699,7 +706,12 @@ def _pairs_enter_open_cylinder(a, d, centers, radius, z_low, z_high) -> np.ndarr
     safe_qa = np.where(moving, 2.0 * qa, 1.0)
     t0 = np.where(moving, (-qb - root) / safe_qa, -np.inf)
     t1 = np.where(moving, (-qb + root) / safe_qa, np.inf)
-    radial_ok = np.where(moving, disc > 0, qc < 0)
+    return t0, t1, np.where(moving, disc > 0, qc < 0)
+
+
+def _vertical_span(a, d, z_low, z_high) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi, ok), each (P,): segment p's line is inside the open slab z_low..z_high for
+    lo < t < hi, where ok."""
     az, dz = a[:, 2], d[:, 2]
     climbing = dz != 0
     safe_dz = np.where(climbing, dz, 1.0)
@@ -707,7 +719,14 @@ def _pairs_enter_open_cylinder(a, d, centers, radius, z_low, z_high) -> np.ndarr
     s1 = (z_high - az) / safe_dz
     lo_z = np.where(climbing, np.minimum(s0, s1), -np.inf)
     hi_z = np.where(climbing, np.maximum(s0, s1), np.inf)
-    vertical_ok = climbing | ((az > z_low) & (az < z_high))
+    return lo_z, hi_z, climbing | ((az > z_low) & (az < z_high))
+
+
+def _entered(radial, vertical) -> np.ndarray:
+    """(P,): does segment p (t in [0, 1]) enter the intersection of its radial and vertical
+    spans?"""
+    t0, t1, radial_ok = radial
+    lo_z, hi_z, vertical_ok = vertical
     lo = np.maximum(np.maximum(t0, lo_z), 0.0)
     hi = np.minimum(np.minimum(t1, hi_z), 1.0)
     return radial_ok & vertical_ok & (lo < hi)
@@ -725,23 +744,26 @@ def _pairs_hit_cylinders(a, d, centers, radii, z_min, z_max, delta: float) -> np
     # them all does (same arithmetic on a narrower radius or z range, and every operation is
     # monotone in those), so the pairs that miss it are free, and the rest go on only while
     # not yet hit (every test is pair by pair: a pair's answer is the same in a subset).
+    # The widened radius is the holder's, the widened piece's and the rims' rings': its
+    # radial span is computed once and indexed (the same bits as computed on each subset).
     hit = np.zeros(len(a), dtype=bool)
-    pick = np.flatnonzero(
-        _pairs_enter_open_cylinder(a, d, centers, radii + delta, z_min - delta, z_max + delta)
-    )
+    widened = _radial_span(a, d, centers, radii + delta)
+    pick = np.flatnonzero(_entered(widened, _vertical_span(a, d, z_min - delta, z_max + delta)))
     for piece in ("widened", "stretched", "rim low", "rim high"):
         if len(pick) == 0:
             break
         aa, dd, cc, rr = a[pick], d[pick], centers[pick], radii[pick]
         low, high = z_min[pick], z_max[pick]
+        if piece != "stretched":
+            span = tuple(part[pick] for part in widened)
         if piece == "widened":
-            inside = _pairs_enter_open_cylinder(aa, dd, cc, rr + delta, low, high)
+            inside = _entered(span, _vertical_span(aa, dd, low, high))
         elif piece == "stretched":
             inside = _pairs_enter_open_cylinder(aa, dd, cc, rr, low - delta, high + delta)
         else:
             rim_z = low if piece == "rim low" else high
             # Only pairs that reach the rim's bounding ring need the quartic.
-            near = _pairs_enter_open_cylinder(aa, dd, cc, rr + delta, rim_z - delta, rim_z + delta)
+            near = _entered(span, _vertical_span(aa, dd, rim_z - delta, rim_z + delta))
             inside = np.zeros(len(pick), dtype=bool)
             if near.any():
                 rim_centers = np.column_stack([cc[near], rim_z[near]])
