@@ -282,28 +282,25 @@ class _CountingGuidance:
         return self.inner.guide(world, point, target, distances)
 
 
-def _wall_pair_search(world_seed: int, preset: str, seed: int, wrap):
-    """A two-tree Search (T_s, T_g) of ``preset`` through ``wall_world(world_seed)``, not yet
-    run, its strategy passed through ``wrap`` (to count or record a part of it)."""
-    world = wall_world(world_seed)
+def _pair_search(world, preset: str, seed: int, part: str | None = None, wrapper=None):
+    """A two-tree Search (T_s, T_g) of ``preset`` over ``world``, not yet run, and its pair;
+    with ``part``, the strategy's part of that name is ``wrapper(part)`` (to count or record
+    it), returned third."""
     strategy = build_strategy(get_preset(preset), PlannerParameters(), world, SETUP.fuzzy_table)
+    wrapped = None
+    if part is not None:
+        wrapped = wrapper(getattr(strategy, part))
+        strategy = dataclasses.replace(strategy, **{part: wrapped})
     pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
-    return Search(world, wrap(strategy), [pair], np.random.default_rng(seed)), pair
+    return Search(world, strategy, [pair], np.random.default_rng(seed)), pair, wrapped
 
 
 @pytest.mark.parametrize("backoff", [True, False])
 def test_guidance_backs_off_while_steps_toward_the_target_fail(backoff):
     # Through a wall (every target step fails at first), APF guidance is applied only while
     # the growing tree's last target step succeeded; without the backoff it is applied anyway.
-    counting = None
-
-    def wrap(strategy):
-        nonlocal counting
-        counting = _CountingGuidance(strategy.guidance)
-        return dataclasses.replace(strategy, guidance=counting)
-
     preset = "baifr" if backoff else "baifr-no-guidance-backoff"
-    search, pair = _wall_pair_search(3, preset, 1, wrap)
+    search, pair, counting = _pair_search(wall_world(3), preset, 1, "guidance", _CountingGuidance)
     grown = []
     for _ in range(300):
         failed = search._target_blocked(pair.trees[len(grown) % 2])
@@ -373,15 +370,8 @@ class _RecordingSampler:
 def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_uniform):
     # Through a wall: a random point drawn while the tree's last target step failed is uniform
     # (not from eq. 7's regions), and only then.
-    recording = None
-
-    def wrap(strategy):
-        nonlocal recording
-        recording = _RecordingSampler(strategy.sampler)
-        return dataclasses.replace(strategy, sampler=recording)
-
     preset = "baifr" if blocked_uniform else "baifr-no-blocked-uniform"
-    search, pair = _wall_pair_search(4, preset, 2, wrap)
+    search, pair, recording = _pair_search(wall_world(4), preset, 2, "sampler", _RecordingSampler)
     replaced = kept = open_kept = 0
     for step in range(300):
         failed = search._target_blocked(pair.trees[step % 2])
@@ -407,14 +397,7 @@ def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_un
 def test_bridge_points_are_offered_only_to_blocked_trees_that_have_grown(preset):
     # Through a wall: the bridge pool is offered to a free sample only while the tree's target
     # step has failed and the tree holds BRIDGE_MIN_NODES nodes; never without the deviation.
-    recording = None
-
-    def wrap(strategy):
-        nonlocal recording
-        recording = _RecordingSampler(strategy.sampler)
-        return dataclasses.replace(strategy, sampler=recording)
-
-    search, pair = _wall_pair_search(5, preset, 3, wrap)
+    search, pair, recording = _pair_search(wall_world(5), preset, 3, "sampler", _RecordingSampler)
     offered_grown = offered_small = withheld_grown = 0
     for step in range(600):
         tree = pair.trees[step % 2]
@@ -435,9 +418,7 @@ def test_bridge_points_are_offered_only_to_blocked_trees_that_have_grown(preset)
 def _grown_sides(world, preset: str, seed: int, samples: int) -> list[tuple[int, int, int]]:
     """(side grown, its tree's size, the other's size) at every turn of a two-tree ``preset``
     Search (T_s, T_g) over ``world`` until its first path or ``samples``."""
-    strategy = build_strategy(get_preset(preset), PlannerParameters(), world, SETUP.fuzzy_table)
-    pair = SearchPair(world, world.start, world.goal, ("T_s", "T_g"))
-    search = Search(world, strategy, [pair], np.random.default_rng(seed))
+    search, _, _ = _pair_search(world, preset, seed)
     turns = []
     grow = search.grow
 
