@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from support import BUNDLED_WORLDS, random_world
 
-from uavplan.geometry import points_free, signed_distances
+from uavplan.geometry import inflation, points_free, signed_distances
+from uavplan.planning import samplers
 from uavplan.planning.guidance import APFGuidance
 from uavplan.planning.middle import choose_middle_point
 from uavplan.planning.samplers import (
@@ -72,6 +73,32 @@ def test_bridge_points_lie_free_in_the_window_of_a_wall(margin):
                 assert np.all(point >= low - 1e-9) and np.all(point <= high + 1e-9)
                 np.testing.assert_array_equal(distances, signed_distances(world, point[None])[0])
     assert found >= 50  # the window is found, not missed
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_bridge_points_are_those_of_one_test_of_every_pair(seed):
+    # bridge_samples tests x2 first and x1 only where x2 is blocked; the points it yields must be
+    # those of the plain test of every pair of the batch at once (the reference below replays
+    # its first batch from the same seed).
+    world = random_world(np.random.default_rng(seed), count=12)
+    checker = world.segment_checker
+    low = np.maximum(checker.box_low, world.bounds_min)
+    high = np.minimum(checker.box_high, world.bounds_max)
+    volume = np.prod(np.maximum(high - low, 0.0), axis=1)
+    rng = np.random.default_rng(seed)
+    batch = samplers._BRIDGE_BATCH
+    which = np.minimum(
+        np.searchsorted(np.cumsum(volume) / volume.sum(), rng.random(batch)), len(volume) - 1
+    )
+    x1 = low[which] + rng.random((batch, 3)) * (high[which] - low[which])
+    x2 = x1 + rng.normal(0.0, 1.0, (batch, 3))
+    blocked = signed_distances(world, np.vstack([x1, x2])).min(axis=1) < inflation(world)
+    keep = blocked[:batch] & blocked[batch:] & world.contains(x2)
+    middle = 0.5 * (x1[keep] + x2[keep])
+    expected = middle[points_free(world, middle)] if len(middle) else middle
+    found = bridge_samples(np.random.default_rng(seed), world, sigma=1.0)
+    if len(expected):  # else a later batch answered: nothing to compare with
+        np.testing.assert_array_equal(np.array([sample.point for sample in found]), expected)
 
 
 def test_bridge_test_yields_nothing_without_obstacles():

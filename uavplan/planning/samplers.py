@@ -143,9 +143,12 @@ def bridge_samples(rng: np.random.Generator, world: World, sigma: float) -> list
         which = np.minimum(np.searchsorted(cumulative, rng.random(_BRIDGE_BATCH)), len(volume) - 1)
         x1 = low[which] + rng.random((_BRIDGE_BATCH, 3)) * (high[which] - low[which])
         x2 = x1 + rng.normal(0.0, sigma, (_BRIDGE_BATCH, 3))
-        blocked = signed_distances(world, np.vstack([x1, x2])).min(axis=1) < delta
-        keep = blocked[:_BRIDGE_BATCH] & blocked[_BRIDGE_BATCH:] & world.contains(x2)
-        if not keep.any():
+        # Tested in turn on the pairs still standing (most x2 fall in free space); each row
+        # is computed on its own, so the pairs kept are those of one test of all.
+        keep = np.flatnonzero(world.contains(x2))
+        keep = keep[_blocked(world, x2[keep], delta)]
+        keep = keep[_blocked(world, x1[keep], delta)]
+        if not len(keep):
             continue
         middle = 0.5 * (x1[keep] + x2[keep])
         free, distances = points_free_and_distances(world, middle)
@@ -153,6 +156,13 @@ def bridge_samples(rng: np.random.Generator, world: World, sigma: float) -> list
         if len(found):
             return [Sample(middle[k], False, distances[k]) for k in found]
     return []
+
+
+def _blocked(world: World, points: np.ndarray, delta: float) -> np.ndarray:
+    """(N,) bool: which of the (N, 3) points lie within delta of an obstacle."""
+    if not len(points):
+        return np.zeros(0, dtype=bool)
+    return signed_distances(world, points).min(axis=1) < delta
 
 
 @dataclass(frozen=True)
