@@ -40,13 +40,16 @@ def test_short_and_long_pruning_take_the_same_jumps(seed, monkeypatch):
 def test_long_paths_tested_in_chunks_from_the_far_end_take_the_same_jumps(seed, monkeypatch):
     rng = np.random.default_rng(100 + seed)
     world = random_world(rng)
-    for count in (20, 40, 70):  # beyond one chunk, and not a multiple of it
+    for count in (20, 40, 70):
         path = _random_free_path(world, rng, count)
-        chunked = polyline.prune_path(world, path)
+        chunked = polyline.prune_path(world, path)  # the shipped chunk
+        monkeypatch.setattr(polyline, "_SIGHT_CHUNK", 7)  # many chunks, not dividing the count
+        small = polyline.prune_path(world, path)
         monkeypatch.setattr(polyline, "_SIGHT_CHUNK", count)  # every later point in one call
         whole = polyline.prune_path(world, path)
         monkeypatch.undo()
         assert np.array_equal(chunked, whole)
+        assert np.array_equal(small, whole)
 
 
 def test_a_long_path_through_a_window_is_pruned_as_with_every_point_at_once(monkeypatch):
@@ -63,7 +66,10 @@ def test_a_long_path_through_a_window_is_pruned_as_with_every_point_at_once(monk
         }
     )
     corners = np.array([[1.0, 1, 1], [2, 5, 6], [4, 8, 2], [6, 8, 2], [9, 2, 8], [9, 9, 9]])
-    path = polyline.sample_polyline(corners, 0.25)
+    # Spaced so that the path spans four chunks, whatever the chunk.
+    path = polyline.sample_polyline(
+        corners, polyline.path_length(corners) / (4 * polyline._SIGHT_CHUNK)
+    )
     assert len(path) > 3 * polyline._SIGHT_CHUNK
     chunked = polyline.prune_path(world, path)
     monkeypatch.setattr(polyline, "_SIGHT_CHUNK", len(path))
