@@ -166,7 +166,9 @@ def test_pruned_paths_stay_within_tight_limits():
     assert checked >= 10
 
 
-@pytest.mark.parametrize("preset", ["baifr", "baifr-unpruned", "bd-informed-rrt-star"])
+@pytest.mark.parametrize(
+    "preset", ["baifr", "baifr-no-dense-prune", "baifr-unpruned", "bd-informed-rrt-star"]
+)
 def test_four_tree_first_paths_turn_within_the_limit_at_the_middle_point(preset):
     # The first path joins two halves at the middle point; that turn is limited like any other
     # (it was once only reported). Tight limits on several worlds make a sharp join likely.
@@ -184,7 +186,10 @@ def test_four_tree_first_paths_turn_within_the_limit_at_the_middle_point(preset)
             np.array_equal(point, result.middle) for point in path[1:-1]
         )
         check_path(world, path)
-    assert checked >= 8 and at_middle >= 4
+    assert checked >= 8
+    # baifr's dense prune cuts the corner at the middle point on most of these paths, so the
+    # join itself is exercised by the presets without it.
+    assert at_middle >= 4 or get_preset(preset).dense_prune
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -72,7 +72,7 @@ class Preset:
     cross_links: bool = False
     target_backoff: bool = False
     backoff_uniform: bool = False
-    dense_prune: bool = False  # prune again with the legs cut to half the step
+    dense_prune: bool = False  # prune again with the legs cut to a quarter of the step
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no APF guidance while steps toward the target fail
     taut: bool = False  # after the first path, each new best path is also pulled taut
@@ -239,6 +239,12 @@ BALANCE_RATIO = 1.5
 
 # Sweeps of shorten_path on each refined path (taut): 16 measured no better than 8.
 TAUT_SWEEPS = 8
+
+# The dense prune's legs, in steps (dense_prune): a quarter of a step, not half (tuning seeds
+# 100-109, 10 runs: first-path length 0.977 -> 0.970 of bi-rrt-star's on city, 0.953 -> 0.943
+# on forest, time level); the taut refined paths keep legs of half a step (a quarter there
+# measured no shorter at --time 0.1).
+DENSE_PRUNE_SPACING = 0.25
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -424,10 +430,11 @@ def build_strategy(
         target_backoff=preset.target_backoff,
         backoff_uniform=preset.backoff_uniform,
         blocked_uniform=preset.blocked_uniform,
-        prune_spacing=0.5 * p.step if preset.dense_prune else None,
+        prune_spacing=DENSE_PRUNE_SPACING * p.step if preset.dense_prune else None,
         long_links=preset.long_links,
         guidance_backoff=preset.guidance_backoff,
         shorten_sweeps=TAUT_SWEEPS if preset.taut else 0,
+        taut_spacing=0.5 * p.step if preset.taut else None,
         bridge=preset.bridge,
         balance=BALANCE_RATIO if preset.balance else 0.0,
     )

@@ -103,6 +103,7 @@ class Strategy:
     long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
     guidance_backoff: bool = False  # no guidance while steps toward the target fail
     shorten_sweeps: int = 0  # each incumbent is also pulled taut by this many sweeps
+    taut_spacing: float | None = None  # ... its legs cut to this first (None: 0.05 × scale)
     blocked_uniform: bool = False  # every random point uniform while steps toward the target fail
     # While blocked, once a tree has grown: a share of those points from the bridge test.
     bridge: bool = False
@@ -509,9 +510,9 @@ class Search:
         self.pruned_cost = min(self.pruned_cost, self.incumbent_cost)
 
     def _shortened(self, path: np.ndarray) -> np.ndarray:
-        """(K, 3) ``path`` cut into legs of at most ``prune_spacing``, its vertices pulled taut
+        """(K, 3) ``path`` cut into legs of at most ``taut_spacing``, its vertices pulled taut
         (``shorten_path``) and pruned again, if that is shorter and flyable; else ``path``."""
-        spacing = self.strategy.prune_spacing or 0.05 * self.world.scale
+        spacing = self.strategy.taut_spacing or 0.05 * self.world.scale
         dense = sample_polyline(path, spacing)
         taut = prune_path(self.world, shorten_path(self.world, dense, self.strategy.shorten_sweeps))
         if path_length(taut) < path_length(path) and path_within(taut, self.strategy.limits):
