@@ -84,6 +84,7 @@ def test_kind_rows_take_the_median_of_per_world_ratios_and_name_the_worst(corpus
     assert mine.time.worlds == 3  # w4 has no ratio: the reference never solved it
     assert mine.time.median == pytest.approx(1.0)  # median of 0.5, 1.0, inf
     assert math.isinf(mine.time.worst) and mine.time.worst_world == "w3"
+    assert mine.time.above == 1  # w3 alone: w1 is faster (0.5), w2 level (1.0)
     assert mine.samples.median == pytest.approx(1.0)
     # Length is the mean over runs: (9 + 9 + 12) / 3 = 10 against 10 on w1.
     assert mine.length.median == pytest.approx(1.0)
@@ -98,6 +99,7 @@ def test_kind_summary_prints_one_table_per_kind(corpus):
     assert "Kind k — 4 worlds, first solution" in text and "Kind other — 1 world," in text
     assert "never solved (w3)" in text and "3.00 (v1)" in text
     assert "5/6 (83%)" in text
+    assert "1 of 3" in text and "1 of 1" in text  # k: slower on w3 alone; other: on v1
 
 
 def test_worlds_given_as_data_run_alike_in_one_process_and_in_two():

@@ -282,7 +282,8 @@ def format_budget_table(
 @dataclass(frozen=True)
 class KindRatio:
     """The median over a kind's worlds of a planner's per-world ratio to the reference, and
-    the world where the ratio is highest (worst for the planner). A world where the planner
+    the world where the ratio is highest (worst for the planner), and how many worlds have a
+    ratio above 1 (the planner higher than the reference there). A world where the planner
     never succeeded counts as an infinite ratio; one where the reference never did is left out.
     ``None`` when no world had a ratio."""
 
@@ -290,13 +291,15 @@ class KindRatio:
     worst: float | None
     worst_world: str | None
     worlds: int  # worlds with a ratio
+    above: int = 0  # worlds whose ratio is above 1
 
     @classmethod
     def of(cls, ratios: Sequence[tuple[str, float]]) -> KindRatio:
         if not ratios:
             return cls(None, None, None, 0)
         world, worst = max(ratios, key=lambda item: item[1])
-        return cls(statistics.median(r for _, r in ratios), worst, world, len(ratios))
+        above = sum(r > 1.0 for _, r in ratios)
+        return cls(statistics.median(r for _, r in ratios), worst, world, len(ratios), above)
 
 
 @dataclass(frozen=True)
@@ -371,7 +374,8 @@ def _kind_row(summary, kind, worlds, budget, planner, against) -> KindRow:
 
 def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], against: str) -> str:
     """One table per kind and budget: each planner's success over the kind's worlds and, beside
-    the reference, the median of its per-world ratios with the worst world."""
+    the reference, the median of its per-world ratios with the worst world, and the worlds on
+    which its time is above the reference's."""
     rows = kind_rows(summary, kinds, against)
     blocks = []
     for kind, budget in dict.fromkeys((r.kind, r.budget) for r in rows):
@@ -380,11 +384,11 @@ def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], again
         title = (
             f"Kind {kind} — {worlds} world{'s' if worlds != 1 else ''}, {budget}; per-world "
             f"ratios to {against} (median time, median samples, mean length): median over the "
-            "worlds, and the worst world"
+            "worlds, the worst world, and the worlds where its time is above the reference's"
         )
         header = ["Algorithm", "Solved"]
         for name in ("Time", "Samples", "Length"):
-            header += [name, "worst (world)"]
+            header += [name, "worst (world)"] + (["slower on"] if name == "Time" else [])
         body = []
         for row in group:
             cells = [
@@ -392,12 +396,14 @@ def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], again
                 f"{row.successes}/{row.runs} ({100.0 * row.successes / row.runs:.0f}%)",
             ]
             for ratio in (row.time, row.samples, row.length):
+                slower = [f"{ratio.above} of {ratio.worlds}"] if ratio is row.time else []
                 if row.planner == against:
-                    cells += ["1", ""]
+                    cells += ["1", ""] + [""] * len(slower)
                 elif ratio.median is None:
-                    cells += ["n/a", ""]
+                    cells += ["n/a", ""] + [""] * len(slower)
                 else:
-                    cells += [_ratio(ratio.median), f"{_ratio(ratio.worst)} ({ratio.worst_world})"]
+                    worst = f"{_ratio(ratio.worst)} ({ratio.worst_world})"
+                    cells += [_ratio(ratio.median), worst] + slower
             body.append(cells)
         blocks.append("\n".join([title, _render([header], body)]))
     return "\n\n".join(blocks)
