@@ -23,7 +23,10 @@ from uavplan.worldgen import KINDS, generate_world
 BUDGET = dataclasses.replace(DEFAULT_BUDGET, refine_iterations=25)
 SEEDS = (100, 101)  # world seeds apart from worldgen's tests and the corpus benchmark (1000 up)
 SETUPS = {name: Setup.for_preset(preset) for name, preset in PRESETS.items()}
-PARTITION = {name for name, preset in PRESETS.items() if preset.partition}
+# Partition presets that aim at the target as the paper does, with no target backoff.
+PAPER_TARGETING = {
+    name for name, preset in PRESETS.items() if preset.partition and not preset.target_backoff
+}
 # Passage worlds take the single-tree presets about 2 s each (over 1000 samples): one of them.
 WORLDS = {
     kind: [generate_world(kind, seed).world for seed in SEEDS[: 1 if kind == "passage" else None]]
@@ -37,11 +40,11 @@ def cases():
         # held to it: ompl:InformedRRTstar does not solve passage-100 within 30 s, for one.
         for name in sorted(n for n, p in PRESETS.items() if p.ompl is None):
             marks = ()
-            if kind == "passage" and name in PARTITION:
-                # Eq. 7 aims most samples at a target behind the wall: these presets take 5 s
-                # to over 30 s per passage world (measured; see NOTES-issue-10gen.md). The
-                # robust baifr (issue 10, deliverable 2) is where that is fixed.
-                marks = pytest.mark.skip(reason="partition sampling is slow on passage worlds")
+            if kind == "passage" and name in PAPER_TARGETING:
+                # Eq. 7 aims most samples at a target behind the wall, and without the target
+                # backoff (issue 10) these presets spend 20-30 s or more per passage world.
+                # baifr and its other ablations run here.
+                marks = pytest.mark.skip(reason="eq. 7 targeting without the backoff")
             yield pytest.param(kind, name, id=f"{kind}-{name}", marks=marks)
 
 

@@ -46,7 +46,12 @@ def test_every_preset_over_30_seeds(name, world_name):
         # The whole chain to waypoints: the legs the vehicle flies stay clear too (issue 4).
         processed = postprocess(world, result.path, PostprocessOptions())
         check_path(world, processed.waypoints)
-        assert processed.report.ok or processed.report.violations
+        # The report is the waypoints' own: every turn over the limit flagged, no other.
+        waypoints, report = processed.waypoints, processed.report
+        assert report.waypoint_count == len(waypoints)
+        turns = turn_angles(waypoints[:-2], waypoints[1:-1], waypoints[2:])
+        over = np.flatnonzero(turns > report.limits.max_yaw_deg + 1e-9) + 1
+        assert [v.index for v in report.of_kind("yaw")] == over.tolist()
 
 
 @pytest.mark.parametrize("name", ["rrt-star", "bi-informed-rrt-star", "baifr"])
