@@ -1,0 +1,42 @@
+site_name: uavplan
+site_description: Command-line UAV mission planner; fused RRT* paths to QGroundControl plans and MAVLink missions
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+validation:
+  nav:
+    omitted_files: info
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: info
+    unrecognized_links: warn
+nav:
+  - Home: index.md
+  - Worlds and world kinds: worlds.md
+  - Planners and presets: planners.md
+  - baifr and the paper: baifr.md
+  - From path to mission: mission.md
+  - Figures: plotting.md
+  - Files: files.md
+  - Flying it: flying.md
+  - Benchmarks: benchmarks.md
+  - Python API: api.md
+  - Engine notes: engine.md
+  - Exit codes: exit-codes.md
+  # Pages other branches add (the lead puts them here at merge):
+  #   limits.md, corners.md, uploads.md, prisms.md, maps.md
+  - Writing these docs: contributing.md
