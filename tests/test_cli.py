@@ -59,10 +59,9 @@ def test_a_bad_option_value_is_typers_usage_error():
     assert "Traceback" not in result.stderr and "bug" not in result.stderr
 
 
-def test_exit_statuses_are_the_readme_table():
+def test_exit_statuses_are_the_manuals_table():
     from uavplan.errors import ExitStatus
 
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    table = readme.split("## Exit codes", 1)[1]
+    table = (ROOT / "docs" / "exit-codes.md").read_text(encoding="utf-8")
     for status in ExitStatus:
         assert f"\n| {int(status)} | " in table, status

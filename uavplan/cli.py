@@ -22,7 +22,13 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,  # plain help: rendering it with rich costs ~0.1 s of imports
-    help="Plan collision-free UAV paths with the fused RRT* family and fly them as missions.",
+    help=(
+        "Plan collision-free UAV paths (the fused RRT* family) and fly them.\n\n"
+        "\b\nExample:\n  uavplan plan envs/A.yaml --output A.plan\n"
+        "  uavplan COMMAND --help\n\n"
+        "\b\nExit codes:\n  0  done\n  1  no path found, or the vehicle refused\n"
+        "  2  bad input or usage\n  3  the link failed\n  4  a bug in uavplan"
+    ),
 )
 
 

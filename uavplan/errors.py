@@ -1,7 +1,7 @@
 """The error vocabulary of uavplan and the exit status each one maps to.
 
 Every module raises one of these; only the CLI turns them into a message line and an exit
-status, one of ``ExitStatus`` (the README's table of exit codes).
+status, one of ``ExitStatus`` (the table in docs/exit-codes.md).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from enum import IntEnum
 
 
 class ExitStatus(IntEnum):
-    """The exit codes of every command (README, "Exit codes")."""
+    """The exit codes of every command (docs/exit-codes.md)."""
 
     OK = 0  # done
     FAILED = 1  # no path found, a --strict violation, or the vehicle refused

@@ -124,7 +124,22 @@ def bench_command(
         ),
     ] = None,
 ) -> None:
-    """Benchmark planners on WORLD files and print the paper's Tables 2-4."""
+    """Benchmark planners on worlds: the paper's Tables 2-4.
+
+    Every planner on every WORLD file (and --generate'd world) for every budget, --runs seeded
+    runs each, in the paper's tables; --json, --ompl-log and --plot keep them.
+
+    \b
+    Example:
+      uavplan bench envs/A.yaml --planners baifr,bi-rrt-star --runs 30
+
+    \b
+    Exit codes:
+      0  tables printed (failed runs are counted in them, not an error)
+      2  bad input or usage (one line names the file, field or option)
+      3  the --scheduler cannot be reached
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.bench.ompl_log import write_ompl_logs
     from uavplan.bench.resume import run_resumable
     from uavplan.bench.runner import BenchConfig

@@ -204,8 +204,23 @@ def upload(
     ] = True,
     link: LinkChoices = LinkChoices(),
 ) -> None:
-    """Upload a mission (and its geofence and rally points) to a vehicle, then read each back
-    and compare (unless --no-verify)."""
+    """Upload a mission to a vehicle and verify it by reading back.
+
+    MISSION is a .plan, .waypoints or plan result .json; its geofence and rally points go too.
+    Each part is read back and compared (unless --no-verify).
+
+    \b
+    Example:
+      uavplan upload A.plan --connection udpout:127.0.0.1:14550
+
+    \b
+    Exit codes:
+      0  uploaded and verified
+      1  the vehicle refused, or holds another mission
+      2  bad input or usage (one line names the file, field or option)
+      3  the link failed (no heartbeat, no answer after all retries)
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.vehicle import upload as upload_to
 
     connect, transfer = link.connect_options(), link.transfer_options()
@@ -244,7 +259,22 @@ def download(
     ],
     link: LinkChoices = LinkChoices(),
 ) -> None:
-    """Download the vehicle's mission (and with --types its fence and rally points)."""
+    """Download the vehicle's mission to a file.
+
+    With --types, its fence and rally points too; --output is a .plan, .waypoints or .json.
+
+    \b
+    Example:
+      uavplan download --connection udpout:127.0.0.1:14550 --output held.plan
+
+    \b
+    Exit codes:
+      0  downloaded
+      1  the vehicle refused
+      2  bad input or usage (one line names the file, field or option)
+      3  the link failed (no heartbeat, no answer after all retries)
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.mission.files import mission_format
     from uavplan.vehicle import download as download_from
 
@@ -290,7 +320,22 @@ def download(
 
 @link_options(omit=("item_timeout",))
 def clear(connection: Connection, link: LinkChoices = LinkChoices()) -> None:
-    """Clear the vehicle's mission (MISSION_CLEAR_ALL; --types for the fence and rally)."""
+    """Clear the vehicle's mission (MISSION_CLEAR_ALL).
+
+    With --types, its fence and rally points too.
+
+    \b
+    Example:
+      uavplan clear --connection udpout:127.0.0.1:14550 --types mission,fence
+
+    \b
+    Exit codes:
+      0  cleared
+      1  the vehicle refused
+      2  bad input or usage (one line names the file, field or option)
+      3  the link failed (no heartbeat, no answer after all retries)
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.vehicle import clear as clear_on
 
     report = clear_on(
@@ -394,7 +439,22 @@ def vehicle(
     json_output: JsonOutput = False,
     log: LogFile = None,
 ) -> None:
-    """Run an emulated vehicle (the vehicle side of the mission protocol, with faults)."""
+    """Run an emulated vehicle, with faults on demand.
+
+    The vehicle side of the mission protocol, ArduPilot's or PX4's, on any connection: lost,
+    duplicated or delayed messages, refusals and restarts on demand.
+
+    \b
+    Example:
+      uavplan vehicle --listen udpin:127.0.0.1:14550 --loss-up 0.2 --loss-down 0.2
+
+    \b
+    Exit codes:
+      0  stopped (Ctrl-C or --duration)
+      2  bad input or usage (one line names the file, field or option)
+      3  its connection will not open
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, Rejection, VehicleOptions
     from uavplan.mission.items import DEFAULT_HOME, Home
 

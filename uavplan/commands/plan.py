@@ -40,7 +40,21 @@ def export_command(
         ..., "--output", "-o", help="The file to write: .plan, .waypoints or .json."
     ),
 ) -> None:
-    """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
+    """Convert a saved plan result into a .plan or .waypoints file.
+
+    QGroundControl .plan, QGC WPL 110 .waypoints or a mission .json, by the extension of
+    --output.
+
+    \b
+    Example:
+      uavplan export result.json --output A.plan
+
+    \b
+    Exit codes:
+      0  written
+      2  bad input (not a solved plan result, unknown extension) or usage
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.mission.files import mission_from_document, read_json_document
 
     kind = output_kind(output)
@@ -52,7 +66,18 @@ def export_command(
 
 
 def planners_command() -> None:
-    """List the planner presets, one line each."""
+    """List the planner presets, one line each.
+
+    \b
+    Example:
+      uavplan planners
+
+    \b
+    Exit codes:
+      0  listed
+      2  usage
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.planning.ompl_planner import INSTALL_HINT, ompl_available
     from uavplan.planning.presets import PRESETS
 
@@ -143,7 +168,23 @@ def plan_command(
         None, "--upload", help="Upload the mission to this MAVLink connection."
     ),
 ) -> None:
-    """Plan a collision-free path through WORLD and turn it into a mission."""
+    """Plan a collision-free path through WORLD into a mission.
+
+    The path is pruned, smoothed and resampled into waypoints within the yaw and pitch limits;
+    --output writes it (.json, .plan, .waypoints), --upload flies it.
+
+    \b
+    Example:
+      uavplan plan envs/A.yaml --iterations 300 --output result.json
+
+    \b
+    Exit codes:
+      0  planned (and uploaded, with --upload)
+      1  no path within the budget, a --strict violation, or the vehicle refused
+      2  bad input or usage (one line names the file, field or option)
+      3  --upload's link failed
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.mission.config import load_mission_config
     from uavplan.mission.fence import fence_summary
     from uavplan.mission.files import MissionFormat

@@ -32,7 +32,21 @@ def plot_command(
         typer.Option("--domains/--no-domains", help="Draw the sampling cylinders and ellipsoids."),
     ] = True,
 ) -> None:
-    """Draw WORLD's obstacles, start and goal, and a plan result's trees, domains and paths."""
+    """Draw a world and a plan result's trees, domains and paths.
+
+    WORLD's obstacles, start and goal, and a --result's trees, sampling domains, paths and
+    waypoints, in 3-D, from the top and from the front.
+
+    \b
+    Example:
+      uavplan plot envs/A.yaml --result result.json --output A.png
+
+    \b
+    Exit codes:
+      0  drawn
+      2  bad input (not a plan result, unknown format) or usage
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan import plot
     from uavplan.world import load_world
 

@@ -15,7 +15,11 @@ def register(app: typer.Typer) -> None:
     # No import of uavplan.worldgen here: `uavplan --help` must not pay for numpy.
     group = typer.Typer(
         no_args_is_help=True,
-        help="Generated worlds: a world file of a kind and seed (uavplan world generate --help).",
+        help=(
+            "Generated worlds: write a world file of a kind and seed.\n\n"
+            "\b\nExample:\n  uavplan world generate city --seed 3 --output city-3.yaml\n\n"
+            "\b\nExit codes:\n  0  written\n  2  bad input or usage\n  4  a bug in uavplan"
+        ),
     )
     group.command("generate")(generate_command)
     app.add_typer(group, name="world")
@@ -32,7 +36,21 @@ def generate_command(
         typer.Option("--output", "-o", help="World file to write (YAML); stdout without it."),
     ] = None,
 ) -> None:
-    """Draw the world of KIND for --seed: straight line blocked, solvable, the same every time."""
+    """Write the generated world of KIND for --seed.
+
+    The straight start-goal line is blocked, the world is solvable, and the same KIND and --seed
+    give the same file every time.
+
+    \b
+    Example:
+      uavplan world generate forest --seed 3 --output forest-3.yaml
+
+    \b
+    Exit codes:
+      0  written (to --output, or stdout)
+      2  bad input or usage (one line names the file, field or option)
+      4  a bug in uavplan (one line; the traceback in a file, or --debug)
+    """
     from uavplan.worldgen import generate_world
 
     generated = generate_world(kind, seed)

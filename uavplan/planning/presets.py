@@ -19,7 +19,7 @@ paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned pat
 incumbent, so C_best, the first-path length and the returned path are the pruned ones.
 ``baifr-paper`` is sections 4.1-4.5 with the paper's parameters (eq. 9 and eq. 17 corrected).
 ``baifr-v1`` is the planner as tuned on envs/ (issue 9); ``baifr-unpruned`` is baifr-v1 without
-pruning. ``baifr`` adds the deviations of the Preset fields (each measured in the README), and
+pruning. ``baifr`` adds the deviations of the Preset fields (each measured in docs/baifr.md), and
 ``baifr-no-X`` switches one of them off, for ablations.
 
 ``ompl:<Planner>`` presets (RRTConnect, RRT, RRTstar, InformedRRTstar, SORRTstar, BITstar,
@@ -186,7 +186,7 @@ PRESETS.update(
 )
 
 # Ablations: baifr with one of its deviations from baifr-paper switched off, to measure what
-# each is worth (the README's list of deviations).
+# each is worth (docs/baifr.md's list of deviations).
 _ABLATIONS = {
     "sight": ("the middle point in sight (ΔPQ rule instead)", {"middle": "clearance"}),
     "drop": ("two trees when no middle point is in sight", {"middle": "sight"}),
@@ -214,7 +214,7 @@ _ABLATIONS = {
     "straight": ("straight halves", {"straight_halves": False}),
     "release": ("the released middle point", {"release_middle": False}),
 }
-# Tried and not kept in baifr (README: worth nothing measurable): links between any start-side
+# Tried and not kept in baifr (CHANGELOG.md: worth nothing measurable): links between any start-side
 # and any goal-side tree.
 PRESETS["baifr-cross"] = dataclasses.replace(
     PRESETS["baifr"],

@@ -93,7 +93,7 @@ class Strategy:
     rewire_radius: float  # r_max
     limits: KinematicLimits = KinematicLimits()
     prune: bool = False  # prune each new path by the triangle inequality (section 4.5)
-    # Deviations from the paper's algorithm (each measured in the README):
+    # Deviations from the paper's algorithm (each measured in docs/baifr.md):
     straight_halves: bool = False  # a pair whose roots see each other is one straight link
     release_middle: bool = False  # after the first path, T_s-T_g optimise without the middle
     cross_links: bool = False  # a link between any start-side and goal-side tree is a path
