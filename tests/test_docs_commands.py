@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import os
 import re
-import select
 import shlex
 import shutil
 import signal
@@ -101,6 +100,7 @@ class Vehicles:
 
     def __init__(self) -> None:
         self.processes: dict[str, subprocess.Popen[str]] = {}
+        self.logs: list[Path] = []
 
     def start(self, command: Command, words: list[str]) -> None:
         port = next((m.group(2) for w in words for m in PORT.finditer(w)), "")
@@ -109,18 +109,24 @@ class Vehicles:
         environment["PYTHONPATH"] = os.pathsep.join(
             [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]
         )
-        process = subprocess.Popen(
-            [sys.executable, "-m", "uavplan", *words[1:]],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=environment,
-        )
+        # stderr to a file, not a pipe: a vehicle that writes much can never block on it.
+        log = Path(f"vehicle-{port}-{len(self.logs)}.log")
+        self.logs.append(log)
+        with log.open("w") as stderr:
+            process = subprocess.Popen(
+                [sys.executable, "-m", "uavplan", *words[1:]],
+                stdout=subprocess.DEVNULL,
+                stderr=stderr,
+                text=True,
+                env=environment,
+            )
         self.processes[port] = process
         # The vehicle names its connection on stderr once its socket is open.
-        ready, _, _ = select.select([process.stderr], [], [], VEHICLE_START_S)
-        line = process.stderr.readline() if ready else ""
-        assert "emulated" in line, f"{command.where()}: the vehicle did not start: {line!r}"
+        deadline = time.monotonic() + VEHICLE_START_S
+        while "emulated" not in log.read_text() and process.poll() is None:
+            assert time.monotonic() < deadline, f"{command.where()}: the vehicle did not start"
+            time.sleep(0.05)
+        assert process.poll() is None, f"{command.where()}: the vehicle stopped: {log.read_text()}"
 
     def stop(self, port: str) -> None:
         process = self.processes.pop(port, None)
@@ -132,7 +138,6 @@ class Vehicles:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
-        process.stderr.close()
 
     def stop_all(self) -> None:
         for port in list(self.processes):
