@@ -104,11 +104,11 @@ REJECTIONS = [
     ("wrong type", _set(["start"], "origin"), "start: must be a list of 3 numbers"),
     ("wrong length", _set(["start"], [0, 0]), "start: must have 3 numbers, got 2"),
     ("bool", _set(["safety_margin"], True), "safety_margin: must be a number"),
-    ("nan", _set(["goal"], [10, float("nan"), 5]), "goal[1]: must be finite"),
+    ("nan", _set(["goal"], [10, float("nan"), 5]), "goal[1]: must be a finite number, got nan"),
     (
         "inf",
         _set(["obstacles", 0, "sphere", "radius"], float("inf")),
-        "obstacles[0].sphere.radius: must be finite",
+        "obstacles[0].sphere.radius: must be a finite number, got inf",
     ),
     (
         "radius zero",
@@ -147,6 +147,9 @@ REJECTIONS = [
     ("obstacles not a list", _set(["obstacles"], {"sphere": {}}), "obstacles: must be a list"),
     ("bounds not mapping", _set(["bounds"], [0, 10]), "bounds: must be a mapping"),
     ("start equals goal", _set(["goal"], [0, 0, 2]), "goal: equals start"),
+    # The wording of fields.py, as in mission and parameter files.
+    ("name not text", _set(["name"], True), "name: must be text, got true"),
+    ("text number", _set(["safety_margin"], "0.5"), "must be a number, got '0.5' (a number written"),
 ]
 
 
@@ -165,7 +168,7 @@ def test_rejections(tmp_path, name, edit, message):
     "text, message",
     [
         ("bounds: [unclosed", "not valid YAML (line"),
-        ("", "must be a mapping of world fields, got nothing"),
+        ("", "must be a mapping of world fields, got null"),
         ("- 1\n- 2\n", "must be a mapping of world fields, got a list"),
         ("!!python/object/apply:os.system ['echo hi']\n", "not valid YAML"),
         ("start: !!python/tuple [0, 0, 2]\n", "not valid YAML"),

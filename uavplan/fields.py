@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
+import numpy as np
 import yaml
 
 from uavplan.errors import InputError
@@ -177,3 +178,38 @@ def check_longitude(value: float, where: Where) -> float:
     if not -180.0 <= value <= 180.0:
         where.fail(f"longitude {value!r} is outside [-180, 180]")
     return value
+
+
+def require_keys(
+    mapping: Mapping[str, Any], required: Iterable[str], optional: Iterable[str], where: Where
+) -> Mapping[str, Any]:
+    """``mapping`` with only the ``required`` and ``optional`` keys, every required one given."""
+    required = tuple(required)
+    check_keys(mapping, sorted((*required, *optional)), where)
+    for key in required:
+        if key not in mapping:
+            (where / key).fail("missing")
+    return mapping
+
+
+def expect_vector(value: Any, where: Where, length: int) -> np.ndarray:
+    """(length,) finite numbers from a list of exactly ``length`` of them."""
+    if not isinstance(value, list | tuple):
+        where.fail(f"must be a list of {length} numbers, got {describe(value)}")
+    if len(value) != length:
+        where.fail(f"must have {length} numbers, got {len(value)}")
+    return np.array([expect_number(v, where / i) for i, v in enumerate(value)])
+
+
+def expect_positive(value: Any, where: Where) -> float:
+    number = expect_number(value, where)
+    if number <= 0:
+        where.fail(f"must be > 0, got {describe(value)}")
+    return number
+
+
+def expect_non_negative(value: Any, where: Where) -> float:
+    number = expect_number(value, where)
+    if number < 0:
+        where.fail(f"must be >= 0, got {describe(value)}")
+    return number

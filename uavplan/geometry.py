@@ -4,7 +4,8 @@ Signed distance is negative inside an obstacle. A point is free when its signed 
 every obstacle is at least the world's margin; a segment is free when every point of it is.
 The margin inflates each obstacle as a Minkowski sum with a ball (rounded edges).
 
-Obstacles are ordered spheres, then cylinders, then boxes wherever a per-obstacle axis appears.
+Obstacles are ordered spheres, then cylinders, then boxes, then prisms wherever a per-obstacle
+axis appears. Prisms (polygon footprints) have their own module, ``prisms.py``.
 
 Tangency is free: a segment that grazes an inflated surface, or ends on it, does not collide.
 To make that robust against rounding, every test uses the margin less a tolerance of
@@ -17,6 +18,11 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from uavplan.prisms import nearest_surface_points as prism_nearest
+from uavplan.prisms import normals as prism_normals
+from uavplan.prisms import pairs_hit as prisms_hit
+from uavplan.prisms import signed_distances as prism_distances
 
 if TYPE_CHECKING:
     from uavplan.world import World
@@ -51,6 +57,9 @@ class PointField:
     def __init__(self, world: World):
         s, c, b = world.spheres, world.cylinders, world.boxes
         ns, nc, nb = len(s.radii), len(c.radii), len(b.mins)
+        # Prisms come last, by their own formulas (prisms.py).
+        self.prisms = world.prisms
+        self.first_prism = ns + nc + nb
         self.centers = np.concatenate(
             [
                 s.centers,
@@ -88,6 +97,15 @@ class PointField:
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """(N, M) signed distance from each of the (N, 3) points to each obstacle."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if len(self.prisms):
+            prisms = prism_distances(self.prisms, p)
+            if len(self.half) == 0:
+                return prisms
+            return np.concatenate([self._analytic_distances(p), prisms], axis=1)
+        return self._analytic_distances(p)
+
+    def _analytic_distances(self, p: np.ndarray) -> np.ndarray:
+        """(N, M') signed distances to the spheres, cylinders and boxes, for (N, 3) points."""
         if len(self.half) == 0:
             return np.zeros((len(p), 0))
         if self._one_kind or len(p) * len(self.half) >= SPLIT_MIN:
@@ -153,8 +171,17 @@ class PointField:
         the nearest surface point toward ``point`` (away from it when inside), and that
         nearest point is ``point − sd · normal``. Outside, ∇sd = Σ_k (q⁺_k / |q⁺|) ∇q_k;
         inside, ∇sd = ∇q_k of the largest q_k; with s_k = sqrt(Σ_j d_j² W_jk),
-        ∂q_k/∂p_j = W_jk d_j / s_k. Where it is undefined (a sphere's centre), +z.
+        ∂q_k/∂p_j = W_jk d_j / s_k. Where it is undefined (a sphere's centre), +z. Prisms:
+        from their nearest surface points (prisms.py).
         """
+        obstacles = np.asarray(obstacles)
+        if len(self.prisms) and (obstacles >= self.first_prism).any():
+            out = np.empty((len(obstacles), 3))
+            prism = obstacles >= self.first_prism
+            out[prism] = prism_normals(self.prisms, point, obstacles[prism] - self.first_prism)
+            if not prism.all():
+                out[~prism] = self.normals(point, obstacles[~prism])
+            return out
         offset = np.asarray(point, dtype=float) - self.centers[obstacles]  # (K, 3)
         mixing = self.mixing[obstacles]  # (K, 3, 3)
         root = np.sqrt(np.einsum("kj,kjm->km", offset * offset, mixing))  # s, (K, 3)
@@ -231,7 +258,8 @@ def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray
     """Nearest point on each obstacle's surface (no margin) to each point.
 
     Returns ``(nearest, distance)``: (N, M, 3) surface points and (N, M) signed distances.
-    Exact for spheres, capped cylinders (rims and caps included) and boxes, inside and out.
+    Exact for spheres, capped cylinders (rims and caps included), boxes and prisms, inside and
+    out.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     s, c, b = world.spheres, world.cylinders, world.boxes
@@ -251,6 +279,10 @@ def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray
         distance_parts.append(distance)
     if len(b.mins):
         nearest, distance = _nearest_on_boxes(p, b)
+        nearest_parts.append(nearest)
+        distance_parts.append(distance)
+    if len(world.prisms):
+        nearest, distance = prism_nearest(world.prisms, p)
         nearest_parts.append(nearest)
         distance_parts.append(distance)
     if not nearest_parts:
@@ -410,12 +442,18 @@ class SegmentChecker:
         self.cylinder_count = len(c.radii)
         self.cylinders = c
         self.boxes = b
+        self.prisms = world.prisms
+        self.first_prism = self.sphere_count + self.cylinder_count + len(b.mins)
+        # A prism's bounds: its footprint's box between z_min and z_max.
+        prism_low = np.column_stack([self.prisms.xy_low, self.prisms.z_min]).reshape(-1, 3)
+        prism_high = np.column_stack([self.prisms.xy_high, self.prisms.z_max]).reshape(-1, 3)
         half_height = 0.5 * (c.z_max - c.z_min)
         self.bound_centers = np.concatenate(
             [
                 s.centers,
                 np.column_stack([c.centers, 0.5 * (c.z_min + c.z_max)]).reshape(-1, 3),
                 0.5 * (b.mins + b.maxs),
+                0.5 * (prism_low + prism_high),
             ]
         )
         self.bound_radii = (
@@ -424,6 +462,7 @@ class SegmentChecker:
                     s.radii,
                     np.hypot(c.radii, half_height),
                     0.5 * np.linalg.norm(b.maxs - b.mins, axis=-1),
+                    0.5 * np.linalg.norm(prism_high - prism_low, axis=-1),
                 ]
             )
             + reach
@@ -436,6 +475,7 @@ class SegmentChecker:
                     s.centers - s.radii[:, None],
                     np.column_stack([c.centers - c.radii[:, None], c.z_min]).reshape(-1, 3),
                     b.mins,
+                    prism_low,
                 ]
             )
             - reach
@@ -446,6 +486,7 @@ class SegmentChecker:
                     s.centers + s.radii[:, None],
                     np.column_stack([c.centers + c.radii[:, None], c.z_max]).reshape(-1, 3),
                     b.maxs,
+                    prism_high,
                 ]
             )
             + reach
@@ -493,9 +534,12 @@ class SegmentChecker:
             hit[k, m + spheres] = _pairs_hit_cylinders(
                 a[k], d[k], c.centers[m], c.radii[m], c.z_min[m], c.z_max[m], self.delta
             )
-        k, m = np.nonzero(near[:, first_box:])
+        k, m = np.nonzero(near[:, first_box : self.first_prism])
         if len(k):
             hit[k, m + first_box] = self._pairs_hit_boxes(a[k], d[k], m)
+        k, m = np.nonzero(near[:, self.first_prism :])
+        if len(k):
+            hit[k, m + self.first_prism] = prisms_hit(self.prisms, a[k], d[k], m, self.delta)
         return hit
 
     def _pairs_hit_boxes(self, a: np.ndarray, d: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -595,6 +639,14 @@ class SegmentChecker:
                         a[kk], d[kk], c.centers[j], c.radii[j], c.z_min[j], c.z_max[j], self.delta
                     )
             settled[k[hit]] = True
+        if len(self.prisms):
+            pick = (near & (m >= self.first_prism) & ~settled[k]).nonzero()[0]
+            if len(pick):
+                hit[pick] = prisms_hit(
+                    self.prisms, a[k[pick]], d[k[pick]], m[pick] - self.first_prism, self.delta
+                )
+                settled[k[hit]] = True
+            near = near & (m < self.first_prism)
         pick = (
             (near & (m >= first_box) & ~settled[k]).nonzero()[0] if first_box else near.nonzero()[0]
         )

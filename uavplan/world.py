@@ -29,9 +29,21 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.errors import InputError
-from uavplan.fields import Where, load_yaml_file
+from uavplan.fields import (
+    Where,
+    describe,
+    expect_list,
+    expect_mapping,
+    expect_non_negative,
+    expect_number,
+    expect_positive,
+    expect_string,
+    expect_vector,
+    load_yaml_file,
+    require_keys,
+)
 from uavplan.geometry import PointField, SegmentChecker, signed_distance
+from uavplan.prisms import Prisms, footprint_problem
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,12 +100,18 @@ class World:
     spheres: Spheres = field(default_factory=_empty_spheres)
     cylinders: Cylinders = field(default_factory=_empty_cylinders)
     boxes: Boxes = field(default_factory=_empty_boxes)
+    prisms: Prisms = field(default_factory=Prisms.empty)
     name: str = ""
     source: str = ""
 
     @property
     def obstacle_count(self) -> int:
-        return len(self.spheres.radii) + len(self.cylinders.radii) + len(self.boxes.mins)
+        return (
+            len(self.spheres.radii)
+            + len(self.cylinders.radii)
+            + len(self.boxes.mins)
+            + len(self.prisms)
+        )
 
     @property
     def extent(self) -> np.ndarray:
@@ -151,6 +169,13 @@ class World:
             )
         for low, high in zip(self.boxes.mins, self.boxes.maxs):
             obstacles.append({"box": {"min": low.tolist(), "max": high.tolist()}})
+        p = self.prisms
+        for shell, holes, low, high in zip(p.shells, p.holes, p.z_min, p.z_max):
+            body: dict[str, Any] = {"footprint": shell.tolist()}
+            if holes:
+                body["holes"] = [hole.tolist() for hole in holes]
+            body.update(z_min=float(low), z_max=float(high))
+            obstacles.append({"prism": body})
         data: dict[str, Any] = {}
         if self.name:
             data["name"] = self.name
@@ -163,82 +188,9 @@ class World:
 
 
 # ----------------------------------------------------------------------------------------------
-# Loading and validation
+# Loading and validation (fields.py's checks: one wording for one mistake in every file)
 
-
-class FieldChecker:
-    """Validates parsed YAML field by field; every error names the file and the field path."""
-
-    def __init__(self, source: str | Path):
-        self.source = str(source)
-
-    def fail(self, where: str, problem: str) -> InputError:
-        return Where(self.source, where).error(problem)
-
-    def mapping(self, value: Any, where: str, required: set[str], optional: set[str]) -> dict:
-        if not isinstance(value, dict):
-            raise self.fail(where, f"must be a mapping, got {_describe(value)}")
-        for key in value:
-            if not isinstance(key, str):
-                raise self.fail(where, f"keys must be strings, got {key!r}")
-        unknown = sorted(set(value) - required - optional)
-        if unknown:
-            allowed = ", ".join(sorted(required | optional))
-            raise self.fail(_join(where, unknown[0]), f"unknown key (allowed: {allowed})")
-        missing = sorted(required - set(value))
-        if missing:
-            raise self.fail(_join(where, missing[0]), "missing")
-        return value
-
-    def number(self, value: Any, where: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, f"must be a number, got {_describe(value)}")
-        number = float(value)
-        if not math.isfinite(number):
-            raise self.fail(where, f"must be finite, got {value}")
-        return number
-
-    def positive(self, value: Any, where: str) -> float:
-        number = self.number(value, where)
-        if number <= 0:
-            raise self.fail(where, f"must be > 0, got {_format(number)}")
-        return number
-
-    def non_negative(self, value: Any, where: str) -> float:
-        number = self.number(value, where)
-        if number < 0:
-            raise self.fail(where, f"must be >= 0, got {_format(number)}")
-        return number
-
-    def vector(self, value: Any, where: str, length: int) -> np.ndarray:
-        if not isinstance(value, (list, tuple)):
-            raise self.fail(where, f"must be a list of {length} numbers, got {_describe(value)}")
-        if len(value) != length:
-            raise self.fail(where, f"must have {length} numbers, got {len(value)}")
-        return np.array([self.number(v, f"{where}[{i}]") for i, v in enumerate(value)])
-
-    def text(self, value: Any, where: str) -> str:
-        if not isinstance(value, str):
-            raise self.fail(where, f"must be a string, got {_describe(value)}")
-        return value
-
-
-def _join(where: str, key: str) -> str:
-    return f"{where}.{key}" if where else key
-
-
-def _describe(value: Any) -> str:
-    if value is None:
-        return "nothing"
-    if isinstance(value, bool):
-        return f"a boolean ({value})"
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, (list, tuple)):
-        return "a list"
-    if isinstance(value, str):
-        return f"a string ({value!r})"
-    return f"{type(value).__name__} ({value!r})"
+_SHAPES = ("box", "cylinder", "prism", "sphere")
 
 
 def _format(number: float) -> str:
@@ -252,27 +204,31 @@ def load_world(path: str | Path) -> World:
 
 def world_from_data(data: Any, source: str = "<world>") -> World:
     """Validate parsed world data (as from YAML) and build a World."""
-    check = FieldChecker(source)
+    root = Where(source)
     if not isinstance(data, dict):
-        raise check.fail("", f"must be a mapping of world fields, got {_describe(data)}")
-    top = check.mapping(
-        data, "", {"bounds", "start", "goal"}, {"name", "safety_margin", "obstacles"}
+        root.fail(f"must be a mapping of world fields, got {describe(data)}")
+    top = require_keys(
+        expect_mapping(data, root),
+        ("bounds", "start", "goal"),
+        ("name", "safety_margin", "obstacles"),
+        root,
     )
-    name = check.text(top["name"], "name") if "name" in top else ""
-    bounds = check.mapping(top["bounds"], "bounds", {"min", "max"}, set())
-    low = check.vector(bounds["min"], "bounds.min", 3)
-    high = check.vector(bounds["max"], "bounds.max", 3)
+    name = expect_string(top["name"], root / "name") if "name" in top else ""
+    bounds = require_keys(
+        expect_mapping(top["bounds"], root / "bounds"), ("min", "max"), (), root / "bounds"
+    )
+    low = expect_vector(bounds["min"], root / "bounds" / "min", 3)
+    high = expect_vector(bounds["max"], root / "bounds" / "max", 3)
     for axis in range(3):
         if not low[axis] < high[axis]:
-            raise check.fail(
-                f"bounds.max[{axis}]",
+            (root / "bounds" / "max" / axis).fail(
                 f"must exceed bounds.min[{axis}] ({_format(high[axis])} <= {_format(low[axis])}):"
-                " the bounds are empty",
+                " the bounds are empty"
             )
-    margin = check.non_negative(top.get("safety_margin", 0.0), "safety_margin")
-    start = check.vector(top["start"], "start", 3)
-    goal = check.vector(top["goal"], "goal", 3)
-    spheres, cylinders, boxes = _obstacles(check, top.get("obstacles", []))
+    margin = expect_non_negative(top.get("safety_margin", 0.0), root / "safety_margin")
+    start = expect_vector(top["start"], root / "start", 3)
+    goal = expect_vector(top["goal"], root / "goal", 3)
+    spheres, cylinders, boxes, prisms = _obstacles(top.get("obstacles", []), root / "obstacles")
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -282,69 +238,62 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         spheres=spheres,
         cylinders=cylinders,
         boxes=boxes,
+        prisms=prisms,
         name=name,
         source=source,
     )
-    _check_endpoint(check, world, "start", start)
-    _check_endpoint(check, world, "goal", goal)
+    _check_endpoint(world, start, root / "start")
+    _check_endpoint(world, goal, root / "goal")
     if np.array_equal(start, goal):
-        raise check.fail("goal", "equals start: there is nothing to plan")
+        (root / "goal").fail("equals start: there is nothing to plan")
     return world
 
 
-def _obstacles(check: FieldChecker, items: Any) -> tuple[Spheres, Cylinders, Boxes]:
-    if items is None:
-        items = []
-    if not isinstance(items, list):
-        raise check.fail("obstacles", f"must be a list, got {_describe(items)}")
+def _obstacles(items: Any, where: Where) -> tuple[Spheres, Cylinders, Boxes, Prisms]:
+    items = expect_list([] if items is None else items, where)
     spheres: list[tuple[np.ndarray, float]] = []
     cylinders: list[tuple[np.ndarray, float, float, float]] = []
     boxes: list[tuple[np.ndarray, np.ndarray]] = []
-    shapes = {"sphere", "cylinder", "box"}
+    prisms: list[tuple[np.ndarray, tuple[np.ndarray, ...], float, float]] = []
     for index, item in enumerate(items):
-        where = f"obstacles[{index}]"
+        place = where / index
         if not isinstance(item, dict) or len(item) != 1:
-            count = f"{len(item)} keys" if isinstance(item, dict) else _describe(item)
-            raise check.fail(
-                where,
-                f"must be a mapping with exactly one shape (sphere, cylinder or box), got {count}",
+            count = f"{len(item)} keys" if isinstance(item, dict) else describe(item)
+            place.fail(
+                "must be a mapping with exactly one shape (box, cylinder, prism or sphere),"
+                f" got {count}"
             )
         ((kind, body),) = item.items()
-        if kind not in shapes:
-            raise check.fail(
-                _join(where, str(kind)), "unknown shape (allowed: box, cylinder, sphere)"
-            )
-        where = _join(where, kind)
+        if kind not in _SHAPES:
+            (place / str(kind)).fail(f"unknown shape (allowed: {', '.join(_SHAPES)})")
+        place = place / kind
         if kind == "sphere":
-            fields = check.mapping(body, where, {"center", "radius"}, set())
+            fields = require_keys(expect_mapping(body, place), ("center", "radius"), (), place)
             spheres.append(
                 (
-                    check.vector(fields["center"], f"{where}.center", 3),
-                    check.positive(fields["radius"], f"{where}.radius"),
+                    expect_vector(fields["center"], place / "center", 3),
+                    expect_positive(fields["radius"], place / "radius"),
                 )
             )
         elif kind == "cylinder":
-            fields = check.mapping(body, where, {"center", "radius", "z_min", "z_max"}, set())
-            center = check.vector(fields["center"], f"{where}.center", 2)
-            radius = check.positive(fields["radius"], f"{where}.radius")
-            z_min = check.number(fields["z_min"], f"{where}.z_min")
-            z_max = check.number(fields["z_max"], f"{where}.z_max")
-            if not z_min < z_max:
-                raise check.fail(
-                    f"{where}.z_max", f"must exceed z_min ({_format(z_max)} <= {_format(z_min)})"
-                )
-            cylinders.append((center, radius, z_min, z_max))
-        else:
-            fields = check.mapping(body, where, {"min", "max"}, set())
-            low = check.vector(fields["min"], f"{where}.min", 3)
-            high = check.vector(fields["max"], f"{where}.max", 3)
+            fields = require_keys(
+                expect_mapping(body, place), ("center", "radius", "z_min", "z_max"), (), place
+            )
+            center = expect_vector(fields["center"], place / "center", 2)
+            radius = expect_positive(fields["radius"], place / "radius")
+            cylinders.append((center, radius, *_z_range(fields, place)))
+        elif kind == "box":
+            fields = require_keys(expect_mapping(body, place), ("min", "max"), (), place)
+            low = expect_vector(fields["min"], place / "min", 3)
+            high = expect_vector(fields["max"], place / "max", 3)
             for axis in range(3):
                 if not low[axis] < high[axis]:
-                    raise check.fail(
-                        f"{where}.max[{axis}]",
-                        f"must exceed min[{axis}] ({_format(high[axis])} <= {_format(low[axis])})",
+                    (place / "max" / axis).fail(
+                        f"must exceed min[{axis}] ({_format(high[axis])} <= {_format(low[axis])})"
                     )
             boxes.append((low, high))
+        else:
+            prisms.append(_prism(body, place))
     return (
         Spheres(
             np.array([c for c, _ in spheres]).reshape(-1, 3), np.array([r for _, r in spheres])
@@ -359,23 +308,59 @@ def _obstacles(check: FieldChecker, items: Any) -> tuple[Spheres, Cylinders, Box
             np.array([b[0] for b in boxes]).reshape(-1, 3),
             np.array([b[1] for b in boxes]).reshape(-1, 3),
         ),
+        Prisms(
+            tuple(p[0] for p in prisms),
+            tuple(p[1] for p in prisms),
+            np.array([p[2] for p in prisms]),
+            np.array([p[3] for p in prisms]),
+        ),
     )
 
 
-def _check_endpoint(check: FieldChecker, world: World, name: str, point: np.ndarray) -> None:
+def _z_range(fields: dict, where: Where) -> tuple[float, float]:
+    z_min = expect_number(fields["z_min"], where / "z_min")
+    z_max = expect_number(fields["z_max"], where / "z_max")
+    if not z_min < z_max:
+        (where / "z_max").fail(f"must exceed z_min ({_format(z_max)} <= {_format(z_min)})")
+    return z_min, z_max
+
+
+def _prism(body: Any, where: Where) -> tuple[np.ndarray, tuple[np.ndarray, ...], float, float]:
+    fields = require_keys(
+        expect_mapping(body, where), ("footprint", "z_min", "z_max"), ("holes",), where
+    )
+    shell = _ring(fields["footprint"], where / "footprint")
+    holes = tuple(
+        _ring(hole, where / "holes" / index)
+        for index, hole in enumerate(expect_list(fields.get("holes") or [], where / "holes"))
+    )
+    problem = footprint_problem(shell, list(holes))
+    if problem:
+        (where / problem[0]).fail(problem[1])
+    return shell, holes, *_z_range(fields, where)
+
+
+def _ring(value: Any, where: Where) -> np.ndarray:
+    """(n, 2) a ring's vertices, without a closing repeat of the first or repeats in a row."""
+    points = expect_list(value, where)
+    ring = np.array([expect_vector(v, where / i, 2) for i, v in enumerate(points)]).reshape(-1, 2)
+    if len(ring) > 1:
+        ring = ring[(ring != np.roll(ring, -1, axis=0)).any(axis=1)]
+    return ring
+
+
+def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
     if not world.contains(point[None, :])[0]:
-        raise check.fail(
-            name,
+        where.fail(
             f"{_format_point(point)} lies outside the bounds "
-            f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}",
+            f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}"
         )
     distance = float(signed_distance(world, point[None, :])[0])
     if distance < world.margin:
-        where = "inside an obstacle" if distance < 0 else "within the safety margin of an obstacle"
-        raise check.fail(
-            name,
-            f"{_format_point(point)} lies {where} (clearance {distance:.3g} m, "
-            f"margin {world.margin:g} m)",
+        inside = "inside an obstacle" if distance < 0 else "within the safety margin of an obstacle"
+        where.fail(
+            f"{_format_point(point)} lies {inside} (clearance {distance:.3g} m, "
+            f"margin {world.margin:g} m)"
         )
 
 
