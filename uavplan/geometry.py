@@ -9,23 +9,23 @@ axis appears. Prisms (polygon footprints) have their own module, ``prisms.py``.
 
 Tangency is free: a segment that grazes an inflated surface, or ends on it, does not collide.
 To make that robust against rounding, every test uses the margin less a tolerance of
-``TOLERANCE × world.scale`` (1e-8 m in a 10 m world).
+``TOLERANCE × scale`` (1e-8 m in a 10 m world).
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 
+from uavplan.prisms import Prisms
 from uavplan.prisms import nearest_surface_points as prism_nearest
 from uavplan.prisms import normals as prism_normals
 from uavplan.prisms import pairs_hit as prisms_hit
 from uavplan.prisms import signed_distances as prism_distances
-
-if TYPE_CHECKING:
-    from uavplan.world import World
 
 TOLERANCE = 1e-9
 # Point-obstacle pairs from which PointField computes distances kind by kind (fewer
@@ -33,9 +33,96 @@ TOLERANCE = 1e-9
 SPLIT_MIN = 1000
 
 
-def inflation(world: World) -> float:
+# ----------------------------------------------------------------------------------------------
+# The value: obstacles by kind, bounds, margin and scale
+
+
+@dataclass(frozen=True, eq=False)
+class Spheres:
+    """``centers`` (S, 3) and ``radii`` (S,)."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+
+    @staticmethod
+    def empty() -> Spheres:
+        return Spheres(np.zeros((0, 3)), np.zeros(0))
+
+
+@dataclass(frozen=True, eq=False)
+class Cylinders:
+    """Vertical capped cylinders: ``centers`` (C, 2) in x, y; ``radii``, ``z_min``, ``z_max`` (C,)."""
+
+    centers: np.ndarray
+    radii: np.ndarray
+    z_min: np.ndarray
+    z_max: np.ndarray
+
+    @staticmethod
+    def empty() -> Cylinders:
+        return Cylinders(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
+@dataclass(frozen=True, eq=False)
+class Boxes:
+    """Axis-aligned boxes: ``mins`` and ``maxs`` (B, 3)."""
+
+    mins: np.ndarray
+    maxs: np.ndarray
+
+    @staticmethod
+    def empty() -> Boxes:
+        return Boxes(np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """What the collision tests read: the obstacles kind by kind, the bounds (``bounds_min``,
+    ``bounds_max``: (3,)), the margin and the length ``scale`` (tolerances are multiples of
+    it). The world builds it; a new kind is a new field here and its functions. Its exact
+    tests, with their per-geometry arrays, are built once, on first use."""
+
+    bounds_min: np.ndarray
+    bounds_max: np.ndarray
+    margin: float
+    scale: float
+    spheres: Spheres = field(default_factory=Spheres.empty)
+    cylinders: Cylinders = field(default_factory=Cylinders.empty)
+    boxes: Boxes = field(default_factory=Boxes.empty)
+    prisms: Prisms = field(default_factory=Prisms.empty)
+
+    @cached_property
+    def point_field(self) -> PointField:
+        return PointField(self)
+
+    @cached_property
+    def segment_checker(self) -> SegmentChecker:
+        return SegmentChecker(self)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """(N,) True where the (N, 3) points lie inside the bounds (inclusive)."""
+        points = np.asarray(points, dtype=float)
+        return ((points >= self.bounds_min) & (points <= self.bounds_max)).all(axis=-1)
+
+
+class HasGeometry(Protocol):
+    """Anything that carries a ``Geometry`` (a world)."""
+
+    @property
+    def geometry(self) -> Geometry: ...
+
+
+Space = Geometry | HasGeometry  # what the functions below accept
+
+
+def geometry_of(space: Space) -> Geometry:
+    return space if isinstance(space, Geometry) else space.geometry
+
+
+def inflation(space: Space) -> float:
     """The margin less the tangency tolerance: a segment collides when it comes closer than this."""
-    return world.margin - TOLERANCE * world.scale
+    g = geometry_of(space)
+    return g.margin - TOLERANCE * g.scale
 
 
 # ----------------------------------------------------------------------------------------------
@@ -54,11 +141,12 @@ class PointField:
 
     _UNUSED = 1e30  # a half-extent that makes its q component −∞ in effect
 
-    def __init__(self, world: World):
-        s, c, b = world.spheres, world.cylinders, world.boxes
+    def __init__(self, space: Space):
+        g = geometry_of(space)
+        s, c, b = g.spheres, g.cylinders, g.boxes
         ns, nc, nb = len(s.radii), len(c.radii), len(b.mins)
         # Prisms come last, by their own formulas (prisms.py).
-        self.prisms = world.prisms
+        self.prisms = g.prisms
         self.first_prism = ns + nc + nb
         self.centers = np.concatenate(
             [
@@ -216,9 +304,9 @@ def orthonormal_frame(axis: np.ndarray) -> np.ndarray:
     return np.array([[ax, sx, third[0]], [ay, sy, third[1]], [az, sz, third[2]]])
 
 
-def signed_distances(world: World, points: np.ndarray) -> np.ndarray:
+def signed_distances(space: Space, points: np.ndarray) -> np.ndarray:
     """(N, M) signed distance from each of the (N, 3) points to each obstacle's surface."""
-    return world.point_field.signed_distances(points)
+    return geometry_of(space).point_field.signed_distances(points)
 
 
 def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
@@ -228,41 +316,43 @@ def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
     return outside + np.minimum(np.maximum(radial, vertical), 0.0)
 
 
-def signed_distance(world: World, points: np.ndarray) -> np.ndarray:
+def signed_distance(space: Space, points: np.ndarray) -> np.ndarray:
     """(N,) signed distance from each (N, 3) point to the nearest obstacle surface (inf if none)."""
-    distances = signed_distances(world, points)
+    distances = signed_distances(space, points)
     if distances.shape[1] == 0:
         return np.full(distances.shape[0], np.inf)
     return distances.min(axis=1)
 
 
-def clearance(world: World, points: np.ndarray) -> np.ndarray:
+def clearance(space: Space, points: np.ndarray) -> np.ndarray:
     """(N,) signed distance less the margin: negative where a point violates the margin."""
-    return signed_distance(world, points) - world.margin
+    return signed_distance(space, points) - geometry_of(space).margin
 
 
-def points_free(world: World, points: np.ndarray) -> np.ndarray:
+def points_free(space: Space, points: np.ndarray) -> np.ndarray:
     """(N,) True where a point lies inside the bounds and keeps the margin from every obstacle."""
-    return points_free_and_distances(world, points)[0]
+    return points_free_and_distances(space, points)[0]
 
 
-def points_free_and_distances(world: World, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def points_free_and_distances(space: Space, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``points_free`` (N,) and the (N, M) signed distances it was judged by."""
+    g = geometry_of(space)
     p = np.asarray(points, dtype=float).reshape(-1, 3)
-    distances = signed_distances(world, p)
+    distances = signed_distances(g, p)
     nearest = distances.min(axis=1) if distances.shape[1] else np.full(len(p), np.inf)
-    return world.contains(p) & (nearest >= inflation(world)), distances
+    return g.contains(p) & (nearest >= inflation(g)), distances
 
 
-def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nearest_surface_points(space: Space, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Nearest point on each obstacle's surface (no margin) to each point.
 
     Returns ``(nearest, distance)``: (N, M, 3) surface points and (N, M) signed distances.
     Exact for spheres, capped cylinders (rims and caps included), boxes and prisms, inside and
     out.
     """
+    g = geometry_of(space)
     p = np.asarray(points, dtype=float).reshape(-1, 3)
-    s, c, b = world.spheres, world.cylinders, world.boxes
+    s, c, b = g.spheres, g.cylinders, g.boxes
     nearest_parts, distance_parts = [], []
     if len(s.radii):
         offset = p[:, None, :] - s.centers[None]
@@ -281,8 +371,8 @@ def nearest_surface_points(world: World, points: np.ndarray) -> tuple[np.ndarray
         nearest, distance = _nearest_on_boxes(p, b)
         nearest_parts.append(nearest)
         distance_parts.append(distance)
-    if len(world.prisms):
-        nearest, distance = prism_nearest(world.prisms, p)
+    if len(g.prisms):
+        nearest, distance = prism_nearest(g.prisms, p)
         nearest_parts.append(nearest)
         distance_parts.append(distance)
     if not nearest_parts:
@@ -431,18 +521,19 @@ class SegmentChecker:
     everything) costs one vectorised distance computation.
     """
 
-    def __init__(self, world: World):
-        self.delta = inflation(world)
+    def __init__(self, space: Space):
+        g = geometry_of(space)
+        self.delta = inflation(g)
         # 2δ plus a slack far above the rounding of the exact tests (see free).
-        self.certificate_offset = 2.0 * self.delta + 1e-6 * world.scale
-        self.xy_reach = max(self.delta, 0.0) + 1e-6 * world.scale
+        self.certificate_offset = 2.0 * self.delta + 1e-6 * g.scale
+        self.xy_reach = max(self.delta, 0.0) + 1e-6 * g.scale
         reach = max(self.delta, 0.0)
-        s, c, b = world.spheres, world.cylinders, world.boxes
+        s, c, b = g.spheres, g.cylinders, g.boxes
         self.sphere_count = len(s.radii)
         self.cylinder_count = len(c.radii)
         self.cylinders = c
         self.boxes = b
-        self.prisms = world.prisms
+        self.prisms = g.prisms
         self.first_prism = self.sphere_count + self.cylinder_count + len(b.mins)
         # A prism's bounds: its footprint's box between z_min and z_max.
         prism_low = np.column_stack([self.prisms.xy_low, self.prisms.z_min]).reshape(-1, 3)
@@ -498,7 +589,7 @@ class SegmentChecker:
         self.bound_radii2 = np.square(self.bound_radii)
         self.exact_radii2 = np.square(self.exact_radii)
         self.cylinder_reach2 = np.square(c.radii + self.xy_reach)
-        self.box_planes = _box_prefilter_planes(b.mins, b.maxs, self.delta, 1e-6 * world.scale)
+        self.box_planes = _box_prefilter_planes(b.mins, b.maxs, self.delta, 1e-6 * g.scale)
         # Many obstacles: a uniform grid finds each segment's few candidates, so a segment
         # costs about the same among 1,000 obstacles as among 10 (same answers, see free).
         self.grid = (
@@ -666,27 +757,27 @@ class SegmentChecker:
         return hit
 
 
-def segments_free(world: World, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def segments_free(space: Space, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(K,) True where the segment a[k]→b[k] keeps the margin from every obstacle.
 
     ``a``, ``b``: (K, 3). Exact closed-form tests: segment-sphere, segment vs capped vertical
     cylinder (side, caps and the toroidal rims of the inflated cylinder), segment-box distance.
     Bounds are not checked here: the bounds are convex, so endpoints inside keep the segment in.
     """
-    return world.segment_checker.free(a, b)
+    return geometry_of(space).segment_checker.free(a, b)
 
 
-def segment_free(world: World, a: np.ndarray, b: np.ndarray) -> bool:
+def segment_free(space: Space, a: np.ndarray, b: np.ndarray) -> bool:
     """One segment a→b, each (3,)."""
-    return bool(world.segment_checker.free(a, b)[0])
+    return bool(geometry_of(space).segment_checker.free(a, b)[0])
 
 
-def path_free(world: World, path: np.ndarray) -> bool:
+def path_free(space: Space, path: np.ndarray) -> bool:
     """True when every vertex of the (N, 3) polyline is free and every leg between them is."""
     path = np.asarray(path, dtype=float).reshape(-1, 3)
-    if not points_free(world, path).all():
+    if not points_free(space, path).all():
         return False
-    return bool(len(path) < 2 or segments_free(world, path[:-1], path[1:]).all())
+    return bool(len(path) < 2 or segments_free(space, path[:-1], path[1:]).all())
 
 
 def _into_unit(x: np.ndarray) -> np.ndarray:

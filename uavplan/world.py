@@ -42,46 +42,16 @@ from uavplan.fields import (
     load_yaml_file,
     require_keys,
 )
-from uavplan.geometry import PointField, SegmentChecker, signed_distance
+from uavplan.geometry import (
+    Boxes,
+    Cylinders,
+    Geometry,
+    PointField,
+    SegmentChecker,
+    Spheres,
+    signed_distance,
+)
 from uavplan.prisms import Prisms, footprint_problem
-
-
-@dataclass(frozen=True, eq=False)
-class Spheres:
-    """``centers`` (S, 3) and ``radii`` (S,)."""
-
-    centers: np.ndarray
-    radii: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class Cylinders:
-    """Vertical capped cylinders: ``centers`` (C, 2) in x, y; ``radii``, ``z_min``, ``z_max`` (C,)."""
-
-    centers: np.ndarray
-    radii: np.ndarray
-    z_min: np.ndarray
-    z_max: np.ndarray
-
-
-@dataclass(frozen=True, eq=False)
-class Boxes:
-    """Axis-aligned boxes: ``mins`` and ``maxs`` (B, 3)."""
-
-    mins: np.ndarray
-    maxs: np.ndarray
-
-
-def _empty_spheres() -> Spheres:
-    return Spheres(np.zeros((0, 3)), np.zeros(0))
-
-
-def _empty_cylinders() -> Cylinders:
-    return Cylinders(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
-
-
-def _empty_boxes() -> Boxes:
-    return Boxes(np.zeros((0, 3)), np.zeros((0, 3)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,9 +67,9 @@ class World:
     start: np.ndarray
     goal: np.ndarray
     margin: float = 0.0
-    spheres: Spheres = field(default_factory=_empty_spheres)
-    cylinders: Cylinders = field(default_factory=_empty_cylinders)
-    boxes: Boxes = field(default_factory=_empty_boxes)
+    spheres: Spheres = field(default_factory=Spheres.empty)
+    cylinders: Cylinders = field(default_factory=Cylinders.empty)
+    boxes: Boxes = field(default_factory=Boxes.empty)
     prisms: Prisms = field(default_factory=Prisms.empty)
     name: str = ""
     source: str = ""
@@ -128,19 +98,32 @@ class World:
         return float(np.linalg.norm(self.extent) / math.sqrt(3.0))
 
     @cached_property
+    def geometry(self) -> Geometry:
+        """What the collision tests read (geometry.py): obstacles, bounds, margin and scale."""
+        return Geometry(
+            bounds_min=self.bounds_min,
+            bounds_max=self.bounds_max,
+            margin=self.margin,
+            scale=self.scale,
+            spheres=self.spheres,
+            cylinders=self.cylinders,
+            boxes=self.boxes,
+            prisms=self.prisms,
+        )
+
+    @property
     def point_field(self) -> PointField:
         """The world's point-distance formula, with its per-world arrays built once."""
-        return PointField(self)
+        return self.geometry.point_field
 
-    @cached_property
+    @property
     def segment_checker(self) -> SegmentChecker:
         """The world's exact segment tests, with their per-world arrays built once."""
-        return SegmentChecker(self)
+        return self.geometry.segment_checker
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) True where the (N, 3) points lie inside the bounds (inclusive)."""
-        points = np.asarray(points, dtype=float)
-        return ((points >= self.bounds_min) & (points <= self.bounds_max)).all(axis=-1)
+        return self.geometry.contains(points)
 
     @cached_property
     def digest(self) -> str:

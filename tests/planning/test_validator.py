@@ -267,7 +267,7 @@ def test_every_segment_test_of_a_search_goes_through_its_validator(preset, seed,
         pairs = [SearchPair(world, world.start, world.goal, ("T_s", "T_g"))]
     # Installed as the world's own checker: a test that bypassed the validator is counted too.
     checker = _CountingChecker(world)
-    world.__dict__["segment_checker"] = checker
+    world.geometry.__dict__["segment_checker"] = checker
     search = Search(world, strategy, pairs, np.random.default_rng(seed))
     samples, _, _ = search.run(Budget(iterations=150), time.perf_counter())
     counts = search.motion.counts
