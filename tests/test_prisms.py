@@ -188,6 +188,17 @@ def test_courtyard_segments_and_through_walls():
     assert not geometry.segment_free(world, np.array([0.3, 0.3, 5.0]), np.array([0.3, 0.3, 1]))
 
 
+@pytest.mark.parametrize("margin", [0.0, 0.2])
+def test_segments_through_vertices_only(margin):
+    # Through a convex vertex in, a reflex vertex out: no proper crossing, midpoint outside.
+    l_shape = [[2, 2], [8, 2], [8, 4], [4, 4], [4, 8], [2, 8]]
+    world = prism_world([{"prism": {"footprint": l_shape, "z_min": 0, "z_max": 5}}], margin)
+    assert not geometry.segment_free(world, np.array([1, 1, 2.0]), np.array([9, 9, 2.0]))
+    # Along a wall from vertex to vertex, outside: touches only.
+    along = geometry.segment_free(world, np.array([2, 1, 2.0]), np.array([2, 9, 2.0]))
+    assert along == (margin == 0.0)
+
+
 def test_round_trip_keeps_the_prisms():
     rng = np.random.default_rng(3)
     world = prism_world([random_prism(rng, 3, np.zeros(3))])

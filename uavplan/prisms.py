@@ -20,7 +20,8 @@ it touches an edge, which an edge distance of 0 or an end catches). With inflati
 segment collides when that distance is < δ: the inflated prism is the Minkowski sum with a
 ball (offset walls, cylinders at vertical edges and along roof and floor edges, spheres at the
 corners). With δ ≤ 0 (no margin: the tolerance only), it collides when it enters the open
-prism: the open slab part, by the same crossing and midpoint tests.
+prism: the open slab part is cut where it meets or touches a wall (vertices included), and
+it enters iff the midpoint of one of its pieces lies strictly inside the footprint.
 """
 
 from __future__ import annotations
@@ -213,16 +214,42 @@ def _segments_gap2(p1, d1, p2, d2) -> np.ndarray:
     return np.einsum("rj,rj->r", gap, gap)
 
 
+def _rows(e: PrismEdges, j: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(item, edge) rows for items of prisms j (Q,): each row's item (R,), each item's first
+    row (Q,), each row's edge (R,)."""
+    count = e.count[j]
+    rows = np.repeat(np.arange(len(j)), count)
+    group = np.cumsum(count) - count
+    return rows, group, np.arange(len(rows)) - np.repeat(group - e.first[j], count)
+
+
+def _piece_inside(e, j, start_xy, chord, hit_pair, hit_u) -> np.ndarray:
+    """(Q,) is the midpoint of some piece of chord q (start_xy + u chord, u in [0, 1]; (Q, 2)
+    each) between consecutive parameters of {0, 1, its hits ``hit_u`` (with ``hit_pair``)}
+    strictly inside prism j[q]'s footprint (odd crossings, off every edge)?"""
+    count = len(j)
+    pair = np.concatenate([np.arange(count), np.arange(count), hit_pair])
+    u = np.concatenate([np.zeros(count), np.ones(count), hit_u])
+    order = np.lexsort((u, pair))
+    pair, u = pair[order], u[order]
+    piece = (pair[1:] == pair[:-1]) & (u[1:] > u[:-1])
+    owner = pair[:-1][piece]
+    mid = start_xy[owner] + (0.5 * (u[:-1] + u[1:]))[piece, None] * chord[owner]
+    rows, group, edge = _rows(e, j[owner])
+    if len(rows) == 0:
+        return np.zeros(count, dtype=bool)
+    d2, _, crosses = _edge_terms(mid[rows, 0], mid[rows, 1], e, edge)
+    inside = np.logical_xor.reduceat(crosses, group) & (np.minimum.reduceat(d2, group) > 0)
+    return np.bincount(owner[inside], minlength=count) > 0
+
+
 def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta: float):
     """(Q,) does segment a[q] + t d[q] (t in [0, 1]; (Q, 3) each) come closer than ``delta``
     to prism j[q] (enter the open prism when δ ≤ 0)? See the module docstring."""
     if len(j) == 0:
         return np.zeros(0, dtype=bool)
     e = prisms.edges
-    count = e.count[j]
-    rows = np.repeat(np.arange(len(j)), count)  # (R,) the pair of each (pair, edge) row
-    group = np.cumsum(count) - count
-    edge = np.arange(len(rows)) - np.repeat(group - e.first[j], count)
+    rows, group, edge = _rows(e, j)
     z0, z1 = prisms.z_min[j], prisms.z_max[j]
     az, dz = a[:, 2], d[:, 2]
     # The part of the segment within the slab: closed with a margin, open without.
@@ -247,13 +274,19 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
     o2 = ux * (py + cy) - uy * (px + cx)
     o3 = cx * -py - cy * -px
     o4 = cx * (uy - py) - cy * (ux - px)
+    if delta <= 0:
+        # The slab part's pieces between its boundary hits (walls met or touched, vertices
+        # included) are inside or outside throughout: it enters iff a piece's midpoint is.
+        denom = cx * uy - cy * ux
+        safe = np.where(denom != 0, denom, 1.0)
+        u, v = (py * ux - px * uy) / safe, (py * cx - px * cy) / safe
+        touch = (denom != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        return within & _piece_inside(e, j, start_xy, chord, rows[touch], u[touch])
     proper = (o1 * o2 < 0) & (o3 * o4 < 0)
     _, _, crosses = _edge_terms(mid_xy[rows, 0], mid_xy[rows, 1], e, edge)
     meets = within & (
         np.logical_or.reduceat(proper, group) | np.logical_xor.reduceat(crosses, group)
     )
-    if delta <= 0:
-        return meets
     # Ends within δ (their exact distances) or an edge within δ.
     hit = meets.copy()
     mid, half = 0.5 * (z0 + z1), 0.5 * (z1 - z0)

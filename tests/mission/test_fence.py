@@ -64,6 +64,40 @@ def test_world_zones_are_the_bounds_and_the_floor_to_ceiling_obstacles():
     np.testing.assert_allclose(box.vertices, [[10, 12], [13, 12], [13, 15], [10, 15]])
 
 
+def test_prisms_reaching_the_ceiling_are_exclusion_polygons_at_their_footprint():
+    l_shape = [[2, 2], [8, 2], [8, 4], [4, 4], [4, 8], [2, 8]]
+    courtyard = [[10, 10], [18, 10], [18, 18], [10, 18]]
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [20, 20, 10]},
+            "start": [1, 1, 2],
+            "goal": [19, 1, 5],
+            "obstacles": [
+                {"prism": {"footprint": l_shape, "z_min": 0, "z_max": 10}},
+                {"prism": {"footprint": l_shape, "z_min": 0, "z_max": 9}},  # flown over
+                {"prism": {"footprint": l_shape, "z_min": 1, "z_max": 12}},  # flown under
+                {
+                    "prism": {
+                        "footprint": courtyard,
+                        "holes": [[[12, 12], [16, 12], [16, 16], [12, 16]]],
+                        "z_min": -1,
+                        "z_max": 15,
+                    }
+                },
+            ],
+        }
+    )
+    _, tall, yard = world_zones(world, margin_m=3.0)
+    assert not tall.inclusion and tall.label == "prism 0" and tall.from_world
+    np.testing.assert_array_equal(tall.vertices, l_shape)
+    assert yard.label == "prism 3"
+    np.testing.assert_array_equal(yard.vertices, courtyard)
+    path = np.array([[1, 1, 2], [1, 9, 2], [9, 9, 2], [19, 1, 5]])
+    assert path_free(world, path)
+    fence = build_fence(world, path, HOME, FenceSettings(margin_m=3.0))
+    assert len(fence.polygons) == 3
+
+
 def circle(center, radius, inclusion=False):
     return Zone(inclusion=inclusion, label="c", center=center, radius_m=radius)
 

@@ -7,7 +7,8 @@ The fence made from a world (:func:`world_zones`):
   default: a start on the boundary must not breach it with ordinary GPS error);
 - one exclusion zone per obstacle that stands on the floor and reaches the ceiling (z_min at
   or below the floor, z_max at or above the ceiling): a capped cylinder becomes a circle, a
-  box a polygon, at the obstacle's own footprint. Nothing inside the world can fly over or
+  box or a prism a polygon, at the obstacle's own footprint (a prism's outer ring: fence
+  polygons have no holes). Nothing inside the world can fly over or
   under these, so the fence never contradicts the planned path; the path keeps the world's
   safety margin from them, which is the vehicle's room for error. Spheres and shorter
   obstacles are left to the path.
@@ -133,6 +134,19 @@ def world_zones(world: World, margin_m: float = DEFAULT_FENCE_MARGIN_M) -> list[
                     vertices=np.array(
                         [[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]], dtype=float
                     ),
+                    from_world=True,
+                )
+            )
+    p = world.prisms
+    for index in range(len(p)):
+        if p.z_min[index] <= floor and p.z_max[index] >= ceiling:
+            # The shell alone: fence polygons have no holes, and a courtyard walled from floor
+            # to ceiling cannot be reached from outside (a path inside one drops the zone).
+            zones.append(
+                Zone(
+                    inclusion=False,
+                    label=f"prism {index}",
+                    vertices=np.array(p.shells[index], dtype=float),
                     from_world=True,
                 )
             )
