@@ -237,3 +237,93 @@ def test_closed_rings_and_repeated_vertices_are_accepted():
     ring = [[0, 0], [2, 0], [2, 0], [2, 2], [0, 2], [0, 0]]
     world = prism_world([{"prism": {"footprint": ring, "z_min": 0, "z_max": 2}}])
     assert len(world.prisms.shells[0]) == 4
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.5, 1.0])
+def test_lattice_segments_on_rectilinear_prisms(margin):
+    # Integer ends on integer footprints: segments through vertices, along walls and over
+    # roofs at their height, the degenerate cases random segments never hit.
+    rng = np.random.default_rng(int(margin * 10))
+    shapes = [
+        [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]],
+        [[-5, -5], [-1, -5], [-1, -1], [-2, -1], [-2, -4], [-4, -4], [-4, -1], [-5, -1]],
+    ]
+    obstacles = [{"prism": {"footprint": shape, "z_min": 0, "z_max": 3}} for shape in shapes]
+    obstacles.append(
+        {
+            "prism": {
+                "footprint": [[2, -6], [7, -6], [7, -1], [2, -1]],
+                "holes": [[[3, -5], [6, -5], [6, -2], [3, -2]]],
+                "z_min": -2,
+                "z_max": 2,
+            }
+        }
+    )
+    world = prism_world(obstacles, margin)
+    a = rng.integers(-7, 8, (300, 3)).astype(float)
+    b = rng.integers(-7, 8, (300, 3)).astype(float)
+    exact = ~geometry.segments_free(world, a, b)
+    truth, certain = dense_verdicts(world, a, b)
+    assert certain.mean() > 0.8
+    assert np.array_equal(exact[certain], truth[certain]), np.flatnonzero(
+        certain & (exact != truth)
+    )
+
+
+def reference_clearance(world, path, spacing=0.05):
+    """Least reference distance less the margin along a polyline (dense points, shapely)."""
+    worst = np.inf
+    for a, b in zip(path[:-1], path[1:]):
+        count = max(2, int(np.ceil(np.linalg.norm(b - a) / spacing)) + 1)
+        points = a + np.linspace(0, 1, count)[:, None] * (b - a)
+        worst = min(worst, float(reference_distances(world, points).min()) - world.margin)
+    return worst
+
+
+@pytest.mark.parametrize("preset", ["baifr", "bi-rrt-star"])
+def test_planned_paths_through_the_bundled_block_keep_the_margin(preset):
+    from pathlib import Path
+
+    from uavplan.planning.planner import Setup, plan
+    from uavplan.planning.presets import PlannerParameters, get_preset
+    from uavplan.planning.search import Budget
+    from uavplan.postprocess import postprocess
+    from uavplan.world import load_world
+
+    world = load_world(Path(__file__).parent.parent / "envs" / "prisms" / "blocks.yaml")
+    chosen = get_preset(preset)
+    result, _ = plan(
+        world,
+        chosen,
+        PlannerParameters(),
+        Budget(1500, first_solution=True),
+        0,
+        Setup.for_preset(chosen),
+    )
+    assert result.path is not None
+    done = postprocess(world, result.path)
+    for stage in (result.path, done.pruned_path, done.smoothed_path, done.waypoints):
+        assert reference_clearance(world, stage) >= -1e-7
+
+
+def test_plot_draws_footprints_and_prisms(tmp_path):
+    from uavplan.plot import _footprint_path, _prism_faces, plot_result
+
+    world = prism_world(
+        [{"prism": {"footprint": COURTYARD[0], "holes": COURTYARD[1], "z_min": 0, "z_max": 2}}]
+    )
+    target = plot_result(world, None, tmp_path / "all.png", view="all")
+    assert target.read_bytes().startswith(b"\x89PNG")
+    shell, holes = world.prisms.shells[0], world.prisms.holes[0]
+    # The courtyard stays empty in the top view: the shell counter-clockwise, the hole
+    # clockwise (either fill rule leaves it out); the floor and roof are triangles of the
+    # footprint's area (4 − 0.64 m² each).
+    path = _footprint_path(shell, holes)
+    rings = [ring[:-1] for ring in path.to_polygons(closed_only=False)]
+    signs = [np.sign(shapely.Polygon(ring).exterior.is_ccw - 0.5) for ring in rings]
+    assert signs == [1, -1]
+    faces = _prism_faces(shell, holes, 0.0, 2.0)
+    assert len(faces) == 8 + sum(1 for f in faces[8:])  # 8 walls, then the caps
+    roof = [f for f in faces[8:] if f[0, 2] == 2.0]
+    area = sum(shapely.Polygon(f[:, :2]).area for f in roof)
+    assert area == pytest.approx(4 - 0.64)

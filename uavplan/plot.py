@@ -7,8 +7,9 @@ renderer — no pyplot, no global backend or figure state — and writes every f
 
 What a plan figure shows, in the paper's colours where it names them:
 
-* obstacles (brown): spheres, capped vertical cylinders and boxes, as translucent surfaces in 3-D,
-  as circles and rectangles in the top (x-y) and front (x-z) views;
+* obstacles (brown): spheres, capped vertical cylinders, boxes and prisms, as translucent
+  surfaces in 3-D, as circles, rectangles and footprints (holes left empty) in the top (x-y)
+  view, and as circles and rectangles in the front (x-z) view;
 * start (cyan) and goal (green), and the middle point when the planner used one;
 * the trees' branches, one colour per tree, and their nodes (black dots);
 * the sampling domains: the partition cylinders of radius r1 (the result's, or 0.2·world.scale, 2 m in the
@@ -454,6 +455,17 @@ def _draw_3d(
                 linewidth=0.5,
             )
         )
+    p = world.prisms
+    for shell, holes, low, high in zip(p.shells, p.holes, p.z_min, p.z_max, strict=True):
+        axes.add_collection3d(
+            Poly3DCollection(
+                _prism_faces(shell, holes, low, high),
+                facecolor=OBSTACLE_COLOUR,
+                alpha=0.35,
+                edgecolor="#5a2d0c",
+                linewidth=0.3,
+            )
+        )
     if world.obstacle_count:
         legend.setdefault("obstacles", Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5))
     for domain in domains:
@@ -539,7 +551,7 @@ def _draw_plane(
     axes, world: World, data: PlotData, trees: bool, domains: list[Domain], legend, view: str
 ) -> None:
     from matplotlib.collections import LineCollection
-    from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+    from matplotlib.patches import Circle, Patch, PathPatch, Polygon, Rectangle
     from scipy.spatial import ConvexHull, QhullError
 
     first, second = (0, 1) if view == "top" else (0, 2)
@@ -566,6 +578,13 @@ def _draw_plane(
                 **obstacle,
             )
         )
+    p = world.prisms
+    for shell, holes, low, high in zip(p.shells, p.holes, p.z_min, p.z_max, strict=True):
+        if view == "top":
+            axes.add_patch(PathPatch(_footprint_path(shell, holes), **obstacle))
+        else:  # a prism seen from the front is its x range by its z range
+            left, right = float(shell[:, 0].min()), float(shell[:, 0].max())
+            axes.add_patch(Rectangle((left, low), right - left, high - low, **obstacle))
     if world.obstacle_count:
         legend.setdefault("obstacles", Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5))
     for domain in domains:
@@ -687,6 +706,48 @@ def _domain_label(domain: Domain, world: World) -> str:
 
 def _tree_label(name: str, branches: int) -> str:
     return f"tree {name} ({branches} branch{'' if branches == 1 else 'es'})"
+
+
+def _counter_clockwise(ring: np.ndarray, wanted: bool = True) -> np.ndarray:
+    x, y = ring[:, 0], ring[:, 1]
+    area = float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return ring if (area > 0) == wanted else ring[::-1]
+
+
+def _footprint_path(shell: np.ndarray, holes: tuple[np.ndarray, ...]):
+    """A footprint as one matplotlib path: the shell counter-clockwise, the holes clockwise,
+    so that the holes stay empty under either fill rule."""
+    from matplotlib.path import Path as DrawnPath
+
+    rings = [_counter_clockwise(shell)] + [_counter_clockwise(h, False) for h in holes]
+    vertices, codes = [], []
+    for ring in rings:
+        vertices += [*ring.tolist(), ring[0].tolist()]
+        codes += [DrawnPath.MOVETO] + [DrawnPath.LINETO] * (len(ring) - 1) + [DrawnPath.CLOSEPOLY]
+    return DrawnPath(vertices, codes)
+
+
+def _prism_faces(
+    shell: np.ndarray, holes: tuple[np.ndarray, ...], low: float, high: float
+) -> list[np.ndarray]:
+    """(n, 3) polygons: a wall per ring edge, the floor and the roof (triangulated when the
+    footprint has holes, which a drawn polygon cannot have)."""
+    faces = []
+    for ring in (shell, *holes):
+        nxt = np.roll(ring, -1, axis=0)
+        for (x0, y0), (x1, y1) in zip(ring, nxt, strict=True):
+            faces.append(np.array([[x0, y0, low], [x1, y1, low], [x1, y1, high], [x0, y0, high]]))
+    if holes:
+        import shapely
+
+        triangles = shapely.constrained_delaunay_triangles(shapely.Polygon(shell, holes))
+        caps = [np.asarray(t.exterior.coords)[:3] for t in shapely.get_parts(triangles)]
+    else:
+        caps = [shell]
+    for cap in caps:
+        for height in (low, high):
+            faces.append(np.column_stack([cap, np.full(len(cap), height)]))
+    return faces
 
 
 def _box_faces(low: np.ndarray, high: np.ndarray) -> list[np.ndarray]:
