@@ -2,11 +2,13 @@
 at most 3× what 10 do, same kind, same scale).
 
     python scripts/obstacle_scaling.py [--runs 5] [--iterations 500] [--planners baifr,bi-rrt-star]
+        [--kind mixed|prism] [--seed 0]
 
 Worlds: a 100 m cube, start (5, 5, 5), goal (95, 95, 95), a sphere of radius 10 m at the centre
 (so the straight line is blocked and every run samples), and N = 10, 100, 1,000 obstacles of
-1-2.5 m (spheres, capped cylinders and boxes in turn) drawn uniformly with seed 0, none
-covering the start or the goal. Each planner runs ``--iterations`` samples per seed through
+1-2.5 m drawn uniformly with ``--seed``, none covering the start or the goal: spheres, capped
+cylinders and boxes in turn (``mixed``), or prisms (``prism``: rotated rectangles, L shapes
+and square courtyards, half size 1-2.5 m, as tall as wide). Each planner runs ``--iterations`` samples per seed through
 the planner (no output files); printed: median CPU µs per sample (process time / samples) over
 the runs, and the ratio of 1,000 to 10 obstacles. Runs are interleaved across the worlds.
 """
@@ -26,8 +28,32 @@ from uavplan.world import world_from_data
 COUNTS = (10, 100, 1000)
 
 
-def world_with(count: int):
-    rng = np.random.default_rng(0)
+def _prism(rng, centre, size: float) -> dict:
+    """A rotated rectangle, L shape or courtyard of half size ``size`` around ``centre``."""
+    shape = int(rng.integers(3))
+    unit = {
+        0: [[-1, -0.6], [1, -0.6], [1, 0.6], [-1, 0.6]],
+        1: [[-1, -1], [1, -1], [1, -0.2], [-0.2, -0.2], [-0.2, 1], [-1, 1]],
+        2: [[-1, -1], [1, -1], [1, 1], [-1, 1]],
+    }[shape]
+    angle = float(rng.uniform(0, 2 * np.pi))
+    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+
+    def place(ring):
+        return np.round(np.asarray(ring, float) @ turn.T * size + centre[:2], 3).tolist()
+
+    body = {
+        "footprint": place(unit),
+        "z_min": round(float(centre[2]) - size, 3),
+        "z_max": round(float(centre[2]) + size, 3),
+    }
+    if shape == 2:
+        body["holes"] = [place([[-0.5, -0.5], [-0.5, 0.5], [0.5, 0.5], [0.5, -0.5]])]
+    return {"prism": body}
+
+
+def world_with(count: int, kind: str = "mixed", seed: int = 0):
+    rng = np.random.default_rng(seed)
     start, goal = np.array([5.0, 5, 5]), np.array([95.0, 95, 95])
     obstacles = [{"sphere": {"center": [50.0, 50, 50], "radius": 10.0}}]
     while len(obstacles) < count + 1:
@@ -35,11 +61,12 @@ def world_with(count: int):
         size = float(rng.uniform(1.0, 2.5))
         if min(np.linalg.norm(centre - start), np.linalg.norm(centre - goal)) < 3 * size + 1:
             continue
-        kind = len(obstacles) % 3
         c = [round(float(v), 3) for v in centre]
-        if kind == 0:
+        if kind == "prism":
+            obstacles.append(_prism(rng, np.array(c), size))
+        elif len(obstacles) % 3 == 0:
             obstacles.append({"sphere": {"center": c, "radius": round(size, 3)}})
-        elif kind == 1:
+        elif len(obstacles) % 3 == 1:
             obstacles.append(
                 {
                     "cylinder": {
@@ -60,7 +87,7 @@ def world_with(count: int):
                 }
             )
     data = {
-        "name": f"cube-{count}",
+        "name": f"cube-{kind}-{count}",
         "bounds": {"min": [0, 0, 0], "max": [100, 100, 100]},
         "start": start.tolist(),
         "goal": goal.tolist(),
@@ -74,8 +101,10 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=500)
     parser.add_argument("--planners", default="baifr,bi-rrt-star")
+    parser.add_argument("--kind", choices=("mixed", "prism"), default="mixed")
+    parser.add_argument("--seed", type=int, default=0, help="the worlds' seed")
     args = parser.parse_args()
-    worlds = {count: world_with(count) for count in COUNTS}
+    worlds = {count: world_with(count, args.kind, args.seed) for count in COUNTS}
     cost: dict[tuple[str, int], list[float]] = {}
     for seed in range(args.runs):
         for name in args.planners.split(","):
