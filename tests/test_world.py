@@ -113,12 +113,12 @@ REJECTIONS = [
     (
         "radius zero",
         _set(["obstacles", 0, "sphere", "radius"], 0),
-        "obstacles[0].sphere.radius: must be > 0",
+        "obstacles[0].sphere.radius: must be positive, got 0.0",
     ),
     (
         "radius negative",
         _set(["obstacles", 1, "cylinder", "radius"], -1),
-        "obstacles[1].cylinder.radius: must be > 0",
+        "obstacles[1].cylinder.radius: must be positive, got -1.0",
     ),
     (
         "z order",
@@ -135,7 +135,7 @@ REJECTIONS = [
         _set(["bounds", "max"], [10, 0, 10]),
         "bounds.max[1]: must exceed bounds.min[1]",
     ),
-    ("negative margin", _set(["safety_margin"], -0.5), "safety_margin: must be >= 0"),
+    ("negative margin", _set(["safety_margin"], -0.5), "safety_margin: must not be negative, got -0.5"),
     ("start outside", _set(["start"], [0, 0, -1]), "start: (0, 0, -1) lies outside the bounds"),
     ("goal outside", _set(["goal"], [11, 10, 5]), "goal: (11, 10, 5) lies outside the bounds"),
     ("start inside", _set(["start"], [3, 3, 3]), "start: (3, 3, 3) lies inside an obstacle"),

@@ -201,15 +201,15 @@ def expect_vector(value: Any, where: Where, length: int) -> np.ndarray:
     return np.array([expect_number(v, where / i) for i, v in enumerate(value)])
 
 
-def expect_positive(value: Any, where: Where) -> float:
-    number = expect_number(value, where)
+def expect_positive(value: Any, where: Where, *, text_hint: str = TEXT_NUMBER_HINT) -> float:
+    number = expect_number(value, where, text_hint=text_hint)
     if number <= 0:
-        where.fail(f"must be > 0, got {describe(value)}")
+        where.fail(f"must be positive, got {number!r}")
     return number
 
 
-def expect_non_negative(value: Any, where: Where) -> float:
-    number = expect_number(value, where)
+def expect_non_negative(value: Any, where: Where, *, text_hint: str = TEXT_NUMBER_HINT) -> float:
+    number = expect_number(value, where, text_hint=text_hint)
     if number < 0:
-        where.fail(f"must be >= 0, got {describe(value)}")
+        where.fail(f"must not be negative, got {number!r}")
     return number

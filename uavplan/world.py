@@ -12,7 +12,11 @@ obstacles:
   - sphere:   {center: [3, 3, 3], radius: 1.0}
   - cylinder: {center: [5, 5], radius: 0.8, z_min: 0, z_max: 8}   # vertical, capped
   - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
+  - prism:    {footprint: [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]], z_min: 0, z_max: 6,
+               holes: []}   # a vertical extrusion of a simple polygon (either winding)
 ```
+
+A footprint is ``[x, y]`` vertices, closed or not; ``holes`` (optional) are rings inside it.
 
 Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
 """

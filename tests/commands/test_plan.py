@@ -104,7 +104,7 @@ def test_bad_world_exits_2(tmp_path):
     result = runner.invoke(app, ["plan", str(bad)])
     assert result.exit_code == 2
     assert (
-        result.stderr.strip() == f"uavplan: {bad}: obstacles[0].sphere.radius: must be > 0, got -1"
+        result.stderr.strip() == f"uavplan: {bad}: obstacles[0].sphere.radius: must be positive, got -1.0"
     )
 
 

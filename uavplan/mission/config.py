@@ -53,7 +53,9 @@ from uavplan.fields import (
     expect_integer,
     expect_list,
     expect_mapping,
+    expect_non_negative,
     expect_number,
+    expect_positive,
     expect_string,
     load_yaml_file,
 )
@@ -143,17 +145,11 @@ def _integer(value: Any, where: Where) -> int:
 
 
 def _positive(value: Any, where: Where) -> float:
-    number = _number(value, where)
-    if number <= 0:
-        where.fail(f"must be positive, got {number!r}")
-    return number
+    return expect_positive(value, where, text_hint=_YAML_NUMBER_HINT)
 
 
 def _non_negative(value: Any, where: Where) -> float:
-    number = _number(value, where)
-    if number < 0:
-        where.fail(f"must not be negative, got {number!r}")
-    return number
+    return expect_non_negative(value, where, text_hint=_YAML_NUMBER_HINT)
 
 
 def _positive_integer(value: Any, where: Where) -> int:
