@@ -62,3 +62,4 @@ def test_plan_does_not_import_scikit_fuzzy():
     modules = imported_by(["plan", "envs/A.yaml", "--iterations", "50", "--seed", "1"])
     assert "numpy" in modules and "scipy" in modules  # it did plan and smooth
     assert modules.isdisjoint({"skfuzzy", "networkx", "matplotlib", "pymavlink", *NOT_FOR_ANY})
+    assert "shapely" not in modules  # only worlds with prisms validate footprints with it
