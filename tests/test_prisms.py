@@ -134,6 +134,8 @@ def test_distances_and_nearest_points_match_the_reference(seed):
         normals = world.point_field.normals(points[k], every)
         assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
         assert np.allclose(points[k] - distance[k][:, None] * normals, nearest[k], atol=1e-9)
+        some = every[k % 2 :: 2]
+        assert np.array_equal(world.point_field.normals(points[k], some), normals[some])
 
 
 def test_mixed_kinds_keep_their_order_and_answers():

@@ -159,9 +159,15 @@ def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarr
     best = np.minimum.reduceat(column, e.first, axis=1)  # (N, P)
     tb = np.take_along_axis(t, best, axis=1)
     wall_xy = e.start[best] + tb[..., None] * e.step[best]  # (N, P, 2)
-    xy = np.broadcast_to(p[:, None, :2], wall_xy.shape)
-    z = np.broadcast_to(p[:, None, 2], distance.shape)
-    z_min, z_max = prisms.z_min, prisms.z_max
+    nearest = _nearest(p[:, None, :], wall_xy, horizontal, distance, prisms.z_min, prisms.z_max)
+    return nearest, distance
+
+
+def _nearest(p, wall_xy, horizontal, distance, z_min, z_max) -> np.ndarray:
+    """(..., 3) nearest surface points from the points ``p`` (..., 3) (broadcast), their
+    nearest wall points ``wall_xy`` (..., 2), signed horizontal and full distances (...)."""
+    xy = np.broadcast_to(p[..., :2], wall_xy.shape)
+    z = np.broadcast_to(p[..., 2], distance.shape)
     # Outside: the projection onto the solid (the footprint, then the z range).
     xy_out = np.where((horizontal <= 0)[..., None], xy, wall_xy)
     z_out = np.minimum(np.maximum(z, z_min), z_max)
@@ -173,7 +179,7 @@ def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarr
     inside = distance < 0
     nearest_xy = np.where(inside[..., None], xy_in, xy_out)
     nearest_z = np.where(inside, z_in, z_out)
-    return np.concatenate([nearest_xy, nearest_z[..., None]], axis=-1), distance
+    return np.concatenate([nearest_xy, nearest_z[..., None]], axis=-1)
 
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -181,12 +187,28 @@ _UP = np.array([0.0, 0.0, 1.0])
 
 def normals(prisms: Prisms, point: np.ndarray, index: np.ndarray) -> np.ndarray:
     """(K, 3) outward unit normal at the nearest surface point of prisms ``index`` (K,) to one
-    (3,) point: (point − nearest) / sd, the signed distance's gradient; +z where sd is 0."""
-    nearest, distance = nearest_surface_points(prisms, point)
-    nearest, distance = nearest[0, index], distance[0, index]
-    offset = np.asarray(point, dtype=float) - nearest
+    (3,) point: (point − nearest) / sd, the signed distance's gradient; +z where sd is 0.
+    Only those prisms' edges are visited (the APF asks for the few near ones)."""
+    point = np.asarray(point, dtype=float).reshape(3)
+    index = np.asarray(index, dtype=np.int64)
+    if len(index) == 0:
+        return np.zeros((0, 3))
+    e = prisms.edges
+    rows, group, edge = _rows(e, index)
+    d2, t, crosses = _edge_terms(point[0], point[1], e, edge)
+    least = np.minimum.reduceat(d2, group)
+    horizontal = np.sqrt(least)
+    horizontal = np.where(np.logical_xor.reduceat(crosses, group), -horizontal, horizontal)
+    z_min, z_max = prisms.z_min[index], prisms.z_max[index]
+    mid, half = 0.5 * (z_min + z_max), 0.5 * (z_max - z_min)
+    distance = _capped(horizontal, np.abs(point[2] - mid) - half)
+    # Each prism's nearest edge: the first row whose distance is the prism's least.
+    column = np.where(d2 == np.repeat(least, e.count[index]), np.arange(len(rows)), len(rows))
+    best = np.minimum.reduceat(column, group)
+    wall_xy = e.start[edge[best]] + t[best, None] * e.step[edge[best]]
+    nearest = _nearest(point, wall_xy, horizontal, distance, z_min, z_max)
     safe = np.where(distance != 0, distance, 1.0)[:, None]
-    return np.where((distance != 0)[:, None], offset / safe, _UP)
+    return np.where((distance != 0)[:, None], (point - nearest) / safe, _UP)
 
 
 def _segments_gap2(p1, d1, p2, d2) -> np.ndarray:
