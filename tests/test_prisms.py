@@ -220,6 +220,14 @@ PRISM_REJECTIONS = [
         {"holes": [[[5, 5], [6, 5], [6, 6]]]},
         "obstacles[0].prism.holes[0]: lies outside its footprint",
     ),
+    (
+        {"holes": [[[1, 1], [3, 1], [3, 3], [1, 3]]]},
+        "obstacles[0].prism.holes[0]: crosses its footprint's outline",
+    ),
+    (
+        {"holes": [[[0.2, 0.2], [1, 0.2], [1, 1]], [[0.5, 0.3], [1.5, 0.3], [1.5, 1.5]]]},
+        "obstacles[0].prism.holes: do not form a valid polygon",
+    ),
     ({"z_min": 3, "z_max": 3}, "obstacles[0].prism.z_max: must exceed z_min (3 <= 3)"),
     ({"footprint": [[0, 0], [1, "a"], [1, 1]]}, "obstacles[0].prism.footprint[1][1]: must be a"),
     ({"height": 3}, "obstacles[0].prism.height: unknown key"),

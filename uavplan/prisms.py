@@ -286,16 +286,11 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
         within = np.where(moving, lo < hi, (az > z0) & (az < z1))
     start_xy = a[:, :2] + lo[:, None] * d[:, :2]
     chord = (hi - lo)[:, None] * d[:, :2]
-    mid_xy = start_xy + 0.5 * chord
-    # Proper crossings of the slab part with a wall, by orientations (strict).
     sx, sy = e.start[edge, 0], e.start[edge, 1]
     ux, uy = e.step[edge, 0], e.step[edge, 1]
     px, py = start_xy[rows, 0] - sx, start_xy[rows, 1] - sy
     cx, cy = chord[rows, 0], chord[rows, 1]
-    o1 = ux * py - uy * px
-    o2 = ux * (py + cy) - uy * (px + cx)
-    o3 = cx * -py - cy * -px
-    o4 = cx * (uy - py) - cy * (ux - px)
+    # The slab part against each wall edge.
     if delta <= 0:
         # The slab part's pieces between its boundary hits (walls met or touched, vertices
         # included) are inside or outside throughout: it enters iff a piece's midpoint is.
@@ -304,7 +299,13 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
         u, v = (py * ux - px * uy) / safe, (py * cx - px * cy) / safe
         touch = (denom != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
         return within & _piece_inside(e, j, start_xy, chord, rows[touch], u[touch])
+    # Proper crossings of the slab part with a wall, by orientations (strict).
+    o1 = ux * py - uy * px
+    o2 = ux * (py + cy) - uy * (px + cx)
+    o3 = cx * -py - cy * -px
+    o4 = cx * (uy - py) - cy * (ux - px)
     proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    mid_xy = start_xy + 0.5 * chord
     _, _, crosses = _edge_terms(mid_xy[rows, 0], mid_xy[rows, 1], e, edge)
     meets = within & (
         np.logical_or.reduceat(proper, group) | np.logical_xor.reduceat(crosses, group)
@@ -364,8 +365,11 @@ def footprint_problem(shell: np.ndarray, holes: list[np.ndarray]) -> tuple[str, 
 
     outer = shapely.polygons(shell)
     for index, hole in enumerate(holes):
-        if not shapely.covers(outer, shapely.polygons(hole)):
+        ring = shapely.polygons(hole)
+        if shapely.disjoint(outer, ring):
             return f"holes[{index}]", "lies outside its footprint"
+        if not shapely.covers(outer, ring):
+            return f"holes[{index}]", "crosses its footprint's outline"
     reason = shapely.is_valid_reason(shapely.polygons(shell, holes=holes))
     if reason != "Valid Geometry":
         return "holes", f"do not form a valid polygon with the footprint ({reason})"
