@@ -332,6 +332,15 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
     return hit | (np.minimum.reduceat(gap2, group) < delta * delta)
 
 
+def clean_ring(ring: np.ndarray) -> np.ndarray:
+    """(n, 2) the ring's vertices without a closing repeat of the first (GeoJSON's rings have
+    one) or a vertex repeated in a row: the form ``Prisms`` and ``footprint_problem`` take."""
+    ring = np.asarray(ring, dtype=float).reshape(-1, 2)
+    if len(ring) > 1:
+        ring = ring[(ring != np.roll(ring, -1, axis=0)).any(axis=1)]
+    return ring
+
+
 def ring_problem(ring: np.ndarray) -> str | None:
     """What is wrong with one (n, 2) ring (not closed, no vertex repeated in a row), if any."""
     if len(ring) < 3:

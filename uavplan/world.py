@@ -55,7 +55,7 @@ from uavplan.geometry import (
     Spheres,
     signed_distance,
 )
-from uavplan.prisms import Prisms, footprint_problem
+from uavplan.prisms import Prisms, clean_ring, footprint_problem
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,10 +330,7 @@ def _prism(body: Any, where: Where) -> tuple[np.ndarray, tuple[np.ndarray, ...],
 def _ring(value: Any, where: Where) -> np.ndarray:
     """(n, 2) a ring's vertices, without a closing repeat of the first or repeats in a row."""
     points = expect_list(value, where)
-    ring = np.array([expect_vector(v, where / i, 2) for i, v in enumerate(points)]).reshape(-1, 2)
-    if len(ring) > 1:
-        ring = ring[(ring != np.roll(ring, -1, axis=0)).any(axis=1)]
-    return ring
+    return clean_ring(np.array([expect_vector(v, where / i, 2) for i, v in enumerate(points)]))
 
 
 def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
