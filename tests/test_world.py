@@ -135,7 +135,11 @@ REJECTIONS = [
         _set(["bounds", "max"], [10, 0, 10]),
         "bounds.max[1]: must exceed bounds.min[1]",
     ),
-    ("negative margin", _set(["safety_margin"], -0.5), "safety_margin: must not be negative, got -0.5"),
+    (
+        "negative margin",
+        _set(["safety_margin"], -0.5),
+        "safety_margin: must not be negative, got -0.5",
+    ),
     ("start outside", _set(["start"], [0, 0, -1]), "start: (0, 0, -1) lies outside the bounds"),
     ("goal outside", _set(["goal"], [11, 10, 5]), "goal: (11, 10, 5) lies outside the bounds"),
     ("start inside", _set(["start"], [3, 3, 3]), "start: (3, 3, 3) lies inside an obstacle"),
@@ -149,7 +153,11 @@ REJECTIONS = [
     ("start equals goal", _set(["goal"], [0, 0, 2]), "goal: equals start"),
     # The wording of fields.py, as in mission and parameter files.
     ("name not text", _set(["name"], True), "name: must be text, got true"),
-    ("text number", _set(["safety_margin"], "0.5"), "must be a number, got '0.5' (a number written"),
+    (
+        "text number",
+        _set(["safety_margin"], "0.5"),
+        "must be a number, got '0.5' (a number written",
+    ),
 ]
 
 
