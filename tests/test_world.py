@@ -104,21 +104,21 @@ REJECTIONS = [
     ("wrong type", _set(["start"], "origin"), "start: must be a list of 3 numbers"),
     ("wrong length", _set(["start"], [0, 0]), "start: must have 3 numbers, got 2"),
     ("bool", _set(["safety_margin"], True), "safety_margin: must be a number"),
-    ("nan", _set(["goal"], [10, float("nan"), 5]), "goal[1]: must be finite"),
+    ("nan", _set(["goal"], [10, float("nan"), 5]), "goal[1]: must be a finite number, got nan"),
     (
         "inf",
         _set(["obstacles", 0, "sphere", "radius"], float("inf")),
-        "obstacles[0].sphere.radius: must be finite",
+        "obstacles[0].sphere.radius: must be a finite number, got inf",
     ),
     (
         "radius zero",
         _set(["obstacles", 0, "sphere", "radius"], 0),
-        "obstacles[0].sphere.radius: must be > 0",
+        "obstacles[0].sphere.radius: must be positive, got 0.0",
     ),
     (
         "radius negative",
         _set(["obstacles", 1, "cylinder", "radius"], -1),
-        "obstacles[1].cylinder.radius: must be > 0",
+        "obstacles[1].cylinder.radius: must be positive, got -1.0",
     ),
     (
         "z order",
@@ -135,7 +135,11 @@ REJECTIONS = [
         _set(["bounds", "max"], [10, 0, 10]),
         "bounds.max[1]: must exceed bounds.min[1]",
     ),
-    ("negative margin", _set(["safety_margin"], -0.5), "safety_margin: must be >= 0"),
+    (
+        "negative margin",
+        _set(["safety_margin"], -0.5),
+        "safety_margin: must not be negative, got -0.5",
+    ),
     ("start outside", _set(["start"], [0, 0, -1]), "start: (0, 0, -1) lies outside the bounds"),
     ("goal outside", _set(["goal"], [11, 10, 5]), "goal: (11, 10, 5) lies outside the bounds"),
     ("start inside", _set(["start"], [3, 3, 3]), "start: (3, 3, 3) lies inside an obstacle"),
@@ -147,6 +151,13 @@ REJECTIONS = [
     ("obstacles not a list", _set(["obstacles"], {"sphere": {}}), "obstacles: must be a list"),
     ("bounds not mapping", _set(["bounds"], [0, 10]), "bounds: must be a mapping"),
     ("start equals goal", _set(["goal"], [0, 0, 2]), "goal: equals start"),
+    # The wording of fields.py, as in mission and parameter files.
+    ("name not text", _set(["name"], True), "name: must be text, got true"),
+    (
+        "text number",
+        _set(["safety_margin"], "0.5"),
+        "must be a number, got '0.5' (a number written",
+    ),
 ]
 
 
@@ -165,7 +176,7 @@ def test_rejections(tmp_path, name, edit, message):
     "text, message",
     [
         ("bounds: [unclosed", "not valid YAML (line"),
-        ("", "must be a mapping of world fields, got nothing"),
+        ("", "must be a mapping of world fields, got null"),
         ("- 1\n- 2\n", "must be a mapping of world fields, got a list"),
         ("!!python/object/apply:os.system ['echo hi']\n", "not valid YAML"),
         ("start: !!python/tuple [0, 0, 2]\n", "not valid YAML"),
