@@ -153,7 +153,7 @@ class MissionRun:
             self.budget,
         )
         if self.stages is not None and self.mission is not None:
-            data.update(mission_result_fields(self.stages, self.mission))
+            data.update(mission_result_fields(self.stages, self.mission, self.world))
         return data
 
 
@@ -163,6 +163,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
     fit this world; an unsolved search is a MissionRun with no mission, not an error."""
     from uavplan.mission.build import build_mission
     from uavplan.mission.fence import with_fence_and_rally
+    from uavplan.mission.geo import origin_home
     from uavplan.planning.planner import plan
     from uavplan.planning.presets import get_preset
     from uavplan.postprocess import postprocess
@@ -172,10 +173,10 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
         world, get_preset(settings.planner), settings.parameters, settings.budget, settings.seed
     )
     stages = mission = None
-    warnings: list[str] = []
+    warnings: list[str] = list(world.notes)
     if result.solved:
         stages = postprocess(world, result.path, settings.postprocess)
-        config = settings.mission
+        config = settings.mission.over(origin_home(world.origin))  # home: the origin's default
         mission = build_mission(stages.waypoints, config.mission_settings())
         # issue 12: the geofence (from the world and the mission file) and rally points.
         mission = with_fence_and_rally(
@@ -339,14 +340,16 @@ def result_to_dict(
     }
 
 
-def mission_result_fields(stages: PostprocessResult, mission: Mission) -> dict[str, Any]:
+def mission_result_fields(
+    stages: PostprocessResult, mission: Mission, world: World
+) -> dict[str, Any]:
     """The post-processing and mission keys of the JSON plan result."""
-    from uavplan.mission.geo import enu_to_geodetic
+    from uavplan.mission.geo import origin_home, world_to_geodetic
     from uavplan.mission.serialize import mission_to_dict
     from uavplan.postprocess import path_length
 
     fields = stages.to_dict()
-    geo = enu_to_geodetic(stages.waypoints, mission.home)
+    geo = world_to_geodetic(stages.waypoints, mission.home, origin_home(world.origin))
     return {
         "pruned_path": fields["pruned_path"],
         "smoothed_path": fields["smoothed_path"],

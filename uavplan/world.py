@@ -12,7 +12,11 @@ obstacles:
   - sphere:   {center: [3, 3, 3], radius: 1.0}
   - cylinder: {center: [5, 5], radius: 0.8, z_min: 0, z_max: 8}   # vertical, capped
   - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
+origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
+buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
 ```
+
+``buildings`` (uavplan.mapdata, loaded only then) adds one prism per polygon of a GeoJSON file.
 
 Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
 """
@@ -30,7 +34,15 @@ from typing import Any
 import numpy as np
 
 from uavplan.errors import InputError
-from uavplan.fields import Where, load_yaml_file
+from uavplan.fields import (
+    Where,
+    check_keys,
+    check_latitude,
+    check_longitude,
+    expect_mapping,
+    expect_number,
+    load_yaml_file,
+)
 from uavplan.geometry import PointField, SegmentChecker, signed_distance
 
 
@@ -72,6 +84,31 @@ def _empty_boxes() -> Boxes:
     return Boxes(np.zeros((0, 3)), np.zeros((0, 3)))
 
 
+@dataclass(frozen=True)
+class GeoOrigin:
+    """The WGS84 place of the local frame's (0, 0, 0): degrees, and metres above mean sea
+    level; z in the world is the height above ``alt_amsl``."""
+
+    lat: float
+    lon: float
+    alt_amsl: float
+
+
+ORIGIN_KEYS = ("lat", "lon", "alt_amsl")
+
+
+def origin_from_data(value: Any, where: Where) -> GeoOrigin:
+    """The checked ``origin:`` of a world file."""
+    entry = expect_mapping(value, where)
+    check_keys(entry, ORIGIN_KEYS, where)
+    for key in ORIGIN_KEYS:
+        if key not in entry:
+            (where / key).fail("missing (origin needs lat, lon and alt_amsl in metres)")
+    lat = check_latitude(expect_number(entry["lat"], where / "lat"), where / "lat")
+    lon = check_longitude(expect_number(entry["lon"], where / "lon"), where / "lon")
+    return GeoOrigin(lat, lon, expect_number(entry["alt_amsl"], where / "alt_amsl"))
+
+
 @dataclass(frozen=True, eq=False)
 class World:
     """A planning problem's space. Arrays are float64, metres, local ENU.
@@ -90,6 +127,10 @@ class World:
     boxes: Boxes = field(default_factory=_empty_boxes)
     name: str = ""
     source: str = ""
+    origin: GeoOrigin | None = None
+    # The buildings file's SHA-256 (the digest covers it) and what reading it warned.
+    buildings_sha256: str = ""
+    notes: tuple[str, ...] = ()
 
     @property
     def obstacle_count(self) -> int:
@@ -129,6 +170,8 @@ class World:
         """A fingerprint of the world's content (bounds, start, goal, margin, obstacles; not its
         name or file), so a result can tell which world it was planned on."""
         content = {k: v for k, v in self.to_dict().items() if k != "name"}
+        if self.buildings_sha256:
+            content["buildings_sha256"] = self.buildings_sha256
         text = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
@@ -158,6 +201,12 @@ class World:
         data["start"] = self.start.tolist()
         data["goal"] = self.goal.tolist()
         data["safety_margin"] = self.margin
+        if self.origin is not None:
+            data["origin"] = {
+                "lat": self.origin.lat,
+                "lon": self.origin.lon,
+                "alt_amsl": self.origin.alt_amsl,
+            }
         data["obstacles"] = obstacles
         return data
 
@@ -256,7 +305,10 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     if not isinstance(data, dict):
         raise check.fail("", f"must be a mapping of world fields, got {_describe(data)}")
     top = check.mapping(
-        data, "", {"bounds", "start", "goal"}, {"name", "safety_margin", "obstacles"}
+        data,
+        "",
+        {"bounds", "start", "goal"},
+        {"name", "safety_margin", "obstacles", "origin", "buildings"},
     )
     name = check.text(top["name"], "name") if "name" in top else ""
     bounds = check.mapping(top["bounds"], "bounds", {"min", "max"}, set())
@@ -272,7 +324,11 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     margin = check.non_negative(top.get("safety_margin", 0.0), "safety_margin")
     start = check.vector(top["start"], "start", 3)
     goal = check.vector(top["goal"], "goal", 3)
-    spheres, cylinders, boxes = _obstacles(check, top.get("obstacles", []))
+    origin = origin_from_data(top["origin"], Where(source) / "origin") if "origin" in top else None
+    items, buildings = top.get("obstacles", []), None
+    if "buildings" in top:
+        items, buildings = _with_buildings(top["buildings"], items, origin, low, high, source)
+    spheres, cylinders, boxes = _obstacles(check, items)
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -284,12 +340,39 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         boxes=boxes,
         name=name,
         source=source,
+        origin=origin,
+        buildings_sha256="" if buildings is None else buildings.sha256,
+        notes=() if buildings is None else buildings.warnings,
     )
     _check_endpoint(check, world, "start", start)
     _check_endpoint(check, world, "goal", goal)
     if np.array_equal(start, goal):
         raise check.fail("goal", "equals start: there is nothing to plan")
     return world
+
+
+def _with_buildings(
+    value: Any,
+    items: Any,
+    origin: GeoOrigin | None,
+    low: np.ndarray,
+    high: np.ndarray,
+    source: str,
+) -> tuple[list[Any], Any]:
+    """The obstacle items with the buildings file's prisms after them, and the Buildings."""
+    from uavplan.mapdata import buildings_spec, load_buildings  # shapely: only for maps
+    from uavplan.mission.items import Home
+
+    where = Where(source) / "buildings"
+    spec = buildings_spec(value, where, Path(source).parent)
+    if origin is None:
+        where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the map")
+    home = Home.from_degrees(origin.lat, origin.lon, origin.alt_amsl)
+    buildings = load_buildings(spec, home, low, high)
+    listed = items if isinstance(items, list) else [] if items is None else items
+    if not isinstance(listed, list):
+        return listed, buildings  # _obstacles reports it
+    return [*listed, *buildings.obstacles()], buildings
 
 
 def _obstacles(check: FieldChecker, items: Any) -> tuple[Spheres, Cylinders, Boxes]:

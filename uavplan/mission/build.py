@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavplan.errors import InputError
-from uavplan.mission.geo import enu_to_geodetic
+from uavplan.mission.geo import world_to_geodetic
 from uavplan.mission.items import (
     ARDUPILOT,
     DEFAULT_HOME,
@@ -56,10 +56,12 @@ class MissionSettings:
     ``takeoff_alt_m`` None takes off to the start's z. Speeds are in m/s: ``cruise_speed`` is
     the speed the path is flown at (the DO_CHANGE_SPEED item and QGC's cruiseSpeed);
     ``hover_speed`` only fills QGC's hoverSpeed. ``acceptance_radius_m`` is each waypoint's
-    param2 (0 lets the autopilot use its own default).
+    param2 (0 lets the autopilot use its own default). ``origin`` is the anchor of a
+    geo-referenced world's frame (None: the waypoints are about home).
     """
 
     home: Home = DEFAULT_HOME
+    origin: Home | None = None
     takeoff_alt_m: float | None = None
     include_takeoff: bool = True
     cruise_speed: float = 5.0
@@ -101,7 +103,8 @@ def _positioned(
 def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Mission:
     """Build the mission flying ``waypoints_enu``.
 
-    waypoints_enu: (N, 3) [x east, y north, z up] metres about home, N >= 1; the first is the
+    waypoints_enu: (N, 3) [x east, y north, z up] world metres (about the settings' origin,
+    else about home), N >= 1; the first is the
     start, the last the goal. Raises InputError when the takeoff altitude is not above home.
     """
     waypoints = np.asarray(waypoints_enu, dtype=float)
@@ -110,14 +113,13 @@ def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Missi
     if not np.all(np.isfinite(waypoints)):
         raise ValueError("waypoints_enu must be finite")
 
-    geodetic = enu_to_geodetic(waypoints, settings.home)  # (N, 3) lat, lon, alt above home
+    # (N, 3) lat, lon, alt above home
+    geodetic = world_to_geodetic(waypoints, settings.home, settings.origin)
     start, goal = geodetic[0], geodetic[-1]
     items: list[MissionItem] = []
 
     if settings.include_takeoff:
-        takeoff_alt = (
-            float(waypoints[0, 2]) if settings.takeoff_alt_m is None else settings.takeoff_alt_m
-        )
+        takeoff_alt = float(start[2]) if settings.takeoff_alt_m is None else settings.takeoff_alt_m
         if takeoff_alt <= 0:
             source = "the start's z" if settings.takeoff_alt_m is None else "takeoff_alt"
             raise InputError(

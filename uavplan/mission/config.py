@@ -1,7 +1,8 @@
 """Mission files (``missions/*.yaml``): which world to fly, where home is, how to fly it.
 
     world: ../envs/A.yaml          # relative to this file
-    home: {lat: -35.363261, lon: 149.165230, alt: 584}   # alt AMSL, metres
+    home: {lat: -35.363261, lon: 149.165230, alt: 584}   # alt AMSL, metres; default: the
+                                   # world's origin, if it has one, else ArduPilot SITL's home
     takeoff: true                  # false: no NAV_TAKEOFF (the vehicle is already flying)
     takeoff_alt: 2                 # metres above home; default: the start's z
     cruise_speed: 2                # m/s, the speed the path is flown at
@@ -30,13 +31,16 @@ Every key is optional. Unknown keys, wrong types, NaN/inf, latitudes outside [-9
 longitudes outside [-180, 180], non-positive speeds, negative radii and unknown choices are
 InputErrors with one line: "FILE: field.path: what is wrong". Planner parameter *names* are
 checked by the CLI against the planner; here they only have to map to finite numbers.
+
+World metres (fence ``points``, rally ``[x, y, z]``) are in the world's frame: about its
+``origin`` when it has one (see :meth:`MissionConfig.over`), else about home.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
@@ -91,11 +95,25 @@ class MissionConfig:
     run: RunChoices = field(default_factory=RunChoices)  # planner: and postprocess:
     fence: FenceSettings = field(default_factory=FenceSettings)
     rally: tuple[RallyPoint, ...] = ()
+    # The anchor of the world's frame (a geo-referenced world's origin), None: home.
+    origin: Home | None = None
+    home_given: bool = False  # the file names a home (else: the origin's, or the default)
+    data: Any = field(default=None, compare=False, repr=False)  # as parsed, for over()
+
+    def over(self, origin: Home | None) -> MissionConfig:
+        """This mission over a world anchored at ``origin``: home defaults to the origin, and
+        the file's degrees and world metres are read about it. ``origin`` None: unchanged."""
+        if origin is None or origin == self.origin:
+            return self
+        if self.source is None:
+            return replace(self, origin=origin, home=self.home if self.home_given else origin)
+        return mission_config_from_data(self.data, self.source, origin)
 
     def mission_settings(self) -> MissionSettings:
         """The settings build_mission needs."""
         return MissionSettings(
             home=self.home,
+            origin=self.origin,
             takeoff_alt_m=self.takeoff_alt_m,
             include_takeoff=self.include_takeoff,
             cruise_speed=self.cruise_speed,
@@ -230,10 +248,10 @@ def _pair(value: Any, where: Where, latlon: bool) -> tuple[float, float]:
     return a, b
 
 
-def _to_world_xy(pairs: list[tuple[float, float]], home: Home) -> np.ndarray:
-    """(N, 2) world metres of (lat, lon) pairs, about ``home``."""
+def _to_world_xy(pairs: list[tuple[float, float]], frame: Home) -> np.ndarray:
+    """(N, 2) world metres of (lat, lon) pairs, about the frame's anchor."""
     geodetic = np.array([[lat, lon, 0.0] for lat, lon in pairs])
-    return geodetic_to_enu(geodetic, home)[:, :2]
+    return geodetic_to_enu(geodetic, frame)[:, :2]
 
 
 def _one_of(entry: Mapping[str, Any], keys: tuple[str, str], where: Where) -> str:
@@ -291,14 +309,15 @@ def _fence(value: Any, where: Where, home: Home) -> FenceSettings:
     )
 
 
-def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
+def _rally(value: Any, where: Where, home: Home, origin: Home | None) -> tuple[RallyPoint, ...]:
     points = []
     for index, raw in enumerate(expect_list(value, where)):
         place = where / index
         if isinstance(raw, list):
             if len(raw) != 3:
                 place.fail(f"must be [x, y, z] world metres, got {len(raw)} values")
-            points.append(rally_point([_number(v, place / i) for i, v in enumerate(raw)], home))
+            point = [_number(v, place / i) for i, v in enumerate(raw)]
+            points.append(rally_point(point, home, origin))
             continue
         entry = expect_mapping(raw, place)
         check_keys(entry, _RALLY_KEYS, place)
@@ -313,8 +332,9 @@ def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
     return tuple(points)
 
 
-def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
-    """Validate parsed YAML ``data`` of the mission file ``source``."""
+def mission_config_from_data(data: Any, source: Path, origin: Home | None = None) -> MissionConfig:
+    """Validate parsed YAML ``data`` of the mission file ``source``, over a world anchored at
+    ``origin`` (None: a world about home)."""
     root = Where(os.fspath(source))
     if data is None:  # an empty file: every default
         data = {}
@@ -331,11 +351,16 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
             (root / "world").fail("must not be empty")
         world = source.parent / world_text
 
-    home = _optional(data, "home", root, _home, defaults.home)
+    home_given = data.get("home") is not None
+    home = _optional(data, "home", root, _home, origin or defaults.home)
+    frame = origin or home  # degrees become world metres about the frame's anchor
     return MissionConfig(
         source=source,
         world=world,
         home=home,
+        origin=origin,
+        home_given=home_given,
+        data=data,
         include_takeoff=_optional(data, "takeoff", root, expect_bool, defaults.include_takeoff),
         takeoff_alt_m=_optional(data, "takeoff_alt", root, _positive, None),
         cruise_speed=_optional(data, "cruise_speed", root, _positive, defaults.cruise_speed),
@@ -353,8 +378,8 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
             **_optional(data, "planner", root, _planner, {}),
             **_optional(data, "postprocess", root, _postprocess, {}),
         ),
-        fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, home), FenceSettings()),
-        rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home), ()),
+        fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, frame), FenceSettings()),
+        rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home, origin), ()),
     )
 
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uavplan.errors import InputError
-from uavplan.mission.geo import enu_to_geodetic, geodetic_to_enu
+from uavplan.mission.geo import enu_to_geodetic, geodetic_to_enu, origin_home, world_to_geodetic
 from uavplan.mission.items import (
     Command,
     FenceCircle,
@@ -242,6 +242,8 @@ def build_fence(
     against every waypoint and leg (see the module docstring). Empty when disabled."""
     if not settings.enabled:
         return GeoFence()
+    # A geo-referenced world's zones are about its origin; the ceiling is above home.
+    frame = origin_home(world.origin) or home
     polygons: list[FencePolygon] = []
     circles: list[FenceCircle] = []
     for zone in (*world_zones(world, settings.margin_m), *settings.zones):
@@ -253,9 +255,10 @@ def build_fence(
             if warn is not None:
                 warn(f"fence: {zone.label} left out: it would exclude {breach}")
             continue
-        shape = zone_to_geodetic(zone, home)
+        shape = zone_to_geodetic(zone, frame)
         (circles if isinstance(shape, FenceCircle) else polygons).append(shape)
-    return GeoFence(tuple(polygons), tuple(circles), ceiling_m=float(world.bounds_max[2]))
+    ceiling = float(world.bounds_max[2]) + frame.alt_amsl_m - home.alt_amsl_m
+    return GeoFence(tuple(polygons), tuple(circles), ceiling_m=ceiling)
 
 
 def fence_local_outlines(fence: GeoFence, home: Home) -> list[tuple[bool, np.ndarray]]:
@@ -279,9 +282,9 @@ def fence_local_outlines(fence: GeoFence, home: Home) -> list[tuple[bool, np.nda
     return outlines
 
 
-def rally_point(point_enu: Sequence[float], home: Home) -> RallyPoint:
-    """A rally point at (x, y, z) world metres; z is its altitude above home."""
-    lat, lon, alt = enu_to_geodetic(np.asarray(point_enu, dtype=float), home)
+def rally_point(point_enu: Sequence[float], home: Home, origin: Home | None = None) -> RallyPoint:
+    """A rally point at (x, y, z) world metres (about ``origin`` when given, else home)."""
+    lat, lon, alt = world_to_geodetic(np.asarray(point_enu, dtype=float), home, origin)
     return RallyPoint(degrees_to_e7(float(lat)), degrees_to_e7(float(lon)), float(alt))
 
 

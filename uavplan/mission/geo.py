@@ -1,7 +1,7 @@
 """Local ENU metres <-> WGS84, about the mission's home.
 
 The world is local East-North-Up: x east, y north, z up, in metres, with the origin (0, 0, 0)
-at the home position. The conversion is defined as:
+at the home position, or at the world's ``origin`` when it has one (see world_to_geodetic). The conversion is defined as:
 
 - x, y are a horizontal position on the plane tangent to the WGS84 ellipsoid at home
   (pymap3d's ENU frame); latitude and longitude are those of the point (x, y, 0).
@@ -15,10 +15,15 @@ carrying the tangent plane's rise into the mission would make altitudes drift wi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pymap3d
 
 from uavplan.mission.items import Home
+
+if TYPE_CHECKING:
+    from uavplan.world import GeoOrigin
 
 # Fixed-point steps of geodetic_to_enu; each shrinks the error by about d/R. Three make it the
 # inverse of enu_to_geodetic to about 1e-8 m out to 100 km.
@@ -71,3 +76,39 @@ def geodetic_to_enu(points_geodetic: np.ndarray, home: Home) -> np.ndarray:
     east, north, _ = pymap3d.geodetic2enu(lat, lon, height, home.lat, home.lon, home.alt_amsl_m)
     result = np.column_stack([np.asarray(east, float), np.asarray(north, float), flat[:, 2]])
     return result.reshape(points.shape)
+
+
+# ----------------------------------------------------------------------------------------------
+# A geo-referenced world (one with an ``origin``): its frame is anchored at the origin, not at
+# home. Its points are re-expressed about home, never assumed to be about it.
+
+
+def origin_home(origin: GeoOrigin | None) -> Home | None:
+    """A world's ``origin`` as a Home (the anchor of its frame), or None without one."""
+    if origin is None:
+        return None
+    return Home.from_degrees(origin.lat, origin.lon, origin.alt_amsl)
+
+
+def world_to_geodetic(points_world: np.ndarray, home: Home, origin: Home | None) -> np.ndarray:
+    """World points to WGS84 about ``home``.
+
+    points_world: (N, 3) or (3,) metres in the world's frame: about ``origin`` (z above the
+    origin's altitude) when it has one, else about home. Returns the same shape: [latitude
+    deg, longitude deg, altitude above home m].
+    """
+    if origin is None:
+        return enu_to_geodetic(points_world, home)
+    result = enu_to_geodetic(points_world, origin)
+    result[..., 2] += origin.alt_amsl_m - home.alt_amsl_m
+    return result
+
+
+def geodetic_to_world(points_geodetic: np.ndarray, home: Home, origin: Home | None) -> np.ndarray:
+    """The inverse of :func:`world_to_geodetic`: (N, 3) or (3,) [lat, lon, alt above home] to
+    world metres (about ``origin`` when given, else about home)."""
+    if origin is None:
+        return geodetic_to_enu(points_geodetic, home)
+    points = np.array(points_geodetic, dtype=float)
+    points[..., 2] -= origin.alt_amsl_m - home.alt_amsl_m
+    return geodetic_to_enu(points, origin)
