@@ -41,7 +41,7 @@ def test_other_extensions_are_refused_by_name(tmp_path, name):
     suffix = (tmp_path / name).suffix
     assert message.startswith(f"--output: {tmp_path / name}: unknown extension ")
     assert (repr(suffix) if suffix else "no extension") in message
-    assert message.endswith("(use .plan, .waypoints or .json)")
+    assert message.endswith("(use .plan, .waypoints, .json or .geojson)")
     with pytest.raises(InputError, match="unknown extension"):
         read_mission(tmp_path / name)
     assert not (tmp_path / name).exists()

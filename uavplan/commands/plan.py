@@ -37,18 +37,43 @@ def export_command(
         ..., metavar="RESULT.json", help="A saved `uavplan plan` result."
     ),
     output: Path = typer.Option(
-        ..., "--output", "-o", help="The file to write: .plan, .waypoints or .json."
+        ..., "--output", "-o", help="The file to write: .plan, .waypoints, .json or .geojson."
     ),
 ) -> None:
-    """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
-    from uavplan.mission.files import mission_from_document, read_json_document
+    """Convert a saved plan result into a QGroundControl .plan, a QGC WPL 110 .waypoints file
+    or a GeoJSON map (.geojson: reads the result's world file too, for its obstacles)."""
+    from uavplan.mission.files import MissionFormat, mission_from_document, read_json_document
 
     kind = output_kind(output)
     data = read_json_document(result_file)
     if not isinstance(data, dict) or "mission" not in data:
         raise InputError(f"{result_file}: mission: missing (was the plan solved?)")
     mission = mission_from_document(data, str(result_file))
-    write_output(output, kind, data, mission)
+    world = _result_world(result_file, data) if kind is MissionFormat.GEOJSON else None
+    write_output(output, kind, data, mission, world)
+
+
+def _result_world(result_file: Path, data: dict[str, Any]):
+    """The world a saved result was planned on (its path as given then, tried from here and
+    from the result's folder), checked against the result's digest."""
+    from uavplan.world import load_world
+
+    name = data.get("world")
+    if not isinstance(name, str) or not name:
+        raise InputError(f"{result_file}: world: missing (a .geojson needs the world file)")
+    candidates = [Path(name), result_file.parent / name]
+    path = next((p for p in candidates if p.is_file()), None)
+    if path is None:
+        raise InputError(
+            f"{result_file}: world: {name}: cannot read: no such file (a .geojson needs it)"
+        )
+    world = load_world(path)
+    if data.get("world_digest") not in (None, world.digest):
+        raise InputError(
+            f"{result_file}: world_digest: {path} has changed since the plan "
+            f"({world.digest} != {data['world_digest']})"
+        )
+    return world
 
 
 def planners_command() -> None:
@@ -131,7 +156,8 @@ def plan_command(
         None,
         "--output",
         "-o",
-        help="Write the result, by extension: .json, .plan (QGroundControl), .waypoints (QGC WPL 110).",
+        help="Write the result, by extension: .json, .plan (QGroundControl), .waypoints (QGC WPL "
+        "110), .geojson (a map of the path, waypoints, fence and obstacles).",
     ),
     as_json: bool = typer.Option(
         False, "--json", help="Print one JSON object instead of a summary."
@@ -189,7 +215,7 @@ def plan_command(
     )
     written = output is not None and mission is not None and refusal is None
     if written or kind is MissionFormat.JSON:
-        write_output(output, kind, data, mission)
+        write_output(output, kind, data, mission, run.world)
     if plot_file is not None:
         from uavplan.plot import plot_result
 
@@ -245,16 +271,20 @@ def output_kind(output: Path | None) -> MissionFormat | None:
     return None if output is None else mission_format(output, "--output")
 
 
-def write_output(output: Path, kind: MissionFormat, data: dict[str, Any], mission) -> None:
-    """Write the plan result (.json) or its mission (.plan, .waypoints), atomically."""
+def write_output(
+    output: Path, kind: MissionFormat, data: dict[str, Any], mission, world=None
+) -> None:
+    """Write the plan result (.json), its mission (.plan, .waypoints) or its map (.geojson, of
+    ``world``), atomically."""
     from uavplan.mission.files import MissionFormat, write_mission
 
     write_mission(
         output,
         mission,
-        document=data if kind is MissionFormat.JSON else None,
+        document=data if kind in (MissionFormat.JSON, MissionFormat.GEOJSON) else None,
         option="--output",
         on_warning=lambda line: typer.echo(line, err=True),
+        world=world,
     )
 
 

@@ -1,8 +1,9 @@
 """Mission files by extension: the one reader and the one writer every command uses.
 
-``.plan`` (QGroundControl), ``.waypoints`` (QGC WPL 110) and ``.json`` (uavplan's own: a plan
+``.plan`` (QGroundControl), ``.waypoints`` (QGC WPL 110), ``.json`` (uavplan's own: a plan
 result, which holds the mission under ``"mission"``, or a mission file
-``{"schema": 1, "mission": {...}}``; see :mod:`.serialize`). :func:`mission_format` picks the
+``{"schema": 1, "mission": {...}}``; see :mod:`.serialize`) and ``.geojson`` (written only,
+from a plan result and its world: see :mod:`.geojson`). :func:`mission_format` picks the
 format from the extension, and refuses any other with one line.
 """
 
@@ -21,6 +22,7 @@ from uavplan.fileio import atomic_write_text, read_text_file
 if TYPE_CHECKING:
     from uavplan.mission.items import Mission
     from uavplan.mission.plan_file import WarningSink
+    from uavplan.world import World
 
 # The formats' modules are imported by the functions that read or write them: `uavplan plan`
 # names MissionFormat before it plans, and should not pay for three file formats to do so.
@@ -35,23 +37,31 @@ class MissionFormat(str, Enum):
     PLAN = ".plan"
     WAYPOINTS = ".waypoints"
     JSON = ".json"
+    GEOJSON = ".geojson"
 
 
 MISSION_EXTENSIONS = tuple(kind.value for kind in MissionFormat)
+# The formats a mission can be read from (a .geojson is a map: written, never read).
+READABLE_FORMATS = (MissionFormat.PLAN, MissionFormat.WAYPOINTS, MissionFormat.JSON)
 
 
-def mission_format(path: str | os.PathLike[str], option: str | None = None) -> MissionFormat:
-    """The format ``path``'s extension names; InputError (one line, naming ``option`` when the
-    path came from one) for any other extension."""
+def mission_format(
+    path: str | os.PathLike[str],
+    option: str | None = None,
+    formats: tuple[MissionFormat, ...] = tuple(MissionFormat),
+) -> MissionFormat:
+    """The format ``path``'s extension names, one of ``formats``; InputError (one line, naming
+    ``option`` when the path came from one) for any other extension."""
     extension = Path(path).suffix.lower()
-    for kind in MissionFormat:
+    for kind in formats:
         if kind.value == extension:
             return kind
     shown = repr(extension) if extension else "no extension"
     prefix = f"{option}: " if option else ""
+    names = [kind.value for kind in formats]
     raise InputError(
         f"{prefix}{os.fspath(path)}: unknown extension {shown} "
-        f"(use {', '.join(MISSION_EXTENSIONS[:-1])} or {MISSION_EXTENSIONS[-1]})"
+        f"(use {', '.join(names[:-1])} or {names[-1]})"
     )
 
 
@@ -73,8 +83,11 @@ def write_mission(
     document: dict[str, Any] | None = None,
     option: str | None = None,
     on_warning: WarningSink | None = None,
+    world: World | None = None,
 ) -> None:
     """Write ``mission`` in the format the extension names, atomically.
+
+    A .geojson file needs the plan result ``document`` and its ``world`` too.
 
     A .json file is ``document`` when given (a plan result, which holds the mission itself, or
     not when the plan was not solved), else uavplan's mission file. ``mission`` may be None
@@ -94,6 +107,16 @@ def write_mission(
             text = json.dumps(document, allow_nan=False) + "\n"
     elif mission is None:
         raise ValueError(f"write_mission: a {kind.value} file needs a mission")
+    elif kind is MissionFormat.GEOJSON:
+        if document is None or world is None:
+            prefix = f"{option}: " if option else ""
+            raise InputError(
+                f"{prefix}{os.fspath(path)}: a .geojson file is written from a plan result "
+                "(uavplan plan or uavplan export), not from a mission alone"
+            )
+        from uavplan.mission.geojson import format_geojson
+
+        text = format_geojson(document, mission, world)
     elif kind is MissionFormat.PLAN:
         from uavplan.mission.plan_file import format_plan
 
@@ -150,7 +173,12 @@ def read_mission(
 
     ``skip_complex_items`` and ``on_warning`` apply to .plan files (see plan_file).
     """
-    kind = mission_format(path, option)
+    if Path(path).suffix.lower() == MissionFormat.GEOJSON.value:
+        prefix = f"{option}: " if option else ""
+        raise InputError(
+            f"{prefix}{os.fspath(path)}: a .geojson file is a map, not a mission to read"
+        )
+    kind = mission_format(path, option, READABLE_FORMATS)
     if kind is MissionFormat.JSON:
         return mission_from_document(read_json_document(path), os.fspath(path))
     if kind is MissionFormat.PLAN:
