@@ -50,6 +50,13 @@ _LONLAT_CRS = ("urn:ogc:def:crs:OGC:1.3:CRS84", "urn:ogc:def:crs:OGC::CRS84", "E
                "urn:ogc:def:crs:EPSG::4326")  # fmt: skip
 
 
+_NUMBER_TYPES = (int, float)
+
+# A footprint whose area is below this fraction of its perimeter squared is a line drawn as a
+# polygon (collinear vertices, area from rounding only), not a building.
+_FLAT_RATIO = 1e-9
+
+
 @dataclass(frozen=True, eq=False)
 class Footprint:
     """One building's prism in the local frame: ``shell`` (K, 2) metres counter-clockwise,
@@ -282,14 +289,16 @@ def _ring(value: Any, name: str, root: Where, index: int) -> np.ndarray:
     if not isinstance(value, list) or len(value) < 4:
         count = len(value) if isinstance(value, list) else 0
         raise _Unreadable(f"{name}: a ring needs 4 or more positions (closed), got {count}")
-    try:
-        ring = np.array([position[:2] for position in value], dtype=float)
-    except (TypeError, ValueError, IndexError):
-        raise _Unreadable(f"{name}: positions must be [longitude, latitude] numbers") from None
-    if ring.shape != (len(value), 2) or any(
-        not isinstance(position, list) or len(position) < 2 for position in value
+    # Exact types: numpy would read the text "24.9" as a number, and True as 1.
+    if not all(
+        isinstance(position, list)
+        and len(position) >= 2
+        and type(position[0]) in _NUMBER_TYPES
+        and type(position[1]) in _NUMBER_TYPES
+        for position in value
     ):
         raise _Unreadable(f"{name}: positions must be [longitude, latitude] numbers")
+    ring = np.array([position[:2] for position in value], dtype=float)
     if not np.all(np.isfinite(ring)):
         raise _Unreadable(f"{name}: a coordinate is not finite")
     if np.any(np.abs(ring[:, 0]) > 180.0) or np.any(np.abs(ring[:, 1]) > 90.0):
@@ -371,7 +380,9 @@ def _to_footprints(
         cursor += count
         shapes.append(shapely.Polygon(shell, holes))
     shapes_array = np.array(shapes, dtype=object)
-    valid = shapely.is_valid(shapes_array) & (shapely.area(shapes_array) > 0)
+    areas = shapely.area(shapes_array)
+    flat = areas <= _FLAT_RATIO * shapely.length(shapes_array) ** 2
+    valid = shapely.is_valid(shapes_array) & ~flat
     area = shapely.box(bounds_min[0], bounds_min[1], bounds_max[0], bounds_max[1])
     inside = shapely.intersects(shapes_array, area)
     z_inside = np.array([p.z_max > bounds_min[2] and p.z_min < bounds_max[2] for p in polygons])
@@ -383,7 +394,7 @@ def _to_footprints(
     for position, (polygon, is_valid) in enumerate(zip(polygons, valid)):
         if not is_valid:
             reason = shapely.is_valid_reason(shapes_array[position])
-            if shapely.area(shapes_array[position]) <= 0 and reason == "Valid Geometry":
+            if reason == "Valid Geometry":  # valid, but flat
                 reason = "zero area"
             part = f" part {polygon.part}" if polygon.part is not None else ""
             warnings.append(
