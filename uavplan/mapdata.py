@@ -425,3 +425,85 @@ def _open_ring(ring: np.ndarray) -> np.ndarray:
     ring = ring[:-1]
     keep = np.any(ring != np.roll(ring, 1, axis=0), axis=1)
     return ring[keep]
+
+
+# ----------------------------------------------------------------------------------------------
+# A world file for an area of a map (`uavplan world from-map`)
+
+
+@dataclass(frozen=True)
+class MapArea:
+    """A square area of a map: ``center`` (lat, lon) degrees, ``radius_m`` half its side; the
+    world's ceiling, ground height AMSL, margin and building heights, in metres."""
+
+    map_file: Path
+    center: tuple[float, ...]
+    radius_m: float
+    ceiling_m: float = 60.0
+    ground_amsl_m: float = 0.0
+    margin_m: float = 2.0
+    level_height_m: float = DEFAULT_LEVEL_HEIGHT_M
+    default_height_m: float = DEFAULT_BUILDING_HEIGHT_M
+    name: str | None = None
+
+
+def area_world_text(
+    area: MapArea,
+    start: tuple[str, tuple[float, ...]],
+    goal: tuple[str, tuple[float, ...]],
+    folder: Path,
+    source: str = "-",
+):
+    """The world-file text for ``area`` and the World it loads to (checked as any world file:
+    start and goal free, in the bounds). ``start``/``goal``: ("geo", (lat, lon, height above
+    the ground)) or ("local", (x, y, z)); ``folder``: where the world file goes (the map's
+    path is written relative to it). InputError (one line) on a bad choice."""
+    import os
+
+    import yaml
+
+    from uavplan.world import world_from_data
+
+    checks = (
+        ("--radius", area.radius_m > 0, "must be > 0 metres"),
+        ("--ceiling", area.ceiling_m > 0, "must be > 0 metres"),
+        ("--margin", area.margin_m >= 0, "must be >= 0 metres"),
+        ("--center", -90 <= area.center[0] <= 90, "latitude must be in [-90, 90]"),
+        ("--center", -180 <= area.center[1] <= 180, "longitude must be in [-180, 180]"),
+    )
+    for option, ok, problem in checks:
+        if not ok:
+            raise InputError(f"{option}: {problem}")
+    lat, lon = area.center
+    origin = Home.from_degrees(lat, lon, area.ground_amsl_m)
+
+    def local(option: str, point: tuple[str, tuple[float, ...]]) -> list[float]:
+        kind, values = point
+        if kind == "local":
+            return [round(v, 3) for v in values]
+        if not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
+            raise InputError(f"{option}: latitude, longitude out of range: {values[0]}, {values[1]}")
+        x, y, _ = geodetic_to_enu(np.array([values[0], values[1], 0.0]), origin)
+        return [round(float(x), 3), round(float(y), 3), round(values[2], 3)]
+
+    relative = os.path.relpath(Path(area.map_file).resolve(), Path(folder).resolve())
+    r = float(area.radius_m)
+    data = {
+        "name": area.name or f"{Path(area.map_file).stem} {lat:.5f},{lon:.5f} r{r:g}",
+        "origin": {"lat": lat, "lon": lon, "alt_amsl": float(area.ground_amsl_m)},
+        "bounds": {"min": [-r, -r, 0.0], "max": [r, r, float(area.ceiling_m)]},
+        "start": local("--start", start),
+        "goal": local("--goal", goal),
+        "safety_margin": float(area.margin_m),
+        "buildings": {
+            "file": Path(relative).as_posix(),
+            "level_height": float(area.level_height_m),
+            "default_height": float(area.default_height_m),
+        },
+    }
+    text = (
+        f"# uavplan world from-map {Path(area.map_file).name} --center {lat},{lon} "
+        f"--radius {r:g}\n" + yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+    )
+    world = world_from_data(yaml.safe_load(text), str(Path(folder) / Path(source).name))
+    return text, world
