@@ -51,6 +51,8 @@ _LONLAT_CRS = ("urn:ogc:def:crs:OGC:1.3:CRS84", "urn:ogc:def:crs:OGC::CRS84", "E
 
 
 _NUMBER_TYPES = (int, float)
+# GEOS names the place of a problem as "[x y]" (local metres): written "at (x, y)".
+_WHERE = re.compile(r"\[(\S+) (\S+)\]")
 
 # A footprint whose area is below this fraction of its perimeter squared is a line drawn as a
 # polygon (collinear vertices, area from rounding only), not a building.
@@ -391,11 +393,24 @@ def _to_footprints(
     footprints: list[Footprint] = []
     dropped = 0
     oriented = shapely.orient_polygons(shapes_array[valid], exterior_cw=False)
+    # An invalid polygon's own tests are undefined: its box says whether it reaches the bounds
+    # (outside ones are dropped and counted, not warned about).
+    box = shapely.bounds(shapes_array)  # (N, 4) x0, y0, x1, y1
+    box_inside = (
+        (box[:, 0] <= bounds_max[0])
+        & (box[:, 2] >= bounds_min[0])
+        & (box[:, 1] <= bounds_max[1])
+        & (box[:, 3] >= bounds_min[1])
+        & z_inside
+    )
     for position, (polygon, is_valid) in enumerate(zip(polygons, valid)):
-        if not is_valid:
+        if not is_valid and not box_inside[position]:
+            dropped += 1
+        elif not is_valid:
             reason = shapely.is_valid_reason(shapes_array[position])
             if reason == "Valid Geometry":  # valid, but flat
                 reason = "zero area"
+            reason = _WHERE.sub(lambda m: f" at ({float(m[1]):.1f}, {float(m[2]):.1f})", reason)
             part = f" part {polygon.part}" if polygon.part is not None else ""
             warnings.append(
                 f"{source}: {polygon.label}{part}: not a simple polygon ({reason}); skipped"

@@ -311,7 +311,8 @@ def footprint_problem(shell: np.ndarray, holes: list[np.ndarray]) -> tuple[str, 
     for index, hole in enumerate(holes):
         if not shapely.covers(outer, shapely.polygons(hole)):
             return f"holes[{index}]", "lies outside its footprint"
-    reason = shapely.is_valid_reason(shapely.polygons(shell, holes=holes))
+    # shapely.Polygon, not shapely.polygons: holes of different lengths are not one array.
+    reason = shapely.is_valid_reason(shapely.Polygon(shell, holes))
     if reason != "Valid Geometry":
         return "holes", f"do not form a valid polygon with the footprint ({reason})"
     return None
