@@ -28,6 +28,10 @@ def same_world(a, b):
         assert np.array_equal(getattr(a.cylinders, name), getattr(b.cylinders, name))
     assert np.array_equal(a.boxes.mins, b.boxes.mins)
     assert np.array_equal(a.boxes.maxs, b.boxes.maxs)
+    assert len(a.prisms) == len(b.prisms)
+    for ring_a, ring_b in zip(a.prisms.shells, b.prisms.shells):
+        assert np.array_equal(ring_a, ring_b)
+    assert np.array_equal(a.prisms.z_max, b.prisms.z_max)
 
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
@@ -115,3 +119,33 @@ def test_cli_writes_the_file_atomically_or_prints_it(tmp_path):
         app, ["world", "generate", "city", "--seed", "1", "-o", str(tmp_path / "no" / "w.yaml")]
     )
     assert unwritable.exit_code == 2 and "cannot write" in unwritable.output
+
+
+def test_building_worlds_have_rotated_non_convex_courtyard_and_too_tall_buildings():
+    import shapely
+
+    shapes = {"rotated": 0, "non-convex": 0, "courtyard": 0, "above the ceiling": 0}
+    for seed in SEEDS:
+        world = generate_world("buildings", seed).world
+        p = world.prisms
+        assert len(p) >= 16 and world.margin == 2.0
+        for shell, holes, top in zip(p.shells, p.holes, p.z_max):
+            edges = np.diff(np.vstack([shell, shell[:1]]), axis=0)
+            if np.all(np.min(np.abs(edges), axis=1) > 1e-6):  # no edge along x or y
+                shapes["rotated"] += 1
+            polygon = shapely.Polygon(shell)
+            if polygon.convex_hull.area > polygon.area * (1 + 1e-6):
+                shapes["non-convex"] += 1
+            shapes["courtyard"] += len(holes) > 0
+            shapes["above the ceiling"] += top > world.bounds_max[2]
+        # Streets narrower than blocks: between footprints side by side along x (their y
+        # ranges overlap), the typical gap is less than the typical footprint's width.
+        low, high = p.xy_low, p.xy_high
+        gaps, widths = [], high[:, 0] - low[:, 0]
+        for i in range(len(p)):
+            overlap = np.minimum(high[i, 1], high[:, 1]) - np.maximum(low[i, 1], low[:, 1])
+            right = np.flatnonzero((low[:, 0] > high[i, 0]) & (overlap > 10))
+            if len(right):
+                gaps.append(low[right, 0].min() - high[i, 0])
+        assert gaps and np.median(gaps) < np.median(widths)
+    assert all(count > 0 for count in shapes.values()), shapes

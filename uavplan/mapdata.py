@@ -50,7 +50,6 @@ _LONLAT_CRS = ("urn:ogc:def:crs:OGC:1.3:CRS84", "urn:ogc:def:crs:OGC::CRS84", "E
                "urn:ogc:def:crs:EPSG::4326")  # fmt: skip
 
 
-_NUMBER_TYPES = (int, float)
 # GEOS names the place of a problem as "[x y]" (local metres): written "at (x, y)".
 _WHERE = re.compile(r"\[(\S+) (\S+)\]")
 
@@ -168,7 +167,7 @@ def buildings_from_bytes(
     for index, feature in enumerate(features):
         label = _label(index, feature)
         try:
-            kind, parts = _geometry(feature, root, index)
+            kind, parts = _geometry(feature)
         except _Unreadable as problem:
             warnings.append(f"{source}: {label}: {problem}; skipped")
             continue
@@ -192,6 +191,7 @@ def buildings_from_bytes(
             f"{source}: {count} feature{'s' if count != 1 else ''} of geometry {kind} "
             f"(first: feature {indices[0]}) are not footprints; skipped"
         )
+    polygons = _lonlat_checked(polygons, root, warnings)
     if not polygons:
         root.fail(
             "no building footprint can be read"
@@ -259,7 +259,7 @@ def _label(index: int, feature: Any) -> str:
     return f"feature {index}" + (f" (id {ident})" if ident is not None else "")
 
 
-def _geometry(feature: Any, root: Where, index: int) -> tuple[str | None, list[list[np.ndarray]]]:
+def _geometry(feature: Any) -> tuple[str | None, list[list[np.ndarray]]]:
     """The geometry type and its polygons (each a list of closed rings, lon/lat)."""
     if not isinstance(feature, dict) or feature.get("type") != "Feature":
         raise _Unreadable("not a GeoJSON Feature")
@@ -282,37 +282,57 @@ def _geometry(feature: Any, root: Where, index: int) -> tuple[str | None, list[l
         prefix = f"part {part}: " if kind == "MultiPolygon" else ""
         if not isinstance(polygon, list) or not polygon:
             raise _Unreadable(f"{prefix}polygon has no rings")
-        rings = [_ring(ring, f"{prefix}ring {r}", root, index) for r, ring in enumerate(polygon)]
+        rings = [_ring(ring, f"{prefix}ring {r}") for r, ring in enumerate(polygon)]
         parts.append(rings)
     return kind, parts
 
 
-def _ring(value: Any, name: str, root: Where, index: int) -> np.ndarray:
+def _ring(value: Any, name: str) -> np.ndarray:
     if not isinstance(value, list) or len(value) < 4:
         count = len(value) if isinstance(value, list) else 0
         raise _Unreadable(f"{name}: a ring needs 4 or more positions (closed), got {count}")
-    # Exact types: numpy would read the text "24.9" as a number, and True as 1.
-    if not all(
-        isinstance(position, list)
-        and len(position) >= 2
-        and type(position[0]) in _NUMBER_TYPES
-        and type(position[1]) in _NUMBER_TYPES
-        for position in value
-    ):
+    # No dtype: text ("24.9") stays text, null an object, ragged positions an error.
+    try:
+        array = np.array(value)
+    except ValueError:
+        array = None
+    if array is None or array.ndim != 2 or array.shape[1] < 2 or array.dtype.kind not in "fiu":
         raise _Unreadable(f"{name}: positions must be [longitude, latitude] numbers")
-    ring = np.array([position[:2] for position in value], dtype=float)
-    if not np.all(np.isfinite(ring)):
-        raise _Unreadable(f"{name}: a coordinate is not finite")
-    if np.any(np.abs(ring[:, 0]) > 180.0) or np.any(np.abs(ring[:, 1]) > 90.0):
-        # The whole file is in another reference system: one line, not a warning per feature.
-        lon, lat = ring[0]
-        root.fail(
-            f"feature {index}: coordinates ({lon:g}, {lat:g}) are not longitude/latitude "
-            "(projected metres?): GeoJSON is WGS84 [longitude, latitude] (RFC 7946)"
-        )
-    if not np.array_equal(ring[0], ring[-1]):
+    if value[0][:2] != value[-1][:2]:
         raise _Unreadable(f"{name}: not closed (its last position must repeat its first)")
-    return ring
+    # Finite values and longitude/latitude ranges: checked over the whole file at once.
+    return array[:, :2].astype(float)
+
+
+def _lonlat_checked(polygons: list[_Polygon], root: Where, warnings: list[str]) -> list[_Polygon]:
+    """The polygons whose coordinates are finite (a warning for each other one); one line
+    (InputError) when a coordinate is out of longitude/latitude range: the whole file is then
+    in another reference system."""
+    if not polygons:
+        return polygons
+    sizes = [sum(len(ring) for ring in polygon.rings) for polygon in polygons]
+    vertices = np.concatenate([ring for polygon in polygons for ring in polygon.rings])
+    owner = np.repeat(np.arange(len(polygons)), sizes)
+    finite = np.isfinite(vertices).all(axis=1)
+    out_of_range = finite & ((np.abs(vertices[:, 0]) > 180.0) | (np.abs(vertices[:, 1]) > 90.0))
+    if out_of_range.any():
+        first = int(np.argmax(out_of_range))
+        lon, lat = vertices[first]
+        root.fail(
+            f"feature {polygons[owner[first]].feature}: coordinates ({lon:g}, {lat:g}) are not "
+            "longitude/latitude (projected metres?): GeoJSON is WGS84 [longitude, latitude] "
+            "(RFC 7946)"
+        )
+    if finite.all():
+        return polygons
+    bad = set(owner[~finite].tolist())
+    for position in sorted(bad):
+        polygon = polygons[position]
+        part = f"part {polygon.part}: " if polygon.part is not None else ""
+        warnings.append(
+            f"{root.source}: {polygon.label}: {part}a coordinate is not finite; skipped"
+        )
+    return [polygon for position, polygon in enumerate(polygons) if position not in bad]
 
 
 def _heights(properties: Any, spec: BuildingsSpec) -> tuple[float, float, list[str]]:
@@ -366,36 +386,28 @@ def _to_footprints(
     source: str,
     warnings: list[str],
 ) -> tuple[list[Footprint], int, bool]:
-    """The footprints, the count dropped as outside, and whether every polygon was far."""
+    """The footprints, the count dropped as outside, and whether every polygon was far.
+
+    Vectorised over every vertex of the file: one conversion to the local frame, one shapely
+    call per step (rings, polygons, validity, bounds, orientation, coordinates)."""
     rings = [ring for polygon in polygons for ring in polygon.rings]
+    sizes = np.array([len(ring) for ring in rings])
+    ring_of_vertex = np.repeat(np.arange(len(rings)), sizes)
+    polygon_of_ring = np.repeat(np.arange(len(polygons)), [len(p.rings) for p in polygons])
     lonlat = np.concatenate(rings)
     geodetic = np.column_stack([lonlat[:, 1], lonlat[:, 0], np.zeros(len(lonlat))])
-    local = geodetic_to_enu(geodetic, origin)[:, :2]  # one vectorised conversion of all vertices
-    offsets = np.cumsum([0] + [len(ring) for ring in rings])
-    local_rings = [local[offsets[i] : offsets[i + 1]] for i in range(len(rings))]
-
-    shapes = []
-    cursor = 0
-    for polygon in polygons:
-        count = len(polygon.rings)
-        shell, *holes = local_rings[cursor : cursor + count]
-        cursor += count
-        shapes.append(shapely.Polygon(shell, holes))
-    shapes_array = np.array(shapes, dtype=object)
-    areas = shapely.area(shapes_array)
-    flat = areas <= _FLAT_RATIO * shapely.length(shapes_array) ** 2
-    valid = shapely.is_valid(shapes_array) & ~flat
-    area = shapely.box(bounds_min[0], bounds_min[1], bounds_max[0], bounds_max[1])
-    inside = shapely.intersects(shapes_array, area)
-    z_inside = np.array([p.z_max > bounds_min[2] and p.z_min < bounds_max[2] for p in polygons])
-    far = bool(np.all(shapely.distance(shapes_array, area) > _FAR_FROM_ORIGIN_M))
-
-    footprints: list[Footprint] = []
-    dropped = 0
-    oriented = shapely.orient_polygons(shapes_array[valid], exterior_cw=False)
-    # An invalid polygon's own tests are undefined: its box says whether it reaches the bounds
-    # (outside ones are dropped and counted, not warned about).
-    box = shapely.bounds(shapes_array)  # (N, 4) x0, y0, x1, y1
+    local = geodetic_to_enu(geodetic, origin)[:, :2]
+    shapes = shapely.polygons(
+        shapely.linearrings(local, indices=ring_of_vertex), indices=polygon_of_ring
+    )
+    areas = shapely.area(shapes)
+    flat = areas <= _FLAT_RATIO * shapely.length(shapes) ** 2
+    valid = shapely.is_valid(shapes) & ~flat
+    z_min = np.array([p.z_min for p in polygons])
+    z_max = np.array([p.z_max for p in polygons])
+    z_inside = (z_max > bounds_min[2]) & (z_min < bounds_max[2])
+    # An invalid polygon's own tests are undefined: its box says whether it reaches the bounds.
+    box = shapely.bounds(shapes)  # (N, 4) x0, y0, x1, y1
     box_inside = (
         (box[:, 0] <= bounds_max[0])
         & (box[:, 2] >= bounds_min[0])
@@ -403,43 +415,67 @@ def _to_footprints(
         & (box[:, 3] >= bounds_min[1])
         & z_inside
     )
-    for position, (polygon, is_valid) in enumerate(zip(polygons, valid)):
-        if not is_valid and not box_inside[position]:
-            dropped += 1
-        elif not is_valid:
-            reason = shapely.is_valid_reason(shapes_array[position])
-            if reason == "Valid Geometry":  # valid, but flat
-                reason = "zero area"
-            reason = _WHERE.sub(lambda m: f" at ({float(m[1]):.1f}, {float(m[2]):.1f})", reason)
-            part = f" part {polygon.part}" if polygon.part is not None else ""
-            warnings.append(
-                f"{source}: {polygon.label}{part}: not a simple polygon ({reason}); skipped"
-            )
-    kept = iter(oriented)
-    for polygon, is_valid, is_inside, z_ok in zip(polygons, valid, inside, z_inside):
-        if not is_valid:
-            continue
-        shape = next(kept)
-        if not (is_inside and z_ok):
-            dropped += 1
-            continue
-        footprints.append(
-            Footprint(
-                shell=_open_ring(shapely.get_coordinates(shape.exterior)),
-                holes=tuple(_open_ring(shapely.get_coordinates(ring)) for ring in shape.interiors),
-                z_min=float(polygon.z_min),
-                z_max=float(polygon.z_max),
-                feature=polygon.feature,
-            )
+    area = shapely.box(bounds_min[0], bounds_min[1], bounds_max[0], bounds_max[1])
+    inside = np.zeros(len(polygons), dtype=bool)
+    inside[valid] = shapely.intersects(shapes[valid], area) & z_inside[valid]
+    far = bool(np.all(shapely.distance(shapes[valid], area) > _FAR_FROM_ORIGIN_M))
+
+    for position in np.flatnonzero(~valid & box_inside):  # outside ones are only counted
+        polygon = polygons[position]
+        reason = shapely.is_valid_reason(shapes[position])
+        if reason == "Valid Geometry":  # valid, but flat
+            reason = "zero area"
+        reason = _WHERE.sub(lambda m: f" at ({float(m[1]):.1f}, {float(m[2]):.1f})", reason)
+        part = f" part {polygon.part}" if polygon.part is not None else ""
+        warnings.append(
+            f"{source}: {polygon.label}{part}: not a simple polygon ({reason}); skipped"
         )
+    dropped = int(np.count_nonzero(~valid & ~box_inside) + np.count_nonzero(valid & ~inside))
+
+    kept = np.flatnonzero(inside)
+    oriented = shapely.orient_polygons(shapes[kept], exterior_cw=False)
+    shells = _open_rings(shapely.get_exterior_ring(oriented))
+    hole_counts = shapely.get_num_interior_rings(oriented)
+    with_holes = np.flatnonzero(hole_counts)
+    holes: dict[int, tuple[np.ndarray, ...]] = {}
+    if len(with_holes):
+        owner = np.repeat(with_holes, hole_counts[with_holes])
+        number = np.concatenate([np.arange(count) for count in hole_counts[with_holes]])
+        opened = _open_rings(shapely.get_interior_ring(oriented[owner], number))
+        for index, ring in zip(owner, opened):
+            holes[int(index)] = (*holes.get(int(index), ()), ring)
+    footprints = [
+        Footprint(
+            shell=shells[k],
+            holes=holes.get(k, ()),
+            z_min=float(z_min[position]),
+            z_max=float(z_max[position]),
+            feature=polygons[position].feature,
+        )
+        for k, position in enumerate(kept)
+    ]
     return footprints, dropped, far
 
 
-def _open_ring(ring: np.ndarray) -> np.ndarray:
-    """A closed ring's vertices without the closing one and without repeated points."""
-    ring = ring[:-1]
-    keep = np.any(ring != np.roll(ring, 1, axis=0), axis=1)
-    return ring[keep]
+def _open_rings(rings: np.ndarray) -> list[np.ndarray]:
+    """Each closed ring's (n, 2) vertices without the closing one and without a point that
+    repeats the one before it (cyclically)."""
+    if len(rings) == 0:
+        return []
+    coordinates, index = shapely.get_coordinates(rings, return_index=True)
+    starts = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
+    ends = np.r_[starts[1:], len(index)]
+    last = np.zeros(len(index), dtype=bool)
+    last[ends - 1] = True
+    coordinates, index = coordinates[~last], index[~last]
+    starts = starts - np.arange(len(starts))  # each earlier ring lost its closing vertex
+    previous = np.arange(len(index)) - 1
+    ends = np.r_[starts[1:], len(index)]
+    previous[starts] = ends - 1
+    keep = np.any(coordinates != coordinates[previous], axis=1)
+    kept_index = index[keep]
+    cuts = np.flatnonzero(kept_index[1:] != kept_index[:-1]) + 1
+    return np.split(coordinates[keep], cuts)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -497,7 +533,9 @@ def area_world_text(
         if kind == "local":
             return [round(v, 3) for v in values]
         if not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
-            raise InputError(f"{option}: latitude, longitude out of range: {values[0]}, {values[1]}")
+            raise InputError(
+                f"{option}: latitude, longitude out of range: {values[0]}, {values[1]}"
+            )
         x, y, _ = geodetic_to_enu(np.array([values[0], values[1], 0.0]), origin)
         return [round(float(x), 3), round(float(y), 3), round(values[2], 3)]
 

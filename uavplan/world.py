@@ -256,10 +256,11 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     start = expect_vector(top["start"], root / "start", 3)
     goal = expect_vector(top["goal"], root / "goal", 3)
     origin = origin_from_data(top["origin"], root / "origin") if "origin" in top else None
-    items, buildings = top.get("obstacles", []), None
+    spheres, cylinders, boxes, prisms = _obstacles(top.get("obstacles", []), root / "obstacles")
+    buildings = None
     if "buildings" in top:
-        items, buildings = _with_buildings(top["buildings"], items, origin, low, high, source)
-    spheres, cylinders, boxes, prisms = _obstacles(items, root / "obstacles")
+        buildings = _buildings(top["buildings"], origin, low, high, source)
+        prisms = _with_footprints(prisms, buildings.footprints)
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -283,15 +284,10 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     return world
 
 
-def _with_buildings(
-    value: Any,
-    items: Any,
-    origin: GeoOrigin | None,
-    low: np.ndarray,
-    high: np.ndarray,
-    source: str,
-) -> tuple[list[Any], Any]:
-    """The obstacle items with the buildings file's prisms after them, and the Buildings."""
+def _buildings(
+    value: Any, origin: GeoOrigin | None, low: np.ndarray, high: np.ndarray, source: str
+):
+    """The checked ``buildings:`` entry's Buildings (uavplan.mapdata), about the origin."""
     from uavplan.mapdata import buildings_spec, load_buildings  # shapely: only for maps
     from uavplan.mission.items import Home
 
@@ -300,11 +296,17 @@ def _with_buildings(
     if origin is None:
         where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the map")
     home = Home.from_degrees(origin.lat, origin.lon, origin.alt_amsl)
-    buildings = load_buildings(spec, home, low, high)
-    listed = items if isinstance(items, list) else [] if items is None else items
-    if not isinstance(listed, list):
-        return listed, buildings  # _obstacles reports it
-    return [*listed, *buildings.obstacles()], buildings
+    return load_buildings(spec, home, low, high)
+
+
+def _with_footprints(prisms: Prisms, footprints) -> Prisms:
+    """``prisms`` and, after them, the buildings' (validated and oriented by mapdata)."""
+    return Prisms(
+        (*prisms.shells, *(f.shell for f in footprints)),
+        (*prisms.holes, *(f.holes for f in footprints)),
+        np.concatenate([prisms.z_min, [f.z_min for f in footprints]]),
+        np.concatenate([prisms.z_max, [f.z_max for f in footprints]]),
+    )
 
 
 def _obstacles(items: Any, where: Where) -> tuple[Spheres, Cylinders, Boxes, Prisms]:

@@ -26,6 +26,7 @@ miss a passage narrower than about 2h), so each kind's h is small beside its nar
 | city      | 300 m × 300 m × 120 m     | box buildings on a street grid, 2 m safety margin          |
 | forest    | 40 m × 40 m × 15 m        | 150-200 vertical cylinders of varied radius and height     |
 | overhang  | 20 m × 20 m × 10 m        | full-width ceilings, ground walls and bridges across the way |
+| buildings | 300 m × 300 m × 80 m      | prism buildings (rotated; L, U, courtyard) on a street grid, 2 m margin |
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from scipy import ndimage
 
 from uavplan.errors import InputError
 from uavplan.geometry import segment_free, segments_free, signed_distance
+from uavplan.prisms import Prisms
 from uavplan.world import Boxes, Cylinders, Spheres, World, world_from_data
 
 # Draws tried before giving up on a seed (none of the kinds needs more than a few).
@@ -227,6 +229,69 @@ def _draw_city(rng: np.random.Generator) -> dict[str, Any]:
     return _world_data([0, 0, 0], [side, side, high], start, goal, margin, obstacles)
 
 
+# Footprints in the unit square, by name; a (0-1, 0-1) shell and holes, drawn per building.
+def _unit_footprint(rng: np.random.Generator) -> tuple[list[list[float]], list[list[list[float]]]]:
+    shape = rng.integers(4)
+    if shape == 0:  # a plain block
+        return [[0, 0], [1, 0], [1, 1], [0, 1]], []
+    if shape == 1:  # L
+        a = rng.uniform(0.35, 0.6)
+        return [[0, 0], [1, 0], [1, a], [a, a], [a, 1], [0, 1]], []
+    if shape == 2:  # U, open to the north
+        a, b = rng.uniform(0.25, 0.35), rng.uniform(0.3, 0.5)
+        return [[0, 0], [1, 0], [1, 1], [1 - a, 1], [1 - a, b], [a, b], [a, 1], [0, 1]], []
+    c = rng.uniform(0.25, 0.35)  # a courtyard: a hole in the block
+    return [[0, 0], [1, 0], [1, 1], [0, 1]], [[[c, c], [c, 1 - c], [1 - c, 1 - c], [1 - c, c]]]
+
+
+def _draw_buildings(rng: np.random.Generator) -> dict[str, Any]:
+    """Prism buildings on a street grid, 300 m across and 80 m high, 2 m safety margin.
+
+    Blocks of 30-50 m between streets of 10-16 m (narrower than the blocks); each block holds
+    one building: a plain, L, U or courtyard footprint, rotated by up to 30 degrees and fitted
+    inside the block with a 2 m set-back; heights 8-70 m, one building in six above the
+    ceiling (so not to be overflown). Start and goal at street level in opposite corners."""
+    side, high, margin = 300.0, 80.0, 2.0
+
+    def lines() -> list[tuple[float, float]]:
+        blocks, position = [], rng.uniform(10.0, 16.0)
+        while True:
+            width = rng.uniform(30.0, 50.0)
+            if position + width > side - 10.0:
+                if side - 10.0 - position >= 20.0:
+                    blocks.append((position, side - 10.0))
+                return blocks
+            blocks.append((position, position + width))
+            position += width + rng.uniform(10.0, 16.0)
+
+    obstacles = []
+    columns, rows = lines(), lines()
+    for x0, x1 in columns:
+        for y0, y1 in rows:
+            shell, holes = _unit_footprint(rng)
+            angle = rng.uniform(-math.pi / 6, math.pi / 6)
+            turn = np.array(
+                [[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]]
+            )
+            room = np.array([x1 - x0, y1 - y0]) - 4.0  # the 2 m set-back on every side
+            centre = np.array([x0 + x1, y0 + y1]) / 2
+
+            placed = [(np.asarray(ring, float) - 0.5) * room @ turn.T for ring in (shell, *holes)]
+            # Shrink the turned footprint until it fits the block's room (about its centre).
+            reach = np.abs(placed[0]).max(axis=0) * 2
+            fit = min(1.0, *(room / reach))
+            rings = [[_v(p) for p in ring * fit + centre] for ring in placed]
+            top = high + 10.0 if rng.random() < 1 / 6 else rng.uniform(8.0, 70.0)
+            body: dict[str, Any] = {"footprint": rings[0]}
+            if len(rings) > 1:
+                body["holes"] = rings[1:]
+            body.update({"z_min": 0.0, "z_max": _r(top)})
+            obstacles.append({"prism": body})
+    start = np.array([4.0, 4.0, _r(rng.uniform(5.0, 15.0))])
+    goal = np.array([side - 4.0, side - 4.0, _r(rng.uniform(5.0, 30.0))])
+    return _world_data([0, 0, 0], [side, side, high], start, goal, margin, obstacles)
+
+
 def _draw_forest(rng: np.random.Generator) -> dict[str, Any]:
     """150-200 vertical cylinders (trunks) of radius 0.2-0.8 m and height 4-15 m in a
     40 m × 40 m × 15 m box, 0.2 m safety margin; start and goal low on opposite sides."""
@@ -298,6 +363,9 @@ KINDS: dict[str, _Kind] = {
     "city": _Kind("box buildings on a street grid, 300 m, 2 m margin", _draw_city, 4.0),
     "forest": _Kind("vertical trunks of varied radius and height, 40 m", _draw_forest, 0.4),
     "overhang": _Kind("ceilings, walls and bridges across the way, 20 m", _draw_overhang, 0.4),
+    "buildings": _Kind(
+        "prism buildings (rotated; L, U, courtyard) on a street grid, 300 m", _draw_buildings, 3.0
+    ),
 }
 
 
@@ -356,7 +424,7 @@ def world_text(kind: str, seed: int, summary: str, data: dict[str, Any]) -> str:
 
 def _flow(value) -> str:
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(repr(float(v)) for v in value) + "]"
+        return "[" + ", ".join(_flow(v) for v in value) + "]"
     return repr(float(value))
 
 
@@ -401,6 +469,19 @@ def _single_obstacles(world: World):
         yield alone, np.array([*(centre - radius), low]), np.array([*(centre + radius), high])
     for low, high in zip(b.mins, b.maxs):
         yield replace(empty, boxes=Boxes(low[None], high[None])), low, high
+    p = world.prisms
+    for index in range(len(p)):
+        alone = Prisms(
+            (p.shells[index],),
+            (p.holes[index],),
+            p.z_min[index : index + 1],
+            p.z_max[index : index + 1],
+        )
+        yield (
+            replace(empty, prisms=alone),
+            np.array([*p.xy_low[index], p.z_min[index]]),
+            np.array([*p.xy_high[index], p.z_max[index]]),
+        )
 
 
 def _entry_labels(

@@ -26,7 +26,9 @@ def register(app: typer.Typer) -> None:
 def generate_command(
     kind: Annotated[
         str,
-        typer.Argument(metavar="KIND", help="paper, clutter, passage, city, forest or overhang."),
+        typer.Argument(
+            metavar="KIND", help="paper, clutter, passage, city, forest, overhang or buildings."
+        ),
     ],
     seed: Annotated[int, typer.Option("--seed", help="The world's seed (>= 0).")] = 0,
     output: Annotated[
