@@ -1,5 +1,5 @@
 # A mission over central Helsinki (OpenStreetMap buildings, ODbL: envs/helsinki/LICENSE.md),
-# across the area at 6 m, below most roofs: the path keeps to the streets, 2 m from every wall.
+# across the area at 12 m: over the low roofs (2 m above them), around the taller buildings.
 # No home: it defaults to the world's origin (60.1716 N, 24.9443 E, 10 m AMSL).
 world: ../envs/helsinki/helsinki.yaml   # relative to this file
 takeoff: true

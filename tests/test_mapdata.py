@@ -4,6 +4,7 @@ bad map input as one line (exit 2) or one warning per feature where the rest is 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from uavplan.errors import InputError
 from uavplan.mapdata import BuildingsSpec, buildings_from_bytes
 from uavplan.mission.geo import enu_to_geodetic
 from uavplan.mission.items import Home
+from uavplan.world import load_world
 
 ORIGIN = Home.from_degrees(60.1699, 24.9384, 12.0)
 LOW, HIGH = np.array([-200.0, -200.0, 0.0]), np.array([200.0, 200.0, 60.0])
@@ -167,6 +169,7 @@ FEATURE_WARNINGS = [
     ({"type": "Thing"}, "feature 1: not a GeoJSON Feature"),
     (feature([lonlat(square(0, 0))], {"height": 5, "min_height": 8}), "feature 1: height 5 m is not above its floor 8 m"),
     ({"type": "Feature", "properties": {}, "geometry": {"type": "Polygon"}}, "feature 1: Polygon coordinates missing"),
+    (feature([[[float("nan"), 60.1], [24.91, 60.1], [24.91, 60.11], [float("nan"), 60.1]]]), "feature 1: a coordinate is not finite"),
 ]  # fmt: skip
 
 
@@ -255,3 +258,64 @@ def test_a_bad_map_file_exits_2_with_one_line(tmp_path):
     assert outcome.output.strip().endswith(
         "map.geojson: features: empty: the collection has no buildings"
     )
+
+
+# ----------------------------------------------------------------------------------------------
+# uavplan world from-map, and the bundled real extract
+
+HELSINKI = Path(__file__).resolve().parent.parent / "envs" / "helsinki"
+
+
+def test_from_map_writes_a_world_that_loads_with_lat_lon_height_ends(tmp_path):
+    (tmp_path / "maps").mkdir()
+    (tmp_path / "maps" / "map.geojson").write_text(json.dumps(collection(GOOD)))
+    start = enu_to_geodetic(np.array([-50.0, -40.0, 0.0]), ORIGIN)
+    output = tmp_path / "worlds" / "w.yaml"
+    output.parent.mkdir()
+    outcome = CliRunner().invoke(app, [
+        "world", "from-map", str(tmp_path / "maps" / "map.geojson"),
+        "--center", f"{ORIGIN.lat},{ORIGIN.lon}", "--radius", "100",
+        "--start", f"{start[0]},{start[1]},15", "--goal", "local:60,50,8",
+        "--ground-amsl", "12", "-o", str(output),
+    ])  # fmt: skip
+    assert outcome.exit_code == 0, outcome.output
+    data = yaml.safe_load(output.read_text())
+    assert data["buildings"]["file"] == "../maps/map.geojson"
+    assert data["origin"] == {"lat": ORIGIN.lat, "lon": ORIGIN.lon, "alt_amsl": 12.0}
+    np.testing.assert_allclose(data["start"], [-50, -40, 15], atol=1e-3)
+    assert data["goal"] == [60, 50, 8]
+    world = load_world(output)
+    assert len(world.prisms) == 1 and world.prisms.z_max[0] == 12
+    assert world.buildings_sha256 and world.digest
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--radius", "-5"], "--radius: must be > 0 metres"),
+        (["--center", "91,24"], "--center: latitude must be in [-90, 90]"),
+        (["--center", "60"], "--center: '60' must be 2 finite numbers"),
+        (["--start", "local:5,5,5"], "start: (5, 5, 5) lies inside an obstacle"),
+        (["--goal", "1,2"], "--goal: '1,2' must be 3 finite numbers"),
+    ],
+)
+def test_from_map_refuses_bad_choices_with_one_line(tmp_path, options, message):
+    (tmp_path / "map.geojson").write_text(json.dumps(collection(GOOD)))
+    base = {"--center": f"{ORIGIN.lat},{ORIGIN.lon}", "--radius": "100",
+            "--start": "local:-50,-50,5", "--goal": "local:50,50,5"}  # fmt: skip
+    base.update(dict(zip(options[::2], options[1::2])))
+    args = [arg for pair in base.items() for arg in pair]
+    outcome = CliRunner().invoke(app, ["world", "from-map", str(tmp_path / "map.geojson"), *args])
+    assert outcome.exit_code == 2
+    lines = outcome.output.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], outcome.output
+
+
+def test_the_bundled_helsinki_world_loads_its_buildings_and_says_what_it_skipped():
+    world = load_world(HELSINKI / "helsinki.yaml")
+    assert world.origin is not None and len(world.prisms) == 225
+    assert (HELSINKI / "LICENSE.md").read_text().count("OpenStreetMap contributors") == 1
+    assert all(note.startswith(str(HELSINKI / "buildings.geojson")) for note in world.notes)
+    # Some buildings have heights from their tags, some stand above the ceiling.
+    assert world.prisms.z_max.max() > world.bounds_max[2]
+    assert len(set(world.prisms.z_max.tolist())) > 5
