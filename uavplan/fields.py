@@ -213,3 +213,23 @@ def expect_non_negative(value: Any, where: Where) -> float:
     if number < 0:
         where.fail(f"must be >= 0, got {describe(value)}")
     return number
+
+
+def expect_place(
+    value: Any,
+    where: Where,
+    keys: tuple[str, str, str] = ("lat", "lon", "alt"),
+    *,
+    text_hint: str = TEXT_NUMBER_HINT,
+) -> tuple[float, float, float]:
+    """A mapping of exactly ``keys``: latitude and longitude in degrees (in range) and an
+    altitude in metres, as (lat, lon, alt)."""
+    entry = expect_mapping(value, where)
+    check_keys(entry, keys, where)
+    for key in keys:
+        if key not in entry:
+            (where / key).fail(f"missing (needs {keys[0]}, {keys[1]} and {keys[2]} in metres)")
+    lat, lon, alt = (expect_number(entry[key], where / key, text_hint=text_hint) for key in keys)
+    check_latitude(lat, where / keys[0])
+    check_longitude(lon, where / keys[1])
+    return lat, lon, alt

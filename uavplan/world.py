@@ -35,14 +35,12 @@ import numpy as np
 
 from uavplan.fields import (
     Where,
-    check_keys,
-    check_latitude,
-    check_longitude,
     describe,
     expect_list,
     expect_mapping,
     expect_non_negative,
     expect_number,
+    expect_place,
     expect_positive,
     expect_string,
     expect_vector,
@@ -76,14 +74,7 @@ ORIGIN_KEYS = ("lat", "lon", "alt_amsl")
 
 def origin_from_data(value: Any, where: Where) -> GeoOrigin:
     """The checked ``origin:`` of a world file."""
-    entry = expect_mapping(value, where)
-    check_keys(entry, ORIGIN_KEYS, where)
-    for key in ORIGIN_KEYS:
-        if key not in entry:
-            (where / key).fail("missing (origin needs lat, lon and alt_amsl in metres)")
-    lat = check_latitude(expect_number(entry["lat"], where / "lat"), where / "lat")
-    lon = check_longitude(expect_number(entry["lon"], where / "lon"), where / "lon")
-    return GeoOrigin(lat, lon, expect_number(entry["alt_amsl"], where / "alt_amsl"))
+    return GeoOrigin(*expect_place(value, where, ORIGIN_KEYS))
 
 
 @dataclass(frozen=True, eq=False)

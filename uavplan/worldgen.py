@@ -190,6 +190,23 @@ def _draw_passage(rng: np.random.Generator) -> dict[str, Any]:
     return _world_data([0, 0, 0], [10, 10, 10], start, goal, 0.0, obstacles)
 
 
+def _street_blocks(
+    rng: np.random.Generator, side: float, street: tuple[float, float]
+) -> list[tuple[float, float]]:
+    """Alternating street (``street`` m wide, drawn) and block (30-50 m) along one axis of
+    ``side`` m: the blocks' (low, high) coordinates."""
+    blocks, position = [], rng.uniform(*street)
+    while True:
+        width = rng.uniform(30.0, 50.0)
+        if position + width > side - street[0]:
+            # The last block runs to the edge street, so no wide empty border is left.
+            if side - street[0] - position >= 20.0:
+                blocks.append((position, side - street[0]))
+            return blocks
+        blocks.append((position, position + width))
+        position += width + rng.uniform(*street)
+
+
 def _draw_city(rng: np.random.Generator) -> dict[str, Any]:
     """Box buildings on a street grid, 300 m across and 120 m high, 2 m safety margin.
 
@@ -197,23 +214,9 @@ def _draw_city(rng: np.random.Generator) -> dict[str, Any]:
     10-110 m (some can be overflown, most not); start and goal at street level in opposite
     corners."""
     side, high, margin = 300.0, 120.0, 2.0
-
-    def lines() -> list[tuple[float, float]]:
-        # Alternating street, block along one axis: the blocks' (low, high) coordinates.
-        blocks, position = [], rng.uniform(16.0, 24.0)
-        while True:
-            width = rng.uniform(30.0, 50.0)
-            if position + width > side - 16.0:
-                # The last block runs to the edge street, so no wide empty border is left.
-                if side - 16.0 - position >= 20.0:
-                    blocks.append((position, side - 16.0))
-                return blocks
-            blocks.append((position, position + width))
-            position += width + rng.uniform(16.0, 24.0)
-
     obstacles = []
-    columns = lines()
-    rows = lines()
+    columns = _street_blocks(rng, side, (16.0, 24.0))
+    rows = _street_blocks(rng, side, (16.0, 24.0))
     for x0, x1 in columns:
         for y0, y1 in rows:
             if rng.random() < 0.5:
@@ -252,20 +255,9 @@ def _draw_buildings(rng: np.random.Generator) -> dict[str, Any]:
     inside the block with a 2 m set-back; heights 8-70 m, one building in six above the
     ceiling (so not to be overflown). Start and goal at street level in opposite corners."""
     side, high, margin = 300.0, 80.0, 2.0
-
-    def lines() -> list[tuple[float, float]]:
-        blocks, position = [], rng.uniform(10.0, 16.0)
-        while True:
-            width = rng.uniform(30.0, 50.0)
-            if position + width > side - 10.0:
-                if side - 10.0 - position >= 20.0:
-                    blocks.append((position, side - 10.0))
-                return blocks
-            blocks.append((position, position + width))
-            position += width + rng.uniform(10.0, 16.0)
-
     obstacles = []
-    columns, rows = lines(), lines()
+    columns = _street_blocks(rng, side, (10.0, 16.0))
+    rows = _street_blocks(rng, side, (10.0, 16.0))
     for x0, x1 in columns:
         for y0, y1 in rows:
             shell, holes = _unit_footprint(rng)

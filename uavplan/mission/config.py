@@ -58,6 +58,7 @@ from uavplan.fields import (
     expect_list,
     expect_mapping,
     expect_number,
+    expect_place,
     expect_string,
     load_yaml_file,
 )
@@ -189,14 +190,7 @@ def _optional(data: Mapping[str, Any], key: str, where: Where, check: Any, defau
 
 
 def _home(value: Any, where: Where) -> Home:
-    home = expect_mapping(value, where)
-    check_keys(home, _HOME_KEYS, where)
-    for key in _HOME_KEYS:
-        if key not in home:
-            (where / key).fail("missing (home needs lat, lon and alt AMSL in metres)")
-    lat = check_latitude(_number(home["lat"], where / "lat"), where / "lat")
-    lon = check_longitude(_number(home["lon"], where / "lon"), where / "lon")
-    return Home.from_degrees(lat, lon, _number(home["alt"], where / "alt"))
+    return Home.from_degrees(*expect_place(value, where, _HOME_KEYS, text_hint=_YAML_NUMBER_HINT))
 
 
 def _planner(value: Any, where: Where) -> dict[str, Any]:
