@@ -88,8 +88,6 @@ def test_footprints_are_local_counter_clockwise_and_keep_their_holes():
 
     assert area(footprint.shell) == pytest.approx(900, abs=1e-3)
     assert area(footprint.holes[0]) == pytest.approx(-100, abs=1e-3)
-    obstacle = footprint.to_obstacle()["prism"]
-    assert set(obstacle) == {"footprint", "holes", "z_min", "z_max"}
 
 
 def test_a_multipolygon_is_one_prism_per_part_and_the_outside_is_dropped_and_counted():
@@ -99,6 +97,7 @@ def test_a_multipolygon_is_one_prism_per_part_and_the_outside_is_dropped_and_cou
         feature([lonlat(square(195, 0))]),  # crosses the bounds: kept whole
     ))  # fmt: skip
     assert len(buildings.footprints) == 3 and buildings.dropped == 1
+    assert buildings.notes() == ("map.geojson: 1 polygon wholly outside the bounds left out",)
     assert buildings.footprints[2].shell[:, 0].max() == pytest.approx(205, abs=1e-6)
 
 

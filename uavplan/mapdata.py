@@ -70,15 +70,6 @@ class Footprint:
     z_max: float
     feature: int
 
-    def to_obstacle(self) -> dict[str, Any]:
-        """The world-file obstacle ``{"prism": {...}}`` of this footprint."""
-        body: dict[str, Any] = {"footprint": self.shell.tolist()}
-        if self.holes:
-            body["holes"] = [hole.tolist() for hole in self.holes]
-        body["z_min"] = self.z_min
-        body["z_max"] = self.z_max
-        return {"prism": body}
-
 
 @dataclass(frozen=True, eq=False)
 class Buildings:
@@ -90,9 +81,17 @@ class Buildings:
     dropped: int
     warnings: tuple[str, ...]
     sha256: str
+    source: str = ""
 
-    def obstacles(self) -> list[dict[str, Any]]:
-        return [footprint.to_obstacle() for footprint in self.footprints]
+    def notes(self) -> tuple[str, ...]:
+        """What loading it has to say: the warnings, then how many were left out."""
+        if not self.dropped:
+            return self.warnings
+        plural = "s" if self.dropped != 1 else ""
+        return (
+            *self.warnings,
+            f"{self.source}: {self.dropped} polygon{plural} wholly outside the bounds left out",
+        )
 
 
 @dataclass(frozen=True)
@@ -207,7 +206,8 @@ def buildings_from_bytes(
             f"({origin.lat:.6f}, {origin.lon:.6f}): is the origin right, and are the "
             "coordinates [longitude, latitude]?"
         )
-    return Buildings(tuple(footprints), dropped, tuple(warnings), hashlib.sha256(raw).hexdigest())
+    digest = hashlib.sha256(raw).hexdigest()
+    return Buildings(tuple(footprints), dropped, tuple(warnings), digest, source)
 
 
 # ----------------------------------------------------------------------------------------------

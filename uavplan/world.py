@@ -266,7 +266,7 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         source=source,
         origin=origin,
         buildings_sha256="" if buildings is None else buildings.sha256,
-        notes=() if buildings is None else buildings.warnings,
+        notes=() if buildings is None else buildings.notes(),
     )
     _check_endpoint(world, start, root / "start")
     _check_endpoint(world, goal, root / "goal")
