@@ -20,7 +20,8 @@ it touches an edge, which an edge distance of 0 or an end catches). With inflati
 segment collides when that distance is < δ: the inflated prism is the Minkowski sum with a
 ball (offset walls, cylinders at vertical edges and along roof and floor edges, spheres at the
 corners). With δ ≤ 0 (no margin: the tolerance only), it collides when it enters the open
-prism: the open slab part, by the same crossing and midpoint tests.
+prism: the open slab part is cut where it meets or touches a wall (vertices included), and
+it enters iff the midpoint of one of its pieces lies strictly inside the footprint.
 """
 
 from __future__ import annotations
@@ -158,9 +159,15 @@ def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarr
     best = np.minimum.reduceat(column, e.first, axis=1)  # (N, P)
     tb = np.take_along_axis(t, best, axis=1)
     wall_xy = e.start[best] + tb[..., None] * e.step[best]  # (N, P, 2)
-    xy = np.broadcast_to(p[:, None, :2], wall_xy.shape)
-    z = np.broadcast_to(p[:, None, 2], distance.shape)
-    z_min, z_max = prisms.z_min, prisms.z_max
+    nearest = _nearest(p[:, None, :], wall_xy, horizontal, distance, prisms.z_min, prisms.z_max)
+    return nearest, distance
+
+
+def _nearest(p, wall_xy, horizontal, distance, z_min, z_max) -> np.ndarray:
+    """(..., 3) nearest surface points from the points ``p`` (..., 3) (broadcast), their
+    nearest wall points ``wall_xy`` (..., 2), signed horizontal and full distances (...)."""
+    xy = np.broadcast_to(p[..., :2], wall_xy.shape)
+    z = np.broadcast_to(p[..., 2], distance.shape)
     # Outside: the projection onto the solid (the footprint, then the z range).
     xy_out = np.where((horizontal <= 0)[..., None], xy, wall_xy)
     z_out = np.minimum(np.maximum(z, z_min), z_max)
@@ -172,7 +179,7 @@ def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarr
     inside = distance < 0
     nearest_xy = np.where(inside[..., None], xy_in, xy_out)
     nearest_z = np.where(inside, z_in, z_out)
-    return np.concatenate([nearest_xy, nearest_z[..., None]], axis=-1), distance
+    return np.concatenate([nearest_xy, nearest_z[..., None]], axis=-1)
 
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -180,12 +187,28 @@ _UP = np.array([0.0, 0.0, 1.0])
 
 def normals(prisms: Prisms, point: np.ndarray, index: np.ndarray) -> np.ndarray:
     """(K, 3) outward unit normal at the nearest surface point of prisms ``index`` (K,) to one
-    (3,) point: (point − nearest) / sd, the signed distance's gradient; +z where sd is 0."""
-    nearest, distance = nearest_surface_points(prisms, point)
-    nearest, distance = nearest[0, index], distance[0, index]
-    offset = np.asarray(point, dtype=float) - nearest
+    (3,) point: (point − nearest) / sd, the signed distance's gradient; +z where sd is 0.
+    Only those prisms' edges are visited (the APF asks for the few near ones)."""
+    point = np.asarray(point, dtype=float).reshape(3)
+    index = np.asarray(index, dtype=np.int64)
+    if len(index) == 0:
+        return np.zeros((0, 3))
+    e = prisms.edges
+    rows, group, edge = _rows(e, index)
+    d2, t, crosses = _edge_terms(point[0], point[1], e, edge)
+    least = np.minimum.reduceat(d2, group)
+    horizontal = np.sqrt(least)
+    horizontal = np.where(np.logical_xor.reduceat(crosses, group), -horizontal, horizontal)
+    z_min, z_max = prisms.z_min[index], prisms.z_max[index]
+    mid, half = 0.5 * (z_min + z_max), 0.5 * (z_max - z_min)
+    distance = _capped(horizontal, np.abs(point[2] - mid) - half)
+    # Each prism's nearest edge: the first row whose distance is the prism's least.
+    column = np.where(d2 == np.repeat(least, e.count[index]), np.arange(len(rows)), len(rows))
+    best = np.minimum.reduceat(column, group)
+    wall_xy = e.start[edge[best]] + t[best, None] * e.step[edge[best]]
+    nearest = _nearest(point, wall_xy, horizontal, distance, z_min, z_max)
     safe = np.where(distance != 0, distance, 1.0)[:, None]
-    return np.where((distance != 0)[:, None], offset / safe, _UP)
+    return np.where((distance != 0)[:, None], (point - nearest) / safe, _UP)
 
 
 def _segments_gap2(p1, d1, p2, d2) -> np.ndarray:
@@ -213,16 +236,42 @@ def _segments_gap2(p1, d1, p2, d2) -> np.ndarray:
     return np.einsum("rj,rj->r", gap, gap)
 
 
+def _rows(e: PrismEdges, j: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(item, edge) rows for items of prisms j (Q,): each row's item (R,), each item's first
+    row (Q,), each row's edge (R,)."""
+    count = e.count[j]
+    rows = np.repeat(np.arange(len(j)), count)
+    group = np.cumsum(count) - count
+    return rows, group, np.arange(len(rows)) - np.repeat(group - e.first[j], count)
+
+
+def _piece_inside(e, j, start_xy, chord, hit_pair, hit_u) -> np.ndarray:
+    """(Q,) is the midpoint of some piece of chord q (start_xy + u chord, u in [0, 1]; (Q, 2)
+    each) between consecutive parameters of {0, 1, its hits ``hit_u`` (with ``hit_pair``)}
+    strictly inside prism j[q]'s footprint (odd crossings, off every edge)?"""
+    count = len(j)
+    pair = np.concatenate([np.arange(count), np.arange(count), hit_pair])
+    u = np.concatenate([np.zeros(count), np.ones(count), hit_u])
+    order = np.lexsort((u, pair))
+    pair, u = pair[order], u[order]
+    piece = (pair[1:] == pair[:-1]) & (u[1:] > u[:-1])
+    owner = pair[:-1][piece]
+    mid = start_xy[owner] + (0.5 * (u[:-1] + u[1:]))[piece, None] * chord[owner]
+    rows, group, edge = _rows(e, j[owner])
+    if len(rows) == 0:
+        return np.zeros(count, dtype=bool)
+    d2, _, crosses = _edge_terms(mid[rows, 0], mid[rows, 1], e, edge)
+    inside = np.logical_xor.reduceat(crosses, group) & (np.minimum.reduceat(d2, group) > 0)
+    return np.bincount(owner[inside], minlength=count) > 0
+
+
 def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta: float):
     """(Q,) does segment a[q] + t d[q] (t in [0, 1]; (Q, 3) each) come closer than ``delta``
     to prism j[q] (enter the open prism when δ ≤ 0)? See the module docstring."""
     if len(j) == 0:
         return np.zeros(0, dtype=bool)
     e = prisms.edges
-    count = e.count[j]
-    rows = np.repeat(np.arange(len(j)), count)  # (R,) the pair of each (pair, edge) row
-    group = np.cumsum(count) - count
-    edge = np.arange(len(rows)) - np.repeat(group - e.first[j], count)
+    rows, group, edge = _rows(e, j)
     z0, z1 = prisms.z_min[j], prisms.z_max[j]
     az, dz = a[:, 2], d[:, 2]
     # The part of the segment within the slab: closed with a margin, open without.
@@ -237,23 +286,30 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
         within = np.where(moving, lo < hi, (az > z0) & (az < z1))
     start_xy = a[:, :2] + lo[:, None] * d[:, :2]
     chord = (hi - lo)[:, None] * d[:, :2]
-    mid_xy = start_xy + 0.5 * chord
-    # Proper crossings of the slab part with a wall, by orientations (strict).
     sx, sy = e.start[edge, 0], e.start[edge, 1]
     ux, uy = e.step[edge, 0], e.step[edge, 1]
     px, py = start_xy[rows, 0] - sx, start_xy[rows, 1] - sy
     cx, cy = chord[rows, 0], chord[rows, 1]
+    # The slab part against each wall edge.
+    if delta <= 0:
+        # The slab part's pieces between its boundary hits (walls met or touched, vertices
+        # included) are inside or outside throughout: it enters iff a piece's midpoint is.
+        denom = cx * uy - cy * ux
+        safe = np.where(denom != 0, denom, 1.0)
+        u, v = (py * ux - px * uy) / safe, (py * cx - px * cy) / safe
+        touch = (denom != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        return within & _piece_inside(e, j, start_xy, chord, rows[touch], u[touch])
+    # Proper crossings of the slab part with a wall, by orientations (strict).
     o1 = ux * py - uy * px
     o2 = ux * (py + cy) - uy * (px + cx)
     o3 = cx * -py - cy * -px
     o4 = cx * (uy - py) - cy * (ux - px)
     proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    mid_xy = start_xy + 0.5 * chord
     _, _, crosses = _edge_terms(mid_xy[rows, 0], mid_xy[rows, 1], e, edge)
     meets = within & (
         np.logical_or.reduceat(proper, group) | np.logical_xor.reduceat(crosses, group)
     )
-    if delta <= 0:
-        return meets
     # Ends within δ (their exact distances) or an edge within δ.
     hit = meets.copy()
     mid, half = 0.5 * (z0 + z1), 0.5 * (z1 - z0)
@@ -274,6 +330,15 @@ def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
         _segments_gap2(aa, dd, roof, along),
     )
     return hit | (np.minimum.reduceat(gap2, group) < delta * delta)
+
+
+def clean_ring(ring: np.ndarray) -> np.ndarray:
+    """(n, 2) the ring's vertices without a closing repeat of the first (GeoJSON's rings have
+    one) or a vertex repeated in a row: the form ``Prisms`` and ``footprint_problem`` take."""
+    ring = np.asarray(ring, dtype=float).reshape(-1, 2)
+    if len(ring) > 1:
+        ring = ring[(ring != np.roll(ring, -1, axis=0)).any(axis=1)]
+    return ring
 
 
 def ring_problem(ring: np.ndarray) -> str | None:
@@ -309,8 +374,11 @@ def footprint_problem(shell: np.ndarray, holes: list[np.ndarray]) -> tuple[str, 
 
     outer = shapely.polygons(shell)
     for index, hole in enumerate(holes):
-        if not shapely.covers(outer, shapely.polygons(hole)):
+        ring = shapely.polygons(hole)
+        if shapely.disjoint(outer, ring):
             return f"holes[{index}]", "lies outside its footprint"
+        if not shapely.covers(outer, ring):
+            return f"holes[{index}]", "crosses its footprint's outline"
     # shapely.Polygon, not shapely.polygons: holes of different lengths are not one array.
     reason = shapely.is_valid_reason(shapely.Polygon(shell, holes))
     if reason != "Valid Geometry":

@@ -12,10 +12,13 @@ obstacles:
   - sphere:   {center: [3, 3, 3], radius: 1.0}
   - cylinder: {center: [5, 5], radius: 0.8, z_min: 0, z_max: 8}   # vertical, capped
   - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
+  - prism:    {footprint: [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]], z_min: 0, z_max: 6,
+               holes: []}   # a vertical extrusion of a simple polygon (either winding)
 origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
 buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
 ```
 
+A footprint is ``[x, y]`` vertices, closed or not; ``holes`` (optional) are rings inside it.
 ``buildings`` (uavplan.mapdata, loaded only then) adds one prism per polygon of a GeoJSON file.
 
 Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
@@ -56,7 +59,7 @@ from uavplan.geometry import (
     Spheres,
     signed_distance,
 )
-from uavplan.prisms import Prisms, footprint_problem
+from uavplan.prisms import Prisms, clean_ring, footprint_problem
 
 
 @dataclass(frozen=True)
@@ -394,10 +397,7 @@ def _prism(body: Any, where: Where) -> tuple[np.ndarray, tuple[np.ndarray, ...],
 def _ring(value: Any, where: Where) -> np.ndarray:
     """(n, 2) a ring's vertices, without a closing repeat of the first or repeats in a row."""
     points = expect_list(value, where)
-    ring = np.array([expect_vector(v, where / i, 2) for i, v in enumerate(points)]).reshape(-1, 2)
-    if len(ring) > 1:
-        ring = ring[(ring != np.roll(ring, -1, axis=0)).any(axis=1)]
-    return ring
+    return clean_ring(np.array([expect_vector(v, where / i, 2) for i, v in enumerate(points)]))
 
 
 def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
