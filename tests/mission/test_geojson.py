@@ -126,6 +126,15 @@ def placed_world(**extra):
             {"box": {"min": [40, 0, 0], "max": [50, 60, 40]}},
             {"cylinder": {"center": [80, 50], "radius": 6, "z_min": 0, "z_max": 25}},
             {"sphere": {"center": [60, 80, 20], "radius": 5}},
+            # clockwise in the file, with a counter-clockwise courtyard: written the other way
+            {
+                "prism": {
+                    "footprint": [[70, 70], [70, 95], [100, 95], [100, 70]],
+                    "holes": [[[80, 80], [90, 80], [90, 88], [80, 88]]],
+                    "z_min": 0,
+                    "z_max": 15,
+                }
+            },
         ],
     }
     data.update(extra)
@@ -148,7 +157,9 @@ def test_a_placed_plan_is_valid_rfc7946_with_everything_where_it_belongs(home_el
 
     kinds = [f["properties"]["kind"] for f in document["features"]]
     assert kinds.count("waypoint") == 3 and kinds.count("path") == 3
-    assert kinds.count("obstacle") == 3 and kinds.count("fence") == 3  # bounds, box, circle
+    assert kinds.count("obstacle") == 4 and kinds.count("fence") == 3  # bounds, box, circle
+    prism = next(f for f in document["features"] if f["properties"].get("shape") == "prism")
+    assert len(prism["geometry"]["coordinates"]) == 2  # the shell and its courtyard
     # Longitude first, at the mission's own positions: the waypoints' points are the items'.
     points = [f for f in document["features"] if f["properties"]["kind"] == "waypoint"]
     items = [item for item in mission.items if item.command == 16]
