@@ -379,7 +379,8 @@ def footprint_problem(shell: np.ndarray, holes: list[np.ndarray]) -> tuple[str, 
             return f"holes[{index}]", "lies outside its footprint"
         if not shapely.covers(outer, ring):
             return f"holes[{index}]", "crosses its footprint's outline"
-    reason = shapely.is_valid_reason(shapely.polygons(shell, holes=holes))
+    # shapely.Polygon, not shapely.polygons: holes of different lengths are not one array.
+    reason = shapely.is_valid_reason(shapely.Polygon(shell, holes))
     if reason != "Valid Geometry":
         return "holes", f"do not form a valid polygon with the footprint ({reason})"
     return None

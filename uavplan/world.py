@@ -14,9 +14,12 @@ obstacles:
   - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
   - prism:    {footprint: [[0, 0], [4, 0], [4, 2], [2, 2], [2, 4], [0, 4]], z_min: 0, z_max: 6,
                holes: []}   # a vertical extrusion of a simple polygon (either winding)
+origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
+buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
 ```
 
 A footprint is ``[x, y]`` vertices, closed or not; ``holes`` (optional) are rings inside it.
+``buildings`` (uavplan.mapdata, loaded only then) adds one prism per polygon of a GeoJSON file.
 
 Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
 """
@@ -40,6 +43,7 @@ from uavplan.fields import (
     expect_mapping,
     expect_non_negative,
     expect_number,
+    expect_place,
     expect_positive,
     expect_string,
     expect_vector,
@@ -56,6 +60,24 @@ from uavplan.geometry import (
     signed_distance,
 )
 from uavplan.prisms import Prisms, clean_ring, footprint_problem
+
+
+@dataclass(frozen=True)
+class GeoOrigin:
+    """The WGS84 place of the local frame's (0, 0, 0): degrees, and metres above mean sea
+    level; z in the world is the height above ``alt_amsl``."""
+
+    lat: float
+    lon: float
+    alt_amsl: float
+
+
+ORIGIN_KEYS = ("lat", "lon", "alt_amsl")
+
+
+def origin_from_data(value: Any, where: Where) -> GeoOrigin:
+    """The checked ``origin:`` of a world file."""
+    return GeoOrigin(*expect_place(value, where, ORIGIN_KEYS))
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +99,10 @@ class World:
     prisms: Prisms = field(default_factory=Prisms.empty)
     name: str = ""
     source: str = ""
+    origin: GeoOrigin | None = None
+    # The buildings file's SHA-256 (the digest covers it) and what reading it warned.
+    buildings_sha256: str = ""
+    notes: tuple[str, ...] = ()
 
     @property
     def obstacle_count(self) -> int:
@@ -134,6 +160,8 @@ class World:
         """A fingerprint of the world's content (bounds, start, goal, margin, obstacles; not its
         name or file), so a result can tell which world it was planned on."""
         content = {k: v for k, v in self.to_dict().items() if k != "name"}
+        if self.buildings_sha256:
+            content["buildings_sha256"] = self.buildings_sha256
         text = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
@@ -170,6 +198,12 @@ class World:
         data["start"] = self.start.tolist()
         data["goal"] = self.goal.tolist()
         data["safety_margin"] = self.margin
+        if self.origin is not None:
+            data["origin"] = {
+                "lat": self.origin.lat,
+                "lon": self.origin.lon,
+                "alt_amsl": self.origin.alt_amsl,
+            }
         data["obstacles"] = obstacles
         return data
 
@@ -197,7 +231,7 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     top = require_keys(
         expect_mapping(data, root),
         ("bounds", "start", "goal"),
-        ("name", "safety_margin", "obstacles"),
+        ("name", "safety_margin", "obstacles", "origin", "buildings"),
         root,
     )
     name = expect_string(top["name"], root / "name") if "name" in top else ""
@@ -215,7 +249,12 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     margin = expect_non_negative(top.get("safety_margin", 0.0), root / "safety_margin")
     start = expect_vector(top["start"], root / "start", 3)
     goal = expect_vector(top["goal"], root / "goal", 3)
+    origin = origin_from_data(top["origin"], root / "origin") if "origin" in top else None
     spheres, cylinders, boxes, prisms = _obstacles(top.get("obstacles", []), root / "obstacles")
+    buildings = None
+    if "buildings" in top:
+        buildings = _buildings(top["buildings"], origin, low, high, source)
+        prisms = _with_footprints(prisms, buildings.footprints)
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -228,12 +267,40 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         prisms=prisms,
         name=name,
         source=source,
+        origin=origin,
+        buildings_sha256="" if buildings is None else buildings.sha256,
+        notes=() if buildings is None else buildings.notes(),
     )
     _check_endpoint(world, start, root / "start")
     _check_endpoint(world, goal, root / "goal")
     if np.array_equal(start, goal):
         (root / "goal").fail("equals start: there is nothing to plan")
     return world
+
+
+def _buildings(
+    value: Any, origin: GeoOrigin | None, low: np.ndarray, high: np.ndarray, source: str
+):
+    """The checked ``buildings:`` entry's Buildings (uavplan.mapdata), about the origin."""
+    from uavplan.mapdata import buildings_spec, load_buildings  # shapely: only for maps
+    from uavplan.mission.items import Home
+
+    where = Where(source) / "buildings"
+    spec = buildings_spec(value, where, Path(source).parent)
+    if origin is None:
+        where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the map")
+    home = Home.from_degrees(origin.lat, origin.lon, origin.alt_amsl)
+    return load_buildings(spec, home, low, high)
+
+
+def _with_footprints(prisms: Prisms, footprints) -> Prisms:
+    """``prisms`` and, after them, the buildings' (validated and oriented by mapdata)."""
+    return Prisms(
+        (*prisms.shells, *(f.shell for f in footprints)),
+        (*prisms.holes, *(f.holes for f in footprints)),
+        np.concatenate([prisms.z_min, [f.z_min for f in footprints]]),
+        np.concatenate([prisms.z_max, [f.z_max for f in footprints]]),
+    )
 
 
 def _obstacles(items: Any, where: Where) -> tuple[Spheres, Cylinders, Boxes, Prisms]:
