@@ -40,7 +40,7 @@ def export_command(
         ..., "--output", "-o", help="The file to write: .plan, .waypoints, .json or .geojson."
     ),
 ) -> None:
-    """Convert a saved plan result into a .plan, .waypoints, .json or .geojson file.
+    """Convert a saved plan result into a mission or map file.
 
     QGroundControl .plan, QGC WPL 110 .waypoints, a mission .json, or a GeoJSON map
     (.geojson: reads the result's world file too, for its obstacles), by the extension of
