@@ -17,7 +17,7 @@ def register(app: typer.Typer) -> None:
     group = typer.Typer(
         no_args_is_help=True,
         help=(
-            "World files: generated of a kind and seed, or for an area of a map of buildings."
+            "World files: generated, or for an area of a map of buildings."
             "\n\n\b\nExample:\n  uavplan world generate city --seed 3 --output city-3.yaml\n\n"
             "\b\nExit codes:\n  0  written\n  2  bad input or usage\n  4  a bug in uavplan"
         ),
