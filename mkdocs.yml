@@ -38,6 +38,7 @@ nav:
   - Engine notes: engine.md
   - Exit codes: exit-codes.md
   # Pages other branches add (the lead puts them here at merge):
-  #   limits.md, corners.md, uploads.md, maps.md
+  #   limits.md, corners.md, uploads.md
+  - Maps and GeoJSON: maps.md
   - Buildings as prisms: prisms.md
   - Writing these docs: contributing.md
