@@ -1,0 +1,476 @@
+"""The ground under a world: a DEM read from a file, resampled into the local frame, and the
+exact clearance tests of points and segments above it.
+
+Reading. SRTM ``.hgt`` tiles (1″: 3601², 3″: 1201² big-endian int16 posts, first row the
+northern edge, first column the western, the name the south-west corner, void −32768; heights
+above the EGM96 geoid) are read with numpy. GeoTIFFs go through rasterio (the ``geo`` extra),
+imported only for them. A ``.npz`` grid (``heights`` rows north to south, ``north``, ``west``,
+``step`` in degrees, optional ``void`` and ``datum``) carries a DEM that is not a whole tile.
+
+The local surface. The ground is a regular grid in the local frame over the world's bounds
+(one cell wider on every side), with the DEM's own post spacing; each node's height is the DEM
+bilinearly interpolated at the node's latitude and longitude (the tangent-plane point (x, y, 0),
+as ``uavplan.mission.geo`` converts) less the origin's ``alt_amsl``. Between nodes the surface
+is **bilinear per cell**: that surface is the one every test here is exact for.
+
+Segments. A segment's height above the ground is, inside one cell, the difference of a linear
+function and a bilinear one of the segment's parameter t: a quadratic in t, whose minimum over
+the piece lies at an end or at its vertex (closed form). The pieces are the cells the segment's
+horizontal projection crosses, in order: the grid-line crossings in x and in y, merged (the
+sequence a 2D Amanatides-Woo walk visits), all segments of a batch at once, so the cost grows
+with the cells crossed, never with the DEM's size.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from uavplan.errors import InputError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+HGT_VOID = -32768
+# SRTM's heights are orthometric, above the EGM96 geoid.
+EGM96 = "EGM96 geoid"
+_HGT_SIZES = {1201: 3.0, 3601: 1.0}  # posts per side -> arc-seconds between posts
+_HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})", re.IGNORECASE)
+# Metres of a degree of latitude (WGS84 mean); for sizing cells only, never for positions.
+_DEGREE_M = 111_320.0
+TOLERANCE = 1e-9  # tangency tolerance, times the world's scale (as in geometry.py)
+
+
+# ----------------------------------------------------------------------------------------------
+# Reading DEM files
+
+
+@dataclass(frozen=True, eq=False)
+class Dem:
+    """A DEM as read: posts (R, C) in rows and columns, and where they lie on the Earth.
+
+    ``posts``: (R, C) raw heights (int16 for SRTM, possibly a read-only memory map); ``void``:
+    the value marking a missing post (or NaN). ``pixel`` maps (N,) latitudes and longitudes
+    (degrees) to (N,) fractional row and column indices of the posts (row 0 the first).
+    ``datum``: the vertical datum the heights are above. ``sha256``: the file's content digest.
+    """
+
+    posts: np.ndarray
+    void: float
+    pixel: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+    spacing_m: float
+    datum: str
+    sha256: str
+    source: str
+
+
+def read_dem(path: str | Path, where: str) -> Dem:
+    """Read a DEM by its suffix: ``.hgt``, ``.tif``/``.tiff`` or ``.npz``. Any problem is one
+    InputError line naming ``where`` (the world file's field) and the file."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if not path.is_file():
+        raise InputError(f"{where}: {path}: no such file")
+    if suffix == ".hgt":
+        return read_hgt(path, where)
+    if suffix in (".tif", ".tiff"):
+        return read_geotiff(path, where)
+    if suffix == ".npz":
+        return read_npz_grid(path, where)
+    raise InputError(
+        f"{where}: {path}: unknown DEM format {suffix or '(no suffix)'} "
+        "(allowed: .hgt, .tif, .tiff, .npz)"
+    )
+
+
+def _file_digest(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 22), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _geographic_pixel(north: float, west: float, step: float):
+    """``Dem.pixel`` for posts on a latitude/longitude grid with the first post at (north, west)."""
+
+    def pixel(lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (north - np.asarray(lat)) / step, (np.asarray(lon) - west) / step
+
+    return pixel
+
+
+def read_hgt(path: Path, where: str) -> Dem:
+    """An SRTM ``.hgt`` tile, memory-mapped (a 1″ tile is 26 MB; only the crop is converted)."""
+    match = _HGT_NAME.match(path.name)
+    if not match:
+        raise InputError(
+            f"{where}: {path}: an .hgt file is named by its south-west corner "
+            f"(such as N36W085.hgt), got {path.name!r}"
+        )
+    hemisphere, lat, side, lon = match.groups()
+    south = int(lat) * (1 if hemisphere.upper() == "N" else -1)
+    west = int(lon) * (1 if side.upper() == "E" else -1)
+    size = path.stat().st_size
+    posts = next((n for n in _HGT_SIZES if size == 2 * n * n), None)
+    if posts is None:
+        raise InputError(
+            f"{where}: {path}: {size} bytes is not an SRTM tile "
+            f"(1201x1201 or 3601x3601 big-endian int16: {2 * 1201**2} or {2 * 3601**2} bytes);"
+            " the file is truncated or not .hgt"
+        )
+    step = _HGT_SIZES[posts] / 3600.0
+    grid = np.memmap(path, dtype=">i2", mode="r", shape=(posts, posts))
+    return Dem(
+        posts=grid,
+        void=HGT_VOID,
+        pixel=_geographic_pixel(south + 1.0, float(west), step),
+        spacing_m=step * _DEGREE_M,
+        datum=EGM96,
+        sha256=_file_digest(path),
+        source=str(path),
+    )
+
+
+def read_npz_grid(path: Path, where: str) -> Dem:
+    """A ``.npz`` grid: ``heights`` (R, C) rows north to south, ``north`` and ``west`` (the
+    first post, degrees), ``step`` (degrees between posts), optional ``void`` and ``datum``."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            content = {key: data[key] for key in data.files}
+    except (OSError, ValueError) as error:
+        raise InputError(f"{where}: {path}: not a readable .npz grid ({error})") from None
+    missing = [key for key in ("heights", "north", "west", "step") if key not in content]
+    if missing:
+        raise InputError(f"{where}: {path}: the .npz grid has no {missing[0]!r} array")
+    heights = content["heights"]
+    if heights.ndim != 2 or min(heights.shape) < 2 or heights.dtype.kind not in "iuf":
+        raise InputError(
+            f"{where}: {path}: heights must be a 2D numeric grid of at least 2x2 posts, "
+            f"got shape {heights.shape} of {heights.dtype}"
+        )
+    step = float(content["step"])
+    if not step > 0:
+        raise InputError(f"{where}: {path}: step must be > 0 degrees, got {step:g}")
+    void = float(content["void"]) if "void" in content else float("nan")
+    datum = str(content["datum"]) if "datum" in content else EGM96
+    return Dem(
+        posts=heights,
+        void=void,
+        pixel=_geographic_pixel(float(content["north"]), float(content["west"]), step),
+        spacing_m=step * _DEGREE_M,
+        datum=datum,
+        sha256=_file_digest(path),
+        source=str(path),
+    )
+
+
+def read_geotiff(path: Path, where: str) -> Dem:
+    """A single-band GeoTIFF through rasterio, in a geographic CRS or a projected one that the
+    file defines (positions are then transformed by rasterio)."""
+    try:
+        import rasterio
+        import rasterio.warp
+    except ImportError:
+        raise InputError(
+            f"{where}: {path}: reading a GeoTIFF needs rasterio: pip install 'uavplan[geo]'"
+        ) from None
+    try:
+        with rasterio.open(path) as dataset:
+            crs, transform = dataset.crs, dataset.transform
+            band = dataset.read(1)
+            nodata = dataset.nodata
+    except rasterio.errors.RasterioError as error:
+        raise InputError(f"{where}: {path}: not a readable GeoTIFF ({error})") from None
+    if crs is None:
+        raise InputError(
+            f"{where}: {path}: the GeoTIFF has no coordinate reference system, so its "
+            "positions cannot be placed (give it one, e.g. gdal_edit.py -a_srs EPSG:4326)"
+        )
+    if min(band.shape) < 2:
+        raise InputError(f"{where}: {path}: the GeoTIFF has {band.shape} pixels, need >= 2x2")
+    inverse = ~transform
+    geographic = bool(crs.is_geographic)
+
+    def pixel(lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lat, lon = np.asarray(lat, float), np.asarray(lon, float)
+        if geographic:
+            xs, ys = lon, lat
+        else:
+            xs, ys = rasterio.warp.transform("EPSG:4326", crs, lon.ravel(), lat.ravel())
+            xs, ys = np.reshape(xs, lon.shape), np.reshape(ys, lat.shape)
+        columns, rows = inverse @ (xs, ys)
+        # The affine maps pixel corners; a post is a pixel's centre.
+        return np.asarray(rows) - 0.5, np.asarray(columns) - 0.5
+
+    size = abs(transform.a) * (_DEGREE_M if geographic else 1.0)
+    return Dem(
+        posts=band,
+        void=float("nan") if nodata is None else float(nodata),
+        pixel=pixel,
+        spacing_m=float(size),
+        datum=EGM96 if geographic else f"as the file's CRS ({crs.to_string()})",
+        sha256=_file_digest(path),
+        source=str(path),
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# The surface in the local frame
+
+
+@dataclass(frozen=True, eq=False)
+class Terrain:
+    """The ground as a bilinear surface on a regular grid in the local frame.
+
+    ``heights``: (NY, NX) ground z (metres above the origin's ``alt_amsl``) at the nodes
+    (x0 + i·dx, y0 + j·dy), row j, column i. ``clearance``: the least height above the ground
+    every checked point keeps. ``datum``: the DEM's vertical datum; ``sha256``: the DEM file's
+    content digest; ``voids_filled``: posts that were void and filled from their neighbours.
+    """
+
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    heights: np.ndarray
+    clearance: float = 0.0
+    datum: str = EGM96
+    sha256: str = ""
+    voids_filled: int = 0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.heights.shape
+
+    @property
+    def highest(self) -> float:
+        return float(self.heights.max())
+
+    def _grid(self, x: np.ndarray, y: np.ndarray):
+        """Cell indices (clamped to the grid) and the fractional offsets in them."""
+        ny, nx = self.heights.shape
+        gx = (np.asarray(x, float) - self.x0) / self.dx
+        gy = (np.asarray(y, float) - self.y0) / self.dy
+        i = np.clip(np.floor(gx), 0, nx - 2).astype(np.intp)
+        j = np.clip(np.floor(gy), 0, ny - 2).astype(np.intp)
+        return i, j, gx - i, gy - j
+
+    def _bilinear(self, i, j, u, v) -> np.ndarray:
+        h = self.heights
+        h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
+        return (h00 * (1.0 - u) + h10 * u) * (1.0 - v) + (h01 * (1.0 - u) + h11 * u) * v
+
+    def ground(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) ground z under each of the (N, 2) (or (N, 3)) points."""
+        p = np.asarray(xy, dtype=float).reshape(-1, np.shape(xy)[-1])
+        return self._bilinear(*self._grid(p[:, 0], p[:, 1]))
+
+    def height_above(self, points: np.ndarray) -> np.ndarray:
+        """(N,) height of each (N, 3) point above the ground under it (negative below)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        return p[:, 2] - self.ground(p)
+
+    def vertical_clearance(self, points: np.ndarray) -> np.ndarray:
+        """(N,) height above the ground less the clearance: a *vertical* distance to the
+        clearance surface, not a Euclidean one. For a point above the ground it is an upper
+        bound of the Euclidean distance to the ground less the clearance (the vertical drop
+        is one path to the surface, the nearest may be shorter on a slope)."""
+        return self.height_above(points) - self.clearance
+
+    def points_clear(self, points: np.ndarray, scale: float) -> np.ndarray:
+        """(N,) True where a (N, 3) point keeps the clearance above the ground (less the
+        tangency tolerance TOLERANCE × ``scale``)."""
+        return self.height_above(points) >= self.clearance - TOLERANCE * scale
+
+    def segments_clear(self, a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
+        """(K,) True where every point of segment a[k]→b[k] ((K, 3) each) keeps the clearance
+        above the ground (less TOLERANCE × ``scale``)."""
+        a = np.asarray(a, dtype=float).reshape(-1, 3)
+        b = np.asarray(b, dtype=float).reshape(-1, 3)
+        need = self.clearance - TOLERANCE * scale
+        clear = np.minimum(a[:, 2], b[:, 2]) >= self.highest + need
+        rest = np.flatnonzero(~clear)
+        if len(rest):
+            clear[rest] = self.lowest_heights(a[rest], b[rest]) >= need
+        return clear
+
+    def lowest_heights(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(K,) the least height above the ground along each segment a[k]→b[k] ((K, 3) each),
+        exact for the bilinear surface (up to rounding)."""
+        a = np.asarray(a, dtype=float).reshape(-1, 3)
+        b = np.asarray(b, dtype=float).reshape(-1, 3)
+        count = len(a)
+        ny, nx = self.heights.shape
+        gxa, gya = (a[:, 0] - self.x0) / self.dx, (a[:, 1] - self.y0) / self.dy
+        gu, gv = (b[:, 0] - self.x0) / self.dx - gxa, (b[:, 1] - self.y0) / self.dy - gya
+        # The walk's breakpoints: t where the projection crosses an interior grid line.
+        tx, kx = _crossings(gxa, gu, nx)
+        ty, ky = _crossings(gya, gv, ny)
+        segment = np.arange(count)
+        ts = np.concatenate([np.zeros(count), np.ones(count), tx, ty])
+        ids = np.concatenate([segment, segment, kx, ky])
+        order = np.lexsort((ts, ids))
+        ts, ids = ts[order], ids[order]
+        same = ids[:-1] == ids[1:]
+        t0, t1, k = ts[:-1][same], ts[1:][same], ids[:-1][same]
+        # Each piece's cell, from its middle (robust: the ends may round onto a line).
+        tm = 0.5 * (t0 + t1)
+        i = np.clip(np.floor(gxa[k] + tm * gu[k]), 0, nx - 2).astype(np.intp)
+        j = np.clip(np.floor(gya[k] + tm * gv[k]), 0, ny - 2).astype(np.intp)
+        u0, v0, du, dv = gxa[k] - i, gya[k] - j, gu[k], gv[k]
+        az, dz = a[k, 2], b[k, 2] - a[k, 2]
+        h = self.heights
+        h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
+
+        def height(t: np.ndarray) -> np.ndarray:
+            u, v = u0 + t * du, v0 + t * dv
+            ground = (h00 * (1.0 - u) + h10 * u) * (1.0 - v) + (h01 * (1.0 - u) + h11 * u) * v
+            return az + t * dz - ground
+
+        # height(t) = c2 t² + c1 t + c0 with ground = A + B u + C v + D u v.
+        cross = h00 - h10 - h01 + h11
+        c2 = -cross * du * dv
+        c1 = dz - (h10 - h00) * du - (h01 - h00) * dv - cross * (u0 * dv + v0 * du)
+        convex = c2 > 0
+        vertex = np.where(convex, -c1 / np.where(convex, 2.0 * c2, 1.0), t0)
+        vertex = np.minimum(np.maximum(vertex, t0), t1)
+        lowest = np.minimum(np.minimum(height(t0), height(t1)), height(vertex))
+        # Pieces come grouped by segment, each segment at least one: reduce per group.
+        starts = np.flatnonzero(np.concatenate([[True], k[1:] != k[:-1]]))
+        return np.minimum.reduceat(lowest, starts)
+
+
+def _crossings(start: np.ndarray, step: np.ndarray, nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """The (L,) parameters t in (0, 1) at which start[k] + t·step[k] crosses an interior grid
+    line (integers 1..nodes−2), and the (L,) segment k of each, for (K,) starts and steps."""
+    end = start + step
+    low = np.clip(np.floor(np.minimum(start, end)) + 1.0, 1.0, nodes - 2.0)
+    high = np.clip(np.ceil(np.maximum(start, end)) - 1.0, 0.0, nodes - 2.0)
+    counts = np.maximum(high - low + 1.0, 0.0).astype(np.intp)
+    counts[step == 0] = 0
+    total = int(counts.sum())
+    segment = np.repeat(np.arange(len(start)), counts)
+    if total == 0:
+        return np.zeros(0), segment
+    first = np.cumsum(counts) - counts
+    line = low[segment] + (np.arange(total) - first[segment])
+    t = (line - start[segment]) / step[segment]
+    return np.minimum(np.maximum(t, 0.0), 1.0), segment
+
+
+# ----------------------------------------------------------------------------------------------
+# Building the local surface
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """What resampling needs of a world: the bounds' horizontal extent and the origin."""
+
+    x_min: float
+    y_min: float
+    x_max: float
+    y_max: float
+    lat: float
+    lon: float
+    alt_amsl: float
+
+
+def local_terrain(
+    dem: Dem, frame: LocalFrame, clearance: float, fill_voids: bool, where: str
+) -> Terrain:
+    """Crop ``dem`` to the frame's bounds and resample it onto a local grid (see the module
+    docstring). Voids inside the bounds are refused unless ``fill_voids``; voids in the one
+    cell of padding around them are always filled (nearest valid post) and counted."""
+    import pymap3d
+
+    cell = float(dem.spacing_m)
+    xs = _axis(frame.x_min, frame.x_max, cell)
+    ys = _axis(frame.y_min, frame.y_max, cell)
+    gx, gy = np.meshgrid(xs, ys)
+    lat, lon, _ = pymap3d.enu2geodetic(
+        gx, gy, np.zeros_like(gx), frame.lat, frame.lon, frame.alt_amsl
+    )
+    rows, cols = dem.pixel(np.asarray(lat), np.asarray(lon))
+    total_rows, total_cols = dem.posts.shape
+    outside = (rows < 0) | (rows > total_rows - 1) | (cols < 0) | (cols > total_cols - 1)
+    # The bounds' nodes: all but the padding's outer ring.
+    inner = np.zeros(gx.shape, dtype=bool)
+    inner[1:-1, 1:-1] = True
+    if outside[inner].any():
+        bad = tuple(np.argwhere(outside & inner)[0])
+        raise InputError(
+            f"{where}: {dem.source} does not cover the world's bounds (x={gx[bad]:.1f}, "
+            f"y={gy[bad]:.1f} m, at lat {float(lat[bad]):.6f}, lon {float(lon[bad]):.6f}, "
+            "lies outside it)"
+        )
+    rows = np.clip(rows, 0, total_rows - 1)
+    cols = np.clip(cols, 0, total_cols - 1)
+    # Only the window of posts the nodes fall among is converted (a tile is memory-mapped).
+    r0, c0 = int(np.floor(rows.min())), int(np.floor(cols.min()))
+    r1 = min(int(np.floor(rows.max())) + 2, total_rows)
+    c1 = min(int(np.floor(cols.max())) + 2, total_cols)
+    window = np.array(dem.posts[r0:r1, c0:c1], dtype=float)
+    void = np.isnan(window) if math.isnan(dem.void) else window == dem.void
+    rr, cc = rows - r0, cols - c0
+    last_r, last_c = window.shape[0] - 1, window.shape[1] - 1
+    ri = np.clip(np.floor(rr), 0, max(last_r - 1, 0)).astype(np.intp)
+    ci = np.clip(np.floor(cc), 0, max(last_c - 1, 0)).astype(np.intp)
+    ri1, ci1 = np.minimum(ri + 1, last_r), np.minimum(ci + 1, last_c)
+    if void.any():
+        used, under = np.zeros_like(void), np.zeros_like(void)
+        for r_index, c_index in ((ri, ci), (ri, ci1), (ri1, ci), (ri1, ci1)):
+            used[r_index, c_index] = True
+            under[r_index[inner], c_index[inner]] = True
+        under &= void
+        if under.any() and not fill_voids:
+            r, c = np.argwhere(under)[0]
+            raise InputError(
+                f"{where}: {dem.source} has {int(under.sum())} void posts under the world's "
+                f"bounds (the first at row {r + r0}, column {c + c0}); fill them "
+                "(terrain: {voids: fill}) or use a DEM without voids there"
+            )
+        if void.all():
+            raise InputError(f"{where}: {dem.source} has no valid post near the world's bounds")
+        filled = int((void & used).sum())
+        window = _fill_nearest(window, void)
+    else:
+        filled = 0
+    fr, fc = rr - ri, cc - ci
+    w = window
+    dem_heights = (w[ri, ci] * (1.0 - fc) + w[ri, ci1] * fc) * (1.0 - fr) + (
+        w[ri1, ci] * (1.0 - fc) + w[ri1, ci1] * fc
+    ) * fr
+    return Terrain(
+        x0=float(xs[0]),
+        y0=float(ys[0]),
+        dx=float(xs[1] - xs[0]),
+        dy=float(ys[1] - ys[0]),
+        heights=np.ascontiguousarray(dem_heights - frame.alt_amsl),
+        clearance=clearance,
+        datum=dem.datum,
+        sha256=dem.sha256,
+        voids_filled=filled,
+    )
+
+
+def _axis(low: float, high: float, cell: float) -> np.ndarray:
+    """Node coordinates from one cell below ``low`` to one above ``high``, evenly spaced at
+    about ``cell`` (at least two cells)."""
+    count = max(int(math.ceil((high - low) / cell)), 1)
+    step = (high - low) / count
+    return low + step * np.arange(-1, count + 2)
+
+
+def _fill_nearest(values: np.ndarray, void: np.ndarray) -> np.ndarray:
+    """``values`` with each void post replaced by its nearest valid post's value."""
+    from scipy.ndimage import distance_transform_edt
+
+    index = distance_transform_edt(void, return_distances=False, return_indices=True)
+    return values[tuple(index)]
