@@ -3,15 +3,24 @@ test along segments against an independent dense check."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pymap3d
 import pytest
+import yaml
 from terrain_reference import random_segments, random_terrain, reference_lowest, world_scale
+from typer.testing import CliRunner
 
+from uavplan.cli import app
 from uavplan.errors import InputError
+from uavplan.geometry import points_free, segments_free, signed_distance
+from uavplan.planning.middle import choose_middle_point
+from uavplan.run import RunSettings, plan_mission
+from uavplan.settings import RunChoices
 from uavplan.terrain import HGT_VOID, LocalFrame, Terrain, local_terrain, read_dem
+from uavplan.world import load_world, world_from_data
 
 BAND = 1e-9
 
@@ -285,3 +294,181 @@ def test_geotiff_nodata_is_a_void(tmp_path):
     )
     frame = LocalFrame(0.0, 0.0, 500.0, 500.0, 36.5, -84.2, 300.0)
     assert "void posts" in _refusal(tmp_path, path, frame)
+
+
+# ----------------------------------------------------------------------------------------------
+# Terrain in a world
+
+
+RIDGE_WORLD = """\
+origin: {lat: 36.5, lon: -84.2, alt_amsl: 300.0}
+terrain: {file: N36W085.hgt}
+terrain_clearance: 20.0
+bounds: {min: [0, 0, -100], max: [2000, 1000, 500]}
+start: [100, 500, 0]
+goal: [1900, 500, 0]
+start_agl: 30
+goal_agl: 30
+obstacles:
+  - sphere: {center: [1000, 200, 250], radius: 60}
+"""
+
+
+def write_ridge_tile(path: Path, voids: tuple[slice, slice] | None = None) -> Path:
+    """A 3″ tile with a north-south ridge 250 m high (crest at 84.19W, ~900 m east of
+    84.2W) on a wavy plain at 300 m."""
+    index = np.arange(1201)
+    lon = -85.0 + index / 1200.0
+    lat = 37.0 - index / 1200.0
+    heights = 300.0 + 250.0 * np.exp(-(((lon[None, :] + 84.19) / 0.004) ** 2))
+    heights = heights + 50.0 * np.sin((lat[:, None] - 36.5) * 300.0)
+    heights = np.round(heights).astype(">i2")
+    if voids is not None:
+        heights[voids] = HGT_VOID
+    heights.tofile(path)
+    return path
+
+
+@pytest.fixture
+def ridge(tmp_path) -> Path:
+    write_ridge_tile(tmp_path / "N36W085.hgt")
+    world = tmp_path / "ridge.yaml"
+    world.write_text(RIDGE_WORLD)
+    return world
+
+
+def test_a_world_on_terrain(ridge):
+    world = load_world(ridge)
+    terrain = world.terrain
+    assert terrain is not None and terrain.clearance == 20.0
+    assert world.start[2] == pytest.approx(terrain.ground(world.start[None, :2])[0] + 30.0)
+    assert 200.0 < terrain.highest < 301.0  # the crest: 250 m, and the plain's waves, 50 m
+    # The ground is a surface for every test: below it nothing is free.
+    crest = np.array([[900.0, 500.0, 100.0], [900.0, 500.0, 340.0]])
+    assert points_free(world, crest).tolist() == [False, True]
+    assert not segments_free(world, world.start[None], world.goal[None])[0]
+    high = np.array([[100.0, 500.0, 340.0]]), np.array([[1900.0, 500.0, 340.0]])
+    assert segments_free(world, *high)[0]
+    # The ground counts in the signed distance (a vertical bound, exact in sign).
+    assert signed_distance(world, crest)[0] < 0 < signed_distance(world, crest)[1]
+    # Its round trip through the world-file format, and its digest.
+    again = world_from_data(world.to_dict(), source=str(ridge))
+    assert again.digest == world.digest
+    assert np.array_equal(again.terrain.heights, terrain.heights)
+
+
+def test_the_digest_covers_the_dem_content(ridge, tmp_path):
+    digest = load_world(ridge).digest
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    write_ridge_tile(moved / "N36W085.hgt")
+    (moved / "ridge.yaml").write_text(RIDGE_WORLD)
+    assert load_world(moved / "ridge.yaml").digest == digest
+    write_ridge_tile(moved / "N36W085.hgt", voids=(slice(0, 2), slice(0, 2)))
+    assert load_world(moved / "ridge.yaml").digest != digest
+
+
+def _stage_lowest(world, path: np.ndarray) -> float:
+    return float(reference_lowest(world.terrain, path[:-1], path[1:]).min())
+
+
+@pytest.mark.parametrize("planner", ["baifr", "bi-rrt-star"])
+def test_every_output_stage_keeps_the_clearance(ridge, planner):
+    world = load_world(ridge)
+    band = 1e-9 * world.scale
+    for seed in range(2):
+        settings = RunSettings.resolve(
+            overrides=RunChoices(planner=planner, seed=seed, iterations=300, time_s=60.0)
+        )
+        run = plan_mission(world, settings)
+        assert run.solved and run.stages is not None
+        stages = run.stages
+        for path in (stages.raw_path, stages.pruned_path, stages.smoothed_path, stages.waypoints):
+            assert _stage_lowest(world, path) >= world.terrain.clearance - band
+
+
+def test_the_middle_point_keeps_above_the_ground(ridge):
+    world = load_world(ridge)
+    point, note = choose_middle_point(world, 0.05 * world.scale)
+    assert point is not None, note
+    assert world.terrain.height_above(point[None])[0] >= world.terrain.clearance
+
+
+def _plan_fails(world: Path) -> str:
+    result = CliRunner().invoke(app, ["plan", str(world), "-n", "10"])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.output, result.output
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("change", "expected"),
+    [
+        ({"start_agl": 5}, "start: (100, 500, "),
+        ({"goal_agl": -3}, "lies below the ground"),
+        ({"start_agl": 19.0}, "closer to the ground than the terrain clearance"),
+        ({"terrain": {"file": "N36W085.hgt", "voids": "maybe"}}, "terrain.voids: must be one of"),
+        ({"terrain": {"file": "N36W085.hgt", "colour": 1}}, "terrain.colour: unknown key"),
+        ({"terrain": {"file": "missing.hgt"}}, "no such file"),
+        ({"terrain": {"file": "dem.txt"}}, "unknown DEM format"),
+        ({"terrain_clearance": -1}, "terrain_clearance: must be"),
+        ({"origin": None}, "needs the world's origin"),
+        ({"terrain": None}, "terrain_clearance: needs a terrain"),
+        ({"bounds": {"min": [0, 0, -100], "max": [200000, 1000, 500]}}, "does not cover"),
+    ],
+)
+def test_bad_terrain_inputs_are_one_line_exit_2(ridge, change, expected):
+    data = yaml.safe_load(ridge.read_text())
+    for key, value in change.items():
+        if value is None:
+            del data[key]
+        else:
+            data[key] = value
+    (ridge.parent / "dem.txt").write_text("1 2 3")
+    ridge.write_text(yaml.safe_dump(data))
+    line = _plan_fails(ridge)
+    assert line.startswith(f"uavplan: {ridge}: "), line
+    assert expected in line, line
+
+
+def test_a_truncated_tile_and_voids_under_the_route_exit_2(ridge):
+    tile = ridge.parent / "N36W085.hgt"
+    tile.write_bytes(tile.read_bytes()[:-100])
+    assert "truncated" in _plan_fails(ridge)
+    # Voids at 36.5N 84.195W: row 600, column 966.
+    write_ridge_tile(tile, voids=(slice(595, 600), slice(960, 966)))
+    assert "void posts under the world's bounds" in _plan_fails(ridge)
+    data = yaml.safe_load(ridge.read_text())
+    data["terrain"]["voids"] = "fill"
+    ridge.write_text(yaml.safe_dump(data))
+    world = load_world(ridge)
+    assert world.terrain.voids_filled == 30
+    assert any("30 void DEM posts filled" in note for note in world.notes)
+
+
+def test_the_potential_field_and_the_fuzzy_step_feel_the_ground(ridge):
+    from uavplan.planning.fuzzy_table import load_fuzzy_step_table
+    from uavplan.planning.guidance import APFGuidance
+    from uavplan.planning.steps import FuzzyStep
+
+    world = load_world(ridge)
+    flat = dataclasses.replace(world, terrain=None)
+    # Over the plain at (100, 500), 2 m above the clearance surface; the target level with it.
+    ground = world.terrain.ground(np.array([[100.0, 500.0]]))[0]
+    point = np.array([100.0, 500.0, ground + 22.0])
+    target = point + [500.0, 0.0, 0.0]
+    guidance = APFGuidance(influence=10.0, unit=world.scale / 10.0)
+    # The attraction is level; the ground alone pushes up, along its normal.
+    assert guidance.force(flat, point, target)[2] == pytest.approx(0.0, abs=1e-12)
+    lifted = guidance.force(world, point, target)
+    assert lifted[2] > 1e-3
+    # Far above the ground (beyond the influence distance) nothing changes.
+    high = point + [0.0, 0.0, 300.0]
+    assert np.array_equal(
+        guidance.force(world, high, high + 1), guidance.force(flat, high, high + 1)
+    )
+    step = FuzzyStep(load_fuzzy_step_table(), 1.0, 100.0, sensing_radius=50.0)
+    distances = world.point_field.signed_distances(point)[0]
+    near = step.coefficient(world, point, distances, target, 1800.0)
+    assert near != step.coefficient(flat, point, distances, target, 1800.0)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from uavplan.prisms import nearest_surface_points as prism_nearest
 from uavplan.prisms import normals as prism_normals
 from uavplan.prisms import pairs_hit as prisms_hit
 from uavplan.prisms import signed_distances as prism_distances
+
+if TYPE_CHECKING:
+    from uavplan.terrain import Terrain
 
 TOLERANCE = 1e-9
 # Point-obstacle pairs from which PointField computes distances kind by kind (fewer
@@ -90,6 +93,9 @@ class Geometry:
     cylinders: Cylinders = field(default_factory=Cylinders.empty)
     boxes: Boxes = field(default_factory=Boxes.empty)
     prisms: Prisms = field(default_factory=Prisms.empty)
+    # The ground (uavplan.terrain), kept apart from the obstacles: it is not one of the M
+    # obstacles of the distance arrays; the point and segment tests below add it.
+    terrain: Terrain | None = None
 
     @cached_property
     def point_field(self) -> PointField:
@@ -317,11 +323,25 @@ def _capped_distance(radial: np.ndarray, vertical: np.ndarray) -> np.ndarray:
 
 
 def signed_distance(space: Space, points: np.ndarray) -> np.ndarray:
-    """(N,) signed distance from each (N, 3) point to the nearest obstacle surface (inf if none)."""
-    distances = signed_distances(space, points)
-    if distances.shape[1] == 0:
-        return np.full(distances.shape[0], np.inf)
-    return distances.min(axis=1)
+    """(N,) signed distance from each (N, 3) point to the nearest obstacle surface (inf if none).
+
+    With terrain, the ground counts as one more surface at the margin plus ``ground_gap``: a
+    point keeps the margin from it exactly when it keeps the terrain clearance."""
+    g = geometry_of(space)
+    distances = signed_distances(g, points)
+    nearest = distances.min(axis=1) if distances.shape[1] else np.full(distances.shape[0], np.inf)
+    if g.terrain is not None:
+        nearest = np.minimum(nearest, g.margin + ground_gap(g, points))
+    return nearest
+
+
+def ground_gap(space: Space, points: np.ndarray) -> np.ndarray:
+    """(N,) the signed "distance" of each (N, 3) point to the ground raised by the terrain
+    clearance (``Terrain.distance_bound``: exact in sign, a lower bound of the Euclidean
+    distance above), inf without terrain."""
+    terrain = geometry_of(space).terrain
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    return np.full(len(p), np.inf) if terrain is None else terrain.distance_bound(p)
 
 
 def clearance(space: Space, points: np.ndarray) -> np.ndarray:
@@ -340,7 +360,10 @@ def points_free_and_distances(space: Space, points: np.ndarray) -> tuple[np.ndar
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     distances = signed_distances(g, p)
     nearest = distances.min(axis=1) if distances.shape[1] else np.full(len(p), np.inf)
-    return g.contains(p) & (nearest >= inflation(g)), distances
+    free = g.contains(p) & (nearest >= inflation(g))
+    if g.terrain is not None:
+        free &= g.terrain.points_clear(p, g.scale)
+    return free, distances
 
 
 def nearest_surface_points(space: Space, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -524,6 +547,7 @@ class SegmentChecker:
     def __init__(self, space: Space):
         g = geometry_of(space)
         self.delta = inflation(g)
+        self.terrain, self.scale = g.terrain, g.scale
         # 2δ plus a slack far above the rounding of the exact tests (see free).
         self.certificate_offset = 2.0 * self.delta + 1e-6 * g.scale
         self.xy_reach = max(self.delta, 0.0) + 1e-6 * g.scale
@@ -649,6 +673,24 @@ class SegmentChecker:
         return hit
 
     def free(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        distances_a: np.ndarray | None = None,
+        distances_b: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """(K,) True where segment a[k]→b[k] keeps the margin from every obstacle and, with
+        terrain, the clearance above the ground (``Terrain.segments_clear``, exact; tested only
+        on the segments the obstacles leave free). See ``obstacles_free`` for the distances."""
+        free = self.obstacles_free(a, b, distances_a, distances_b)
+        if self.terrain is not None and free.any():
+            rows = np.flatnonzero(free)
+            a = np.asarray(a, dtype=float).reshape(-1, 3)
+            b = np.asarray(b, dtype=float).reshape(-1, 3)
+            free[rows] = self.terrain.segments_clear(a[rows], b[rows], self.scale)
+        return free
+
+    def obstacles_free(
         self,
         a: np.ndarray,
         b: np.ndarray,

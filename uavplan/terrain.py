@@ -27,6 +27,7 @@ import hashlib
 import math
 import re
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -45,6 +46,7 @@ _HGT_NAME = re.compile(r"^([NS])(\d{2})([EW])(\d{3})", re.IGNORECASE)
 # Metres of a degree of latitude (WGS84 mean); for sizing cells only, never for positions.
 _DEGREE_M = 111_320.0
 TOLERANCE = 1e-9  # tangency tolerance, times the world's scale (as in geometry.py)
+BLOCK = 8  # cells a side of the blocks whose highest ground bounds a segment's broad phase
 
 
 # ----------------------------------------------------------------------------------------------
@@ -279,10 +281,44 @@ class Terrain:
 
     def vertical_clearance(self, points: np.ndarray) -> np.ndarray:
         """(N,) height above the ground less the clearance: a *vertical* distance to the
-        clearance surface, not a Euclidean one. For a point above the ground it is an upper
-        bound of the Euclidean distance to the ground less the clearance (the vertical drop
-        is one path to the surface, the nearest may be shorter on a slope)."""
+        clearance surface (the ground raised by the clearance), not a Euclidean one. Above
+        that surface it is an upper bound of the Euclidean distance to it (the vertical drop is
+        one way there; on a slope the nearest point is closer)."""
         return self.height_above(points) - self.clearance
+
+    @cached_property
+    def steepest(self) -> float:
+        """The largest gradient norm |∇g| of the bilinear surface (at a cell corner: within a
+        cell each partial derivative is linear in the other coordinate)."""
+        h = self.heights
+        along_x = np.diff(h, axis=1) / self.dx  # (NY, NX-1): ∂g/∂x on the cells' x edges
+        along_y = np.diff(h, axis=0) / self.dy  # (NY-1, NX)
+        corners = [
+            np.hypot(along_x[rows, :], along_y[:, cols])
+            for rows in (slice(0, -1), slice(1, None))
+            for cols in (slice(0, -1), slice(1, None))
+        ]
+        return float(max(c.max() for c in corners))
+
+    def distance_bound(self, points: np.ndarray) -> np.ndarray:
+        """(N,) the signed "distance" of each (N, 3) point to the clearance surface that the
+        potential field and the fuzzy step use: the vertical clearance divided by
+        sqrt(1 + steepest²). Its sign is exact (negative below the surface); above it, it is a
+        lower bound of the Euclidean distance to the surface (no nearer than that where the
+        surface is at most ``steepest`` steep), and it is 1-Lipschitz, as a true distance is,
+        so stepping by it never steps across the surface."""
+        return self.vertical_clearance(points) / math.sqrt(1.0 + self.steepest**2)
+
+    def normal(self, point: np.ndarray) -> np.ndarray:
+        """(3,) the unit upward normal of the ground under the (3,) ``point``: (−∂g/∂x,
+        −∂g/∂y, 1), normalised (one cell's gradient, where a node or edge is shared)."""
+        i, j, u, v = self._grid(np.atleast_1d(point[0]), np.atleast_1d(point[1]))
+        h = self.heights
+        h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
+        gx = ((h10 - h00) * (1.0 - v) + (h11 - h01) * v) / self.dx
+        gy = ((h01 - h00) * (1.0 - u) + (h11 - h10) * u) / self.dy
+        up = np.array([-gx[0], -gy[0], 1.0])
+        return up / np.linalg.norm(up)
 
     def points_clear(self, points: np.ndarray, scale: float) -> np.ndarray:
         """(N,) True where a (N, 3) point keeps the clearance above the ground (less the
@@ -295,11 +331,48 @@ class Terrain:
         a = np.asarray(a, dtype=float).reshape(-1, 3)
         b = np.asarray(b, dtype=float).reshape(-1, 3)
         need = self.clearance - TOLERANCE * scale
-        clear = np.minimum(a[:, 2], b[:, 2]) >= self.highest + need
+        # Broad phase: a segment whose lower end is above the highest ground under its box
+        # (an upper bound) keeps the clearance; the rest get the exact test.
+        clear = np.minimum(a[:, 2], b[:, 2]) >= self._highest_under(a, b) + need
         rest = np.flatnonzero(~clear)
         if len(rest):
             clear[rest] = self.lowest_heights(a[rest], b[rest]) >= need
         return clear
+
+    @cached_property
+    def _block_highest(self) -> np.ndarray:
+        """(BY, BX) the highest node of each block of BLOCK × BLOCK cells (its nodes on the
+        block's edges included): no point of the bilinear surface over the block is higher."""
+        h = self.heights
+        ny, nx = h.shape
+        by, bx = -(-(ny - 1) // BLOCK), -(-(nx - 1) // BLOCK)
+        padded = np.full((by * BLOCK + 1, bx * BLOCK + 1), -np.inf)
+        padded[:ny, :nx] = h
+        inner = padded[:-1, :-1].reshape(by, BLOCK, bx, BLOCK).max(axis=(1, 3))
+        # Each block also reaches the first row and column of nodes of the next block.
+        top = padded[BLOCK::BLOCK, :-1].reshape(by, bx, BLOCK).max(axis=2)
+        right = padded[:-1, BLOCK::BLOCK].reshape(by, BLOCK, bx).max(axis=1)
+        corner = padded[BLOCK::BLOCK, BLOCK::BLOCK]
+        return np.maximum(np.maximum(inner, top), np.maximum(right, corner))
+
+    def _highest_under(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(K,) an upper bound of the ground under each segment's horizontal box: the blocks
+        at its corners where the box spans at most two blocks a side, else the highest node."""
+        blocks = self._block_highest
+        by, bx = blocks.shape
+        span = BLOCK * np.array([self.dx, self.dy])
+        origin = np.array([self.x0, self.y0])
+        low = np.floor((np.minimum(a[:, :2], b[:, :2]) - origin) / span).astype(np.intp)
+        high = np.floor((np.maximum(a[:, :2], b[:, :2]) - origin) / span).astype(np.intp)
+        limit = np.array([bx - 1, by - 1])
+        low = np.minimum(np.maximum(low, 0), limit)
+        high = np.minimum(np.maximum(high, 0), limit)
+        small = ((high - low) <= 1).all(axis=1)
+        bound = np.maximum(
+            np.maximum(blocks[low[:, 1], low[:, 0]], blocks[low[:, 1], high[:, 0]]),
+            np.maximum(blocks[high[:, 1], low[:, 0]], blocks[high[:, 1], high[:, 0]]),
+        )
+        return np.where(small, bound, self.highest)
 
     def lowest_heights(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(K,) the least height above the ground along each segment a[k]→b[k] ((K, 3) each),
@@ -322,8 +395,9 @@ class Terrain:
         t0, t1, k = ts[:-1][same], ts[1:][same], ids[:-1][same]
         # Each piece's cell, from its middle (robust: the ends may round onto a line).
         tm = 0.5 * (t0 + t1)
-        i = np.clip(np.floor(gxa[k] + tm * gu[k]), 0, nx - 2).astype(np.intp)
-        j = np.clip(np.floor(gya[k] + tm * gv[k]), 0, ny - 2).astype(np.intp)
+        # (np.minimum/np.maximum: np.clip's values without its Python wrappers' cost.)
+        i = np.minimum(np.maximum(np.floor(gxa[k] + tm * gu[k]), 0), nx - 2).astype(np.intp)
+        j = np.minimum(np.maximum(np.floor(gya[k] + tm * gv[k]), 0), ny - 2).astype(np.intp)
         u0, v0, du, dv = gxa[k] - i, gya[k] - j, gu[k], gv[k]
         az, dz = a[k, 2], b[k, 2] - a[k, 2]
         h = self.heights
@@ -351,8 +425,8 @@ def _crossings(start: np.ndarray, step: np.ndarray, nodes: int) -> tuple[np.ndar
     """The (L,) parameters t in (0, 1) at which start[k] + t·step[k] crosses an interior grid
     line (integers 1..nodes−2), and the (L,) segment k of each, for (K,) starts and steps."""
     end = start + step
-    low = np.clip(np.floor(np.minimum(start, end)) + 1.0, 1.0, nodes - 2.0)
-    high = np.clip(np.ceil(np.maximum(start, end)) - 1.0, 0.0, nodes - 2.0)
+    low = np.maximum(np.floor(np.minimum(start, end)) + 1.0, 1.0)
+    high = np.minimum(np.ceil(np.maximum(start, end)) - 1.0, nodes - 2.0)
     counts = np.maximum(high - low + 1.0, 0.0).astype(np.intp)
     counts[step == 0] = 0
     total = int(counts.sum())

@@ -14,7 +14,13 @@ obstacles:
   - box:      {min: [6, 1, 0], max: [7, 3, 6]}                   # axis-aligned
 origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
 buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
+terrain: {file: N36W085.hgt}                 # needs origin; or .tif (extra geo), .npz; voids: fill
+terrain_clearance: 20.0                      # metres above the ground on every checked segment
+start_agl: 30.0                              # optional: start's z from the ground (goal_agl too)
 ```
+
+``terrain`` (uavplan.terrain) puts the ground under the world: z stays the height above
+``origin.alt_amsl``, so the ground is at dem(x, y) − alt_amsl.
 
 ``buildings`` (uavplan.mapdata, loaded only then) adds one prism per polygon of a GeoJSON file.
 
@@ -29,7 +35,7 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -56,9 +62,12 @@ from uavplan.geometry import (
     PointField,
     SegmentChecker,
     Spheres,
-    signed_distance,
+    signed_distances,
 )
 from uavplan.prisms import Prisms, footprint_problem
+
+if TYPE_CHECKING:
+    from uavplan.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -109,6 +118,9 @@ class World:
     # The buildings file's SHA-256 (the digest covers it) and what reading it warned.
     buildings_sha256: str = ""
     notes: tuple[str, ...] = ()
+    terrain: Terrain | None = None
+    # The terrain file as the world file named it (for to_dict) and its voids policy.
+    terrain_spec: dict[str, str] = field(default_factory=dict)
 
     @property
     def obstacle_count(self) -> int:
@@ -145,6 +157,7 @@ class World:
             cylinders=self.cylinders,
             boxes=self.boxes,
             prisms=self.prisms,
+            terrain=self.terrain,
         )
 
     @property
@@ -168,6 +181,12 @@ class World:
         content = {k: v for k, v in self.to_dict().items() if k != "name"}
         if self.buildings_sha256:
             content["buildings_sha256"] = self.buildings_sha256
+        if self.terrain is not None:
+            # The DEM's content and how it was read, not where the file lies.
+            content["terrain"] = {
+                "sha256": self.terrain.sha256,
+                "voids": self.terrain_spec.get("voids", "refuse"),
+            }
         text = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
@@ -210,6 +229,9 @@ class World:
                 "lon": self.origin.lon,
                 "alt_amsl": self.origin.alt_amsl,
             }
+        if self.terrain is not None:
+            data["terrain"] = dict(self.terrain_spec)
+            data["terrain_clearance"] = self.terrain.clearance
         data["obstacles"] = obstacles
         return data
 
@@ -237,7 +259,7 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     top = require_keys(
         expect_mapping(data, root),
         ("bounds", "start", "goal"),
-        ("name", "safety_margin", "obstacles", "origin", "buildings"),
+        ("name", "safety_margin", "obstacles", "origin", "buildings", *_TERRAIN_KEYS),
         root,
     )
     name = expect_string(top["name"], root / "name") if "name" in top else ""
@@ -260,6 +282,10 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     if "buildings" in top:
         items, buildings = _with_buildings(top["buildings"], items, origin, low, high, source)
     spheres, cylinders, boxes, prisms = _obstacles(items, root / "obstacles")
+    terrain, terrain_spec = _terrain(top, origin, low, high, root)
+    if terrain is not None:
+        start = _above_ground(top, "start_agl", start, terrain, root)
+        goal = _above_ground(top, "goal_agl", goal, terrain, root)
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -274,7 +300,9 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         source=source,
         origin=origin,
         buildings_sha256="" if buildings is None else buildings.sha256,
-        notes=() if buildings is None else buildings.warnings,
+        notes=(() if buildings is None else buildings.warnings) + _terrain_notes(terrain),
+        terrain=terrain,
+        terrain_spec=terrain_spec,
     )
     _check_endpoint(world, start, root / "start")
     _check_endpoint(world, goal, root / "goal")
@@ -305,6 +333,62 @@ def _with_buildings(
     if not isinstance(listed, list):
         return listed, buildings  # _obstacles reports it
     return [*listed, *buildings.obstacles()], buildings
+
+
+_TERRAIN_KEYS = ("terrain", "terrain_clearance", "start_agl", "goal_agl")
+_VOIDS = ("refuse", "fill")
+
+
+def _terrain(
+    top: dict, origin: GeoOrigin | None, low: np.ndarray, high: np.ndarray, root: Where
+) -> tuple[Terrain | None, dict[str, str]]:
+    """The world's terrain (None without ``terrain:``) and its spec as given."""
+    if "terrain" not in top:
+        for key in _TERRAIN_KEYS[1:]:
+            if key in top:
+                (root / key).fail("needs a terrain (terrain: {file: DEM})")
+        return None, {}
+    from uavplan.terrain import LocalFrame, local_terrain, read_dem
+
+    where = root / "terrain"
+    spec = require_keys(expect_mapping(top["terrain"], where), ("file",), ("voids",), where)
+    name = expect_string(spec["file"], where / "file")
+    voids = expect_string(spec.get("voids", "refuse"), where / "voids")
+    if voids not in _VOIDS:
+        (where / "voids").fail(f"must be one of {', '.join(_VOIDS)}, got {voids!r}")
+    if origin is None:
+        where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the DEM")
+    clearance = expect_non_negative(top.get("terrain_clearance", 0.0), root / "terrain_clearance")
+    place = f"{root.source}: terrain.file"  # how read_dem names it in an error
+    path = Path(root.source).parent / name
+    frame = LocalFrame(
+        float(low[0]),
+        float(low[1]),
+        float(high[0]),
+        float(high[1]),
+        origin.lat,
+        origin.lon,
+        origin.alt_amsl,
+    )
+    terrain = local_terrain(read_dem(path, place), frame, clearance, voids == "fill", place)
+    given = {"file": name} if voids == "refuse" else {"file": name, "voids": voids}
+    return terrain, given
+
+
+def _above_ground(
+    top: dict, key: str, point: np.ndarray, terrain: Terrain, root: Where
+) -> np.ndarray:
+    """``point`` with its z set ``top[key]`` metres above the ground under it, if given."""
+    if key not in top:
+        return point
+    height = expect_number(top[key], root / key)
+    return np.array([point[0], point[1], terrain.ground(point[None, :2])[0] + height])
+
+
+def _terrain_notes(terrain: Terrain | None) -> tuple[str, ...]:
+    if terrain is None or not terrain.voids_filled:
+        return ()
+    return (f"terrain: {terrain.voids_filled} void DEM posts filled from their neighbours",)
 
 
 def _obstacles(items: Any, where: Where) -> tuple[Spheres, Cylinders, Boxes, Prisms]:
@@ -413,7 +497,22 @@ def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
             f"{_format_point(point)} lies outside the bounds "
             f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}"
         )
-    distance = float(signed_distance(world, point[None, :])[0])
+    terrain = world.terrain
+    if terrain is not None:
+        height = float(terrain.height_above(point[None, :])[0])
+        if not terrain.points_clear(point[None, :], world.scale)[0]:
+            ground = float(terrain.ground(point[None, :2])[0])
+            under = "below the ground" if height < 0 else "closer to the ground"
+            where.fail(
+                f"{_format_point(point)} lies {under} than the terrain clearance "
+                f"({height:.3g} m above the ground at z = {ground:.6g} m, "
+                f"terrain_clearance {terrain.clearance:g} m)"
+                if height >= 0
+                else f"{_format_point(point)} lies {under} ({-height:.3g} m under it: the "
+                f"ground is at z = {ground:.6g} m; terrain_clearance {terrain.clearance:g} m)"
+            )
+    distances = signed_distances(world, point[None, :])[0]
+    distance = float(distances.min()) if len(distances) else math.inf
     if distance < world.margin:
         inside = "inside an obstacle" if distance < 0 else "within the safety margin of an obstacle"
         where.fail(

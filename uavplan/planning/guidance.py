@@ -13,6 +13,10 @@ capped cylinders and boxes; the paper's eq. 24 approximates above a cylinder by 
 centre), n̂ the outward normal there, ρ_g the distance to the target. The paper's eq. 17
 omits the ρ_g^t factor that its eq. 19-20 differentiate; it is restored here, so F = −∇U.
 
+With terrain the ground repels as one more surface: its ρ is ``geometry.ground_gap`` (the
+height above the ground less the clearance, scaled to a lower bound of the Euclidean
+distance; exact in sign), its n̂ the ground's upward normal.
+
 The paper's constants are for a 10 m world; distances enter in units of world.scale / 10
 so the same constants work at any scale.
 """
@@ -24,6 +28,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+
+from uavplan.geometry import geometry_of, ground_gap
 
 if TYPE_CHECKING:
     from uavplan.world import World
@@ -66,6 +72,8 @@ class APFGuidance:
         if distances is None:
             distances = world.point_field.signed_distances(point)[0]
         rho = (distances - world.margin) / self.unit
+        if geometry_of(world).terrain is not None:  # the ground: the last ρ
+            rho = np.append(rho, ground_gap(world, point)[0] / self.unit)
         distance = math.dist(target, point)
         unit_g = (target - point) / distance if distance > 0 else np.zeros(3)
         return rho, distance / self.unit, unit_g
@@ -89,7 +97,11 @@ class APFGuidance:
         if len(near) == 0:
             return total
         # n̂: the outward normal at each near obstacle's exact nearest surface point.
-        normal = world.point_field.normals(point, near)
+        terrain = geometry_of(world).terrain
+        if terrain is not None and near[-1] == len(rho) - 1:  # the ground is near
+            normal = np.vstack([world.point_field.normals(point, near[:-1]), terrain.normal(point)])
+        else:
+            normal = world.point_field.normals(point, near)
         # Inside the margin the clearance is clamped: the sample is pushed out, not to infinity.
         r = np.maximum(rho[near], 1e-3 * rho0)
         excess = 1.0 / r - 1.0 / rho0

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from uavplan.geometry import geometry_of, ground_gap
 from uavplan.planning.fuzzy import (
     FuzzyStepTable,
     normalise_density,
@@ -83,6 +84,8 @@ class FuzzyStep:
     ) -> float:
         """μ at X_nearest, whose (M,) signed distances to the obstacles are given."""
         gaps = np.maximum(nearest_distances - world.margin, 0.0)
+        if geometry_of(world).terrain is not None:  # the ground counts as one more obstacle
+            gaps = np.append(gaps, max(float(ground_gap(world, nearest)[0]), 0.0))
         density = normalise_density(float(proximity_weight(gaps, self.sensing_radius).sum()))
         distance = normalise_distance(math.dist(nearest, target), c_min)
         return self.table.mu_scalar(density, distance)
