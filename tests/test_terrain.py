@@ -138,7 +138,7 @@ def test_hgt_is_read_and_resampled_into_the_local_frame(tmp_path, posts):
     dem = read_dem(path, "terrain.file")
     terrain = local_terrain(dem, FRAME, 20.0, False, "terrain.file")
     assert terrain.datum == "EGM96 geoid"
-    assert terrain.dx == pytest.approx(1.0 / (posts - 1) * 111_320.0, rel=0.05)
+    assert terrain.dx == pytest.approx(np.cos(np.radians(36.5)) / (posts - 1) * 111_320.0, rel=0.05)
     xy = np.random.default_rng(23_300).uniform([0, 0], [2000, 1500], size=(200, 2))
     # The plane is bilinear in the posts, but the local grid is not aligned with them: the
     # resampled surface departs from the plane by the plane's curvature in x, y (tiny).
@@ -472,3 +472,22 @@ def test_the_potential_field_and_the_fuzzy_step_feel_the_ground(ridge):
     distances = world.point_field.signed_distances(point)[0]
     near = step.coefficient(world, point, distances, target, 1800.0)
     assert near != step.coefficient(flat, point, distances, target, 1800.0)
+
+
+def test_the_bundled_real_dem_is_matplotlibs_sample():
+    import matplotlib
+
+    root = Path(__file__).resolve().parent.parent / "envs" / "jacksboro"
+    world = load_world(root / "jacksboro.yaml")
+    assert world.terrain is not None and world.origin is not None
+    source = Path(matplotlib.get_data_path()) / "sample_data" / "jacksboro_fault_dem.npz"
+    with np.load(source) as sample, np.load(root / "jacksboro_3s.npz") as bundled:
+        assert np.array_equal(sample["elevation"], bundled["heights"])
+    # The ground at the origin is the sample's post there, less alt_amsl (bilinear between
+    # posts: within the 4 posts around it).
+    with np.load(root / "jacksboro_3s.npz") as bundled:
+        row = (float(bundled["north"]) - world.origin.lat) / float(bundled["step"])
+        col = (world.origin.lon - float(bundled["west"])) / float(bundled["step"])
+        posts = bundled["heights"][int(row) : int(row) + 2, int(col) : int(col) + 2]
+    ground = world.terrain.ground(np.zeros((1, 2)))[0] + world.origin.alt_amsl
+    assert posts.min() - 1e-6 <= ground <= posts.max() + 1e-6

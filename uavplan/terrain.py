@@ -66,7 +66,8 @@ class Dem:
     posts: np.ndarray
     void: float
     pixel: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
-    spacing_m: float
+    spacing_m: float  # between posts: north-south (geographic), or the CRS's unit in metres
+    geographic: bool  # posts on a latitude/longitude grid (east-west spacing shrinks by cos φ)
     datum: str
     sha256: str
     source: str
@@ -134,6 +135,7 @@ def read_hgt(path: Path, where: str) -> Dem:
         void=HGT_VOID,
         pixel=_geographic_pixel(south + 1.0, float(west), step),
         spacing_m=step * _DEGREE_M,
+        geographic=True,
         datum=EGM96,
         sha256=_file_digest(path),
         source=str(path),
@@ -167,6 +169,7 @@ def read_npz_grid(path: Path, where: str) -> Dem:
         void=void,
         pixel=_geographic_pixel(float(content["north"]), float(content["west"]), step),
         spacing_m=step * _DEGREE_M,
+        geographic=True,
         datum=datum,
         sha256=_file_digest(path),
         source=str(path),
@@ -217,6 +220,7 @@ def read_geotiff(path: Path, where: str) -> Dem:
         void=float("nan") if nodata is None else float(nodata),
         pixel=pixel,
         spacing_m=float(size),
+        geographic=geographic,
         datum=EGM96 if geographic else f"as the file's CRS ({crs.to_string()})",
         sha256=_file_digest(path),
         source=str(path),
@@ -464,7 +468,8 @@ def local_terrain(
     cell of padding around them are always filled (nearest valid post) and counted."""
     import pymap3d
 
-    cell = float(dem.spacing_m)
+    # The local grid as fine as the DEM's finer direction (east-west, on a geographic grid).
+    cell = float(dem.spacing_m) * (math.cos(math.radians(frame.lat)) if dem.geographic else 1.0)
     xs = _axis(frame.x_min, frame.x_max, cell)
     ys = _axis(frame.y_min, frame.y_max, cell)
     gx, gy = np.meshgrid(xs, ys)
