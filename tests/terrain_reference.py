@@ -4,15 +4,17 @@ Independent of the module under test in each part: the pieces come from every gr
 the DEM (no walk), heights from scipy's RegularGridInterpolator (bilinear on a 2D grid), and
 each piece's minimum from dense samples plus the vertex of the parabola through three of
 them (exact: the height along a piece is a quadratic). Used by tests/test_terrain.py and
-scripts/terrain_exactness.py.
+scripts/terrain_exactness.py. Also a synthetic ridge tile and a world on it, for the tests.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-from uavplan.terrain import Terrain
+from uavplan.terrain import HGT_VOID, Terrain
 
 DENSE = 65  # uniform samples per segment, besides the pieces' ends, middles and vertices
 
@@ -113,3 +115,36 @@ def world_scale(terrain: Terrain) -> float:
     ny, nx = terrain.heights.shape
     diagonal = float(np.hypot((nx - 1) * terrain.dx, (ny - 1) * terrain.dy))
     return max(diagonal, float(np.ptp(terrain.heights)), float(np.abs(terrain.heights).max()))
+
+
+# ----------------------------------------------------------------------------------------------
+# A world on a synthetic ridge
+
+
+RIDGE_WORLD = """\
+origin: {lat: 36.5, lon: -84.2, alt_amsl: 300.0}
+terrain: {file: N36W085.hgt}
+terrain_clearance: 20.0
+bounds: {min: [0, 0, -100], max: [2000, 1000, 500]}
+start: [100, 500, 0]
+goal: [1900, 500, 0]
+start_agl: 30
+goal_agl: 30
+obstacles:
+  - sphere: {center: [1000, 200, 250], radius: 60}
+"""
+
+
+def write_ridge_tile(path: Path, voids: tuple[slice, slice] | None = None) -> Path:
+    """A 3″ tile with a north-south ridge 250 m high (crest at 84.19W, ~900 m east of
+    84.2W) on a wavy plain at 300 m."""
+    index = np.arange(1201)
+    lon = -85.0 + index / 1200.0
+    lat = 37.0 - index / 1200.0
+    heights = 300.0 + 250.0 * np.exp(-(((lon[None, :] + 84.19) / 0.004) ** 2))
+    heights = heights + 50.0 * np.sin((lat[:, None] - 36.5) * 300.0)
+    heights = np.round(heights).astype(">i2")
+    if voids is not None:
+        heights[voids] = HGT_VOID
+    heights.tofile(path)
+    return path

@@ -10,7 +10,14 @@ import numpy as np
 import pymap3d
 import pytest
 import yaml
-from terrain_reference import random_segments, random_terrain, reference_lowest, world_scale
+from terrain_reference import (
+    RIDGE_WORLD,
+    random_segments,
+    random_terrain,
+    reference_lowest,
+    world_scale,
+    write_ridge_tile,
+)
 from typer.testing import CliRunner
 
 from uavplan.cli import app
@@ -298,35 +305,6 @@ def test_geotiff_nodata_is_a_void(tmp_path):
 
 # ----------------------------------------------------------------------------------------------
 # Terrain in a world
-
-
-RIDGE_WORLD = """\
-origin: {lat: 36.5, lon: -84.2, alt_amsl: 300.0}
-terrain: {file: N36W085.hgt}
-terrain_clearance: 20.0
-bounds: {min: [0, 0, -100], max: [2000, 1000, 500]}
-start: [100, 500, 0]
-goal: [1900, 500, 0]
-start_agl: 30
-goal_agl: 30
-obstacles:
-  - sphere: {center: [1000, 200, 250], radius: 60}
-"""
-
-
-def write_ridge_tile(path: Path, voids: tuple[slice, slice] | None = None) -> Path:
-    """A 3″ tile with a north-south ridge 250 m high (crest at 84.19W, ~900 m east of
-    84.2W) on a wavy plain at 300 m."""
-    index = np.arange(1201)
-    lon = -85.0 + index / 1200.0
-    lat = 37.0 - index / 1200.0
-    heights = 300.0 + 250.0 * np.exp(-(((lon[None, :] + 84.19) / 0.004) ** 2))
-    heights = heights + 50.0 * np.sin((lat[:, None] - 36.5) * 300.0)
-    heights = np.round(heights).astype(">i2")
-    if voids is not None:
-        heights[voids] = HGT_VOID
-    heights.tofile(path)
-    return path
 
 
 @pytest.fixture

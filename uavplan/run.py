@@ -67,6 +67,7 @@ class RunSettings:
     postprocess: PostprocessOptions
     strict: bool
     mission: MissionConfig
+    altitude_frame: str = "relative"  # uavplan.mission.altitude.ALTITUDE_FRAMES
 
     @classmethod
     def resolve(
@@ -95,6 +96,7 @@ class RunSettings:
         # names and values checked apart, so an error names the layer (file or --param).
         choices = merge(*layers, dataclasses.replace(overrides, params=None))
         get_preset(choices.planner)  # unknown, or a missing extra: before any other work
+        _check_altitude_frame(choices.altitude_frame, config)
         parameters = planner_parameters(
             params_file, dict(overrides.params or {}), dict(config.run.params or {})
         )
@@ -116,7 +118,16 @@ class RunSettings:
             postprocess=options,
             strict=choices.strict,
             mission=config,
+            altitude_frame=choices.altitude_frame,
         )
+
+
+def _check_altitude_frame(name: str, config: MissionConfig) -> None:
+    """One line (exit 2) for an unknown altitude frame or one the mission's firmware cannot
+    fly, before any planning."""
+    from uavplan.mission.altitude import check_altitude_frame
+
+    check_altitude_frame(name, config.firmware, "--altitude-frame")
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,6 +172,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
     """Plan ``world`` with ``settings``: search, then (when a path is found) post-processing,
     the mission, its geofence and rally points. Raises InputError for parameters that do not
     fit this world; an unsolved search is a MissionRun with no mission, not an error."""
+    from uavplan.mission.altitude import in_altitude_frame, world_ground
     from uavplan.mission.build import build_mission
     from uavplan.mission.fence import with_fence_and_rally
     from uavplan.mission.geo import origin_home
@@ -168,6 +180,11 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
     from uavplan.planning.presets import get_preset
     from uavplan.postprocess import postprocess
 
+    if settings.altitude_frame == "terrain" and world.terrain is None:
+        raise InputError(
+            "altitude frame: terrain needs a world with terrain (terrain: {file: DEM}) to give "
+            "each waypoint its height above the ground"
+        )
     parameters = settings.parameters.resolved(world)  # ordered pairs, with this world's defaults
     result, setup_s = plan(
         world, get_preset(settings.planner), settings.parameters, settings.budget, settings.seed
@@ -182,6 +199,10 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
         mission = with_fence_and_rally(
             mission, world, stages.waypoints, config.fence, config.rally, warn=warnings.append
         )
+        if settings.altitude_frame != "relative":
+            mission = in_altitude_frame(
+                mission, settings.altitude_frame, world_ground(world), "altitude frame"
+            )
     return MissionRun(
         settings=settings,
         world=world,

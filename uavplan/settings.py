@@ -40,6 +40,7 @@ class RunChoices:
     max_waypoints: int | None = None
     adaptive: bool | None = None
     strict: bool | None = None
+    altitude_frame: str | None = None  # relative | amsl | terrain (uavplan.mission.altitude)
 
 
 # Every default of a run, defined here only.
@@ -52,6 +53,7 @@ DEFAULTS = RunChoices(
     smooth=True,
     adaptive=False,
     strict=False,
+    altitude_frame="relative",
 )
 
 # A mission file describes a mission to be flown: its yaw/pitch limits are enforced (--strict)

@@ -22,6 +22,12 @@ if TYPE_CHECKING:
 # A command parses its options, calls the run API (uavplan.run) and prints.
 
 
+ALTITUDE_FRAME_HELP = (
+    "Waypoint altitudes: relative (above home, MAV_FRAME 3), amsl (0) or terrain (10, above "
+    "the world's DEM; ArduPilot only)"
+)
+
+
 def _on(flag: bool | None) -> str:
     return "on" if flag else "off"
 
@@ -39,6 +45,9 @@ def export_command(
     output: Path = typer.Option(
         ..., "--output", "-o", help="The file to write: .plan, .waypoints, .json or .geojson."
     ),
+    altitude_frame: str | None = typer.Option(
+        None, "--altitude-frame", help=ALTITUDE_FRAME_HELP + " (default: as saved)."
+    ),
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan, a QGC WPL 110 .waypoints file
     or a GeoJSON map (.geojson: reads the result's world file too, for its obstacles)."""
@@ -49,8 +58,25 @@ def export_command(
     if not isinstance(data, dict) or "mission" not in data:
         raise InputError(f"{result_file}: mission: missing (was the plan solved?)")
     mission = mission_from_document(data, str(result_file))
-    world = _result_world(result_file, data) if kind is MissionFormat.GEOJSON else None
+    # The terrain frame, to or from, needs the ground: the result's world.
+    terrain_items = any(int(item.frame) in (10, 11) for item in mission.items)
+    needs_world = kind is MissionFormat.GEOJSON or (
+        altitude_frame is not None and (altitude_frame == "terrain" or terrain_items)
+    )
+    world = _result_world(result_file, data) if needs_world else None
+    if altitude_frame is not None:
+        mission = _reframed(mission, altitude_frame, world)
     write_output(output, kind, data, mission, world)
+
+
+def _reframed(mission, name: str, world):
+    """``mission`` in the altitude frame ``name`` (export --altitude-frame); ``world`` (the
+    result's, checked against its digest) gives the ground for the terrain frame."""
+    from uavplan.mission.altitude import check_altitude_frame, in_altitude_frame, world_ground
+
+    check_altitude_frame(name, mission.firmware, "--altitude-frame")
+    ground = world_ground(world) if world is not None else None
+    return in_altitude_frame(mission, name, ground, "--altitude-frame")
 
 
 def _result_world(result_file: Path, data: dict[str, Any]):
@@ -168,6 +194,9 @@ def plan_command(
     upload: str | None = typer.Option(
         None, "--upload", help="Upload the mission to this MAVLink connection."
     ),
+    altitude_frame: str | None = typer.Option(
+        None, "--altitude-frame", help=ALTITUDE_FRAME_HELP + " (default relative)."
+    ),
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
     from uavplan.mission.config import load_mission_config
@@ -190,6 +219,7 @@ def plan_command(
         max_waypoints=max_waypoints,
         adaptive=adaptive,
         strict=strict,
+        altitude_frame=altitude_frame,
     )
     config = load_mission_config(mission_file) if mission_file is not None else None
     if world_file is None and (config is None or config.world is None):

@@ -62,6 +62,15 @@ class FirmwarePolicy:
             return fence_items(mission.fence)
         if mission_type == MAV_MISSION_TYPE_RALLY:
             return rally_items(mission.rally)
+        if self.name == PX4 and any(
+            normalise_frame(item.frame) == Frame.GLOBAL_TERRAIN_ALT for item in mission.items
+        ):
+            # Before anything is sent: PX4 has no terrain frame in missions.
+            raise InputError(
+                f"mission: items in MAV_FRAME_GLOBAL_TERRAIN_ALT (10) cannot be flown by "
+                f"{self.name}, which has no terrain frame in missions; export the mission "
+                "with --altitude-frame amsl or relative"
+            )
         if self.home_at_seq0:
             return (home_item(mission.home), *mission.items)
         return tuple(mission.items)

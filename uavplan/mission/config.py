@@ -61,6 +61,7 @@ from uavplan.fields import (
     expect_string,
     load_yaml_file,
 )
+from uavplan.mission.altitude import ALTITUDE_FRAMES
 from uavplan.mission.build import FINISHES, MissionSettings
 from uavplan.mission.fence import DEFAULT_FENCE_MARGIN_M, FenceSettings, Zone, rally_point
 from uavplan.mission.geo import geodetic_to_enu
@@ -138,6 +139,7 @@ _TOP_KEYS = (
     "postprocess",
     "fence",
     "rally",
+    "altitude_frame",
 )
 _FENCE_KEYS = ("enabled", "margin", "polygons", "circles")
 _POLYGON_KEYS = ("inclusion", "points", "latlon")
@@ -377,6 +379,13 @@ def mission_config_from_data(data: Any, source: Path, origin: Home | None = None
         run=RunChoices(
             **_optional(data, "planner", root, _planner, {}),
             **_optional(data, "postprocess", root, _postprocess, {}),
+            altitude_frame=_optional(
+                data,
+                "altitude_frame",
+                root,
+                lambda v, w: expect_choice(v, tuple(ALTITUDE_FRAMES), w),
+                None,
+            ),
         ),
         fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, frame), FenceSettings()),
         rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home, origin), ()),

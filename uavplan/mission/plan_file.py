@@ -8,7 +8,8 @@ SimpleMissionItem::load, MissionItem::load, GeoFenceController/RallyPointControl
   ``geoFence`` and ``rallyPoints`` are all present (QGC requires the three).
 - ``mission``: ``version`` 2, ``firmwareType`` (3 ArduPilot, 12 PX4), ``vehicleType``,
   ``cruiseSpeed``, ``hoverSpeed``, ``plannedHomePosition`` [lat, lon, alt AMSL],
-  ``globalPlanAltitudeMode`` (1 relative when every item is, else 0 mixed), ``items``.
+  ``globalPlanAltitudeMode`` (the items' mode when they share one frame: 1 relative, 2 AMSL,
+  4 terrain; else 0 mixed), ``items``.
 - Each item is a "SimpleItem": ``autoContinue``, ``command``, ``doJumpId`` (1..n),
   ``frame``, ``params`` (7: param1-4, latitude and longitude in degrees, altitude), NaN
   written as null (user-needs 11; QGC reads null back as NaN). Items with a position and a
@@ -180,7 +181,12 @@ def mission_to_plan(mission: Mission) -> dict[str, Any]:
     if mission.firmware not in FIRMWARE_TYPES:
         raise ValueError(f"unknown firmware {mission.firmware!r}")
     positioned_frames = {int(item.frame) for item in mission.items if item.has_position}
-    all_relative = positioned_frames <= {int(Frame.GLOBAL_RELATIVE_ALT)}
+    # One frame for every positioned item: its mode (relative when there are none), else mixed.
+    plan_mode = ALTITUDE_MODE_MIXED
+    if not positioned_frames:
+        plan_mode = ALTITUDE_MODE_RELATIVE
+    elif len(positioned_frames) == 1:
+        plan_mode = _ALTITUDE_MODE_BY_FRAME.get(positioned_frames.pop(), ALTITUDE_MODE_MIXED)
     home = mission.home
     return {
         "fileType": PLAN_FILE_TYPE,
@@ -189,9 +195,7 @@ def mission_to_plan(mission: Mission) -> dict[str, Any]:
         "mission": {
             "cruiseSpeed": float(mission.cruise_speed),
             "firmwareType": FIRMWARE_TYPES[mission.firmware],
-            "globalPlanAltitudeMode": (
-                ALTITUDE_MODE_RELATIVE if all_relative else ALTITUDE_MODE_MIXED
-            ),
+            "globalPlanAltitudeMode": plan_mode,
             "hoverSpeed": float(mission.hover_speed),
             "items": [
                 _item_to_plan(item, do_jump_id)
