@@ -378,6 +378,16 @@ class Terrain:
         )
         return np.where(small, bound, self.highest)
 
+    @cached_property
+    def _cells(self) -> np.ndarray:
+        """(NY−1, NX−1, 4) each cell's bilinear coefficients (A, B, C, D): the ground at
+        offsets (u, v) ∈ [0, 1]² in the cell is A + B·u + C·v + D·u·v."""
+        h = self.heights
+        h00, h10, h01, h11 = h[:-1, :-1], h[:-1, 1:], h[1:, :-1], h[1:, 1:]
+        return np.ascontiguousarray(
+            np.stack([h00, h10 - h00, h01 - h00, h00 - h10 - h01 + h11], -1)
+        )
+
     def lowest_heights(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """(K,) the least height above the ground along each segment a[k]→b[k] ((K, 3) each),
         exact for the bilinear surface (up to rounding)."""
@@ -385,41 +395,47 @@ class Terrain:
         b = np.asarray(b, dtype=float).reshape(-1, 3)
         count = len(a)
         ny, nx = self.heights.shape
-        gxa, gya = (a[:, 0] - self.x0) / self.dx, (a[:, 1] - self.y0) / self.dy
-        gu, gv = (b[:, 0] - self.x0) / self.dx - gxa, (b[:, 1] - self.y0) / self.dy - gya
+        scale = np.array([1.0 / self.dx, 1.0 / self.dy])
+        start = (a[:, :2] - (self.x0, self.y0)) * scale  # grid coordinates, (K, 2)
+        step = (b[:, :2] - a[:, :2]) * scale
         # The walk's breakpoints: t where the projection crosses an interior grid line.
-        tx, kx = _crossings(gxa, gu, nx)
-        ty, ky = _crossings(gya, gv, ny)
-        segment = np.arange(count)
-        ts = np.concatenate([np.zeros(count), np.ones(count), tx, ty])
-        ids = np.concatenate([segment, segment, kx, ky])
-        order = np.lexsort((ts, ids))
-        ts, ids = ts[order], ids[order]
-        same = ids[:-1] == ids[1:]
-        t0, t1, k = ts[:-1][same], ts[1:][same], ids[:-1][same]
-        # Each piece's cell, from its middle (robust: the ends may round onto a line).
-        tm = 0.5 * (t0 + t1)
-        # (np.minimum/np.maximum: np.clip's values without its Python wrappers' cost.)
-        i = np.minimum(np.maximum(np.floor(gxa[k] + tm * gu[k]), 0), nx - 2).astype(np.intp)
-        j = np.minimum(np.maximum(np.floor(gya[k] + tm * gv[k]), 0), ny - 2).astype(np.intp)
-        u0, v0, du, dv = gxa[k] - i, gya[k] - j, gu[k], gv[k]
-        az, dz = a[k, 2], b[k, 2] - a[k, 2]
-        h = self.heights
-        h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
-
-        def height(t: np.ndarray) -> np.ndarray:
-            u, v = u0 + t * du, v0 + t * dv
-            ground = (h00 * (1.0 - u) + h10 * u) * (1.0 - v) + (h01 * (1.0 - u) + h11 * u) * v
-            return az + t * dz - ground
-
-        # height(t) = c2 t² + c1 t + c0 with ground = A + B u + C v + D u v.
-        cross = h00 - h10 - h01 + h11
-        c2 = -cross * du * dv
-        c1 = dz - (h10 - h00) * du - (h01 - h00) * dv - cross * (u0 * dv + v0 * du)
+        tx, kx = _crossings(start[:, 0], step[:, 0], nx)
+        ty, ky = _crossings(start[:, 1], step[:, 1], ny)
+        if len(kx) + len(ky) == 0:  # every segment within one cell: one piece each
+            t0, t1, k = np.zeros(count), np.ones(count), np.arange(count)
+        else:
+            segment = np.arange(count)
+            ts = np.concatenate([np.zeros(count), np.ones(count), tx, ty])
+            ids = np.concatenate([segment, segment, kx, ky])
+            order = np.lexsort((ts, ids))
+            ts, ids = ts[order], ids[order]
+            same = ids[:-1] == ids[1:]
+            t0, t1, k = ts[:-1][same], ts[1:][same], ids[:-1][same]
+        # Per piece: the segment's grid start, grid step, z and climb (one gather).
+        per = np.column_stack([start, step, a[:, 2], b[:, 2] - a[:, 2]])[k]  # (P, 6)
+        du, dv, dz = per[:, 2], per[:, 3], per[:, 5]
+        # Each piece's cell, from its middle (robust: the ends may round onto a line);
+        # np.minimum/np.maximum: np.clip's values without its Python wrappers' cost.
+        at_start = per[:, :2] + t0[:, None] * per[:, 2:4]  # (P, 2) grid point at t0
+        middle = at_start + (0.5 * (t1 - t0))[:, None] * per[:, 2:4]
+        cell = np.minimum(np.maximum(np.floor(middle), 0.0), (nx - 2, ny - 2)).astype(np.intp)
+        coefficients = self._cells[cell[:, 1], cell[:, 0]]  # (P, 4)
+        big_a, big_b, big_c, big_d = coefficients.T
+        # The height over the piece in its own parameter s = t − t0 ∈ [0, t1 − t0] (well
+        # conditioned: the offsets in the cell stay within [0, 1]): c0 + c1 s + c2 s².
+        u, v = (at_start - cell).T
+        c0 = per[:, 4] + t0 * dz - (big_a + big_b * u + (big_c + big_d * u) * v)
+        c1 = dz - big_b * du - big_c * dv - big_d * (u * dv + v * du)
+        c2 = -big_d * du * dv
+        length = t1 - t0
         convex = c2 > 0
-        vertex = np.where(convex, -c1 / np.where(convex, 2.0 * c2, 1.0), t0)
-        vertex = np.minimum(np.maximum(vertex, t0), t1)
-        lowest = np.minimum(np.minimum(height(t0), height(t1)), height(vertex))
+        vertex = np.where(convex, -c1 / np.where(convex, 2.0 * c2, 1.0), 0.0)
+        vertex = np.minimum(np.maximum(vertex, 0.0), length)
+        lowest = np.minimum(
+            np.minimum(c0, c0 + length * (c1 + length * c2)), c0 + vertex * (c1 + vertex * c2)
+        )
+        if len(k) == count:
+            return lowest
         # Pieces come grouped by segment, each segment at least one: reduce per group.
         starts = np.flatnonzero(np.concatenate([[True], k[1:] != k[:-1]]))
         return np.minimum.reduceat(lowest, starts)
