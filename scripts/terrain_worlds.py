@@ -5,7 +5,8 @@ and compare the time per sample with the world's flat twin (the same bounds, sta
 no terrain).
 
 Each world: a 1″ DEM (.npz grid, ~30 m posts) with a ridge across the start-goal line (a
-random crest height and a pass), wavy foothills, and start and goal 30 m above the ground.
+random crest height and a pass), wavy foothills, 8 random towers (vertical cylinders, also in
+the flat twin), and start and goal 30 m above the ground.
 
 Usage: python scripts/terrain_worlds.py [--worlds 300] [--seed 23700] [--iterations 500]
 """
@@ -63,9 +64,21 @@ def write_world(folder: Path, rng: np.random.Generator, index: int) -> tuple[Pat
     )
     clearance = float(rng.uniform(10.0, 30.0))
     top = float(heights.max()) + clearance + rng.uniform(40.0, 150.0)
+    low_z = float(heights.min()) - 10.0
+    towers = "".join(
+        f"  - cylinder: {{center: [{cx:.1f}, {cy:.1f}], radius: {r:.1f}, z_min: {low_z:.1f}, "
+        f"z_max: {low_z + h:.1f}}}\n"
+        for cx, cy, r, h in zip(
+            rng.uniform(0.2, 0.8, 8) * side,
+            rng.uniform(0.2, 0.8, 8) * side,
+            rng.uniform(15.0, 50.0, 8),
+            rng.uniform(50.0, 400.0, 8),
+        )
+    )
     body = (
         f"bounds: {{min: [0, 0, {float(heights.min()) - 10:.1f}], max: [{side:.1f}, {side:.1f}, {top:.1f}]}}\n"
         f"start: [{0.05 * side:.1f}, {0.05 * side:.1f}, 0]\ngoal: [{0.95 * side:.1f}, {0.95 * side:.1f}, 0]\n"
+        "obstacles:\n" + towers
     )
     world = folder / f"terrain{index}.yaml"
     world.write_text(
