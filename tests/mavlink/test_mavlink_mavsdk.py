@@ -208,3 +208,23 @@ def test_fence_and_rally_round_trip_against_mavsdk(mavsdk_vehicle, session, firm
     clear_mission(policy, types=("fence", "rally"))
     assert {mavsdk_vehicle.clears.get(timeout=5) for _ in range(2)} == {1, 2}
     assert mavsdk_vehicle.complaints == []
+
+
+@pytest.mark.parametrize(
+    "frame", [Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL, Frame.GLOBAL_TERRAIN_ALT]
+)
+def test_each_altitude_frame_against_mavsdk(mavsdk_vehicle, session, frame):
+    # Issue 23: an upload in each altitude frame is taken as sent and reads back equal. Frame
+    # 10 is ArduPilot's only, so the session behaves as ArduPilot for all three.
+    as_ardupilot = Session(
+        session.link, replace(session.vehicle, firmware=ARDUPILOT, firmware_overridden=True)
+    )
+    base = make_mission(10, ARDUPILOT)
+    items = tuple(replace(i, frame=int(frame)) if i.has_position else i for i in base.items)
+    mission = replace(base, items=items)
+    report = upload_mission(mission, as_ardupilot)
+    assert report.verify is not None and report.verify.compared == len(items) + 1
+    raw = received_items(mavsdk_vehicle)
+    assert_mavsdk_holds(raw[1:], mission.items, first_seq=1)
+    assert {item.frame for item in raw[1:]} >= {int(frame)}
+    assert mavsdk_vehicle.complaints == []
