@@ -36,12 +36,17 @@ BAND = 1e-9
 # The segment test
 
 
+def _random_cases(first_seed: int, count: int = 80):
+    """(terrain, a, b) of 120 random segments over each of ``count`` random DEMs."""
+    for seed in range(first_seed, first_seed + count):
+        rng = np.random.default_rng(seed)
+        terrain = random_terrain(rng)
+        yield (terrain, *random_segments(rng, terrain, 120))
+
+
 def test_lowest_heights_match_an_independent_dense_check():
     worst = 0.0
-    for seed in range(80):
-        rng = np.random.default_rng(23_000 + seed)
-        terrain = random_terrain(rng)
-        a, b = random_segments(rng, terrain, 120)
+    for terrain, a, b in _random_cases(23_000):
         exact = terrain.lowest_heights(a, b)
         reference = reference_lowest(terrain, a, b)
         error = float(np.abs(exact - reference).max()) / world_scale(terrain)
@@ -51,10 +56,7 @@ def test_lowest_heights_match_an_independent_dense_check():
 
 def test_clear_verdicts_agree_with_the_dense_check_outside_the_band():
     checked = 0
-    for seed in range(80):
-        rng = np.random.default_rng(23_100 + seed)
-        terrain = random_terrain(rng)
-        a, b = random_segments(rng, terrain, 120)
+    for seed, (terrain, a, b) in enumerate(_random_cases(23_100)):
         scale = world_scale(terrain)
         clear = terrain.segments_clear(a, b, scale)
         margin = reference_lowest(terrain, a, b) - terrain.clearance

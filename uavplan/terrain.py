@@ -130,13 +130,21 @@ def read_hgt(path: Path, where: str) -> Dem:
         )
     step = _HGT_SIZES[posts] / 3600.0
     grid = np.memmap(path, dtype=">i2", mode="r", shape=(posts, posts))
+    return _geographic_dem(path, grid, HGT_VOID, south + 1.0, float(west), step, EGM96)
+
+
+def _geographic_dem(
+    path: Path, posts: np.ndarray, void: float, north: float, west: float, step: float, datum: str
+) -> Dem:
+    """A Dem of posts on a latitude/longitude grid, the first at (north, west), ``step``
+    degrees apart."""
     return Dem(
-        posts=grid,
-        void=HGT_VOID,
-        pixel=_geographic_pixel(south + 1.0, float(west), step),
+        posts=posts,
+        void=void,
+        pixel=_geographic_pixel(north, west, step),
         spacing_m=step * _DEGREE_M,
         geographic=True,
-        datum=EGM96,
+        datum=datum,
         sha256=_file_digest(path),
         source=str(path),
     )
@@ -164,16 +172,8 @@ def read_npz_grid(path: Path, where: str) -> Dem:
         raise InputError(f"{where}: {path}: step must be > 0 degrees, got {step:g}")
     void = float(content["void"]) if "void" in content else float("nan")
     datum = str(content["datum"]) if "datum" in content else EGM96
-    return Dem(
-        posts=heights,
-        void=void,
-        pixel=_geographic_pixel(float(content["north"]), float(content["west"]), step),
-        spacing_m=step * _DEGREE_M,
-        geographic=True,
-        datum=datum,
-        sha256=_file_digest(path),
-        source=str(path),
-    )
+    north, west = float(content["north"]), float(content["west"])
+    return _geographic_dem(path, heights, void, north, west, step, datum)
 
 
 def read_geotiff(path: Path, where: str) -> Dem:
