@@ -471,3 +471,10 @@ def test_the_bundled_real_dem_is_matplotlibs_sample():
         posts = bundled["heights"][int(row) : int(row) + 2, int(col) : int(col) + 2]
     ground = world.terrain.ground(np.zeros((1, 2)))[0] + world.origin.alt_amsl
     assert posts.min() - 1e-6 <= ground <= posts.max() + 1e-6
+
+
+def test_a_terrain_world_rebuilds_from_its_data_anywhere(ridge, tmp_path):
+    # A benchmark's worker rebuilds worlds from World.to_dict() with the world's key as source.
+    world = load_world(ridge)
+    elsewhere = world_from_data(world.to_dict(), source=str(tmp_path / "other" / "key.yaml"))
+    assert elsewhere.digest == world.digest

@@ -119,7 +119,7 @@ class World:
     buildings_sha256: str = ""
     notes: tuple[str, ...] = ()
     terrain: Terrain | None = None
-    # The terrain file as the world file named it (for to_dict) and its voids policy.
+    # The terrain file (its absolute path, for to_dict) and its voids policy.
     terrain_spec: dict[str, str] = field(default_factory=dict)
 
     @property
@@ -371,7 +371,11 @@ def _terrain(
         origin.alt_amsl,
     )
     terrain = local_terrain(read_dem(path, place), frame, clearance, voids == "fill", place)
-    given = {"file": name} if voids == "refuse" else {"file": name, "voids": voids}
+    # The file by its absolute path, so that the world's data (to_dict) loads from anywhere
+    # on this machine (a benchmark's workers rebuild worlds from it).
+    given = {"file": str(path.resolve())}
+    if voids != "refuse":
+        given["voids"] = voids
     return terrain, given
 
 
