@@ -57,6 +57,8 @@ def write_world(folder: Path, rng: np.random.Generator, index: int) -> tuple[Pat
         heights = heights + rng.uniform(5.0, 25.0) * np.sin(
             k * (np.cos(angle) * x + np.sin(angle) * y) + rng.uniform(0, 6.3)
         )
+    # z = 0 (the origin, the mission's home) at the lowest ground: every start is above home.
+    heights = heights - heights.min()
     alt = 200.0
     grid = folder / f"dem{index}.npz"
     np.savez(
