@@ -387,7 +387,7 @@ def _plan_fails(world: Path) -> str:
     [
         ({"start_agl": 5}, "start: (100, 500, "),
         ({"goal_agl": -3}, "lies below the ground"),
-        ({"start_agl": 19.0}, "closer to the ground than the terrain clearance"),
+        ({"start_agl": 19.0}, "19 m above the ground (at z = "),
         ({"terrain": {"file": "N36W085.hgt", "voids": "maybe"}}, "terrain.voids: must be one of"),
         ({"terrain": {"file": "N36W085.hgt", "colour": 1}}, "terrain.colour: unknown key"),
         ({"terrain": {"file": "missing.hgt"}}, "no such file"),

@@ -501,20 +501,8 @@ def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
             f"{_format_point(point)} lies outside the bounds "
             f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}"
         )
-    terrain = world.terrain
-    if terrain is not None:
-        height = float(terrain.height_above(point[None, :])[0])
-        if not terrain.points_clear(point[None, :], world.scale)[0]:
-            ground = float(terrain.ground(point[None, :2])[0])
-            under = "below the ground" if height < 0 else "closer to the ground"
-            where.fail(
-                f"{_format_point(point)} lies {under} than the terrain clearance "
-                f"({height:.3g} m above the ground at z = {ground:.6g} m, "
-                f"terrain_clearance {terrain.clearance:g} m)"
-                if height >= 0
-                else f"{_format_point(point)} lies {under} ({-height:.3g} m under it: the "
-                f"ground is at z = {ground:.6g} m; terrain_clearance {terrain.clearance:g} m)"
-            )
+    if world.terrain is not None:
+        _check_above_ground(world.terrain, point, world.scale, where)
     distances = signed_distances(world, point[None, :])[0]
     distance = float(distances.min()) if len(distances) else math.inf
     if distance < world.margin:
@@ -523,6 +511,23 @@ def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
             f"{_format_point(point)} lies {inside} (clearance {distance:.3g} m, "
             f"margin {world.margin:g} m)"
         )
+
+
+def _check_above_ground(terrain: Terrain, point: np.ndarray, scale: float, where: Where) -> None:
+    """One line when ``point`` (3,) is under the ground or nearer to it than the clearance."""
+    if terrain.points_clear(point[None, :], scale)[0]:
+        return
+    height = float(terrain.height_above(point[None, :])[0])
+    ground = float(terrain.ground(point[None, :2])[0])
+    if height < 0:
+        where.fail(
+            f"{_format_point(point)} lies below the ground ({-height:.3g} m under it; the "
+            f"ground is at z = {ground:.6g} m)"
+        )
+    where.fail(
+        f"{_format_point(point)} lies {height:.3g} m above the ground (at z = {ground:.6g} m), "
+        f"closer than terrain_clearance {terrain.clearance:g} m"
+    )
 
 
 def _format_point(point: np.ndarray) -> str:
