@@ -4,6 +4,7 @@ test along segments against an independent dense check."""
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,8 @@ from typer.testing import CliRunner
 from uavplan.cli import app
 from uavplan.errors import InputError
 from uavplan.geometry import points_free, segments_free, signed_distance
+from uavplan.mission.geo import enu_to_geodetic
+from uavplan.mission.items import Home
 from uavplan.planning.middle import choose_middle_point
 from uavplan.run import RunSettings, plan_mission
 from uavplan.settings import RunChoices
@@ -478,3 +481,33 @@ def test_a_terrain_world_rebuilds_from_its_data_anywhere(ridge, tmp_path):
     world = load_world(ridge)
     elsewhere = world_from_data(world.to_dict(), source=str(tmp_path / "other" / "key.yaml"))
     assert elsewhere.digest == world.digest
+
+
+def test_buildings_stand_on_the_terrain(ridge):
+    # A 20 m square building, 10 m tall, on the ridge's slope east of the crest.
+    world = load_world(ridge)
+    anchor = Home.from_degrees(world.origin.lat, world.origin.lon, world.origin.alt_amsl)
+    corners = np.array([[950.0, 480.0], [970.0, 480.0], [970.0, 500.0], [950.0, 500.0]])
+    ring = enu_to_geodetic(np.column_stack([corners, np.zeros(4)]), anchor)[:, :2]
+    feature = {
+        "type": "Feature",
+        "properties": {"height": 10},
+        "geometry": {
+            "type": "Polygon",
+            "coordinates": [[*ring[:, ::-1].tolist(), ring[0, ::-1].tolist()]],
+        },
+    }
+    (ridge.parent / "one.geojson").write_text(
+        json.dumps({"type": "FeatureCollection", "features": [feature]})
+    )
+    data = yaml.safe_load(ridge.read_text())
+    data["buildings"] = {"file": "one.geojson"}
+    ridge.write_text(yaml.safe_dump(data))
+    world = load_world(ridge)
+    (z_min,), (z_max,) = world.prisms.z_min, world.prisms.z_max
+    # Sampled ground under the footprint: the prism reaches below its lowest and 10 m above
+    # its highest.
+    xs, ys = np.meshgrid(np.linspace(950, 970, 21), np.linspace(480, 500, 21))
+    under = world.terrain.ground(np.column_stack([xs.ravel(), ys.ravel()]))
+    assert z_min <= under.min() and z_max >= under.max() + 10.0
+    assert z_max - z_min < 10.0 + 3.0 * (under.max() - under.min()) + 60.0

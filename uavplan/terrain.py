@@ -278,6 +278,19 @@ class Terrain:
         p = np.asarray(xy, dtype=float).reshape(-1, np.shape(xy)[-1])
         return self._bilinear(*self._grid(p[:, 0], p[:, 1]))
 
+    def ground_range(self, low: np.ndarray, high: np.ndarray) -> tuple[float, float]:
+        """The lowest and highest ground over the horizontal box ``low``..``high`` ((2,) each),
+        bounded by the nodes of the cells the box meets (the bilinear surface of a cell lies
+        between its corners): never above the true lowest, never below the true highest."""
+        ny, nx = self.heights.shape
+        origin, cell = np.array([self.x0, self.y0]), np.array([self.dx, self.dy])
+        first = np.floor((np.asarray(low, float) - origin) / cell).astype(int)
+        last = np.floor((np.asarray(high, float) - origin) / cell).astype(int) + 1
+        i0, j0 = np.clip(first, 0, [nx - 2, ny - 2])
+        i1, j1 = np.clip(last, 1, [nx - 1, ny - 1])
+        nodes = self.heights[j0 : j1 + 1, i0 : i1 + 1]
+        return float(nodes.min()), float(nodes.max())
+
     def height_above(self, points: np.ndarray) -> np.ndarray:
         """(N,) height of each (N, 3) point above the ground under it (negative below)."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)

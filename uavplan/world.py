@@ -278,11 +278,13 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     start = expect_vector(top["start"], root / "start", 3)
     goal = expect_vector(top["goal"], root / "goal", 3)
     origin = origin_from_data(top["origin"], root / "origin") if "origin" in top else None
+    terrain, terrain_spec = _terrain(top, origin, low, high, root)
     items, buildings = top.get("obstacles", []), None
     if "buildings" in top:
-        items, buildings = _with_buildings(top["buildings"], items, origin, low, high, source)
+        items, buildings = _with_buildings(
+            top["buildings"], items, origin, low, high, source, terrain
+        )
     spheres, cylinders, boxes, prisms = _obstacles(items, root / "obstacles")
-    terrain, terrain_spec = _terrain(top, origin, low, high, root)
     if terrain is not None:
         start = _above_ground(top, "start_agl", start, terrain, root)
         goal = _above_ground(top, "goal_agl", goal, terrain, root)
@@ -318,8 +320,10 @@ def _with_buildings(
     low: np.ndarray,
     high: np.ndarray,
     source: str,
+    terrain: Terrain | None = None,
 ) -> tuple[list[Any], Any]:
-    """The obstacle items with the buildings file's prisms after them, and the Buildings."""
+    """The obstacle items with the buildings file's prisms after them, and the Buildings.
+    With terrain, each building stands on the ground (``_on_ground``)."""
     from uavplan.mapdata import buildings_spec, load_buildings  # shapely: only for maps
     from uavplan.mission.items import Home
 
@@ -332,7 +336,22 @@ def _with_buildings(
     listed = items if isinstance(items, list) else [] if items is None else items
     if not isinstance(listed, list):
         return listed, buildings  # _obstacles reports it
-    return [*listed, *buildings.obstacles()], buildings
+    placed = [_on_ground(item, terrain) for item in buildings.obstacles()]
+    return [*listed, *placed], buildings
+
+
+def _on_ground(item: dict[str, Any], terrain: Terrain | None) -> dict[str, Any]:
+    """A building's prism item standing on the terrain: its heights, measured from the ground,
+    become z from the lowest ground under its footprint (base) to the highest plus its height
+    (roof): on a slope the prism encloses the building, never less."""
+    if terrain is None:
+        return item
+    body = dict(item["prism"])
+    footprint = np.asarray(body["footprint"], dtype=float)
+    lowest, highest = terrain.ground_range(footprint.min(axis=0), footprint.max(axis=0))
+    body["z_min"] = float(body["z_min"]) + lowest
+    body["z_max"] = float(body["z_max"]) + highest
+    return {"prism": body}
 
 
 _TERRAIN_KEYS = ("terrain", "terrain_clearance", "start_agl", "goal_agl")
