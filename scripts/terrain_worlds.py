@@ -139,6 +139,8 @@ def main() -> None:
                 per = run.result.time_s / max(run.result.samples, 1)
                 flat_per = twin.result.time_s / max(twin.result.samples, 1)
                 ratios[planner].append(per / flat_per)
+            # Progress, one line a world (the summary comes at the end).
+            print(f"world {index}: {world.terrain.shape} DEM nodes", file=sys.stderr, flush=True)
     for planner in PLANNERS:
         r = ratios[planner]
         print(
