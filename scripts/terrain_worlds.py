@@ -136,17 +136,20 @@ def main() -> None:
                 for path in (s.raw_path, s.pruned_path, s.smoothed_path, s.waypoints):
                     lowest = reference_lowest(world.terrain, path[:-1], path[1:])
                     below[planner] += int((lowest < world.terrain.clearance - band).sum())
-                per = run.result.time_s / max(run.result.samples, 1)
-                flat_per = twin.result.time_s / max(twin.result.samples, 1)
-                ratios[planner].append(per / flat_per)
+                # Per sample only where both runs drew the whole budget (a twin whose straight
+                # line is free ends after a handful of samples: no per-sample cost to compare).
+                if run.result.samples == twin.result.samples == args.iterations:
+                    per = run.result.time_s / run.result.samples
+                    ratios[planner].append(per / (twin.result.time_s / twin.result.samples))
             # Progress, one line a world (the summary comes at the end).
             print(f"world {index}: {world.terrain.shape} DEM nodes", file=sys.stderr, flush=True)
     for planner in PLANNERS:
-        r = ratios[planner]
+        r = ratios[planner] or [float("nan")]
         print(
             f"{planner}: {args.worlds} worlds (seed {args.seed}, {args.iterations} samples): "
             f"segments below the clearance {below[planner]}, crashes {crashes[planner]}, "
-            f"unsolved {unsolved[planner]}; time per sample / flat twin's: median "
+            f"unsolved {unsolved[planner]}; time per sample / flat twin's, over the "
+            f"{len(ratios[planner])} pairs that drew the whole budget: median "
             f"{statistics.median(r):.2f}, max {max(r):.2f}"
         )
 
