@@ -252,6 +252,8 @@ def _write_tiff(path: Path, crs, transform, heights: np.ndarray, nodata=None) ->
     return path
 
 
+# rasterio.transform.from_origin itself warns of Affine * (rasterio 1.4).
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
 def test_geotiff_in_geographic_and_projected_crs(tmp_path):
     rasterio = pytest.importorskip("rasterio")
     from rasterio.transform import from_origin
@@ -290,6 +292,8 @@ def test_geotiff_in_geographic_and_projected_crs(tmp_path):
     assert rasterio  # imported for the skip
 
 
+# rasterio.transform.from_origin itself warns of Affine * (rasterio 1.4).
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
 def test_geotiff_nodata_is_a_void(tmp_path):
     pytest.importorskip("rasterio")
     from rasterio.transform import from_origin
