@@ -39,6 +39,7 @@ nav:
   - Exit codes: exit-codes.md
   # Pages other branches add (the lead puts them here at merge):
   #   limits.md, corners.md, uploads.md
+  - Terrain and altitude frames: terrain.md
   - Maps and GeoJSON: maps.md
   - Buildings as prisms: prisms.md
   - Writing these docs: contributing.md

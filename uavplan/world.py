@@ -16,9 +16,15 @@ obstacles:
                holes: []}   # a vertical extrusion of a simple polygon (either winding)
 origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
 buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
+terrain: {file: N36W085.hgt}                 # needs origin; or .tif (extra geo), .npz; voids: fill
+terrain_clearance: 20.0                      # metres above the ground on every checked segment
+start_agl: 30.0                              # optional: start's z from the ground (goal_agl too)
 ```
 
 A footprint is ``[x, y]`` vertices, closed or not; ``holes`` (optional) are rings inside it.
+``terrain`` (uavplan.terrain) puts the ground under the world: z stays the height above
+``origin.alt_amsl``, so the ground is at dem(x, y) − alt_amsl.
+
 ``buildings`` (uavplan.mapdata, loaded only then) adds one prism per polygon of a GeoJSON file.
 
 Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wrong``.
@@ -26,13 +32,14 @@ Every problem with a file is one ``InputError`` line: ``FILE: FIELD: what is wro
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -57,9 +64,12 @@ from uavplan.geometry import (
     PointField,
     SegmentChecker,
     Spheres,
-    signed_distance,
+    signed_distances,
 )
 from uavplan.prisms import Prisms, clean_ring, footprint_problem
+
+if TYPE_CHECKING:
+    from uavplan.terrain import Terrain
 
 
 @dataclass(frozen=True)
@@ -103,6 +113,9 @@ class World:
     # The buildings file's SHA-256 (the digest covers it) and what reading it warned.
     buildings_sha256: str = ""
     notes: tuple[str, ...] = ()
+    terrain: Terrain | None = None
+    # The terrain file (its absolute path, for to_dict) and its voids policy.
+    terrain_spec: dict[str, str] = field(default_factory=dict)
 
     @property
     def obstacle_count(self) -> int:
@@ -139,6 +152,7 @@ class World:
             cylinders=self.cylinders,
             boxes=self.boxes,
             prisms=self.prisms,
+            terrain=self.terrain,
         )
 
     @property
@@ -162,6 +176,12 @@ class World:
         content = {k: v for k, v in self.to_dict().items() if k != "name"}
         if self.buildings_sha256:
             content["buildings_sha256"] = self.buildings_sha256
+        if self.terrain is not None:
+            # The DEM's content and how it was read, not where the file lies.
+            content["terrain"] = {
+                "sha256": self.terrain.sha256,
+                "voids": self.terrain_spec.get("voids", "refuse"),
+            }
         text = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
 
@@ -204,6 +224,9 @@ class World:
                 "lon": self.origin.lon,
                 "alt_amsl": self.origin.alt_amsl,
             }
+        if self.terrain is not None:
+            data["terrain"] = dict(self.terrain_spec)
+            data["terrain_clearance"] = self.terrain.clearance
         data["obstacles"] = obstacles
         return data
 
@@ -231,7 +254,7 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     top = require_keys(
         expect_mapping(data, root),
         ("bounds", "start", "goal"),
-        ("name", "safety_margin", "obstacles", "origin", "buildings"),
+        ("name", "safety_margin", "obstacles", "origin", "buildings", *_TERRAIN_KEYS),
         root,
     )
     name = expect_string(top["name"], root / "name") if "name" in top else ""
@@ -250,11 +273,15 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
     start = expect_vector(top["start"], root / "start", 3)
     goal = expect_vector(top["goal"], root / "goal", 3)
     origin = origin_from_data(top["origin"], root / "origin") if "origin" in top else None
+    terrain, terrain_spec = _terrain(top, origin, low, high, root)
     spheres, cylinders, boxes, prisms = _obstacles(top.get("obstacles", []), root / "obstacles")
     buildings = None
     if "buildings" in top:
         buildings = _buildings(top["buildings"], origin, low, high, source)
-        prisms = _with_footprints(prisms, buildings.footprints)
+        prisms = _with_footprints(prisms, [_on_ground(f, terrain) for f in buildings.footprints])
+    if terrain is not None:
+        start = _above_ground(top, "start_agl", start, terrain, root)
+        goal = _above_ground(top, "goal_agl", goal, terrain, root)
     world = World(
         bounds_min=low,
         bounds_max=high,
@@ -269,7 +296,9 @@ def world_from_data(data: Any, source: str = "<world>") -> World:
         source=source,
         origin=origin,
         buildings_sha256="" if buildings is None else buildings.sha256,
-        notes=() if buildings is None else buildings.notes(),
+        notes=(() if buildings is None else buildings.notes()) + _terrain_notes(terrain),
+        terrain=terrain,
+        terrain_spec=terrain_spec,
     )
     _check_endpoint(world, start, root / "start")
     _check_endpoint(world, goal, root / "goal")
@@ -301,6 +330,77 @@ def _with_footprints(prisms: Prisms, footprints) -> Prisms:
         np.concatenate([prisms.z_min, [f.z_min for f in footprints]]),
         np.concatenate([prisms.z_max, [f.z_max for f in footprints]]),
     )
+
+def _on_ground(footprint: Any, terrain: Terrain | None) -> Any:
+    """A building's footprint standing on the terrain: its heights, measured from the ground,
+    become z from the lowest ground under its footprint (base) to the highest plus its height
+    (roof): on a slope the prism encloses the building, never less."""
+    if terrain is None:
+        return footprint
+    lowest, highest = terrain.ground_range(footprint.shell.min(axis=0), footprint.shell.max(axis=0))
+    return dataclasses.replace(
+        footprint, z_min=footprint.z_min + lowest, z_max=footprint.z_max + highest
+    )
+
+
+_TERRAIN_KEYS = ("terrain", "terrain_clearance", "start_agl", "goal_agl")
+_VOIDS = ("refuse", "fill")
+
+
+def _terrain(
+    top: dict, origin: GeoOrigin | None, low: np.ndarray, high: np.ndarray, root: Where
+) -> tuple[Terrain | None, dict[str, str]]:
+    """The world's terrain (None without ``terrain:``) and its spec as given."""
+    if "terrain" not in top:
+        for key in _TERRAIN_KEYS[1:]:
+            if key in top:
+                (root / key).fail("needs a terrain (terrain: {file: DEM})")
+        return None, {}
+    from uavplan.terrain import LocalFrame, local_terrain, read_dem
+
+    where = root / "terrain"
+    spec = require_keys(expect_mapping(top["terrain"], where), ("file",), ("voids",), where)
+    name = expect_string(spec["file"], where / "file")
+    voids = expect_string(spec.get("voids", "refuse"), where / "voids")
+    if voids not in _VOIDS:
+        (where / "voids").fail(f"must be one of {', '.join(_VOIDS)}, got {voids!r}")
+    if origin is None:
+        where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the DEM")
+    clearance = expect_non_negative(top.get("terrain_clearance", 0.0), root / "terrain_clearance")
+    place = f"{root.source}: terrain.file"  # how read_dem names it in an error
+    path = Path(root.source).parent / name
+    frame = LocalFrame(
+        float(low[0]),
+        float(low[1]),
+        float(high[0]),
+        float(high[1]),
+        origin.lat,
+        origin.lon,
+        origin.alt_amsl,
+    )
+    terrain = local_terrain(read_dem(path, place), frame, clearance, voids == "fill", place)
+    # The file by its absolute path, so that the world's data (to_dict) loads from anywhere
+    # on this machine (a benchmark's workers rebuild worlds from it).
+    given = {"file": str(path.resolve())}
+    if voids != "refuse":
+        given["voids"] = voids
+    return terrain, given
+
+
+def _above_ground(
+    top: dict, key: str, point: np.ndarray, terrain: Terrain, root: Where
+) -> np.ndarray:
+    """``point`` with its z set ``top[key]`` metres above the ground under it, if given."""
+    if key not in top:
+        return point
+    height = expect_number(top[key], root / key)
+    return np.array([point[0], point[1], terrain.ground(point[None, :2])[0] + height])
+
+
+def _terrain_notes(terrain: Terrain | None) -> tuple[str, ...]:
+    if terrain is None or not terrain.voids_filled:
+        return ()
+    return (f"terrain: {terrain.voids_filled} void DEM posts filled from their neighbours",)
 
 
 def _obstacles(items: Any, where: Where) -> tuple[Spheres, Cylinders, Boxes, Prisms]:
@@ -406,13 +506,33 @@ def _check_endpoint(world: World, point: np.ndarray, where: Where) -> None:
             f"{_format_point(point)} lies outside the bounds "
             f"{_format_point(world.bounds_min)}..{_format_point(world.bounds_max)}"
         )
-    distance = float(signed_distance(world, point[None, :])[0])
+    if world.terrain is not None:
+        _check_above_ground(world.terrain, point, world.scale, where)
+    distances = signed_distances(world, point[None, :])[0]
+    distance = float(distances.min()) if len(distances) else math.inf
     if distance < world.margin:
         inside = "inside an obstacle" if distance < 0 else "within the safety margin of an obstacle"
         where.fail(
             f"{_format_point(point)} lies {inside} (clearance {distance:.3g} m, "
             f"margin {world.margin:g} m)"
         )
+
+
+def _check_above_ground(terrain: Terrain, point: np.ndarray, scale: float, where: Where) -> None:
+    """One line when ``point`` (3,) is under the ground or nearer to it than the clearance."""
+    if terrain.points_clear(point[None, :], scale)[0]:
+        return
+    height = float(terrain.height_above(point[None, :])[0])
+    ground = float(terrain.ground(point[None, :2])[0])
+    if height < 0:
+        where.fail(
+            f"{_format_point(point)} lies below the ground ({-height:.3g} m under it; the "
+            f"ground is at z = {ground:.6g} m)"
+        )
+    where.fail(
+        f"{_format_point(point)} lies {height:.3g} m above the ground (at z = {ground:.6g} m), "
+        f"closer than terrain_clearance {terrain.clearance:g} m"
+    )
 
 
 def _format_point(point: np.ndarray) -> str:
