@@ -249,7 +249,7 @@ def test_vehicle_command_serves_an_upload(tmp_path):
     summary = json.loads(stdout)
     assert summary["schema"] == 1 and summary["command"] == "vehicle"
     kinds = [event["kind"] for event in summary["events"]]
-    assert kinds[:2] == ["upload", "download"] and "refused" in kinds
+    assert kinds[:3] == ["download", "upload", "download"] and "refused" in kinds  # read first
     assert summary["mission_items"] == 6
 
 

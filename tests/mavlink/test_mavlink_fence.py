@@ -11,8 +11,11 @@ import pytest
 from support import CONNECT, FAST, address, make_mission
 from test_mavlink_commands import FAST_ARGS, invoke
 
-from uavplan.errors import EXIT_FAILED, VehicleRefusedError
+from uavplan.errors import EXIT_FAILED
 from uavplan.mavlink.transfer import (
+    HOLDS_NEW,
+    HOLDS_OTHER,
+    UploadIncompleteError,
     MAV_MISSION_DENIED,
     clear_mission,
     compare_items,
@@ -100,13 +103,36 @@ def test_a_vehicle_that_refuses_a_fence(make_vehicle, firmware):
     faults = Faults(reject=Rejection(MAV_MISSION_DENIED, on="count", mission_type="fence"))
     vehicle = make_vehicle(firmware, faults)
     mission = fenced_mission(firmware)
-    with pytest.raises(VehicleRefusedError) as caught:
+    with pytest.raises(UploadIncompleteError) as caught:
         upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
-    assert "refused the fence upload: MAV_MISSION_DENIED" in str(caught.value)
+    message = str(caught.value)
+    assert "refused the fence upload: MAV_MISSION_DENIED" in message
+    assert "the vehicle now holds: mission the new one" in message
     assert caught.value.exit_code == EXIT_FAILED
-    # The mission went first and is held; the fence is not.
+    # The mission went first and is held; the fence is not; the rally was never tried.
     assert len(vehicle.held("mission")) == len(mission.items) + (firmware == ARDUPILOT)
     assert vehicle.held("fence") == ()
+    report = caught.value.report
+    assert [(h.mission_type, h.state) for h in report.holdings] == [
+        ("mission", HOLDS_NEW),
+        ("fence", HOLDS_OTHER),
+        ("rally", HOLDS_OTHER),
+    ]
+    assert not report.complete and report.holdings[1].items == 0
+
+
+def test_a_failed_upload_resumes_where_the_vehicle_says(make_vehicle, open_session):
+    """Rerunning the upload skips the types the vehicle holds already, by a read-back."""
+    vehicle = make_vehicle(PX4)
+    mission = fenced_mission()
+    vehicle.set_mission(mission.items)  # as a first run that failed after the mission
+    session = open_session(vehicle)
+    report = upload_mission(mission, session, transfer=FAST)
+    assert [part.already_held for part in report.parts] == [True, False, False]
+    assert report.complete and report.parts[0].verify is not None
+    assert [event.kind for event in vehicle.events][:1] == ["download"]
+    assert len(vehicle.events_of("upload")) == 2  # the fence and the rally, not the mission
+    assert vehicle.held("fence") == fence_items(mission.fence)
 
 
 def test_types_choose_what_goes_up(make_vehicle):

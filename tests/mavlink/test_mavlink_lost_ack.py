@@ -50,6 +50,9 @@ def test_a_lost_final_ack_ends_verified_when_the_vehicle_holds_the_mission(make_
     assert compare_items(mission.items, held(vehicle, firmware)) == ()
 
     again = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
+    assert again.main.already_held  # read back equal: not uploaded again
+    other = make_mission(18)
+    again = upload_mission(other, address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert again.main.final_ack == FINAL_ACK_RECEIVED  # only the first ACK was dropped
 
 
@@ -60,7 +63,10 @@ def test_a_lost_final_ack_and_a_different_mission_is_a_failure(make_vehicle, fir
         upload_mission(make_mission(12), address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert caught.value.exit_code == EXIT_FAILED
     if firmware == ARDUPILOT:
-        assert "final MISSION_ACK did not come and the read-back differs" in str(caught.value)
+        # The read-back after the lost ACK differed: the vehicle evidently did not take the
+        # upload, so it went again; its ACK came, and the verify that followed differed too.
+        assert len(vehicle.events_of("upload")) == 2
+    assert "the vehicle holds a different mission" in str(caught.value)
     (difference,) = caught.value.differences
     assert difference.seq == 5 and difference.field == "lat_e7 (x)"
 

@@ -15,9 +15,11 @@ from uavplan.mavlink.transfer import (
     MAV_MISSION_ERROR,
     MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_NO_SPACE,
+    MAV_MISSION_OPERATION_CANCELLED,
     ClearMachine,
     DownloadMachine,
     Peer,
+    RoundTrips,
     Step,
     TransferOptions,
     UploadMachine,
@@ -110,13 +112,57 @@ def test_count_is_resent_on_timeout_then_the_upload_times_out():
     assert isinstance(machine.error, LinkError) and "3 tries" in str(machine.error)
 
 
-def test_after_silence_the_last_requested_item_is_resent_not_another():
-    machine = upload_machine(3)
+def test_silence_mid_upload_restarts_it_with_a_new_count_and_no_item_resent():
+    """Resending an item the vehicle did not ask for restarts MAVSDK's re-request timer; a
+    vehicle that stops asking has given up: begin again (``retries`` times at most)."""
+    machine = UploadMachine(make_mission(3).items, PEER, OPTIONS, DIALECT, silence=0.5)
     machine.start(0.0)
     machine.on_message(request(0), 0.0)
     machine.on_message(request(1), 0.1)
-    (again,) = machine.on_tick(1.1)
-    assert again.get_type() == "MISSION_ITEM_INT" and again.seq == 1
+    assert machine.on_tick(0.59) == [] and machine.wake_at == pytest.approx(0.6)
+    (again,) = machine.on_tick(0.6)
+    assert again.get_type() == "MISSION_COUNT" and again.count == 3
+    assert machine.restarts == 1 and machine.step is Step.SEND_COUNT and not machine.served
+    serve_all(machine, 0.7)
+    machine.on_message(ack(MAV_MISSION_ACCEPTED), 0.8)
+    assert machine.step is Step.DONE and machine.stats().restarts == 1
+
+
+def test_restarts_are_bounded_by_the_retries():
+    machine = UploadMachine(make_mission(3).items, PEER, OPTIONS, DIALECT, silence=0.5)
+    machine.start(0.0)
+    now = 0.0
+    for _ in range(OPTIONS.retries + 1):
+        machine.on_message(request(0), now)
+        now = machine.wake_at
+        machine.on_tick(now)
+    assert machine.step is Step.FAILED and machine.restarts == OPTIONS.retries
+    assert isinstance(machine.error, LinkError) and "no restart helped" in str(machine.error)
+
+
+def test_an_operation_cancelled_restarts_at_once_an_error_once_held():
+    machine = upload_machine(3)
+    machine.start(0.0)
+    machine.on_message(request(0), 0.0)
+    (count,) = machine.on_message(ack(MAV_MISSION_OPERATION_CANCELLED), 0.1)  # ArduPilot gave up
+    assert count.get_type() == "MISSION_COUNT" and machine.restarts == 1
+    machine.on_message(request(0), 0.2)
+    machine.on_message(ack(MAV_MISSION_ERROR), 0.3)  # PX4: "no transfer"
+    assert machine.on_tick(1.2) == [] and machine.restarts == 1  # held for timeout first
+    (count,) = machine.on_tick(1.3)
+    assert count.get_type() == "MISSION_COUNT" and machine.restarts == 2
+
+
+def test_an_error_to_the_count_is_not_final_while_the_count_is_resent():
+    """PX4 answers MISSION_COUNT with MAV_MISSION_ERROR while it still serves a download."""
+    machine = upload_machine(3)
+    machine.start(0.0)
+    machine.on_message(ack(MAV_MISSION_ERROR), 0.1)
+    sent = [machine.on_tick(t) for t in (1.0, 2.0)]
+    assert all(out and out[0].get_type() == "MISSION_COUNT" for out in sent)
+    serve_all(machine, 2.1)
+    machine.on_message(ack(MAV_MISSION_ACCEPTED), 2.2)
+    assert machine.step is Step.DONE and machine.restarts == 0
 
 
 def test_a_lost_final_ack_is_a_link_error_saying_so():
@@ -169,22 +215,28 @@ def test_download_asks_in_order_and_drops_duplicates():
     assert compare_items(items[:2], machine.items) == ()
 
 
-def test_download_re_requests_on_item_timeout_then_gives_up():
+def test_download_re_requests_then_asks_for_the_list_again_then_gives_up():
     machine = DownloadMachine(PEER, OPTIONS, DIALECT)
     machine.start(0.0)
+    count = wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0))
     # The count comes after 0.1 s: a round trip of 0.1 s, 3 x that is above item_timeout.
-    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.1)
+    machine.on_message(count, 0.1)
     (again,) = machine.on_tick(0.31)
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
-    # Re-asked every item_timeout for as long as the retries at timeout would wait:
-    # 3 attempts x 1.0 s after the count, 15 requests in all.
-    requests, now = 2, 0.31
+    for restart in range(1, OPTIONS.retries + 1):
+        # 2 x attempts requests for seq 0 unanswered: the vehicle dropped the download.
+        sent = []
+        while not sent or sent[-1].get_type() == "MISSION_REQUEST_INT":
+            sent += machine.on_tick(machine.wake_at)
+        assert len(sent) == (5 if restart == 1 else 6) - 1 + 1
+        assert sent[-1].get_type() == "MISSION_REQUEST_LIST" and machine.restarts == restart
+        assert machine.items == [] and machine.step is Step.REQUEST_LIST
+        (first,) = machine.on_message(count, machine.wake_at - 0.5)
+        assert first.seq == 0
     while machine.error is None:
-        now = machine.wake_at
-        requests += len(machine.on_tick(now))
-    assert requests == 15 and now == pytest.approx(3.1)
+        machine.on_tick(machine.wake_at)
     assert isinstance(machine.error, LinkError) and "seq 0 of 2" in str(machine.error)
-    assert "15 tries in 3 s" in str(machine.error)
+    assert f"{OPTIONS.retries} restarts" in str(machine.error)
 
 
 def test_download_re_requests_sooner_once_round_trips_are_measured():
@@ -270,9 +322,9 @@ def test_transfer_options_are_checked(changes):
 
 
 def test_few_resends_while_a_refusal_is_held():
-    machine = upload_machine(3)
+    fast = RoundTrips([0.001])  # a round trip of 1 ms: resends of the count would come fast
+    machine = UploadMachine(make_mission(3).items, PEER, OPTIONS, DIALECT, round_trips=fast)
     machine.start(0.0)
-    machine.on_message(request(0), 0.001)  # a round trip of 1 ms: resends would come fast
     machine.on_message(ack(MAV_MISSION_NO_SPACE), 0.002)
     sent = sum(len(machine.on_tick(t / 100)) for t in range(1, 101))
     assert sent == 3 and machine.error is None  # three, not one every RTO

@@ -162,7 +162,9 @@ def test_ardupilot_policy_against_mavsdk(mavsdk_vehicle, session):
 
 
 def test_an_empty_mission_against_mavsdk(mavsdk_vehicle, session):
-    report = upload_mission(Mission(items=()), session)
+    # Verify on, the vehicle is read first: it holds no items, so nothing would be uploaded.
+    assert upload_mission(Mission(items=()), session).main.already_held
+    report = upload_mission(Mission(items=()), session, verify=False)
     assert report.wire_items == 0
     result, plan = mavsdk_vehicle.incoming.get(timeout=5)
     assert result == MissionRawServerResult.SUCCESS and plan.mission_items == []

@@ -186,16 +186,16 @@ def test_a_mission_too_large_for_the_vehicle_is_no_space(make_vehicle):
 
 
 @pytest.mark.parametrize("firmware", FIRMWARES)
-def test_a_restart_in_the_middle_is_never_reported_as_success(make_vehicle, firmware):
+def test_a_vehicle_rebooting_mid_upload_is_recovered_by_a_new_count(make_vehicle, firmware):
+    """The vehicle forgets the transfer: PX4 answers the next item with MAV_MISSION_ERROR,
+    ArduPilot ignores it and neither asks again. The upload begins anew and ends verified."""
     vehicle = make_vehicle(firmware, Faults(restart_after_items=30, restart_downtime_s=0.05))
-    before = vehicle.mission
-    with pytest.raises(UavplanError) as caught:
-        upload_mission(make_mission(60), address(vehicle), connect_options=CONNECT, transfer=FAST)
-    # PX4 answers the item it no longer expects with MAV_MISSION_ERROR; ArduPilot ignores it.
-    expected = VehicleRefusedError if firmware == PX4 else LinkError
-    assert isinstance(caught.value, expected), caught.value
-    assert vehicle.events_of("restart") and not vehicle.events_of("upload")
-    assert vehicle.mission == before
+    mission = make_mission(60)
+    report = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
+    assert vehicle.events_of("restart") and len(vehicle.events_of("upload")) == 1
+    assert report.main.restarts >= 1 and report.to_dict()["restarts"]["mission"] >= 1
+    held = vehicle.mission[1:] if firmware == ARDUPILOT else vehicle.mission
+    assert compare_items(mission.items, held) == ()
 
 
 def test_verify_catches_a_vehicle_that_stores_one_item_wrongly(make_vehicle):

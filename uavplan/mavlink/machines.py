@@ -9,6 +9,25 @@ The protocol is the MAVLink mission protocol (mavlink-devguide, services/mission
   (once the vehicle has stopped carrying on: see :class:`Machine`).
 * download: MISSION_REQUEST_LIST -> MISSION_COUNT -> we ask MISSION_REQUEST_INT(0..n-1), one
   at a time and in order (PX4 aborts a download asked out of order) -> we send MISSION_ACK.
+
+A vehicle gives up on a transfer after its own timeout and retry count and then ignores the
+messages that belong to it (PX4, MAVSDK's MissionRawServer and ArduPilot alike; see
+:mod:`uavplan.emulator.behaviour` for their source lines). Asking on inside a transaction that
+no longer exists cannot succeed, so a machine *restarts* the transfer from its first message
+when the vehicle has evidently abandoned it, at most ``retries`` times:
+
+* an upload, when the vehicle stops requesting for ``silence`` seconds (no request, new or
+  repeated, while items remain: every autopilot re-requests on its own timer, so silence that
+  long means it gave up), or answers MAV_MISSION_OPERATION_CANCELLED (ArduPilot's give-up), or
+  holds MAV_MISSION_ERROR without carrying on (PX4's "no transfer"): a new MISSION_COUNT;
+* a download, when ``2 x attempts`` requests for one item go unanswered (MAVSDK serves one
+  item at most 5 times, then drops the transfer), or its time for one item runs out, or the
+  vehicle answers MAV_MISSION_ERROR or OPERATION_CANCELLED (PX4 drops a download asked out of
+  order): a new MISSION_REQUEST_LIST, from seq 0 (PX4 and MAVSDK serve a new list only in
+  order).
+
+A restart re-sends everything; items confirmed before it are not trusted, the read-back
+decides. ``restarts`` in :class:`TransferStats` says how many a transfer needed.
 * clear: MISSION_CLEAR_ALL -> MISSION_ACK.
 
 Every message carries a ``mission_type`` (mission, fence, rally); a machine serves one type
@@ -22,9 +41,11 @@ item every ``item_timeout`` for as long as ``retries`` resends at ``timeout`` wo
 (36 tries at the defaults): at 20 % loss each way six tries fail for one item in 450, which
 made a 20-item read-back fail one time in 20.
 
-While uploading, it is the vehicle that re-requests a lost item; we never send an item it
-did not ask for except the one it asked for last, again, after ``timeout`` of silence (the
-spec's "resend on timeout"; PX4 answers a repeated last item with its ACK again).
+While uploading, it is the vehicle that re-requests a lost item; we never send an item it did
+not ask for. Once every item was served we resend the last one after ``timeout`` of silence
+(the spec's "resend on timeout"; PX4 answers a repeated last item with its ACK again). Before
+that we do not: MAVSDK restarts its re-request timer on any item, so resending the last item
+faster than its 0.5 s timer would keep it from ever asking for the next.
 ArduPilot and MAVSDK do not answer a repeated last item, so a lost final MISSION_ACK cannot be
 recovered by resending. With ``resolve_lost_ack`` the upload machine stops at the first
 timeout after every item was served and says so (``ack_lost``): the caller reads the mission
@@ -51,6 +72,7 @@ from uavplan.mavlink.protocol import (
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_ERROR,
     MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_OPERATION_CANCELLED,
     MAV_MISSION_TYPE_MISSION,
     MISSION_TYPE_NAMES,
     Peer,
@@ -67,6 +89,9 @@ ROUND_TRIP_WINDOW = 9
 # be stale: PX4 answers a late duplicate of an upload's item with MAV_MISSION_ERROR); more
 # would only flood a vehicle that means it.
 RESENDS_WHILE_HELD = 3
+# The answers that mean the vehicle ended the transaction, not that it refuses its content:
+# the transfer is restarted rather than failed.
+RESTART_ON = frozenset({MAV_MISSION_ERROR, MAV_MISSION_OPERATION_CANCELLED})
 
 
 @dataclass(frozen=True)
@@ -79,6 +104,7 @@ class TransferStats:
     repeated_requests: int
     ignored: int
     elapsed_s: float
+    restarts: int = 0  # transfers begun again from their first message (see above)
 
 
 class Step(Enum):
@@ -168,6 +194,8 @@ class Machine:
         self.refusal_at = math.inf
         self.refusals_dropped = 0
         self.resends_while_held = 0
+        self.restarts = 0
+        self.restart_limit = options.retries
 
     @property
     def done(self) -> bool:
@@ -268,8 +296,7 @@ class Machine:
         if self.done:
             return []
         if self._final_refusal and now >= self.refusal_at + self.options.timeout:
-            self._fail(now, self._refused())
-            return []
+            return self._refusal_final(now)
         if now < self.deadline:
             return []
         if self._final_refusal and self.resends_while_held >= RESENDS_WHILE_HELD:
@@ -281,6 +308,18 @@ class Machine:
             return []
         self.counters.resends += 1
         return self._out(*self._resend(now))
+
+    def _refusal_final(self, now: float) -> list[Any]:
+        """A held refusal the vehicle did not carry on from: the operation fails with it."""
+        self._fail(now, self._refused())
+        return []
+
+    def _may_restart(self) -> bool:
+        return self.restarts < self.restart_limit
+
+    @property
+    def _restarted(self) -> str:
+        return f"; {self.restarts} restarts" if self.restarts else ""
 
     def _resend(self, now: float) -> list[Any]:
         raise NotImplementedError
@@ -297,6 +336,7 @@ class Machine:
             repeated_requests=c.repeated_requests,
             ignored=c.ignored,
             elapsed_s=max(0.0, self.finished - self.started),
+            restarts=self.restarts,
         )
 
     def _ack(self, code: int) -> Any:
@@ -347,8 +387,17 @@ class UploadMachine(Machine):
         mission_type: int = MAV_MISSION_TYPE_MISSION,
         resolve_lost_ack: bool = False,
         round_trips: RoundTrips | None = None,
+        silence: float | None = None,
+        restart_limit: int | None = None,
     ) -> None:
         super().__init__(peer, options, dialect, mission_type, round_trips)
+        # How long no request may come while items remain before the upload is restarted:
+        # the vehicle's patience (``silence``, from the firmware policy), never longer than
+        # the retries at ``timeout`` would wait.
+        budget = options.attempts * options.timeout
+        self.silence = budget if silence is None else min(budget, silence)
+        if restart_limit is not None:
+            self.restart_limit = restart_limit
         self.items = tuple(items)
         self.on_progress = on_progress
         self.resolve_lost_ack = resolve_lost_ack
@@ -378,7 +427,43 @@ class UploadMachine(Machine):
             self.ack_lost = True
             self._finish(now)
             return []
+        if (
+            not self.done
+            and self.step is Step.SEND_ITEMS
+            and not self.all_served
+            and not self._final_refusal
+            and now >= self.give_up_at
+        ):
+            return self._restart(now)  # the vehicle stopped requesting: it gave up
         return super().on_tick(now)
+
+    @property
+    def _final_refusal(self) -> bool:
+        # PX4 answers a MISSION_COUNT with MAV_MISSION_ERROR while it still serves a download
+        # whose final ACK it missed, until its own 5 s timeout: the COUNT's resends go on.
+        if self.refusal == MAV_MISSION_ERROR and self.step is Step.SEND_COUNT:
+            return False
+        return super()._final_refusal
+
+    def _refusal_final(self, now: float) -> list[Any]:
+        if self.refusal in RESTART_ON and self._may_restart():
+            return self._restart(now)
+        return super()._refusal_final(now)
+
+    def _restart(self, now: float) -> list[Any]:
+        """Begin the upload again with a new MISSION_COUNT (or fail, once restarts ran out)."""
+        if not self._may_restart():
+            self._fail(now, self._refused() if self.refusal is not None else self._timed_out())
+            return []
+        self.restarts += 1
+        self.refusal = None
+        self.served.clear()
+        self.last_seq = None
+        self.step = Step.SEND_COUNT
+        self._arm(now, self.options.timeout, first=True)
+        if self.on_progress is not None:
+            self.on_progress(0, len(self.items))
+        return self._out(self._count())
 
     def _count(self) -> Any:
         return self.dialect.MAVLink_mission_count_message(
@@ -409,6 +494,7 @@ class UploadMachine(Machine):
     def _timed_out(self) -> UavplanError:
         n = len(self.items)
         spacing = f"{self.tries} tries in {self.budget:g} s"
+        spacing += self._restarted
         if self.step is Step.SEND_COUNT:
             return LinkError(
                 f"{self.label} timed out: no MISSION_REQUEST from the vehicle after MISSION_COUNT "
@@ -422,8 +508,8 @@ class UploadMachine(Machine):
             )
         return LinkError(
             f"{self.label} timed out: the vehicle stopped requesting items after seq "
-            f"{self.last_seq} "
-            f"({len(self.served)}/{n} served; {spacing})"
+            f"{self.last_seq} and no restart helped "
+            f"({len(self.served)}/{n} served; {self.silence:g} s of silence{self._restarted})"
         )
 
     def on_message(self, msg: Any, now: float) -> list[Any]:
@@ -459,7 +545,12 @@ class UploadMachine(Machine):
                 self.on_progress(len(self.served), n)
         self.last_seq = seq
         self.served_at = now
-        self._arm(now, self.options.timeout, first=True)
+        if self.all_served:
+            self._arm(now, self.options.timeout, first=True)
+        else:
+            # No resend until every item was served: wait for the vehicle's own re-request,
+            # and restart if none comes for ``silence``.
+            self._arm(now, self.silence, first=True, budget=self.silence, adaptive=False)
         if repeated:
             # A re-request comes on the vehicle's own timer (ArduPilot's is 1 s): what follows
             # it is no round trip to learn from (Karn).
@@ -467,6 +558,8 @@ class UploadMachine(Machine):
         return self._out(self._item(seq))
 
     def _on_ack(self, code: int, now: float) -> list[Any]:
+        if code == MAV_MISSION_OPERATION_CANCELLED and self._may_restart():
+            return self._restart(now)  # the vehicle gave up on this upload (ArduPilot)
         if code != MAV_MISSION_ACCEPTED:
             self._hold_refusal(code, now)
         elif len(self.served) == len(self.items):
@@ -502,10 +595,15 @@ class DownloadMachine(Machine):
         mission_type: int = MAV_MISSION_TYPE_MISSION,
         serving: Sequence[MissionItem] = (),
         round_trips: RoundTrips | None = None,
+        only_count: int | None = None,
     ) -> None:
         super().__init__(peer, options, dialect, mission_type, round_trips)
         self.on_progress = on_progress
         self.serving = tuple(serving)
+        # With ``only_count``: a vehicle that holds another number of items is not read on
+        # (the download ends, OPERATION_CANCELLED, ``cut_short``): it cannot hold those items.
+        self.only_count = only_count
+        self.cut_short = False
         self.count = 0
         self.items: list[MissionItem] = []
         self.legacy_items = 0
@@ -515,6 +613,9 @@ class DownloadMachine(Machine):
         self.item_budget = max(
             options.attempts * options.timeout, options.attempts * options.item_timeout
         )
+        # So many unanswered requests for one item mean the vehicle dropped the download
+        # (MAVSDK serves an item 5 times at most): ask for the list again.
+        self.restart_after = 2 * options.attempts
 
     def _list(self) -> Any:
         return self.dialect.MAVLink_mission_request_list_message(
@@ -539,15 +640,40 @@ class DownloadMachine(Machine):
         if self.step is Step.REQUEST_LIST:
             self._arm(now, self.options.timeout, first=False)
             return [self._list()]
+        if self.tries >= self.restart_after:
+            return self._restart(now)
         self._arm(now, self.options.item_timeout, first=False)
         return [self._request()]
+
+    def on_tick(self, now: float) -> list[Any]:
+        if (
+            not self.done
+            and self.step is Step.REQUEST_ITEMS
+            and not self._final_refusal
+            and now >= self.give_up_at
+        ):
+            return self._restart(now)
+        return super().on_tick(now)
+
+    def _restart(self, now: float) -> list[Any]:
+        """Ask for the list again and download from seq 0 (or fail, once restarts ran out)."""
+        if not self._may_restart():
+            self._fail(now, self._timed_out())
+            return []
+        self.restarts += 1
+        self.refusal = None
+        self.items.clear()
+        self.count = 0
+        self.step = Step.REQUEST_LIST
+        self._arm(now, self.options.timeout, first=True)
+        return self._out(self._list())
 
     def _timed_out(self) -> UavplanError:
         if self.step is Step.REQUEST_LIST:
             what = "no MISSION_COUNT after MISSION_REQUEST_LIST"
         else:
             what = f"no MISSION_ITEM_INT for seq {len(self.items)} of {self.count}"
-        tries = f"{self.tries} tries in {self.budget:g} s"
+        tries = f"{self.tries} tries in {self.budget:g} s{self._restarted}"
         return LinkError(f"{self.label} timed out: {what} ({tries})")
 
     def on_message(self, msg: Any, now: float) -> list[Any]:
@@ -557,10 +683,13 @@ class DownloadMachine(Machine):
             return []
         kind = msg.get_type()
         if kind == "MISSION_ACK":
-            if int(msg.type) == MAV_MISSION_ACCEPTED:
+            code = int(msg.type)
+            if code == MAV_MISSION_ACCEPTED:
                 self.counters.ignored += 1  # stale, from an earlier operation
+            elif code in RESTART_ON and self.step is Step.REQUEST_ITEMS and self._may_restart():
+                return self._restart(now)  # PX4 dropped the download (a request out of order)
             else:
-                self._hold_refusal(int(msg.type), now)
+                self._hold_refusal(code, now)
             return []
         if kind == "MISSION_COUNT":
             if self.step is not Step.REQUEST_LIST:
@@ -574,6 +703,10 @@ class DownloadMachine(Machine):
             if self.count == 0:
                 self._finish(now)
                 return self._out(self._ack(MAV_MISSION_ACCEPTED))
+            if self.only_count is not None and self.count != self.only_count:
+                self.cut_short = True
+                self._finish(now)
+                return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED))
             self.step = Step.REQUEST_ITEMS
             self._arm(now, self.options.item_timeout, first=True, budget=self.item_budget)
             return self._out(self._request())

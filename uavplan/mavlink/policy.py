@@ -44,10 +44,27 @@ def home_item(home: Home) -> MissionItem:
 
 @dataclass(frozen=True)
 class FirmwarePolicy:
-    """What one autopilot does differently from the plain spec."""
+    """What one autopilot does differently from the plain spec.
+
+    ``rerequest_s`` and ``give_up_s``: how often the vehicle re-requests an item it is
+    waiting for and how long it waits before it abandons an upload (ArduPilot 1 s and 8 s,
+    PX4 0.25 s and 5 s; the source lines are in :mod:`uavplan.emulator.behaviour`). MAVSDK's
+    server, which reports no autopilot and so gets the PX4 policy, re-requests every 0.5 s and
+    gives up after 2.5 s.
+    """
 
     name: str
     home_at_seq0: bool
+    rerequest_s: float
+    give_up_s: float
+
+    @property
+    def silence_s(self) -> float:
+        """How long an upload waits for the vehicle's next request before it restarts: four
+        of its re-request intervals, and never longer than the vehicle itself waits. A restart
+        while the vehicle is still there costs little: PX4 and MAVSDK answer the new
+        MISSION_COUNT with an error or not at all and go on requesting, which is served."""
+        return min(self.give_up_s, 4.0 * self.rerequest_s)
 
     def has_home(self, mission_type: int) -> bool:
         """Whether seq 0 of ``mission_type`` is the vehicle's home (ArduPilot's mission only)."""
@@ -79,8 +96,8 @@ class FirmwarePolicy:
         return tuple(wire[1:]), home
 
 
-ARDUPILOT_POLICY = FirmwarePolicy(ARDUPILOT, home_at_seq0=True)
-PX4_POLICY = FirmwarePolicy(PX4, home_at_seq0=False)
+ARDUPILOT_POLICY = FirmwarePolicy(ARDUPILOT, home_at_seq0=True, rerequest_s=1.0, give_up_s=8.0)
+PX4_POLICY = FirmwarePolicy(PX4, home_at_seq0=False, rerequest_s=0.25, give_up_s=5.0)
 
 
 def policy_for(firmware: str) -> FirmwarePolicy:

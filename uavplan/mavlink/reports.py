@@ -13,6 +13,12 @@ from uavplan.mission.items import Mission, MissionItem
 # How an upload's final MISSION_ACK went.
 FINAL_ACK_RECEIVED = "received"
 FINAL_ACK_LOST = "lost"  # and the read-back showed the vehicle holds exactly what was sent
+FINAL_ACK_NONE = "not uploaded"  # the vehicle held the items already (read back equal)
+
+# What the vehicle holds of one mission type once an upload ended (:class:`Holding`).
+HOLDS_NEW = "new"  # exactly the items of this upload, read back
+HOLDS_OTHER = "other"  # something else (its earlier items, or a part of a transfer)
+HOLDS_UNKNOWN = "unknown"  # the read-back failed too
 
 
 def vehicle_to_dict(vehicle: VehicleInfo) -> dict[str, Any]:
@@ -51,10 +57,38 @@ class PartUpload:
     stats: TransferStats
     verify: VerifyReport | None
     final_ack: str = FINAL_ACK_RECEIVED
+    restarts: int = 0  # uploads begun again, a read-back that differed after a lost ACK too
 
     @property
     def ack_lost(self) -> bool:
         return self.final_ack == FINAL_ACK_LOST
+
+    @property
+    def already_held(self) -> bool:
+        """The vehicle held these items already (read back equal): nothing was uploaded."""
+        return self.final_ack == FINAL_ACK_NONE
+
+
+@dataclass(frozen=True)
+class Holding:
+    """What the vehicle holds of one mission type after an upload: ``state`` is one of
+    HOLDS_NEW, HOLDS_OTHER, HOLDS_UNKNOWN; ``items`` how many it holds (None if unknown);
+    ``detail`` why, for HOLDS_UNKNOWN."""
+
+    mission_type: str
+    state: str
+    items: int | None
+    detail: str = ""
+
+    def __str__(self) -> str:
+        if self.state == HOLDS_NEW:
+            return f"{self.mission_type} the new one ({self.items} items)"
+        if self.state == HOLDS_OTHER:
+            return f"{self.mission_type} not the new one ({self.items} other items)"
+        return f"{self.mission_type} unknown (read-back failed: {self.detail})"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"state": self.state, "items": self.items, "detail": self.detail or None}
 
 
 @dataclass(frozen=True)
@@ -63,6 +97,13 @@ class UploadReport:
     firmware: str
     mission_items: int
     parts: tuple[PartUpload, ...]
+    # Every type asked for, in order, with what the vehicle holds of it now; on success each
+    # holds the new items.
+    holdings: tuple[Holding, ...] = ()
+
+    @property
+    def complete(self) -> bool:
+        return all(holding.state == HOLDS_NEW for holding in self.holdings)
 
     @property
     def main(self) -> PartUpload:
@@ -98,6 +139,8 @@ class UploadReport:
                 "wire_items": part.wire_items,
                 "home_at_seq0": part.home_at_seq0,
                 "final_ack": part.final_ack,
+                "restarts": part.restarts
+                + (part.verify.stats.restarts if part.verify is not None else 0),
                 "upload": stats_to_dict(part.stats),
                 "verify": None
                 if part.verify is None
@@ -109,16 +152,20 @@ class UploadReport:
             }
             for part in self.parts
         }
+        main = self.main if self.parts else None
         return {
             "vehicle": vehicle_to_dict(self.vehicle),
             "firmware": self.firmware,
-            "types": [part.mission_type for part in self.parts],
+            "types": [holding.mission_type for holding in self.holdings]
+            or [part.mission_type for part in self.parts],
             "mission_items": self.mission_items,
-            "wire_items": self.wire_items,
-            "home_at_seq0": self.home_at_seq0,
-            "final_ack": self.main.final_ack,
-            "upload": stats_to_dict(self.stats),
-            "verify": parts[self.main.mission_type]["verify"],
+            "wire_items": None if main is None else main.wire_items,
+            "home_at_seq0": None if main is None else main.home_at_seq0,
+            "final_ack": None if main is None else main.final_ack,
+            "upload": None if main is None else stats_to_dict(main.stats),
+            "verify": None if main is None else parts[main.mission_type]["verify"],
+            "restarts": {name: part["restarts"] for name, part in parts.items()},
+            "holds": {holding.mission_type: holding.to_dict() for holding in self.holdings},
             "parts": parts,
         }
 

@@ -75,9 +75,14 @@ from uavplan.mavlink.protocol import (
 )
 from uavplan.mavlink.reports import (
     FINAL_ACK_LOST,
+    FINAL_ACK_NONE,
     FINAL_ACK_RECEIVED,
+    HOLDS_NEW,
+    HOLDS_OTHER,
+    HOLDS_UNKNOWN,
     ClearReport,
     DownloadReport,
+    Holding,
     PartTransfer,
     PartUpload,
     UploadReport,
@@ -90,7 +95,11 @@ __all__ = [
     "ALTITUDE_TOLERANCE_M",
     "ARDUPILOT_POLICY",
     "FINAL_ACK_LOST",
+    "FINAL_ACK_NONE",
     "FINAL_ACK_RECEIVED",
+    "HOLDS_NEW",
+    "HOLDS_OTHER",
+    "HOLDS_UNKNOWN",
     "MAVLINK_MSG_ID_HOME_POSITION",
     "MAV_CMD_REQUEST_MESSAGE",
     "MAV_FRAME_GLOBAL_INT",
@@ -116,6 +125,7 @@ __all__ = [
     "DownloadMachine",
     "DownloadReport",
     "FirmwarePolicy",
+    "Holding",
     "ItemDifference",
     "Machine",
     "PartTransfer",
@@ -126,6 +136,7 @@ __all__ = [
     "Step",
     "TransferOptions",
     "TransferStats",
+    "UploadIncompleteError",
     "UploadMachine",
     "UploadReport",
     "VerifyError",
@@ -136,6 +147,7 @@ __all__ = [
     "compare_items",
     "download_items",
     "download_mission",
+    "held_equal",
     "home_item",
     "int_frame",
     "item_from_message",
@@ -298,24 +310,34 @@ def upload_part(
     on_progress: Progress | None = None,
     round_trips: RoundTrips | None = None,
 ) -> PartUpload:
-    """Upload one mission type's wire items, verify them, resolve a lost final ACK."""
+    """Upload one mission type's wire items, verify them, resolve a lost final ACK.
+
+    A restart (see :mod:`.machines`) begins the upload again, at most ``transfer.retries``
+    times in all; a read-back after a lost final ACK that shows other items counts as one: the
+    vehicle evidently did not take the upload, so it is uploaded again.
+    """
     what = _what(mission_type)
     round_trips = round_trips if round_trips is not None else RoundTrips()
+    policy = policy_for(session.vehicle.firmware)
     check_items(wire, what)
-    machine = UploadMachine(
-        wire,
-        Peer.of(session),
-        transfer,
-        session.link.dialect,
-        on_progress,
-        mission_type=mission_type,
-        resolve_lost_ack=verify,
-        round_trips=round_trips,
-    )
-    stats = run_machine(session.link, machine)
-    final_ack = FINAL_ACK_RECEIVED
-    if machine.ack_lost:
-        final_ack = FINAL_ACK_LOST
+    restarts = 0
+    while True:
+        machine = UploadMachine(
+            wire,
+            Peer.of(session),
+            transfer,
+            session.link.dialect,
+            on_progress,
+            mission_type=mission_type,
+            resolve_lost_ack=verify,
+            round_trips=round_trips,
+            silence=policy.silence_s,
+            restart_limit=transfer.retries - restarts,
+        )
+        stats = run_machine(session.link, machine)
+        restarts += machine.restarts
+        if not machine.ack_lost:
+            break
         try:
             report = verify_items(
                 session,
@@ -326,6 +348,9 @@ def upload_part(
                 round_trips=round_trips,
             )
         except VerifyError as error:
+            if restarts < transfer.retries:
+                restarts += 1
+                continue
             raise VerifyError(
                 f"{what} upload: the final MISSION_ACK did not come and the read-back differs "
                 f"from what was sent: {str(error).split(': ', 2)[-1]}",
@@ -336,22 +361,88 @@ def upload_part(
                 f"{what} upload: the final MISSION_ACK did not come and the read-back failed "
                 f"too ({error}); the vehicle may or may not hold the new {what}"
             ) from None
-    else:
-        report = (
-            verify_items(
-                session, wire, transfer, mission_type=mission_type, round_trips=round_trips
-            )
-            if verify
-            else None
-        )
+        return _part(session, wire, mission_type, stats, report, FINAL_ACK_LOST, restarts)
+    report = (
+        verify_items(session, wire, transfer, mission_type=mission_type, round_trips=round_trips)
+        if verify
+        else None
+    )
+    return _part(session, wire, mission_type, stats, report, FINAL_ACK_RECEIVED, restarts)
+
+
+def _part(
+    session: Session,
+    wire: Sequence[MissionItem],
+    mission_type: int,
+    stats: TransferStats,
+    report: VerifyReport | None,
+    final_ack: str,
+    restarts: int = 0,
+) -> PartUpload:
     return PartUpload(
-        mission_type=what,
+        mission_type=_what(mission_type),
         wire_items=len(wire),
         home_at_seq0=policy_for(session.vehicle.firmware).has_home(mission_type) and bool(wire),
         stats=stats,
         verify=report,
         final_ack=final_ack,
+        restarts=restarts,
     )
+
+
+def held_equal(
+    session: Session,
+    wire: Sequence[MissionItem],
+    mission_type: int,
+    transfer: TransferOptions,
+    *,
+    round_trips: RoundTrips | None = None,
+) -> tuple[VerifyReport | None, int]:
+    """Read ``mission_type`` back: a VerifyReport if the vehicle holds exactly ``wire``
+    (as :func:`verify_items` compares), else None; and how many items it holds. A vehicle
+    holding another number of items is not read on. Raises the download's errors."""
+    machine = DownloadMachine(
+        Peer.of(session),
+        transfer,
+        session.link.dialect,
+        mission_type=mission_type,
+        round_trips=round_trips,
+        only_count=len(wire),
+    )
+    stats = run_machine(session.link, machine)
+    if machine.cut_short:
+        return None, machine.count
+    skip = policy_for(session.vehicle.firmware).has_home(mission_type)
+    if compare_items(wire, machine.items, skip_seq0=skip):
+        return None, machine.count
+    return VerifyReport(compared=len(wire), skipped_seq0=skip, stats=stats), machine.count
+
+
+class UploadIncompleteError(UavplanError):
+    """An upload of several types that failed part-way: ``report`` says, type by type, what
+    the vehicle holds now; the exit code is the failure's (3 link, 1 refused)."""
+
+    def __init__(self, message: str, exit_code: int, report: UploadReport) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
+        self.report = report
+
+
+def _holding(
+    session: Session,
+    name: str,
+    wire: Sequence[MissionItem],
+    transfer: TransferOptions,
+    round_trips: RoundTrips,
+) -> Holding:
+    """What the vehicle holds of type ``name`` after a failure, by a read-back."""
+    try:
+        same, count = held_equal(
+            session, wire, MISSION_TYPES[name], transfer, round_trips=round_trips
+        )
+    except UavplanError as error:
+        return Holding(name, HOLDS_UNKNOWN, None, str(error))
+    return Holding(name, HOLDS_NEW if same is not None else HOLDS_OTHER, count)
 
 
 def upload_mission(
@@ -373,6 +464,12 @@ def upload_mission(
     mission type. Raises LinkError (exit 3) on a timeout, VehicleRefusedError (exit 1) on a
     refusal or a read-back that differs, InputError (exit 2) on items MISSION_ITEM_INT cannot
     carry.
+
+    With verify on, each type is read back first and not uploaded if the vehicle holds it
+    already (``final_ack`` "not uploaded"): rerunning an upload that failed part-way resumes
+    it, decided by what the vehicle holds, not by what an earlier run remembers. If a type
+    fails after others went in, every type is read back and UploadIncompleteError (with the
+    failure's exit code) carries the report of what the vehicle holds now, type by type.
     """
     transfer = transfer or TransferOptions()
     names = parse_types(types) if types is not None else types_held(mission)
@@ -381,29 +478,109 @@ def upload_mission(
         session = opened.session
         policy = policy_for(session.vehicle.firmware)
         round_trips = RoundTrips()  # shared by every machine of this session
-        parts = []
+        wires = {name: policy.wire_items(mission, MISSION_TYPES[name]) for name in names}
+        for name, wire in wires.items():
+            check_items(wire, name)
+        parts: list[PartUpload] = []
         for name in names:
             mission_type = MISSION_TYPES[name]
-            wire = policy.wire_items(mission, mission_type)
-            parts.append(
-                upload_part(
-                    session,
-                    wire,
-                    mission_type,
-                    transfer,
-                    verify=verify,
-                    on_progress=on_progress if mission_type == MAV_MISSION_TYPE_MISSION else None,
-                    round_trips=round_trips,
+            try:
+                parts.append(
+                    _upload_or_keep(
+                        session,
+                        wires[name],
+                        mission_type,
+                        transfer,
+                        verify=verify,
+                        on_progress=on_progress
+                        if mission_type == MAV_MISSION_TYPE_MISSION
+                        else None,
+                        round_trips=round_trips,
+                    )
                 )
-            )
+            except UavplanError as error:
+                if len(names) == 1:
+                    raise
+                raise _incomplete(
+                    session, policy.name, mission, names, wires, parts, error, transfer
+                ) from None
         return UploadReport(
             vehicle=session.vehicle,
             firmware=policy.name,
             mission_items=len(mission.items),
             parts=tuple(parts),
+            holdings=tuple(
+                Holding(part.mission_type, HOLDS_NEW, part.wire_items) for part in parts
+            ),
         )
     finally:
         opened.close()
+
+
+def _upload_or_keep(
+    session: Session,
+    wire: Sequence[MissionItem],
+    mission_type: int,
+    transfer: TransferOptions,
+    *,
+    verify: bool,
+    on_progress: Progress | None,
+    round_trips: RoundTrips,
+) -> PartUpload:
+    """:func:`upload_part`, unless (verify on) the vehicle holds ``wire`` already. A read-back
+    that fails decides nothing: the upload goes ahead and its own outcome is reported."""
+    if verify:
+        try:
+            same, _ = held_equal(session, wire, mission_type, transfer, round_trips=round_trips)
+        except UavplanError:
+            same = None
+        if same is not None:
+            if on_progress is not None:
+                on_progress(len(wire), len(wire))
+            return _part(session, wire, mission_type, same.stats, same, FINAL_ACK_NONE)
+    return upload_part(
+        session,
+        wire,
+        mission_type,
+        transfer,
+        verify=verify,
+        on_progress=on_progress,
+        round_trips=round_trips,
+    )
+
+
+def _incomplete(
+    session: Session,
+    firmware: str,
+    mission: Mission,
+    names: Sequence[str],
+    wires: dict[str, tuple[MissionItem, ...]],
+    parts: Sequence[PartUpload],
+    error: UavplanError,
+    transfer: TransferOptions,
+) -> UploadIncompleteError:
+    """The failure of a several-type upload, with what the vehicle holds of each type."""
+    done = {part.mission_type: part for part in parts}
+    round_trips = RoundTrips()  # a failing link's round trips are no guide
+    holdings = tuple(
+        Holding(name, HOLDS_NEW, done[name].wire_items)
+        if name in done and done[name].verify is not None
+        else _holding(session, name, wires[name], transfer, round_trips)
+        for name in names
+    )
+    report = UploadReport(
+        vehicle=session.vehicle,
+        firmware=firmware,
+        mission_items=len(mission.items),
+        parts=tuple(parts),
+        holdings=holdings,
+    )
+    held = "; ".join(str(holding) for holding in holdings)
+    return UploadIncompleteError(
+        f"{error}; the vehicle now holds: {held} (rerun the same upload to resume)",
+        int(error.exit_code),
+        report,
+    )
 
 
 def _request_home(session: Session) -> None:
