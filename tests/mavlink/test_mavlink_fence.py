@@ -15,8 +15,8 @@ from uavplan.errors import EXIT_FAILED
 from uavplan.mavlink.transfer import (
     HOLDS_NEW,
     HOLDS_OTHER,
-    UploadIncompleteError,
     MAV_MISSION_DENIED,
+    UploadIncompleteError,
     clear_mission,
     compare_items,
     download_mission,

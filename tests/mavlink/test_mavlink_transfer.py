@@ -16,7 +16,7 @@ from support import (
     vehicle_options,
 )
 
-from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, UavplanError, VehicleRefusedError
+from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, VehicleRefusedError
 from uavplan.mavlink.link import ConnectOptions, Link, Session
 from uavplan.mavlink.transfer import (
     MAV_MISSION_DENIED,
