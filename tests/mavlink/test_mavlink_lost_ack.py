@@ -107,11 +107,23 @@ def test_upload_machine_stops_at_the_first_silent_timeout_after_every_item():
     machine = UploadMachine(items, PEER, OPTIONS, DIALECT, resolve_lost_ack=True)
     machine.start(0.0)
     for seq in range(3):
-        machine.on_message(request(seq), 0.1)
-    machine.on_tick(1.0)  # may resend the last item (PX4 answers that), but not done yet
+        machine.on_message(request(seq), 0.1 * (seq + 1))  # round trips of 0.1 s
+    machine.on_tick(1.2)  # may resend the last item (PX4 answers that), but not done yet
     assert not machine.done
-    assert machine.on_tick(1.11) == [] and machine.done and machine.ack_lost
+    assert machine.on_tick(1.31) == [] and machine.done and machine.ack_lost
     assert machine.error is None
+
+
+def test_the_wait_for_a_lost_final_ack_follows_the_round_trips():
+    """A read-back follows the final ACK anyway: with 10 ms round trips it starts after
+    8 x 3 x 10 ms, not after the spec's timeout."""
+    machine = UploadMachine(make_mission(3).items, PEER, OPTIONS, DIALECT, resolve_lost_ack=True)
+    machine.start(0.0)
+    for seq in range(3):
+        machine.on_message(request(seq), 0.01 * (seq + 1))
+    assert machine.wake_at <= 0.03 + 8 * 0.03 + 1e-9
+    machine.on_tick(0.03 + 8 * 0.03)
+    assert machine.done and machine.ack_lost
 
 
 def test_upload_machine_with_a_held_refusal_does_not_resolve_by_read_back():

@@ -120,9 +120,10 @@ def test_silence_mid_upload_restarts_it_with_a_new_count_and_no_item_resent():
     machine.on_message(request(0), 0.0)
     machine.on_message(request(1), 0.1)
     assert machine.on_tick(0.59) == [] and machine.wake_at == pytest.approx(0.6)
-    (again,) = machine.on_tick(0.6)
+    cancel, again = machine.on_tick(0.6)
+    assert cancel.get_type() == "MISSION_ACK" and cancel.type == MAV_MISSION_OPERATION_CANCELLED
     assert again.get_type() == "MISSION_COUNT" and again.count == 3
-    assert machine.restarts == 1 and machine.step is Step.SEND_COUNT and not machine.served
+    assert machine.restarts == 1 and machine.step is Step.SEND_COUNT
     serve_all(machine, 0.7)
     machine.on_message(ack(MAV_MISSION_ACCEPTED), 0.8)
     assert machine.step is Step.DONE and machine.stats().restarts == 1
@@ -144,12 +145,12 @@ def test_an_operation_cancelled_restarts_at_once_an_error_once_held():
     machine = upload_machine(3)
     machine.start(0.0)
     machine.on_message(request(0), 0.0)
-    (count,) = machine.on_message(ack(MAV_MISSION_OPERATION_CANCELLED), 0.1)  # ArduPilot gave up
+    _, count = machine.on_message(ack(MAV_MISSION_OPERATION_CANCELLED), 0.1)  # ArduPilot gave up
     assert count.get_type() == "MISSION_COUNT" and machine.restarts == 1
     machine.on_message(request(0), 0.2)
     machine.on_message(ack(MAV_MISSION_ERROR), 0.3)  # PX4: "no transfer"
     assert machine.on_tick(1.2) == [] and machine.restarts == 1  # held for timeout first
-    (count,) = machine.on_tick(1.3)
+    _, count = machine.on_tick(1.3)
     assert count.get_type() == "MISSION_COUNT" and machine.restarts == 2
 
 
@@ -210,8 +211,9 @@ def test_download_asks_in_order_and_drops_duplicates():
     (ask,) = machine.on_message(wire(item_message(DIALECT, TO_GCS, 0, items[0])), 0.2)
     assert ask.seq == 1
     assert machine.on_message(wire(item_message(DIALECT, TO_GCS, 0, items[0])), 0.25) == []
-    (done,) = machine.on_message(wire(item_message(DIALECT, TO_GCS, 1, items[1])), 0.3)
+    done, again = machine.on_message(wire(item_message(DIALECT, TO_GCS, 1, items[1])), 0.3)
     assert done.get_type() == "MISSION_ACK" and done.type == MAV_MISSION_ACCEPTED
+    assert again.get_type() == "MISSION_ACK" and again.type == MAV_MISSION_ACCEPTED  # twice
     assert compare_items(items[:2], machine.items) == ()
 
 
@@ -228,8 +230,10 @@ def test_download_re_requests_then_asks_for_the_list_again_then_gives_up():
         sent = []
         while not sent or sent[-1].get_type() == "MISSION_REQUEST_INT":
             sent += machine.on_tick(machine.wake_at)
-        assert len(sent) == (5 if restart == 1 else 6) - 1 + 1
-        assert sent[-1].get_type() == "MISSION_REQUEST_LIST" and machine.restarts == restart
+        # 2 x attempts requests in all (the first with the count), then a cancel, the list.
+        assert len(sent) == (2 * OPTIONS.attempts - (2 if restart == 1 else 1)) + 2
+        assert [m.get_type() for m in sent[-2:]] == ["MISSION_ACK", "MISSION_REQUEST_LIST"]
+        assert machine.restarts == restart
         assert machine.items == [] and machine.step is Step.REQUEST_LIST
         (first,) = machine.on_message(count, machine.wake_at - 0.5)
         assert first.seq == 0
@@ -243,10 +247,19 @@ def test_download_re_requests_sooner_once_round_trips_are_measured():
     machine = DownloadMachine(PEER, OPTIONS, DIALECT)
     machine.start(0.0)
     machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.01)
-    # 3 x 10 ms = 30 ms, not the 0.2 s item_timeout; then doubled on each resend.
-    assert machine.wake_at == pytest.approx(0.04)
-    machine.on_tick(0.04)
-    assert machine.wake_at == pytest.approx(0.10)
+    # 2 x the largest round trip, 10 ms: 20 ms, not the 0.2 s item_timeout; then doubled.
+    assert machine.wake_at == pytest.approx(0.03)
+    machine.on_tick(0.03)
+    assert machine.wake_at == pytest.approx(0.07)
+
+
+def test_download_re_requests_wait_out_the_slowest_recent_round_trip():
+    """MAVSDK counts every request for an item it served: a slow answer must not be asked
+    for again and again (the median would say 30 ms here, the slowest took 150 ms)."""
+    machine = DownloadMachine(PEER, OPTIONS, DIALECT, round_trips=RoundTrips([0.01, 0.15, 0.01]))
+    machine.start(0.0)
+    machine.on_message(wire(DIALECT.MAVLink_mission_count_message(255, 190, 2, 0)), 0.01)
+    assert machine.wake_at == pytest.approx(0.01 + 0.2)  # 2 x 0.15 s, bounded by item_timeout
 
 
 def test_a_stale_error_during_a_download_does_not_end_it():

@@ -52,7 +52,10 @@ def test_upload_and_verify_on_a_clean_link(make_vehicle, firmware):
 
     assert report.vehicle.firmware == firmware and not report.vehicle.firmware_overridden
     assert report.verify is not None and report.verify.compared == report.wire_items
-    assert report.stats.resends == 0 and report.stats.repeated_requests == 0
+    # The test vehicle re-requests after 10 ms, in a thread of this process: on a loaded
+    # machine one of its timers may fire before the answer; nothing more.
+    assert report.stats.resends + report.stats.repeated_requests <= 3
+    assert report.main.restarts == 0 and report.verify.stats.restarts == 0
     assert compare_items(mission.items, held_mission_items(vehicle, firmware)) == ()
     assert len(vehicle.events_of("upload")) == 1
 

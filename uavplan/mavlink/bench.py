@@ -30,17 +30,25 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import socket
 import statistics
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
-from uavplan.errors import UavplanError
+from uavplan.errors import InputError, LinkError, UavplanError
 from uavplan.mavlink.compare import compare_items
 from uavplan.mavlink.link import ConnectOptions, connect
+from uavplan.mavlink.protocol import MISSION_TYPE_NAMES, MISSION_TYPES
+from uavplan.mavlink.relay import LossyRelay, RelayFaults
 from uavplan.mavlink.transfer import (
     TransferOptions,
+    download_mission,
+    parse_types,
     policy_for,
+    types_held,
     upload_items,
     upload_mission,
     verify_items,
@@ -279,6 +287,252 @@ def run_reliability(
     )
 
 
+class MavsdkVehicle:
+    """MAVSDK's MissionRawServer (the ``mavsdk`` package, of the test extra) as an autopilot
+    on a free UDP port of 127.0.0.1: a vehicle side uavplan did not write. ``held(type)`` is
+    what its application was last handed of a mission type, as (command, x, y) per item."""
+
+    def __init__(self) -> None:
+        self._instance: Any = None
+        self._mavsdk: Any = None
+        self.port = 0
+        self._incoming: dict[int, list[tuple[int, int, int]]] = {}
+        self._lock = threading.Lock()
+
+    def __enter__(self) -> MavsdkVehicle:
+        try:
+            import mavsdk
+            from mavsdk import ComponentType, Configuration, ConnectionResult, Mavsdk
+            from mavsdk.plugins.mission_raw_server import MissionRawServer
+        except ImportError:
+            raise InputError(
+                "--vehicle mavsdk needs the mavsdk package: pip install mavsdk"
+            ) from None
+        self._mavsdk = mavsdk
+        mavsdk.log_subscribe(lambda *_: True)  # keep MAVSDK's console output out of the figures
+        for _ in range(5):  # the port is free when probed; retry in the rare race
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+                probe.bind(("127.0.0.1", 0))
+                self.port = int(probe.getsockname()[1])
+            instance = Mavsdk(Configuration.create_with_component_type(ComponentType.AUTOPILOT))
+            if instance.add_any_connection(f"udpin://127.0.0.1:{self.port}") == (
+                ConnectionResult.SUCCESS
+            ):
+                self._instance = instance
+                break
+            instance.destroy()
+        if self._instance is None:
+            raise LinkError("MAVSDK could not bind a UDP port")
+        self._server = MissionRawServer(self._instance.server_component())
+        self._server.subscribe_incoming_mission(self._on_incoming)
+        return self
+
+    def _on_incoming(self, result: Any, plan: Any, *_: Any) -> None:
+        items = list(plan.mission_items)
+        if items:
+            with self._lock:
+                self._incoming[int(items[0].mission_type)] = [
+                    (int(i.command), int(i.x), int(i.y)) for i in items
+                ]
+
+    def held(self, mission_type: int) -> list[tuple[int, int, int]]:
+        with self._lock:
+            return list(self._incoming.get(mission_type, []))
+
+    def __exit__(self, *exc: object) -> None:
+        if self._instance is not None:
+            self._instance.destroy()
+        if self._mavsdk is not None:
+            self._mavsdk.log_unsubscribe()
+
+
+@dataclass(frozen=True)
+class RelayedResult:
+    """``runs`` uploads (or downloads) through the lossy relay to a fresh vehicle each."""
+
+    vehicle: str  # "mavsdk" or "emulator"
+    firmware: str  # the client's policy (and the emulator's behaviour)
+    operation: str  # "upload" (each type, read back) or "download"
+    types: tuple[str, ...]
+    runs: int
+    loss: float
+    duplicate: float
+    delay: float
+    max_delay_s: float
+    retries: int
+    ok: int  # verified uploads, or downloads complete and equal
+    wrong: int  # reported ok, but the vehicle held (or sent) something else
+    failed_by_exit: dict[str, int]
+    restarts: dict[str, int]  # runs that needed that many restarts in all
+    median_s: float
+    max_s: float
+    errors: tuple[str, ...]
+
+
+def _as_held(items: Sequence[MissionItem]) -> list[tuple[int, int, int]]:
+    return [(int(i.command), int(i.lat_e7), int(i.lon_e7)) for i in items]
+
+
+def run_relayed(
+    runs: int,
+    mission: Mission,
+    *,
+    vehicle: str = "mavsdk",
+    firmware: str = PX4,
+    types: Sequence[str] | None = None,
+    operation: str = "upload",
+    loss: float = 0.2,
+    duplicate: float = 0.05,
+    delay: float = 0.1,
+    max_delay_s: float = 0.1,
+    retries: int = 5,
+    seed: int = 0,
+) -> RelayedResult:
+    """``runs`` transfers of ``mission``'s ``types`` through :class:`LossyRelay` (relay seed
+    ``seed + run``) with uavplan's default options but ``retries``, exactly as ``uavplan
+    upload`` (or ``download``) runs them, each to a fresh vehicle: MAVSDK's MissionRawServer
+    (told apart from PX4 by nothing: ``firmware`` is the policy uavplan uses for it) or the
+    emulator behaving as ``firmware`` with the firmware's own timings. A download first puts
+    the mission on the vehicle through a clean relay; only the download is timed."""
+    names = parse_types(types) if types is not None else types_held(mission)
+    transfer = TransferOptions(retries=retries)
+    lossy = RelayFaults(loss=loss, duplicate=duplicate, delay=delay, max_delay_s=max_delay_s)
+    policy = policy_for(firmware)
+    wires = {name: policy.wire_items(mission, MISSION_TYPES[name]) for name in names}
+    ok = wrong = 0
+    failed: dict[str, int] = {}
+    restarts: dict[str, int] = {}
+    times: list[float] = []
+    errors: list[str] = []
+    for run in range(runs):
+        with (
+            _relayed_vehicle(vehicle, firmware) as peer,
+            LossyRelay(peer.port, RelayFaults(), seed=seed + run) as relay,
+        ):
+            try:
+                options = ConnectOptions(heartbeat_timeout=10.0, firmware=firmware)
+                with connect(f"udpout:127.0.0.1:{relay.port}", options) as session:
+                    if operation == "download":
+                        upload_mission(mission, session, types=names, transfer=transfer)
+                    relay.faults = lossy
+                    started = time.perf_counter()
+                    try:
+                        if operation == "download":
+                            got = download_mission(session, types=names, transfer=transfer)
+                            parts = {p.mission_type: p for p in got.parts}
+                            needed = sum(p.stats.restarts for p in got.parts)
+                        else:
+                            report = upload_mission(
+                                mission, session, types=names, transfer=transfer
+                            )
+                            needed = sum(
+                                p.restarts + (p.verify.stats.restarts if p.verify else 0)
+                                for p in report.parts
+                            )
+                    finally:
+                        times.append(time.perf_counter() - started)
+            except UavplanError as failure:
+                code = str(failure.exit_code)
+                failed[code] = failed.get(code, 0) + 1
+                errors.append(str(failure))
+                continue
+            if operation == "download":
+                same = all(
+                    not compare_items(
+                        wires[name],
+                        parts[name].wire_items,
+                        skip_seq0=policy.has_home(MISSION_TYPES[name]),
+                    )
+                    for name in names
+                )
+            else:
+                same = all(
+                    _as_held(_without_home(policy, name, wires[name]))
+                    == _without_home_held(policy, name, peer.held(MISSION_TYPES[name]))
+                    for name in names
+                )
+        key = str(needed)
+        restarts[key] = restarts.get(key, 0) + 1
+        if same:
+            ok += 1
+        else:
+            wrong += 1
+    return RelayedResult(
+        vehicle=vehicle,
+        firmware=firmware,
+        operation=operation,
+        types=tuple(names),
+        runs=runs,
+        loss=loss,
+        duplicate=duplicate,
+        delay=delay,
+        max_delay_s=max_delay_s,
+        retries=retries,
+        ok=ok,
+        wrong=wrong,
+        failed_by_exit=failed,
+        restarts=dict(sorted(restarts.items(), key=lambda kv: int(kv[0]))),
+        median_s=statistics.median(times) if times else math.nan,
+        max_s=max(times) if times else math.nan,
+        errors=tuple(errors),
+    )
+
+
+def _without_home(policy: Any, name: str, items: Sequence[MissionItem]) -> Sequence[MissionItem]:
+    """ArduPilot's seq 0 is the vehicle's own home: not compared."""
+    return items[1:] if policy.has_home(MISSION_TYPES[name]) else items
+
+
+def _without_home_held(policy: Any, name: str, held: list[tuple[int, int, int]]) -> list:
+    return held[1:] if policy.has_home(MISSION_TYPES[name]) else held
+
+
+class _EmulatorPeer:
+    """The emulator as :func:`run_relayed` sees a vehicle: a port and what it holds."""
+
+    def __init__(self, firmware: str) -> None:
+        self._vehicle = EmulatedVehicle(
+            "udpin:127.0.0.1:0", VehicleOptions(firmware=firmware, heartbeat_interval=0.05)
+        )
+
+    def __enter__(self) -> _EmulatorPeer:
+        self._vehicle.start()
+        assert self._vehicle.port is not None
+        self.port = self._vehicle.port
+        return self
+
+    def held(self, mission_type: int) -> list[tuple[int, int, int]]:
+        return _as_held(self._vehicle.held(MISSION_TYPE_NAMES[mission_type]))
+
+    def __exit__(self, *exc: object) -> None:
+        self._vehicle.stop()
+
+
+def _relayed_vehicle(kind: str, firmware: str) -> Any:
+    if kind == "mavsdk":
+        return MavsdkVehicle()
+    if kind == "emulator":
+        return _EmulatorPeer(firmware)
+    raise InputError(f"--vehicle must be emulator or mavsdk, not {kind!r}")
+
+
+def format_relayed(result: RelayedResult) -> str:
+    r = result
+    failed = ", ".join(f"exit {code}: {n}" for code, n in sorted(r.failed_by_exit.items()))
+    what = "uploads (read back)" if r.operation == "upload" else "downloads"
+    peer = "MAVSDK MissionRawServer" if r.vehicle == "mavsdk" else f"the emulated {r.firmware}"
+    restarts = ", ".join(f"{n} runs x {k}" for k, n in r.restarts.items())
+    lines = [
+        f"{r.runs} {what} of {'+'.join(r.types)} to {peer} ({r.firmware} policy) through the "
+        f"relay: {r.loss:.0%} loss each way, {r.duplicate:.0%} duplicates, {r.delay:.0%} "
+        f"delayed up to {r.max_delay_s * 1000:g} ms, --retries {r.retries}",
+        f"ok {r.ok}/{r.runs}; wrong {r.wrong}; failed {failed or 'none'}; restarts: {restarts}",
+        f"time: median {r.median_s:.2f} s, max {r.max_s:.2f} s",
+    ]
+    lines += [f"  FAILED: {error}" for error in r.errors]
+    return "\n".join(lines)
+
+
 def format_reliability(result: ReliabilityResult) -> str:
     r = result
     failed = ", ".join(f"exit {code}: {n}" for code, n in sorted(r.failed_by_exit.items()))
@@ -327,7 +581,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--duplicate", type=float, default=0.05, help="with --runs")
     parser.add_argument("--delay", type=float, default=0.1, help="with --runs")
     parser.add_argument("--json", action="store_true", help="one JSON object per case")
+    parser.add_argument(
+        "--vehicle",
+        choices=("emulator", "mavsdk"),
+        help="with --runs: through the lossy relay to this vehicle (mavsdk: MissionRawServer)",
+    )
+    parser.add_argument("--mission-file", help="with --vehicle: upload this mission file")
+    parser.add_argument("--types", help="with --vehicle: mission,fence,rally (default: held)")
+    parser.add_argument("--download", action="store_true", help="with --vehicle: time downloads")
+    parser.add_argument("--max-delay", type=float, default=0.1, help="with --vehicle, seconds")
     args = parser.parse_args(argv)
+    if args.vehicle is not None:
+        mission = bench_mission(args.items if args.items != 500 else 20)
+        if args.mission_file:
+            from uavplan.mission.files import read_mission
+
+            mission = read_mission(args.mission_file)
+        relayed = run_relayed(
+            args.runs or 100,
+            mission,
+            vehicle=args.vehicle,
+            firmware=args.firmware,
+            types=None if args.types is None else parse_types(args.types),
+            operation="download" if args.download else "upload",
+            loss=args.loss[0] if args.loss else 0.2,
+            duplicate=args.duplicate,
+            delay=args.delay,
+            max_delay_s=args.max_delay,
+            retries=args.retries,
+            seed=args.seed,
+        )
+        line = json.dumps({"schema": BENCH_JSON_SCHEMA, **asdict(relayed)})
+        print(line if args.json else format_relayed(relayed))
+        return 0 if relayed.wrong == 0 and relayed.ok == relayed.runs else 1
     if args.runs is not None:
         outcome = run_reliability(
             args.runs,

@@ -26,7 +26,9 @@ when the vehicle has evidently abandoned it, at most ``retries`` times:
   order): a new MISSION_REQUEST_LIST, from seq 0 (PX4 and MAVSDK serve a new list only in
   order).
 
-A restart re-sends everything; items confirmed before it are not trusted, the read-back
+A restart sends MISSION_ACK with MAV_MISSION_OPERATION_CANCELLED first: a vehicle that still
+holds the old transfer open (PX4's upload or download, MAVSDK's download) ends it, rather
+than ignore or refuse the new one until its own timeout. A restart re-sends everything; items confirmed before it are not trusted, the read-back
 decides. ``restarts`` in :class:`TransferStats` says how many a transfer needed.
 * clear: MISSION_CLEAR_ALL -> MISSION_ACK.
 
@@ -41,8 +43,11 @@ item every ``item_timeout`` for as long as ``retries`` resends at ``timeout`` wo
 (36 tries at the defaults): at 20 % loss each way six tries fail for one item in 450, which
 made a 20-item read-back fail one time in 20.
 
-While uploading, it is the vehicle that re-requests a lost item; we never send an item it did
-not ask for. Once every item was served we resend the last one after ``timeout`` of silence
+While uploading, it is the vehicle that re-requests a lost item. We send an item it did not
+ask for only once per item, after the measured resend timeout and well before the vehicle's
+own re-request: the last one and the next one (each of PX4, MAVSDK and ArduPilot takes the
+item it waits for and drops or refuses the other without ending the transfer). Once every
+item was served we resend the last one after ``timeout`` of silence
 (the spec's "resend on timeout"; PX4 answers a repeated last item with its ACK again). Before
 that we do not: MAVSDK restarts its re-request timer on any item, so resending the last item
 faster than its 0.5 s timer would keep it from ever asking for the next.
@@ -139,6 +144,14 @@ class RoundTrips:
         if not self.samples:
             return bound
         return min(bound, max(MIN_RTO_S, 3.0 * statistics.median(self.samples)))
+
+    def tail_timeout(self, bound: float) -> float:
+        """A resend timeout above every recent round trip (2 x the largest of the window), for
+        requests the vehicle counts: MAVSDK serves one item of a download 5 times at most,
+        so re-asking before a slow (delayed, or CPU-starved) answer could come spends them."""
+        if not self.samples:
+            return bound
+        return min(bound, max(MIN_RTO_S, 2.0 * max(self.samples)))
 
 
 @dataclass
@@ -370,7 +383,7 @@ class Machine:
 class UploadMachine(Machine):
     """The ground side of a mission upload (SEND_COUNT -> SEND_ITEMS -> DONE)."""
 
-    TYPES = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
+    TYPES = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT"})
     what = "upload"
     # ArduPilot answers a duplicated or resent item it did not ask for with
     # INVALID_SEQUENCE and goes on: a lost re-request after it must not end the upload.
@@ -389,8 +402,16 @@ class UploadMachine(Machine):
         round_trips: RoundTrips | None = None,
         silence: float | None = None,
         restart_limit: int | None = None,
+        rerequest: float | None = None,
     ) -> None:
         super().__init__(peer, options, dialect, mission_type, round_trips)
+        # The vehicle's own re-request interval: while items remain, the last item and the
+        # next are sent once more after the measured resend timeout, if that comes well
+        # before the vehicle would ask again (a lost item or a lost request then costs a round
+        # trip, not the vehicle's timer). Once only: each item restarts MAVSDK's timer, so
+        # repeated resends would hold its request back.
+        self.rerequest = rerequest
+        self.early_resend_at = math.inf
         # How long no request may come while items remain before the upload is restarted:
         # the vehicle's patience (``silence``, from the firmware policy), never longer than
         # the retries at ``timeout`` would wait.
@@ -401,7 +422,8 @@ class UploadMachine(Machine):
         self.items = tuple(items)
         self.on_progress = on_progress
         self.resolve_lost_ack = resolve_lost_ack
-        self.served: set[int] = set()
+        self.served: set[int] = set()  # asked for in this round (since the last COUNT)
+        self.final_sent = False
         self.last_seq: int | None = None
         self.last_progress = 0.0
         self.early_accepts = 0
@@ -410,7 +432,10 @@ class UploadMachine(Machine):
 
     @property
     def all_served(self) -> bool:
-        return len(self.served) == len(self.items)
+        """The last item went out in this round (asked for, or sent ahead). Every autopilot
+        asks in order, so a vehicle asking for the last item holds the others; whether it
+        got them all the final ACK or the read-back says."""
+        return self.final_sent or not self.items
 
     def on_tick(self, now: float) -> list[Any]:
         # Every item served, no ACK for ``timeout`` and no refusal held: with
@@ -422,7 +447,7 @@ class UploadMachine(Machine):
             and self.step is Step.SEND_ITEMS
             and self.all_served
             and not self._final_refusal
-            and now >= self.served_at + self.options.timeout
+            and now >= self.served_at + self._lost_ack_wait
         ):
             self.ack_lost = True
             self._finish(now)
@@ -432,10 +457,39 @@ class UploadMachine(Machine):
             and self.step is Step.SEND_ITEMS
             and not self.all_served
             and not self._final_refusal
-            and now >= self.give_up_at
         ):
-            return self._restart(now)  # the vehicle stopped requesting: it gave up
+            if now >= self.give_up_at:
+                return self._restart(now)  # the vehicle stopped requesting: it gave up
+            if now >= self.early_resend_at and self.last_seq is not None:
+                self.early_resend_at = math.inf
+                self.deadline = self.give_up_at
+                self.sent_at = None  # what answers it is no round trip to learn from
+                # The last item and the next one: whichever the vehicle waits for (our item
+                # lost, or its request for the next), it takes; the other it drops (PX4,
+                # MAVSDK) or answers INVALID_SEQUENCE and goes on (ArduPilot).
+                ahead = [self.last_seq + 1] if self.last_seq + 1 < len(self.items) else []
+                self.counters.resends += 1 + len(ahead)
+                out = self._out(*(self._item(seq) for seq in (self.last_seq, *ahead)))
+                if ahead and ahead[0] == len(self.items) - 1:
+                    self.final_sent = True  # now wait for the final ACK
+                    self.last_seq = ahead[0]
+                    self.served_at = now
+                    self._arm(now, self.options.timeout, first=False)
+                return out
         return super().on_tick(now)
+
+    @property
+    def wake_at(self) -> float:
+        wake = super().wake_at
+        if self.resolve_lost_ack and self.all_served and self.step is Step.SEND_ITEMS:
+            wake = min(wake, self.served_at + self._lost_ack_wait)
+        return wake
+
+    @property
+    def _lost_ack_wait(self) -> float:
+        """How long the final ACK may take before the mission is read back instead: eight
+        measured resend timeouts, at most ``timeout`` (a read-back follows anyway)."""
+        return min(self.options.timeout, 8.0 * self._rto(self.options.timeout))
 
     @property
     def _final_refusal(self) -> bool:
@@ -457,13 +511,19 @@ class UploadMachine(Machine):
             return []
         self.restarts += 1
         self.refusal = None
+        # A vehicle that did not take the restart (MAVSDK ignores a COUNT while its transfer
+        # lives; PX4 answers it with an error) asks on for the rest only: that is served as
+        # well, the items being the same in every round, and the read-back decides.
         self.served.clear()
+        self.final_sent = False
         self.last_seq = None
+        self.early_resend_at = math.inf
         self.step = Step.SEND_COUNT
         self._arm(now, self.options.timeout, first=True)
         if self.on_progress is not None:
             self.on_progress(0, len(self.items))
-        return self._out(self._count())
+        # OPERATION_CANCELLED first: PX4 ends a transfer it still holds open on it.
+        return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED), self._count())
 
     def _count(self) -> Any:
         return self.dialect.MAVLink_mission_count_message(
@@ -500,7 +560,7 @@ class UploadMachine(Machine):
                 f"{self.label} timed out: no MISSION_REQUEST from the vehicle after MISSION_COUNT "
                 f"({spacing})"
             )
-        if len(self.served) == n:
+        if self.all_served:
             return LinkError(
                 f"{self.label} timed out: every item was sent but the vehicle sent no MISSION_ACK "
                 f"after the last one ({spacing}); it may or may not hold the new mission "
@@ -517,6 +577,10 @@ class UploadMachine(Machine):
             return []
         if msg.get_type() == "MISSION_ACK":
             return self._on_ack(int(msg.type), now)
+        if msg.get_type() == "MISSION_COUNT":
+            # The vehicle still serves a download whose final ACK it missed (MAVSDK repeats
+            # its count, and queues our upload behind it): end that download.
+            return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED))
         seq = int(msg.seq)
         n = len(self.items)
         if seq >= n:
@@ -545,12 +609,18 @@ class UploadMachine(Machine):
                 self.on_progress(len(self.served), n)
         self.last_seq = seq
         self.served_at = now
+        self.final_sent = self.final_sent or seq == n - 1
+        self.early_resend_at = math.inf
         if self.all_served:
             self._arm(now, self.options.timeout, first=True)
         else:
-            # No resend until every item was served: wait for the vehicle's own re-request,
-            # and restart if none comes for ``silence``.
+            # Wait for the vehicle's own re-request (but for one early resend, see
+            # ``rerequest``), and restart if none comes for ``silence``.
             self._arm(now, self.silence, first=True, budget=self.silence, adaptive=False)
+            rto = self._rto(self.options.timeout)
+            if self.rerequest is not None and not repeated and rto < self.rerequest / 2:
+                self.early_resend_at = now + rto
+                self.deadline = min(self.deadline, self.early_resend_at)
         if repeated:
             # A re-request comes on the vehicle's own timer (ArduPilot's is 1 s): what follows
             # it is no round trip to learn from (Karn).
@@ -562,7 +632,7 @@ class UploadMachine(Machine):
             return self._restart(now)  # the vehicle gave up on this upload (ArduPilot)
         if code != MAV_MISSION_ACCEPTED:
             self._hold_refusal(code, now)
-        elif len(self.served) == len(self.items):
+        elif self.all_served:
             self._finish(now)
         else:
             # Accepted before every item was asked for: a stale ACK from an earlier
@@ -614,7 +684,7 @@ class DownloadMachine(Machine):
             options.attempts * options.timeout, options.attempts * options.item_timeout
         )
         # So many unanswered requests for one item mean the vehicle dropped the download
-        # (MAVSDK serves an item 5 times at most): ask for the list again.
+        # (MAVSDK serves an item 5 times at most, then drops it): ask for the list again.
         self.restart_after = 2 * options.attempts
 
     def _list(self) -> Any:
@@ -635,6 +705,11 @@ class DownloadMachine(Machine):
         self.step = Step.REQUEST_LIST
         self._arm(now, self.options.timeout, first=True)
         return self._out(self._list())
+
+    def _rto(self, bound: float) -> float:
+        if self.step is Step.REQUEST_ITEMS:
+            return self.round_trips.tail_timeout(bound)
+        return super()._rto(bound)
 
     def _resend(self, now: float) -> list[Any]:
         if self.step is Step.REQUEST_LIST:
@@ -666,7 +741,9 @@ class DownloadMachine(Machine):
         self.count = 0
         self.step = Step.REQUEST_LIST
         self._arm(now, self.options.timeout, first=True)
-        return self._out(self._list())
+        # OPERATION_CANCELLED first: MAVSDK and PX4 end a download they still serve on it,
+        # and until then MAVSDK ignores a new MISSION_REQUEST_LIST.
+        return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED), self._list())
 
     def _timed_out(self) -> UavplanError:
         if self.step is Step.REQUEST_LIST:
@@ -702,7 +779,7 @@ class DownloadMachine(Machine):
                 self.on_progress(0, self.count)
             if self.count == 0:
                 self._finish(now)
-                return self._out(self._ack(MAV_MISSION_ACCEPTED))
+                return self._out(*self._final_ack())
             if self.only_count is not None and self.count != self.only_count:
                 self.cut_short = True
                 self._finish(now)
@@ -729,9 +806,15 @@ class DownloadMachine(Machine):
             self.on_progress(len(self.items), self.count)
         if len(self.items) == self.count:
             self._finish(now)
-            return self._out(self._ack(MAV_MISSION_ACCEPTED))
+            return self._out(*self._final_ack())
         self._arm(now, self.options.item_timeout, first=True, budget=self.item_budget)
         return self._out(self._request())
+
+    def _final_ack(self) -> list[Any]:
+        """The download's MISSION_ACK, twice: nothing answers it, and a vehicle that misses it
+        holds the download open until its own timeout (MAVSDK 2.5 s, PX4 5 s), refusing or
+        queueing the next operation meanwhile."""
+        return [self._ack(MAV_MISSION_ACCEPTED)] * 2
 
     def _serve(self, msg: Any, now: float) -> list[Any]:
         """An upload request while we wait for the list: the vehicle is still receiving."""

@@ -19,7 +19,7 @@ LinkError.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from uavplan.errors import InputError, LinkError, UavplanError
 from uavplan.mavlink.compare import ALTITUDE_TOLERANCE_M, ItemDifference, VerifyError, compare_items
@@ -286,10 +286,19 @@ def verify_items(
 ) -> VerifyReport:
     """Download ``mission_type`` back and compare it item by item; VerifyError on a difference."""
     skip = policy_for(session.vehicle.firmware).has_home(mission_type)
-    held, stats = download_items(
-        session, options, mission_type=mission_type, serving=serving, round_trips=round_trips
-    )
-    differences = compare_items(sent, held, skip_seq0=skip)
+
+    # A read-back that differs is taken again once: MISSION_COUNT names no transaction, and a
+    # late one from an earlier download (a duplicate MAVSDK kept serving) reads as the list.
+    def read() -> tuple[TransferStats, tuple[ItemDifference, ...]]:
+        held, stats = download_items(
+            session, options, mission_type=mission_type, serving=serving, round_trips=round_trips
+        )
+        return stats, compare_items(sent, held, skip_seq0=skip)
+
+    stats, differences = read()
+    if differences:
+        stats, differences = read()
+        stats = replace(stats, restarts=stats.restarts + 1)
     if differences:
         shown = "; ".join(str(d) for d in differences[:3])
         more = f" (and {len(differences) - 3} more)" if len(differences) > 3 else ""
@@ -333,6 +342,7 @@ def upload_part(
             round_trips=round_trips,
             silence=policy.silence_s,
             restart_limit=transfer.retries - restarts,
+            rerequest=policy.rerequest_s,
         )
         stats = run_machine(session.link, machine)
         restarts += machine.restarts
