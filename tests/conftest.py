@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from support import address, vehicle_options
 
+from uavplan.emulator import EmulatedVehicle, Faults
 from uavplan.mavlink.link import ConnectOptions, Session, connect
-from uavplan.mavlink.vehicle import EmulatedVehicle, Faults
 
 
 @pytest.fixture

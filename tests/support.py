@@ -17,10 +17,10 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
+from uavplan.emulator import EmulatedVehicle, Faults, VehicleOptions
 from uavplan.geometry import path_free, points_free, segments_free
 from uavplan.mavlink.link import ConnectOptions
 from uavplan.mavlink.transfer import TransferOptions
-from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, VehicleOptions
 from uavplan.mission.build import MissionSettings, build_mission
 from uavplan.mission.items import PX4, Command, Frame, Home, Mission, MissionItem
 from uavplan.mission.serialize import mission_to_dict

@@ -13,7 +13,7 @@ returns the frozen report of :mod:`uavplan.mavlink.reports` (``to_dict()`` is wh
 command's ``--json`` prints) and raises uavplan errors: LinkError (exit 3) when the link fails,
 VehicleRefusedError (exit 1) on a refusal or a read-back that differs, InputError (exit 2) on
 bad options. Nothing here prints. (The emulated vehicle the tests fly against is
-:mod:`uavplan.mavlink.vehicle`.)
+:mod:`uavplan.emulator`.)
 """
 
 from __future__ import annotations

@@ -18,9 +18,9 @@ from typer.testing import CliRunner
 
 from uavplan.cli import app
 from uavplan.commands import mavlink_commands
+from uavplan.emulator import Faults, Rejection
 from uavplan.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_LINK, UavplanError
 from uavplan.mavlink.transfer import MAV_MISSION_NO_SPACE, compare_items
-from uavplan.mavlink.vehicle import Faults, Rejection
 from uavplan.mission.items import ARDUPILOT, PX4
 from uavplan.mission.serialize import mission_to_dict
 
@@ -108,7 +108,7 @@ def test_bad_input_exits_2_before_any_connection(tmp_path):
     assert result.exit_code == EXIT_BAD_INPUT and "--retries" in result.stderr
     result = invoke("upload", tmp_path / "m.json", "-c", tmp_path / "m.json")
     assert result.exit_code == EXIT_BAD_INPUT and "regular file" in result.stderr
-    assert time.monotonic() - started < 1.0
+    assert time.monotonic() - started < 2.5  # under the 3 s heartbeat wait: never connected
 
 
 def test_download_to_json_then_upload_that_file(make_vehicle, tmp_path):

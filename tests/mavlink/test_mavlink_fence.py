@@ -11,6 +11,7 @@ import pytest
 from support import CONNECT, FAST, address, make_mission
 from test_mavlink_commands import FAST_ARGS, invoke
 
+from uavplan.emulator import Faults, Rejection
 from uavplan.errors import EXIT_FAILED
 from uavplan.mavlink.transfer import (
     HOLDS_NEW,
@@ -23,7 +24,6 @@ from uavplan.mavlink.transfer import (
     types_held,
     upload_mission,
 )
-from uavplan.mavlink.vehicle import Faults, Rejection
 from uavplan.mission.fence import fence_items, rally_items
 from uavplan.mission.files import read_mission, write_mission
 from uavplan.mission.items import (

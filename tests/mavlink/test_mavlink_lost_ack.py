@@ -10,6 +10,7 @@ import pytest
 from support import CONNECT, FAST, address, make_mission
 from test_mavlink_machines import DIALECT, OPTIONS, PEER, ack, request, wire
 
+from uavplan.emulator import Faults, Rejection
 from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, UavplanError
 from uavplan.mavlink.machines import DownloadMachine, Step, UploadMachine
 from uavplan.mavlink.protocol import MAV_MISSION_ACCEPTED, MAV_MISSION_DENIED
@@ -20,7 +21,6 @@ from uavplan.mavlink.transfer import (
     compare_items,
     upload_mission,
 )
-from uavplan.mavlink.vehicle import Faults, Rejection
 from uavplan.mission.items import ARDUPILOT, PX4
 
 FIRMWARES = (ARDUPILOT, PX4)

@@ -225,22 +225,26 @@ def test_download_re_requests_then_asks_for_the_list_again_then_gives_up():
     machine.on_message(count, 0.1)
     (again,) = machine.on_tick(0.31)
     assert again.get_type() == "MISSION_REQUEST_INT" and again.seq == 0
-    for restart in range(1, OPTIONS.retries + 1):
+    for restart in range(1, machine.restart_limit + 1):
         # 2 x attempts requests for seq 0 unanswered: the vehicle dropped the download.
         sent = []
         while not sent or sent[-1].get_type() == "MISSION_REQUEST_INT":
             sent += machine.on_tick(machine.wake_at)
-        # 2 x attempts requests in all (the first with the count), then a cancel, the list.
-        assert len(sent) == (2 * OPTIONS.attempts - (2 if restart == 1 else 1)) + 2
-        assert [m.get_type() for m in sent[-2:]] == ["MISSION_ACK", "MISSION_REQUEST_LIST"]
-        assert machine.restarts == restart
+        # 2 x attempts requests in all (the first with the count), then a cancel; the list
+        # after a pause (late requests of the old round must not reach the new one).
+        assert len(sent) == (2 * OPTIONS.attempts - (2 if restart == 1 else 1)) + 1
+        assert sent[-1].get_type() == "MISSION_ACK"
+        assert sent[-1].type == MAV_MISSION_OPERATION_CANCELLED
+        cancelled = machine.wake_at
+        (listing,) = machine.on_tick(cancelled)
+        assert listing.get_type() == "MISSION_REQUEST_LIST" and machine.restarts == restart
         assert machine.items == [] and machine.step is Step.REQUEST_LIST
-        (first,) = machine.on_message(count, machine.wake_at - 0.5)
+        (first,) = machine.on_message(count, cancelled + 0.001)
         assert first.seq == 0
     while machine.error is None:
         machine.on_tick(machine.wake_at)
     assert isinstance(machine.error, LinkError) and "seq 0 of 2" in str(machine.error)
-    assert f"{OPTIONS.retries} restarts" in str(machine.error)
+    assert f"{machine.restart_limit} restarts" in str(machine.error)
 
 
 def test_download_re_requests_sooner_once_round_trips_are_measured():

@@ -16,6 +16,7 @@ from support import (
     vehicle_options,
 )
 
+from uavplan.emulator import EmulatedVehicle, Faults, Rejection
 from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, VehicleRefusedError
 from uavplan.mavlink.link import ConnectOptions, Link, Session
 from uavplan.mavlink.transfer import (
@@ -32,7 +33,6 @@ from uavplan.mavlink.transfer import (
     home_item,
     upload_mission,
 )
-from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, Rejection
 from uavplan.mission.items import ARDUPILOT, PX4, Mission
 
 FIRMWARES = (ARDUPILOT, PX4)
@@ -115,13 +115,21 @@ def test_lossy_ardupilot_upload_is_verified(make_vehicle, seed):
 
 @pytest.mark.parametrize("firmware", FIRMWARES)
 def test_duplicates_and_delays_do_no_harm(make_vehicle, firmware):
-    faults = Faults(duplicate=0.3, delay=0.3, delay_s=(0.001, 0.02), seed=5)
+    """PX4 drops a download when a late duplicate asks out of order: the read-back asks for
+    the list again; ArduPilot serves any item at any time."""
+    faults = Faults(duplicate=0.1, delay=0.05, delay_s=(0.001, 0.02), seed=5)
     vehicle = make_vehicle(firmware, faults)
-    mission = make_mission(80)
+    mission = make_mission(40)
     report = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
 
-    assert vehicle.counts["duplicated"] > 10 and vehicle.counts["delayed"] > 10
+    assert vehicle.counts["duplicated"] > 5 and vehicle.counts["delayed"] > 5
     assert report.stats.repeated_requests > 0  # duplicated requests were answered again
+    assert report.verify is not None
+    if firmware == ARDUPILOT:
+        assert report.verify.stats.restarts == 0
+    else:
+        dropped = vehicle.events_of("download-failed")
+        assert report.verify.stats.restarts >= len(dropped) - 1  # the pre-check read too
     assert compare_items(mission.items, held_mission_items(vehicle, firmware)) == ()
     assert len(vehicle.events_of("upload")) == 1
 

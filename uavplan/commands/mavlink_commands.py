@@ -395,7 +395,7 @@ def vehicle(
     log: LogFile = None,
 ) -> None:
     """Run an emulated vehicle (the vehicle side of the mission protocol, with faults)."""
-    from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, Rejection, VehicleOptions
+    from uavplan.emulator import EmulatedVehicle, Faults, Rejection, VehicleOptions
     from uavplan.mission.items import DEFAULT_HOME, Home
 
     rejection = None

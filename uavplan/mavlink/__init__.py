@@ -1,5 +1,6 @@
-"""MAVLink mission transfer: the link, the upload/download/clear state machines, an emulated
-vehicle to try them against, and a benchmark.
+"""MAVLink mission transfer: the link, the upload/download/clear state machines, and a
+benchmark (against the emulated vehicle of :mod:`uavplan.emulator`, or MAVSDK's server
+through a lossy relay).
 
 pymavlink chooses MAVLink 1 or 2 once, when it is first imported, from the ``MAVLINK20``
 environment variable. The mission protocol needs MAVLink 2 (``mission_type`` is a MAVLink 2

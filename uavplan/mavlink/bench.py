@@ -38,6 +38,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from uavplan.emulator import EmulatedVehicle, Faults, VehicleOptions
 from uavplan.errors import InputError, LinkError, UavplanError
 from uavplan.mavlink.compare import compare_items
 from uavplan.mavlink.link import ConnectOptions, connect
@@ -53,7 +54,6 @@ from uavplan.mavlink.transfer import (
     upload_mission,
     verify_items,
 )
-from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, VehicleOptions
 from uavplan.mission.items import DEFAULT_HOME, FIRMWARES, PX4, Command, Frame, Mission, MissionItem
 
 CLEAN_TRANSFER = TransferOptions()  # the spec's 1.5 s / 0.25 s / 5 retries

@@ -686,6 +686,10 @@ class DownloadMachine(Machine):
         # So many unanswered requests for one item mean the vehicle dropped the download
         # (MAVSDK serves an item 5 times at most, then drops it): ask for the list again.
         self.restart_after = 2 * options.attempts
+        # A restart of a download is cheap (the vehicle answers fast), and on a link that
+        # reorders PX4 drops downloads often (a late request out of order ends one): twice
+        # the restarts of an upload.
+        self.restart_limit = 2 * options.attempts
 
     def _list(self) -> Any:
         return self.dialect.MAVLink_mission_request_list_message(
@@ -730,6 +734,13 @@ class DownloadMachine(Machine):
             return self._restart(now)
         return super().on_tick(now)
 
+    def _refusal_final(self, now: float) -> list[Any]:
+        # An error held over the list (a late one from the download PX4 dropped, or PX4 busy
+        # with another transfer): ask again rather than fail, while restarts last.
+        if self.refusal in RESTART_ON and self._may_restart():
+            return self._restart(now)
+        return super()._refusal_final(now)
+
     def _restart(self, now: float) -> list[Any]:
         """Ask for the list again and download from seq 0 (or fail, once restarts ran out)."""
         if not self._may_restart():
@@ -741,9 +752,13 @@ class DownloadMachine(Machine):
         self.count = 0
         self.step = Step.REQUEST_LIST
         self._arm(now, self.options.timeout, first=True)
-        # OPERATION_CANCELLED first: MAVSDK and PX4 end a download they still serve on it,
-        # and until then MAVSDK ignores a new MISSION_REQUEST_LIST.
-        return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED), self._list())
+        # OPERATION_CANCELLED now: MAVSDK and PX4 end a download they still serve on it (and
+        # until then MAVSDK ignores a new MISSION_REQUEST_LIST). The list only after the
+        # slowest recent round trip, twice: a late request of the old round that reached
+        # PX4's new download would be out of order and end it again.
+        self.sent_at = None
+        self.deadline = now + self.round_trips.tail_timeout(self.options.item_timeout)
+        return self._out(self._ack(MAV_MISSION_OPERATION_CANCELLED))
 
     def _timed_out(self) -> UavplanError:
         if self.step is Step.REQUEST_LIST:

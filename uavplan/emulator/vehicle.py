@@ -1,29 +1,23 @@
 """An emulated vehicle: the vehicle side of the MAVLink mission protocol, with faults.
 
 It speaks over any pymavlink connection (tests use ``udpin:127.0.0.1:0``, a free port) and
-answers as ArduPilot or PX4 do where they differ, following their source:
-
-* ArduPilot (``GCS_MAVLink/MissionItemProtocol.cpp``): heartbeat autopilot 3; seq 0 is home
-  (a download always starts with it, an upload's seq 0 does not replace it, a clear leaves
-  it); it asks for items with the legacy MISSION_REQUEST and re-asks every second; an item it
-  did not ask for gets MAV_MISSION_INVALID_SEQUENCE and the transfer goes on; an item that
-  arrives when no upload is running is ignored; a repeated MISSION_COUNT from the same
-  ground station restarts the upload.
-* PX4 (``mavlink/mavlink_mission.cpp``): heartbeat autopilot 12; no home item; it asks with
-  MISSION_REQUEST_INT and re-asks every 0.25 s; an unexpected item is ignored; the last item
-  repeated after the upload completed is answered with MISSION_ACK accepted again (how a
-  lost final ACK is recovered); any other item outside an upload gets MAV_MISSION_ERROR.
+answers as ArduPilot or PX4 do where they differ: each difference is a field of its
+:class:`~.behaviour.VehicleBehaviour`, with the source lines it follows, among them how each
+gives up on a transfer and what it does with the messages of a transfer it gave up on.
 
 Both keep the three mission types apart (mission, fence, rally: one transfer at a time; only
 the mission type has ArduPilot's home at seq 0), store one only once every item has arrived
-(an upload that fails leaves the old one; real ArduPilot is not that careful, see the spec),
-and answer download requests for any seq in range.
+(an upload that fails leaves the old one; real ArduPilot is not that careful, see the spec).
 
-Faults (:class:`Faults`) act on mission-protocol messages only, so that finding the vehicle
-stays deterministic: loss in each direction, duplicates, delays (which reorder), a refusal
-with a chosen MAV_MISSION_RESULT (of one mission type or any), silence, no heartbeat at all,
-one restart after the N-th item received, one item stored wrongly, and the final ACK of the
-first N uploads left out. Every random choice comes from one ``random.Random(seed)``.
+Faults (:class:`~.faults.Faults`) act on mission-protocol messages only, so that finding the
+vehicle stays deterministic: loss in each direction, duplicates, delays (which reorder), a
+refusal with a chosen MAV_MISSION_RESULT (of one mission type or any), silence, no heartbeat
+at all, one restart after the N-th item received, one item stored wrongly, and the final ACK
+of the first N uploads left out. Every random choice comes from one ``random.Random(seed)``.
+
+The clock is injected (``clock``): ``start()`` serves from a thread on it, and a test can
+instead call :meth:`EmulatedVehicle.receive` and :meth:`EmulatedVehicle.tick` with times of
+its own, so a 5 s give-up takes no 5 s.
 """
 
 from __future__ import annotations
@@ -39,15 +33,15 @@ from dataclasses import dataclass, field, replace
 from types import TracebackType
 from typing import Any
 
+from uavplan.emulator.behaviour import BEHAVIOURS, VehicleBehaviour
+from uavplan.emulator.faults import Faults, Rejection
 from uavplan.errors import InputError
 from uavplan.mavlink.link import MAV_COMP_ID_MISSIONPLANNER, Link, Trace
 from uavplan.mavlink.policy import home_item
 from uavplan.mavlink.protocol import (
     MAV_CMD_REQUEST_MESSAGE,
     MAV_MISSION_ACCEPTED,
-    MAV_MISSION_DENIED,
     MAV_MISSION_ERROR,
-    MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_NO_SPACE,
     MAV_MISSION_OPERATION_CANCELLED,
     MAV_MISSION_TYPE_MISSION,
@@ -62,96 +56,23 @@ from uavplan.mission.items import (
     ARDUPILOT,
     DEFAULT_HOME,
     FIRMWARES,
-    MAV_AUTOPILOT_ARDUPILOTMEGA,
-    MAV_AUTOPILOT_PX4,
     MAV_TYPE_QUADROTOR,
     Home,
     MissionItem,
 )
 
+__all__ = ["EmulatedVehicle", "Faults", "Rejection", "VehicleEvent", "VehicleOptions"]
+
 MAV_STATE_STANDBY = 3
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_RESULT_ACCEPTED = 0
 
-REJECT_POINTS = ("count", "item", "download", "clear")
-
-# Firmware defaults: (re-request interval, give-up time) in seconds.
-_TIMING = {ARDUPILOT: (1.0, 8.0), "px4": (0.25, 5.0)}
-
-
-@dataclass(frozen=True)
-class Rejection:
-    """Answer MAV_MISSION_RESULT ``result`` at ``on``: the MISSION_COUNT of an upload, item
-    ``seq`` of an upload, a download's MISSION_REQUEST_LIST, or a MISSION_CLEAR_ALL; of the
-    mission type named ``mission_type`` ("mission", "fence", "rally"), or of any when None
-    (a vehicle that refuses a fence: ``Rejection(MAV_MISSION_DENIED, mission_type="fence")``)."""
-
-    result: int
-    on: str = "count"
-    seq: int = 0
-    mission_type: str | None = None
-
-    def applies(self, on: str, mission_type: int, seq: int = 0) -> bool:
-        if self.on != on or (on == "item" and self.seq != seq):
-            return False
-        return self.mission_type is None or MISSION_TYPES[self.mission_type] == mission_type
-
-    def __post_init__(self) -> None:
-        if self.on not in REJECT_POINTS:
-            raise InputError(
-                f"a rejection applies to one of {', '.join(REJECT_POINTS)}, not {self.on!r}"
-            )
-        if not 1 <= self.result <= 255:
-            raise InputError(
-                f"a rejection needs a MAV_MISSION_RESULT other than accepted, not {self.result}"
-            )
-        if self.seq < 0:
-            raise InputError(f"rejection seq must be >= 0, not {self.seq}")
-        if self.mission_type is not None and self.mission_type not in MISSION_TYPES:
-            raise InputError(
-                f"a rejection's mission type is one of {', '.join(MISSION_TYPES)}, "
-                f"not {self.mission_type!r}"
-            )
-
-
-@dataclass(frozen=True)
-class Faults:
-    """What goes wrong. Probabilities apply to each mission-protocol message."""
-
-    loss_to_vehicle: float = 0.0
-    loss_to_gcs: float = 0.0
-    duplicate: float = 0.0
-    delay: float = 0.0
-    delay_s: tuple[float, float] = (0.002, 0.03)
-    reject: Rejection | None = None
-    silent: bool = False
-    no_heartbeat: bool = False
-    restart_after_items: int | None = None
-    restart_downtime_s: float = 0.2
-    corrupt_seq: int | None = None
-    drop_final_acks: int = 0
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name in ("loss_to_vehicle", "loss_to_gcs", "duplicate", "delay"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value < 1.0):
-                raise InputError(f"fault {name} must be a probability in [0, 1), not {value!r}")
-        low, high = self.delay_s
-        if not 0.0 <= low <= high:
-            raise InputError(f"fault delay range must be 0 <= low <= high, not {self.delay_s}")
-        if self.restart_after_items is not None and self.restart_after_items < 1:
-            raise InputError("restart_after_items must be at least 1")
-        if self.restart_downtime_s < 0:
-            raise InputError("restart_downtime_s must be >= 0")
-        if self.drop_final_acks < 0:
-            raise InputError("drop_final_acks must be >= 0")
-
 
 @dataclass(frozen=True)
 class VehicleOptions:
-    """The emulated vehicle. ``None`` timings take the firmware's own (ArduPilot re-asks for an
-    item every 1 s and gives up after 8 s; PX4 every 0.25 s and after 5 s)."""
+    """The emulated vehicle. ``None`` timings take the firmware's own (its behaviour's:
+    ArduPilot re-asks for an item every 1 s and gives up after 8 s; PX4 every 0.25 s and after
+    5 s); ``transfer_timeout`` shortens a download's give-up too (PX4's, 5 s)."""
 
     firmware: str = ARDUPILOT
     system: int = 1
@@ -181,22 +102,30 @@ class VehicleOptions:
             raise InputError("heartbeat_interval must be positive")
 
     @property
-    def ardupilot(self) -> bool:
-        return self.firmware == ARDUPILOT
+    def behaviour(self) -> VehicleBehaviour:
+        return BEHAVIOURS[self.firmware]
 
     @property
     def request_interval(self) -> float:
-        return self.item_timeout if self.item_timeout is not None else _TIMING[self.firmware][0]
+        return self.item_timeout if self.item_timeout is not None else self.behaviour.rerequest_s
 
     @property
     def give_up_after(self) -> float:
         if self.transfer_timeout is not None:
             return self.transfer_timeout
-        return _TIMING[self.firmware][1]
+        return self.behaviour.give_up_s
+
+    @property
+    def download_give_up_after(self) -> float:
+        if self.transfer_timeout is not None:
+            return self.transfer_timeout
+        return self.behaviour.download_give_up_s
 
     @property
     def uses_legacy_requests(self) -> bool:
-        return self.ardupilot if self.legacy_requests is None else self.legacy_requests
+        if self.legacy_requests is None:
+            return self.behaviour.legacy_requests
+        return self.legacy_requests
 
 
 @dataclass(frozen=True)
@@ -210,24 +139,38 @@ class VehicleEvent:
 
 @dataclass
 class _Receive:
+    """An upload the vehicle is receiving."""
+
     partner: tuple[int, int]
     mission_type: int
     count: int
     buffer: list[MissionItem]
     last_request: float
-    last_item: float
+    last_item: float  # the give-up clock: the last accepted item, or any (PX4)
 
     @property
     def expected(self) -> int:
         return len(self.buffer)
 
 
+@dataclass
+class _Send:
+    """A download the vehicle is serving, where it keeps one (PX4)."""
+
+    partner: tuple[int, int]
+    mission_type: int
+    count: int
+    seq: int  # the request it expects next
+    last_request: float
+
+
 class EmulatedVehicle:
     """The vehicle side of the mission protocol on ``connection``.
 
     ``start()`` runs it in a background thread (``with EmulatedVehicle(...) as v:`` does too);
-    ``run()`` runs it in the calling thread. ``mission`` is what it holds, as a ground
-    station would download it (for ArduPilot, seq 0 is its home).
+    ``run()`` runs it in the calling thread; ``receive(msg, now)`` and ``tick(now)`` drive it by
+    hand on a clock of the caller's. ``mission`` is what it holds, as a ground station would
+    download it (for ArduPilot, seq 0 is its home).
     """
 
     def __init__(
@@ -237,15 +180,18 @@ class EmulatedVehicle:
         *,
         on_event: Callable[[VehicleEvent], None] | None = None,
         trace: Trace | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.options = options or VehicleOptions()
+        self.behaviour = self.options.behaviour
         self.faults = self.options.faults
+        self._clock = clock
         self._rng = random.Random(self.faults.seed)
         self._on_event = on_event
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self._t0 = time.monotonic()
+        self._t0 = clock()
         self.link = Link(
             connection,
             source_system=self.options.system,
@@ -257,12 +203,15 @@ class EmulatedVehicle:
             mission_type: self._empty(mission_type) for mission_type in MISSION_TYPE_NAMES
         }
         self._rx: _Receive | None = None
-        self._last_completed: tuple[tuple[int, int], int, int] | None = None
+        self._tx: _Send | None = None
+        # (partner, mission type, items received) of the last upload, completed or dropped:
+        # PX4 answers the repeat of its last item with MAV_MISSION_ACCEPTED.
+        self._last_transfer: tuple[tuple[int, int], int, int] | None = None
         self._items_received = 0
         self._final_acks_dropped = 0
         self._restarted = False
-        self._down_until = 0.0
-        self._next_heartbeat = 0.0
+        self._down_until = -math.inf
+        self._next_heartbeat = -math.inf
         self._delayed: list[tuple[float, int, str, Any]] = []
         self._order = itertools.count()
         self._received: tuple[MissionItem, ...] = ()
@@ -337,22 +286,31 @@ class EmulatedVehicle:
         self.stop()
 
     def _loop(self, duration: float | None = None) -> None:
-        end = math.inf if duration is None else time.monotonic() + duration
+        end = math.inf if duration is None else self._clock() + duration
         while not self._stop.is_set():
-            now = time.monotonic()
+            now = self._clock()
             if now >= end:
                 break
-            with self._lock:
-                wake = self._tick(now)
-            msg = self.link.recv(max(0.0, min(wake, end) - time.monotonic()))
+            wake = self.tick(now)
+            msg = self.link.recv(max(0.0, min(wake, end) - self._clock()))
             if msg is not None:
-                with self._lock:
-                    self._inbound(msg, time.monotonic())
+                self.receive(msg, self._clock())
+
+    def receive(self, msg: Any, now: float) -> None:
+        """A message from the link at ``now``: through the faults, then the protocol."""
+        with self._lock:
+            self._inbound(msg, now)
+
+    def tick(self, now: float) -> float:
+        """Heartbeat, delayed packets, re-requests and give-ups due at ``now``; returns when
+        to look again."""
+        with self._lock:
+            return self._tick(now)
 
     # -- time ---------------------------------------------------------------------------------
 
-    def _event(self, kind: str, detail: str) -> None:
-        event = VehicleEvent(time.monotonic() - self._t0, kind, detail)
+    def _event(self, kind: str, detail: str, now: float) -> None:
+        event = VehicleEvent(now - self._t0, kind, detail)
         self.events.append(event)
         if self._on_event is not None:
             self._on_event(event)
@@ -361,7 +319,6 @@ class EmulatedVehicle:
         return now < self._down_until
 
     def _tick(self, now: float) -> float:
-        """Heartbeat, delayed packets, re-requests; returns when to look again."""
         wake = now + 0.05
         while self._delayed and self._delayed[0][0] <= now:
             _, _, direction, msg = heapq.heappop(self._delayed)
@@ -378,27 +335,42 @@ class EmulatedVehicle:
                 self._send_heartbeat()
                 self._next_heartbeat = now + self.options.heartbeat_interval
             wake = min(wake, self._next_heartbeat)
+        if self._down(now):
+            return min(wake, self._down_until)
         rx = self._rx
-        if rx is not None and not self._down(now):
+        if rx is not None:
             if now - rx.last_item > self.options.give_up_after:
-                self._rx = None
-                self._event(
-                    "upload-failed", f"gave up waiting for item {rx.expected} of {rx.count}"
-                )
-                if self.options.ardupilot:
-                    self._ack(rx.partner, MAV_MISSION_OPERATION_CANCELLED, now, rx.mission_type)
+                self._give_up(rx, now)
             elif now - rx.last_request >= self.options.request_interval:
                 self._request(rx, now)
             if self._rx is not None:
-                wake = min(wake, self._rx.last_request + self.options.request_interval)
+                wake = min(
+                    wake,
+                    self._rx.last_request + self.options.request_interval,
+                    self._rx.last_item + self.options.give_up_after,
+                )
+        tx = self._tx
+        if tx is not None:
+            if now - tx.last_request > self.options.download_give_up_after:
+                self._tx = None
+                self._event("download-failed", "gave up: no request came", now)
+            else:
+                wake = min(wake, tx.last_request + self.options.download_give_up_after)
         return wake
 
+    def _give_up(self, rx: _Receive, now: float) -> None:
+        """Drop the upload, as the autopilot does at its timeout."""
+        self._rx = None
+        self._last_transfer = (rx.partner, rx.mission_type, rx.expected)
+        self._event("upload-failed", f"gave up waiting for item {rx.expected} of {rx.count}", now)
+        if self.behaviour.give_up_code is not None:
+            self._ack(rx.partner, self.behaviour.give_up_code, now, rx.mission_type)
+
     def _send_heartbeat(self) -> None:
-        autopilot = MAV_AUTOPILOT_ARDUPILOTMEGA if self.options.ardupilot else MAV_AUTOPILOT_PX4
         self.link.send(
             self.link.dialect.MAVLink_heartbeat_message(
                 MAV_TYPE_QUADROTOR,
-                autopilot,
+                self.behaviour.autopilot,
                 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                 0,
                 MAV_STATE_STANDBY,
@@ -410,9 +382,10 @@ class EmulatedVehicle:
         self._restarted = True
         self._down_until = now + self.faults.restart_downtime_s
         self._rx = None
-        self._last_completed = None
+        self._tx = None
+        self._last_transfer = None
         self._delayed.clear()
-        self._event("restart", f"restarted after item {self._items_received}")
+        self._event("restart", f"restarted after item {self._items_received}", now)
 
     # -- faults -------------------------------------------------------------------------------
 
@@ -460,7 +433,11 @@ class EmulatedVehicle:
         component = getattr(msg, "target_component", self.options.component)
         return component in (0, self.options.component, MAV_COMP_ID_MISSIONPLANNER)
 
-    def _ack(self, partner: tuple[int, int], code: int, now: float, mission_type: int) -> None:
+    def _ack(
+        self, partner: tuple[int, int], code: int | None, now: float, mission_type: int
+    ) -> None:
+        if code is None:
+            return  # this autopilot answers nothing here
         self._emit(
             self.link.dialect.MAVLink_mission_ack_message(
                 partner[0], partner[1], code, mission_type
@@ -472,7 +449,7 @@ class EmulatedVehicle:
         self, partner: tuple[int, int], code: int, now: float, what: str, mission_type: int
     ) -> None:
         name = MISSION_TYPE_NAMES[mission_type]
-        self._event("refused", f"{name} {what}: answered MAV_MISSION_RESULT {code}")
+        self._event("refused", f"{name} {what}: answered MAV_MISSION_RESULT {code}", now)
         self._ack(partner, code, now, mission_type)
 
     def _request(self, rx: _Receive, now: float) -> None:
@@ -486,7 +463,7 @@ class EmulatedVehicle:
         self._emit(make(rx.partner[0], rx.partner[1], rx.expected, rx.mission_type), now)
 
     def _has_home(self, mission_type: int) -> bool:
-        return self.options.ardupilot and mission_type == MAV_MISSION_TYPE_MISSION
+        return self.behaviour.home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION
 
     def _empty(self, mission_type: int) -> list[MissionItem]:
         return [home_item(self.options.home)] if self._has_home(mission_type) else []
@@ -509,6 +486,8 @@ class EmulatedVehicle:
             self._on_request(int(msg.seq), partner, now, mission_type)
         elif kind == "MISSION_CLEAR_ALL":
             self._on_clear(partner, now, mission_type)
+        elif kind == "MISSION_ACK":
+            self._on_ack(int(msg.type), partner, now, mission_type)
 
     def _rejects(self, on: str, mission_type: int, seq: int = 0) -> int | None:
         reject = self.faults.reject
@@ -516,22 +495,41 @@ class EmulatedVehicle:
             return reject.result
         return None
 
+    def _on_ack(self, code: int, partner: tuple[int, int], now: float, kind: int) -> None:
+        """PX4 ends the download it serves on the partner's MISSION_ACK, whatever the result,
+        and the upload it receives on MAV_MISSION_OPERATION_CANCELLED (``handle_mission_ack``);
+        ArduPilot keeps no download to end and does not read a ground station's ACK."""
+        if not self.behaviour.sequential_download:
+            return
+        tx, rx = self._tx, self._rx
+        if tx is not None and tx.partner == partner and tx.mission_type == kind:
+            self._tx = None
+        if rx is not None and rx.partner == partner and code == MAV_MISSION_OPERATION_CANCELLED:
+            self._rx = None
+            self._last_transfer = (rx.partner, rx.mission_type, rx.expected)
+            self._event("upload-failed", "cancelled by the ground station", now)
+
     def _on_count(self, count: int, partner: tuple[int, int], now: float, kind: int) -> None:
         refusal = self._rejects("count", kind)
         if refusal is not None:
             self._refuse(partner, refusal, now, "MISSION_COUNT", kind)
             return
+        b = self.behaviour
+        if self._tx is not None:
+            self._ack(partner, MAV_MISSION_ERROR, now, kind)  # PX4: "IGN MISSION_COUNT: Busy"
+            return
         rx = self._rx
         if rx is not None:
             if rx.partner != partner or rx.mission_type != kind:
-                code = MAV_MISSION_DENIED if self.options.ardupilot else MAV_MISSION_ERROR
-                self._ack(partner, code, now, kind)
+                self._ack(partner, b.count_other_code, now, kind)
                 return
-            if not self.options.ardupilot:
+            if not b.count_restarts:
+                if b.give_up_on_any_item:
+                    rx.last_item = now
                 if rx.expected == 0:
                     self._request(rx, now)  # PX4: our request was lost, ask again
                 else:
-                    self._ack(partner, MAV_MISSION_ERROR, now, kind)  # PX4: busy
+                    self._ack(partner, b.count_busy_code, now, kind)  # PX4: busy, goes on
                 return
             # ArduPilot: the same ground station may start over.
         if count > self.options.max_items:
@@ -541,8 +539,8 @@ class EmulatedVehicle:
         if count == 0:
             self._rx = None
             self._stored[kind] = self._empty(kind)
-            self._last_completed = (partner, kind, 0)
-            self._event("upload", f"0 {MISSION_TYPE_NAMES[kind]} items (cleared)")
+            self._last_transfer = (partner, kind, 0)
+            self._event("upload", f"0 {MISSION_TYPE_NAMES[kind]} items (cleared)", now)
             self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
             return
         self._rx = _Receive(partner, kind, count, [], now, now)
@@ -550,21 +548,22 @@ class EmulatedVehicle:
 
     def _on_item(self, msg: Any, partner: tuple[int, int], now: float, kind: int) -> None:
         seq = int(msg.seq)
+        b = self.behaviour
         rx = self._rx
         if rx is None:
-            if not self.options.ardupilot:
-                if self._last_completed == (partner, kind, seq + 1):
-                    self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)  # the ACK was lost
+            if b.idle_item_answers:
+                if self._last_transfer == (partner, kind, seq + 1):
+                    self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)  # "a duplicate"
                 else:
-                    self._ack(partner, MAV_MISSION_ERROR, now, kind)  # no transfer
+                    self._ack(partner, MAV_MISSION_ERROR, now, kind)  # "No transfer"
             return  # ArduPilot ignores items outside an upload
         if partner != rx.partner or kind != rx.mission_type:
-            if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_DENIED, now, kind)
+            self._ack(partner, b.other_partner_item_code, now, kind)
             return
+        if b.give_up_on_any_item:
+            rx.last_item = now  # PX4: any item of the transfer keeps it alive
         if seq != rx.expected:
-            if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_INVALID_SEQUENCE, now, kind)
+            self._ack(partner, b.unexpected_item_code, now, kind)
             return  # PX4 drops it and asks again on its timer
         refusal = self._rejects("item", kind, seq)
         if refusal is not None:
@@ -581,17 +580,17 @@ class EmulatedVehicle:
         if rx.expected < rx.count:
             self._request(rx, now)
             return
-        self._commit(rx)
+        self._commit(rx, now)
         self._rx = None
-        self._last_completed = (partner, kind, rx.count)
+        self._last_transfer = (partner, kind, rx.count)
         if self._final_acks_dropped < self.faults.drop_final_acks:
             self._final_acks_dropped += 1
             name = MISSION_TYPE_NAMES[kind]
-            self._event("ack-dropped", f"the final MISSION_ACK of a {name} upload")
+            self._event("ack-dropped", f"the final MISSION_ACK of a {name} upload", now)
             return
         self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
 
-    def _commit(self, rx: _Receive) -> None:
+    def _commit(self, rx: _Receive, now: float) -> None:
         kind = rx.mission_type
         if kind == MAV_MISSION_TYPE_MISSION:
             self._received = tuple(rx.buffer)
@@ -602,7 +601,7 @@ class EmulatedVehicle:
         if bad is not None and 0 <= bad < len(stored):
             stored[bad] = replace(stored[bad], lat_e7=stored[bad].lat_e7 + 1)
         self._stored[kind] = stored
-        self._event("upload", f"{rx.count} {MISSION_TYPE_NAMES[kind]} items accepted")
+        self._event("upload", f"{rx.count} {MISSION_TYPE_NAMES[kind]} items accepted", now)
 
     def _on_request_list(self, partner: tuple[int, int], now: float, kind: int) -> None:
         refusal = self._rejects("download", kind)
@@ -610,10 +609,17 @@ class EmulatedVehicle:
             self._refuse(partner, refusal, now, "MISSION_REQUEST_LIST", kind)
             return
         if self._rx is not None:
-            self._ack(partner, MAV_MISSION_DENIED, now, kind)
+            self._ack(partner, self.behaviour.list_while_receiving_code, now, kind)
             return
+        tx = self._tx
+        if tx is not None and tx.seq >= tx.count:
+            self._tx = tx = None  # PX4: every item went out; the ACK may have been lost
+        if tx is not None and (tx.partner != partner or tx.mission_type != kind):
+            return  # PX4: "Mission download request ignored, already active"
         stored = self._stored[kind]
-        self._event("download", f"{len(stored)} {MISSION_TYPE_NAMES[kind]} items")
+        if self.behaviour.sequential_download:
+            self._tx = _Send(partner, kind, len(stored), 0, now)
+        self._event("download", f"{len(stored)} {MISSION_TYPE_NAMES[kind]} items", now)
         self._emit(
             self.link.dialect.MAVLink_mission_count_message(
                 partner[0], partner[1], len(stored), kind
@@ -622,19 +628,34 @@ class EmulatedVehicle:
         )
 
     def _on_request(self, seq: int, partner: tuple[int, int], now: float, kind: int) -> None:
+        b = self.behaviour
         if self._rx is not None:
-            if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_DENIED, now, kind)
-            return  # PX4 ignores a download request while it is receiving
+            self._ack(partner, b.request_while_receiving_code, now, kind)
+            return
         stored = self._stored[kind]
+        if b.sequential_download:
+            tx = self._tx
+            if tx is None or tx.partner != partner:
+                return  # PX4 idle: "Silently ignore this"
+            if tx.mission_type != kind:
+                return  # PX4: "Unexpected mission type", ignored
+            tx.last_request = now
+            if seq == tx.seq and tx.seq < tx.count:
+                tx.seq += 1
+            elif seq != tx.seq - 1:
+                # "Req. WP was unexpected": the download ends with an error.
+                self._tx = None
+                self._event("download-failed", f"request for seq {seq} out of order", now)
+                self._ack(partner, MAV_MISSION_ERROR, now, kind)
+                return
         if seq >= len(stored):
-            code = MAV_MISSION_INVALID_SEQUENCE if self.options.ardupilot else MAV_MISSION_ERROR
-            self._ack(partner, code, now, kind)
+            self._tx = None
+            self._ack(partner, b.request_out_of_range_code, now, kind)
             return
         item = stored[seq]
         # ArduPilot reports the plain global frames; PX4 (in INT mode) the superseded _INT
         # ones, which readers must still accept.
-        frame = normalise_frame(item.frame) if self.options.ardupilot else int_frame(item.frame)
+        frame = normalise_frame(item.frame) if b.plain_frames else int_frame(item.frame)
         self._emit(
             self.link.dialect.MAVLink_mission_item_int_message(
                 partner[0],
@@ -658,12 +679,11 @@ class EmulatedVehicle:
         if refusal is not None:
             self._refuse(partner, refusal, now, "MISSION_CLEAR_ALL", kind)
             return
-        if self._rx is not None:
-            if self.options.ardupilot:
-                self._ack(partner, MAV_MISSION_ERROR, now, kind)
+        if self._rx is not None or self._tx is not None:
+            self._ack(partner, self.behaviour.clear_while_busy_code, now, kind)
             return  # PX4 ignores a clear while busy
         self._stored[kind] = self._empty(kind)
-        self._event("clear", f"{MISSION_TYPE_NAMES[kind]} cleared")
+        self._event("clear", f"{MISSION_TYPE_NAMES[kind]} cleared", now)
         self._ack(partner, MAV_MISSION_ACCEPTED, now, kind)
 
     def _handle_other(self, msg: Any, now: float) -> None:
