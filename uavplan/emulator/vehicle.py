@@ -339,7 +339,7 @@ class EmulatedVehicle:
             return min(wake, self._down_until)
         rx = self._rx
         if rx is not None:
-            if now - rx.last_item > self.options.give_up_after:
+            if now - rx.last_item >= self.options.give_up_after:
                 self._give_up(rx, now)
             elif now - rx.last_request >= self.options.request_interval:
                 self._request(rx, now)
@@ -351,7 +351,7 @@ class EmulatedVehicle:
                 )
         tx = self._tx
         if tx is not None:
-            if now - tx.last_request > self.options.download_give_up_after:
+            if now - tx.last_request >= self.options.download_give_up_after:
                 self._tx = None
                 self._event("download-failed", "gave up: no request came", now)
             else:
