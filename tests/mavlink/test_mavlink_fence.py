@@ -218,3 +218,29 @@ def test_a_waypoints_file_says_it_holds_the_mission_only(tmp_path):
         "(3 zones) and 2 rally points not written (a .plan keeps them)"
     ]
     assert read_mission(tmp_path / "m.waypoints").fence.empty
+
+
+def test_an_upload_failing_at_the_fence_reports_each_type_then_resumes(make_vehicle, tmp_path):
+    refusing = make_vehicle(PX4, Faults(reject=Rejection(MAV_MISSION_DENIED, mission_type="fence")))
+    mission = fenced_mission(PX4)
+    write_mission(tmp_path / "m.plan", mission)
+    result = invoke("upload", tmp_path / "m.plan", "-c", address(refusing), *FAST_ARGS, "--json")
+    assert result.exit_code == EXIT_FAILED
+    report = json.loads(result.stdout)
+    assert report["ok"] is False and "MAV_MISSION_DENIED" in report["error"]
+    assert {name: held["state"] for name, held in report["holds"].items()} == {
+        "mission": "new",
+        "fence": "other",
+        "rally": "other",
+    }
+    assert result.stderr.count("\n") == 1 and "the vehicle now holds" in result.stderr
+    # The same command on a vehicle holding the mission already: only fence and rally go up.
+    vehicle = make_vehicle(PX4)
+    vehicle.set_mission(mission.items)
+    result = invoke("upload", tmp_path / "m.plan", "-c", address(vehicle), *FAST_ARGS, "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["parts"]["mission"]["final_ack"] == "not uploaded"
+    assert report["parts"]["fence"]["final_ack"] == "received"
+    assert set(report["restarts"]) == {"mission", "fence", "rally"}
+    assert [e.kind for e in vehicle.events_of("upload")] == ["upload", "upload"]

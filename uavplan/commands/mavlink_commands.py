@@ -123,11 +123,15 @@ def _print_upload(report: UploadReport, mission: Mission | None = None) -> None:
             what += " + home at seq 0" if part.home_at_seq0 else ""
         else:
             what = f"{part.wire_items} {part.mission_type} items"
-        typer.echo(
-            f"uploaded {what} to {_describe(report.vehicle)} "
-            f"in {part.stats.elapsed_s:.3f} s ({part.stats.resends} resends, "
-            f"{part.stats.repeated_requests} repeated requests)"
-        )
+        if part.already_held:
+            typer.echo(f"{what}: the vehicle holds them already (read back equal): not uploaded")
+        else:
+            restarts = f", {part.restarts} restarts" if part.restarts else ""
+            typer.echo(
+                f"uploaded {what} to {_describe(report.vehicle)} "
+                f"in {part.stats.elapsed_s:.3f} s ({part.stats.resends} resends, "
+                f"{part.stats.repeated_requests} repeated requests{restarts})"
+            )
         if part.ack_lost:
             typer.echo(
                 f"the final MISSION_ACK of the {part.mission_type} upload did not come: "
@@ -206,21 +210,38 @@ def upload(
 ) -> None:
     """Upload a mission (and its geofence and rally points) to a vehicle, then read each back
     and compare (unless --no-verify)."""
+    from uavplan.mavlink.transfer import UploadIncompleteError
     from uavplan.vehicle import upload as upload_to
 
     connect, transfer = link.connect_options(), link.transfer_options()
     mission = load_mission(mission_file)
-    with _progress("upload", not link.json_output) as progress:
-        report = upload_to(
-            mission,
-            connection,
-            types=link.types,
-            verify=verify,
-            connect=connect,
-            transfer=transfer,
-            log=link.log,
-            on_progress=progress,
-        )
+    try:
+        with _progress("upload", not link.json_output) as progress:
+            report = upload_to(
+                mission,
+                connection,
+                types=link.types,
+                verify=verify,
+                connect=connect,
+                transfer=transfer,
+                log=link.log,
+                on_progress=progress,
+            )
+    except UploadIncompleteError as error:
+        # Part-way: the one error line says what the vehicle holds, and --json says it
+        # type by type; the exit code is the failure's.
+        if link.json_output:
+            _emit_json(
+                {
+                    "command": "upload",
+                    "ok": False,
+                    "error": str(error),
+                    "mission": str(mission_file),
+                    "connection": connection,
+                    **error.report.to_dict(),
+                }
+            )
+        raise
     if link.json_output:
         _emit_json(
             {
