@@ -231,12 +231,15 @@ def test_legacy_mission_request_is_answered_with_mission_item_int(make_vehicle, 
     vehicle = make_vehicle(firmware, legacy_requests=True)
     lines: list[str] = []
     mission = make_mission(8)
-    upload_mission(
+    report = upload_mission(
         mission, address(vehicle), connect_options=CONNECT, transfer=FAST, trace=lines.append
     )
     received = [line for line in lines if " RX MISSION_REQUEST " in line]
     sent_items = [line for line in lines if " TX MISSION_ITEM_INT " in line]
-    assert len(received) == len(vehicle.received) and len(sent_items) == len(received)
+    assert len(received) >= len(vehicle.received)
+    # One item each request, and the early resends (a request slow to come, on a loaded
+    # machine) on top.
+    assert len(received) <= len(sent_items) <= len(received) + report.stats.resends
     assert not any(" TX MISSION_ITEM " in line for line in lines)
     assert compare_items(mission.items, held_mission_items(vehicle, firmware)) == ()
 

@@ -75,6 +75,7 @@ from uavplan.mavlink.link import Link
 from uavplan.mavlink.options import TransferOptions
 from uavplan.mavlink.protocol import (
     MAV_MISSION_ACCEPTED,
+    MAV_MISSION_DENIED,
     MAV_MISSION_ERROR,
     MAV_MISSION_INVALID_SEQUENCE,
     MAV_MISSION_OPERATION_CANCELLED,
@@ -733,6 +734,15 @@ class DownloadMachine(Machine):
         ):
             return self._restart(now)
         return super().on_tick(now)
+
+    @property
+    def _final_refusal(self) -> bool:
+        # Reading back an upload whose final ACK was lost, ArduPilot refuses the list while it
+        # still receives (it re-asks for the item it lacks only after 1 s): not final, the
+        # list is asked for again until the vehicle is done.
+        if self.serving and self.refusal == MAV_MISSION_DENIED and self.step is Step.REQUEST_LIST:
+            return False
+        return super()._final_refusal
 
     def _refusal_final(self, now: float) -> list[Any]:
         # An error held over the list (a late one from the download PX4 dropped, or PX4 busy
