@@ -455,6 +455,14 @@ class UploadMachine(Machine):
             return []
         if (
             not self.done
+            and self.step is Step.SEND_COUNT
+            and self.refusal == MAV_MISSION_ERROR
+            and now >= self.give_up_at
+            and self._may_restart()
+        ):
+            return self._restart(now)  # busy all along: cancel whatever it holds open, again
+        if (
+            not self.done
             and self.step is Step.SEND_ITEMS
             and not self.all_served
             and not self._final_refusal
