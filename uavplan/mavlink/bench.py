@@ -4,6 +4,16 @@
     python -m uavplan.mavlink.bench --items 300 --loss 0.1 --json
     python -m uavplan.mavlink.bench --runs 100 --items 20 --loss 0.2          # reliability
     python -m uavplan.mavlink.bench --runs 100 --items 20 --loss 0.3 --retries 10
+    python -m uavplan.mavlink.bench --vehicle mavsdk --mission-file demo.plan --runs 100
+    python -m uavplan.mavlink.bench --vehicle emulator --firmware ardupilot --runs 50 --loss 0.3
+    python -m uavplan.mavlink.bench --vehicle mavsdk --download --loss 0.3 --runs 100
+
+Through the relay (``--vehicle``): each run gets a fresh vehicle, MAVSDK's MissionRawServer or
+the emulator (no faults of its own, the firmware's own timings), behind
+:class:`~uavplan.mavlink.relay.LossyRelay` (loss each way, ``--duplicate``, ``--delay`` up to
+``--max-delay``, relay seed ``seed + run``); uavplan uploads the mission file's types (or
+``--types``) with its default options but ``--retries``, reading each back, or with
+``--download`` reads them back after a clean upload. See :func:`run_relayed`.
 
 Reliability (``--runs N``): N uploads, each to a fresh emulated vehicle with its own fault
 seed, through loss each way, duplicates and delays (which reorder), with uavplan's default
