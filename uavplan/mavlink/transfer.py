@@ -372,8 +372,17 @@ def upload_part(
                 f"too ({error}); the vehicle may or may not hold the new {what}"
             ) from None
         return _part(session, wire, mission_type, stats, report, FINAL_ACK_LOST, restarts)
+    # Serving too: a late duplicate of our MISSION_COUNT makes ArduPilot (and PX4, once idle)
+    # begin the upload again; answered, it ends with the same items and the list follows.
     report = (
-        verify_items(session, wire, transfer, mission_type=mission_type, round_trips=round_trips)
+        verify_items(
+            session,
+            wire,
+            transfer,
+            mission_type=mission_type,
+            serving=wire,
+            round_trips=round_trips,
+        )
         if verify
         else None
     )
