@@ -12,7 +12,10 @@ The CLI's ``upload``, ``download``, ``clear`` and ``plan --upload`` call these a
 returns the frozen report of :mod:`uavplan.mavlink.reports` (``to_dict()`` is what the
 command's ``--json`` prints) and raises uavplan errors: LinkError (exit 3) when the link fails,
 VehicleRefusedError (exit 1) on a refusal or a read-back that differs, InputError (exit 2) on
-bad options. Nothing here prints. (The emulated vehicle the tests fly against is
+bad options. An upload of several types that fails after some went in raises
+UploadIncompleteError (:mod:`uavplan.mavlink.transfer`, the failure's exit code) whose
+``report.holdings`` say what the vehicle holds of each type; the same upload again resumes
+(a type the vehicle holds already is read back, not uploaded). Nothing here prints. (The emulated vehicle the tests fly against is
 :mod:`uavplan.emulator`.)
 """
 
