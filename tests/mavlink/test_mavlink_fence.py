@@ -11,16 +11,19 @@ import pytest
 from support import CONNECT, FAST, address, make_mission
 from test_mavlink_commands import FAST_ARGS, invoke
 
-from uavplan.errors import EXIT_FAILED, VehicleRefusedError
+from uavplan.emulator import Faults, Rejection
+from uavplan.errors import EXIT_FAILED
 from uavplan.mavlink.transfer import (
+    HOLDS_NEW,
+    HOLDS_OTHER,
     MAV_MISSION_DENIED,
+    UploadIncompleteError,
     clear_mission,
     compare_items,
     download_mission,
     types_held,
     upload_mission,
 )
-from uavplan.mavlink.vehicle import Faults, Rejection
 from uavplan.mission.fence import fence_items, rally_items
 from uavplan.mission.files import read_mission, write_mission
 from uavplan.mission.items import (
@@ -100,13 +103,36 @@ def test_a_vehicle_that_refuses_a_fence(make_vehicle, firmware):
     faults = Faults(reject=Rejection(MAV_MISSION_DENIED, on="count", mission_type="fence"))
     vehicle = make_vehicle(firmware, faults)
     mission = fenced_mission(firmware)
-    with pytest.raises(VehicleRefusedError) as caught:
+    with pytest.raises(UploadIncompleteError) as caught:
         upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
-    assert "refused the fence upload: MAV_MISSION_DENIED" in str(caught.value)
+    message = str(caught.value)
+    assert "refused the fence upload: MAV_MISSION_DENIED" in message
+    assert "the vehicle now holds: mission the new one" in message
     assert caught.value.exit_code == EXIT_FAILED
-    # The mission went first and is held; the fence is not.
+    # The mission went first and is held; the fence is not; the rally was never tried.
     assert len(vehicle.held("mission")) == len(mission.items) + (firmware == ARDUPILOT)
     assert vehicle.held("fence") == ()
+    report = caught.value.report
+    assert [(h.mission_type, h.state) for h in report.holdings] == [
+        ("mission", HOLDS_NEW),
+        ("fence", HOLDS_OTHER),
+        ("rally", HOLDS_OTHER),
+    ]
+    assert not report.complete and report.holdings[1].items == 0
+
+
+def test_a_failed_upload_resumes_where_the_vehicle_says(make_vehicle, open_session):
+    """Rerunning the upload skips the types the vehicle holds already, by a read-back."""
+    vehicle = make_vehicle(PX4)
+    mission = fenced_mission()
+    vehicle.set_mission(mission.items)  # as a first run that failed after the mission
+    session = open_session(vehicle)
+    report = upload_mission(mission, session, transfer=FAST)
+    assert [part.already_held for part in report.parts] == [True, False, False]
+    assert report.complete and report.parts[0].verify is not None
+    assert [event.kind for event in vehicle.events][:1] == ["download"]
+    assert len(vehicle.events_of("upload")) == 2  # the fence and the rally, not the mission
+    assert vehicle.held("fence") == fence_items(mission.fence)
 
 
 def test_types_choose_what_goes_up(make_vehicle):
@@ -192,3 +218,29 @@ def test_a_waypoints_file_says_it_holds_the_mission_only(tmp_path):
         "(3 zones) and 2 rally points not written (a .plan keeps them)"
     ]
     assert read_mission(tmp_path / "m.waypoints").fence.empty
+
+
+def test_an_upload_failing_at_the_fence_reports_each_type_then_resumes(make_vehicle, tmp_path):
+    refusing = make_vehicle(PX4, Faults(reject=Rejection(MAV_MISSION_DENIED, mission_type="fence")))
+    mission = fenced_mission(PX4)
+    write_mission(tmp_path / "m.plan", mission)
+    result = invoke("upload", tmp_path / "m.plan", "-c", address(refusing), *FAST_ARGS, "--json")
+    assert result.exit_code == EXIT_FAILED
+    report = json.loads(result.stdout)
+    assert report["ok"] is False and "MAV_MISSION_DENIED" in report["error"]
+    assert {name: held["state"] for name, held in report["holds"].items()} == {
+        "mission": "new",
+        "fence": "other",
+        "rally": "other",
+    }
+    assert result.stderr.count("\n") == 1 and "the vehicle now holds" in result.stderr
+    # The same command on a vehicle holding the mission already: only fence and rally go up.
+    vehicle = make_vehicle(PX4)
+    vehicle.set_mission(mission.items)
+    result = invoke("upload", tmp_path / "m.plan", "-c", address(vehicle), *FAST_ARGS, "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["parts"]["mission"]["final_ack"] == "not uploaded"
+    assert report["parts"]["fence"]["final_ack"] == "received"
+    assert set(report["restarts"]) == {"mission", "fence", "rally"}
+    assert [e.kind for e in vehicle.events_of("upload")] == ["upload", "upload"]

@@ -10,6 +10,7 @@ import pytest
 from support import CONNECT, FAST, address, make_mission
 from test_mavlink_machines import DIALECT, OPTIONS, PEER, ack, request, wire
 
+from uavplan.emulator import Faults, Rejection
 from uavplan.errors import EXIT_FAILED, EXIT_LINK, LinkError, UavplanError
 from uavplan.mavlink.machines import DownloadMachine, Step, UploadMachine
 from uavplan.mavlink.protocol import MAV_MISSION_ACCEPTED, MAV_MISSION_DENIED
@@ -20,7 +21,6 @@ from uavplan.mavlink.transfer import (
     compare_items,
     upload_mission,
 )
-from uavplan.mavlink.vehicle import Faults, Rejection
 from uavplan.mission.items import ARDUPILOT, PX4
 
 FIRMWARES = (ARDUPILOT, PX4)
@@ -50,6 +50,9 @@ def test_a_lost_final_ack_ends_verified_when_the_vehicle_holds_the_mission(make_
     assert compare_items(mission.items, held(vehicle, firmware)) == ()
 
     again = upload_mission(mission, address(vehicle), connect_options=CONNECT, transfer=FAST)
+    assert again.main.already_held  # read back equal: not uploaded again
+    other = make_mission(18)
+    again = upload_mission(other, address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert again.main.final_ack == FINAL_ACK_RECEIVED  # only the first ACK was dropped
 
 
@@ -60,7 +63,10 @@ def test_a_lost_final_ack_and_a_different_mission_is_a_failure(make_vehicle, fir
         upload_mission(make_mission(12), address(vehicle), connect_options=CONNECT, transfer=FAST)
     assert caught.value.exit_code == EXIT_FAILED
     if firmware == ARDUPILOT:
-        assert "final MISSION_ACK did not come and the read-back differs" in str(caught.value)
+        # The read-back after the lost ACK differed: the vehicle evidently did not take the
+        # upload, so it went again; its ACK came, and the verify that followed differed too.
+        assert len(vehicle.events_of("upload")) == 2
+    assert "the vehicle holds a different mission" in str(caught.value)
     (difference,) = caught.value.differences
     assert difference.seq == 5 and difference.field == "lat_e7 (x)"
 
@@ -101,11 +107,23 @@ def test_upload_machine_stops_at_the_first_silent_timeout_after_every_item():
     machine = UploadMachine(items, PEER, OPTIONS, DIALECT, resolve_lost_ack=True)
     machine.start(0.0)
     for seq in range(3):
-        machine.on_message(request(seq), 0.1)
-    machine.on_tick(1.0)  # may resend the last item (PX4 answers that), but not done yet
+        machine.on_message(request(seq), 0.1 * (seq + 1))  # round trips of 0.1 s
+    machine.on_tick(1.2)  # may resend the last item (PX4 answers that), but not done yet
     assert not machine.done
-    assert machine.on_tick(1.11) == [] and machine.done and machine.ack_lost
+    assert machine.on_tick(1.31) == [] and machine.done and machine.ack_lost
     assert machine.error is None
+
+
+def test_the_wait_for_a_lost_final_ack_follows_the_round_trips():
+    """A read-back follows the final ACK anyway: with 10 ms round trips it starts after
+    8 x 3 x 10 ms, not after the spec's timeout."""
+    machine = UploadMachine(make_mission(3).items, PEER, OPTIONS, DIALECT, resolve_lost_ack=True)
+    machine.start(0.0)
+    for seq in range(3):
+        machine.on_message(request(seq), 0.01 * (seq + 1))
+    assert machine.wake_at <= 0.03 + 8 * 0.03 + 1e-9
+    machine.on_tick(0.03 + 8 * 0.03)
+    assert machine.done and machine.ack_lost
 
 
 def test_upload_machine_with_a_held_refusal_does_not_resolve_by_read_back():

@@ -123,11 +123,15 @@ def _print_upload(report: UploadReport, mission: Mission | None = None) -> None:
             what += " + home at seq 0" if part.home_at_seq0 else ""
         else:
             what = f"{part.wire_items} {part.mission_type} items"
-        typer.echo(
-            f"uploaded {what} to {_describe(report.vehicle)} "
-            f"in {part.stats.elapsed_s:.3f} s ({part.stats.resends} resends, "
-            f"{part.stats.repeated_requests} repeated requests)"
-        )
+        if part.already_held:
+            typer.echo(f"{what}: the vehicle holds them already (read back equal): not uploaded")
+        else:
+            restarts = f", {part.restarts} restarts" if part.restarts else ""
+            typer.echo(
+                f"uploaded {what} to {_describe(report.vehicle)} "
+                f"in {part.stats.elapsed_s:.3f} s ({part.stats.resends} resends, "
+                f"{part.stats.repeated_requests} repeated requests{restarts})"
+            )
         if part.ack_lost:
             typer.echo(
                 f"the final MISSION_ACK of the {part.mission_type} upload did not come: "
@@ -216,26 +220,43 @@ def upload(
     \b
     Exit codes:
       0  uploaded and verified
-      1  the vehicle refused, or holds another mission
+      1  the vehicle refused, holds another mission, or took only some of the types
       2  bad input or usage (one line names the file, field or option)
       3  the link failed (no heartbeat, no answer after all retries)
       4  a bug in uavplan (one line; the traceback in a file, or --debug)
     """
+    from uavplan.mavlink.transfer import UploadIncompleteError
     from uavplan.vehicle import upload as upload_to
 
     connect, transfer = link.connect_options(), link.transfer_options()
     mission = load_mission(mission_file)
-    with _progress("upload", not link.json_output) as progress:
-        report = upload_to(
-            mission,
-            connection,
-            types=link.types,
-            verify=verify,
-            connect=connect,
-            transfer=transfer,
-            log=link.log,
-            on_progress=progress,
-        )
+    try:
+        with _progress("upload", not link.json_output) as progress:
+            report = upload_to(
+                mission,
+                connection,
+                types=link.types,
+                verify=verify,
+                connect=connect,
+                transfer=transfer,
+                log=link.log,
+                on_progress=progress,
+            )
+    except UploadIncompleteError as error:
+        # Part-way: the one error line says what the vehicle holds, and --json says it
+        # type by type; the exit code is the failure's.
+        if link.json_output:
+            _emit_json(
+                {
+                    "command": "upload",
+                    "ok": False,
+                    "error": str(error),
+                    "mission": str(mission_file),
+                    "connection": connection,
+                    **error.report.to_dict(),
+                }
+            )
+        raise
     if link.json_output:
         _emit_json(
             {
@@ -455,7 +476,7 @@ def vehicle(
       3  its connection will not open
       4  a bug in uavplan (one line; the traceback in a file, or --debug)
     """
-    from uavplan.mavlink.vehicle import EmulatedVehicle, Faults, Rejection, VehicleOptions
+    from uavplan.emulator import EmulatedVehicle, Faults, Rejection, VehicleOptions
     from uavplan.mission.items import DEFAULT_HOME, Home
 
     rejection = None
