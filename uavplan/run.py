@@ -30,6 +30,7 @@ from uavplan.settings import DEFAULTS, MISSION_FILE, RunChoices, merge
 
 if TYPE_CHECKING:
     from uavplan.mission.config import MissionConfig
+    from uavplan.mission.corridor import Corridor
     from uavplan.mission.items import Mission
     from uavplan.planning.presets import PlannerParameters
     from uavplan.planning.search import Budget, SearchResult
@@ -123,7 +124,8 @@ class RunSettings:
 class MissionRun:
     """One run's outcome: the ``result`` of the search (its ``setup_s`` apart), the
     ``parameters`` resolved for the world, the ``budget``; when solved, the post-processing
-    ``stages`` and the ``mission`` (with its fence and rally points); ``warnings`` to show."""
+    ``stages`` and the ``mission`` (with its fence and rally points) and its certified swept
+    ``corridor`` (issue 25); ``warnings`` to show."""
 
     settings: RunSettings
     world: World
@@ -134,10 +136,16 @@ class MissionRun:
     stages: PostprocessResult | None
     mission: Mission | None
     warnings: tuple[str, ...] = ()
+    corridor: Corridor | None = None
 
     @property
     def solved(self) -> bool:
         return self.result.solved
+
+    @property
+    def corridor_refusals(self) -> tuple[str, ...]:
+        """One line per corner whose swept corridor could not be made safe."""
+        return () if self.corridor is None else self.corridor.refusals
 
     def to_dict(self, world_path: str | None = None) -> dict[str, Any]:
         """The JSON plan result; ``world_path`` as given on the command line (default: the
@@ -154,6 +162,8 @@ class MissionRun:
         )
         if self.stages is not None and self.mission is not None:
             data.update(mission_result_fields(self.stages, self.mission))
+        if self.corridor is not None:
+            data["corridor"] = self.corridor.to_dict()
         return data
 
 
@@ -162,6 +172,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
     the mission, its geofence and rally points. Raises InputError for parameters that do not
     fit this world; an unsolved search is a MissionRun with no mission, not an error."""
     from uavplan.mission.build import build_mission
+    from uavplan.mission.corridor import certify_corridor
     from uavplan.mission.fence import with_fence_and_rally
     from uavplan.planning.planner import plan
     from uavplan.planning.presets import get_preset
@@ -171,12 +182,25 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
     result, setup_s = plan(
         world, get_preset(settings.planner), settings.parameters, settings.budget, settings.seed
     )
-    stages = mission = None
+    stages = mission = corridor = None
     warnings: list[str] = []
     if result.solved:
         stages = postprocess(world, result.path, settings.postprocess)
         config = settings.mission
-        mission = build_mission(stages.waypoints, config.mission_settings())
+        mission_settings = config.mission_settings()
+        # issue 25: the corners the autopilot cuts, certified and repaired (hold, param2).
+        corridor = certify_corridor(
+            world,
+            stages.waypoints,
+            mission_settings.firmware,
+            config.autopilot,
+            mission_settings.acceptance_radius_m,
+            mission_settings.cruise_speed,
+        )
+        warnings.extend(corridor.repairs + corridor.refusals)
+        mission = build_mission(
+            stages.waypoints, mission_settings, corridor.hold_s, corridor.acceptance_m
+        )
         # issue 12: the geofence (from the world and the mission file) and rally points.
         mission = with_fence_and_rally(
             mission, world, stages.waypoints, config.fence, config.rally, warn=warnings.append
@@ -191,6 +215,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
         stages=stages,
         mission=mission,
         warnings=tuple(warnings),
+        corridor=corridor,
     )
 
 

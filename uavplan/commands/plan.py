@@ -184,6 +184,7 @@ def plan_command(
     # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
     refusal = (
         _strict_refusal(world_file, processed, upload, kind)
+        or _corridor_refusal(world_file, run.corridor_refusals, upload, kind)
         if settings.strict and mission
         else None
     )
@@ -217,24 +218,41 @@ def plan_command(
         upload_from_plan(mission, upload, quiet=as_json)
 
 
+def _withheld(upload: str | None, kind: MissionFormat | None) -> str:
+    """What a --strict refusal withheld, as "; ..." parts."""
+    from uavplan.mission.files import MissionFormat
+
+    withheld = (["nothing was uploaded"] if upload is not None else []) + (
+        ["no mission file was written"] if kind not in (None, MissionFormat.JSON) else []
+    )
+    return "".join(f"; {part}" for part in withheld)
+
+
+def _corridor_refusal(
+    world_file, refusals: tuple[str, ...], upload: str | None, kind: MissionFormat | None
+) -> str | None:
+    """The --strict error for a swept corridor that could not be made safe (issue 25)."""
+    if not refusals:
+        return None
+    return (
+        f"{world_file}: --strict: {len(refusals)} corner(s) of the swept corridor cannot be "
+        f"made safe, first {refusals[0]}" + _withheld(upload, kind)
+    )
+
+
 def _strict_refusal(
     world_file, processed: PostprocessResult, upload: str | None, kind: MissionFormat | None
 ) -> str | None:
     """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
     or None if it has none."""
-    from uavplan.mission.files import MissionFormat
-
     report = processed.report
     if report.ok:
         return None
     first = report.violations[0]
-    withheld = (["nothing was uploaded"] if upload is not None else []) + (
-        ["no mission file was written"] if kind not in (None, MissionFormat.JSON) else []
-    )
     return (
         f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
         f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
-        + "".join(f"; {part}" for part in withheld)
+        + _withheld(upload, kind)
     )
 
 

@@ -98,11 +98,18 @@ def _positioned(
     )
 
 
-def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Mission:
+def build_mission(
+    waypoints_enu: np.ndarray,
+    settings: MissionSettings,
+    hold_s: np.ndarray | None = None,
+    acceptance_m: np.ndarray | None = None,
+) -> Mission:
     """Build the mission flying ``waypoints_enu``.
 
     waypoints_enu: (N, 3) [x east, y north, z up] metres about home, N >= 1; the first is the
-    start, the last the goal. Raises InputError when the takeoff altitude is not above home.
+    start, the last the goal. ``hold_s`` and ``acceptance_m`` (N,), if given, are each
+    waypoint's param1 and param2 (the corridor's repairs); else 0 and the settings' radius.
+    Raises InputError when the takeoff altitude is not above home.
     """
     waypoints = np.asarray(waypoints_enu, dtype=float)
     if waypoints.ndim != 2 or waypoints.shape[1] != 3 or len(waypoints) == 0:
@@ -138,11 +145,17 @@ def build_mission(waypoints_enu: np.ndarray, settings: MissionSettings) -> Missi
             )
         )
 
-    # param1 hold 0 s, param2 acceptance radius, param3 pass radius 0 (through the point),
+    # param1 hold (s), param2 acceptance radius, param3 pass radius 0 (through the point),
     # param4 yaw NaN.
-    waypoint_params = (0.0, float(settings.acceptance_radius_m), 0.0, NAN)
-    for lat, lon, alt in geodetic:
-        items.append(_positioned(Command.NAV_WAYPOINT, waypoint_params, lat, lon, alt))
+    holds = np.zeros(len(waypoints)) if hold_s is None else np.asarray(hold_s, dtype=float)
+    radii = (
+        np.full(len(waypoints), float(settings.acceptance_radius_m))
+        if acceptance_m is None
+        else np.asarray(acceptance_m, dtype=float)
+    )
+    for (lat, lon, alt), hold, radius in zip(geodetic, holds, radii, strict=True):
+        params = (float(hold), float(radius), 0.0, NAN)
+        items.append(_positioned(Command.NAV_WAYPOINT, params, lat, lon, alt))
 
     if settings.finish == FINISH_LAND:
         # param1 abort altitude 0 (default), param2 precision landing off, param4 yaw NaN.

@@ -9,6 +9,13 @@
     finish: land                   # land | rtl | none
     firmware: ardupilot            # ardupilot | px4
     acceptance_radius: 0.5         # m, each waypoint's param2 (0: the autopilot's default)
+    autopilot:                     # how the autopilot flies corners (mission/cornering.py)
+      vehicle: copter              # copter | plane
+      WPNAV_RADIUS: 2.0            # ArduPilot (SI units: m, m/s, m/s²)
+      NAV_ACC_RAD: 10.0            # PX4; also WPNAV_SPEED, WPNAV_ACCEL, WPNAV_ACCEL_C,
+                                   # MPC_XY_CRUISE, MPC_ACC_HOR
+      bank: 45                     # degrees, a plane's bank limit (default: the firmware's)
+      tolerance: 0.0               # m, position error the swept corridor is grown by
     planner: {name: baifr, seed: 0, iterations: 5000, time: 2.0, first_solution: false,
               params: {step: 1.0}}
     postprocess: {prune: true, smooth: true, spacing: 1.0, max_waypoints: 200,
@@ -58,6 +65,7 @@ from uavplan.fields import (
     load_yaml_file,
 )
 from uavplan.mission.build import FINISHES, MissionSettings
+from uavplan.mission.cornering import PARAMETER_NAMES, VEHICLES, AutopilotSettings
 from uavplan.mission.fence import DEFAULT_FENCE_MARGIN_M, FenceSettings, Zone, rally_point
 from uavplan.mission.geo import geodetic_to_enu
 from uavplan.mission.items import (
@@ -91,6 +99,7 @@ class MissionConfig:
     run: RunChoices = field(default_factory=RunChoices)  # planner: and postprocess:
     fence: FenceSettings = field(default_factory=FenceSettings)
     rally: tuple[RallyPoint, ...] = ()
+    autopilot: AutopilotSettings = field(default_factory=AutopilotSettings)
 
     def mission_settings(self) -> MissionSettings:
         """The settings build_mission needs."""
@@ -120,7 +129,9 @@ _TOP_KEYS = (
     "postprocess",
     "fence",
     "rally",
+    "autopilot",
 )
+_AUTOPILOT_KEYS = (*PARAMETER_NAMES, "vehicle", "bank", "tolerance")
 _FENCE_KEYS = ("enabled", "margin", "polygons", "circles")
 _POLYGON_KEYS = ("inclusion", "points", "latlon")
 _CIRCLE_KEYS = ("inclusion", "center", "center_latlon", "radius")
@@ -291,6 +302,25 @@ def _fence(value: Any, where: Where, home: Home) -> FenceSettings:
     )
 
 
+def _autopilot(value: Any, where: Where) -> AutopilotSettings:
+    data = expect_mapping(value, where)
+    check_keys(data, _AUTOPILOT_KEYS, where)
+    defaults = AutopilotSettings()
+    values: dict[str, Any] = {
+        name: _optional(data, name, where, _non_negative, getattr(defaults, name))
+        for name in PARAMETER_NAMES
+    }
+    values["vehicle"] = _optional(
+        data, "vehicle", where, lambda v, w: expect_choice(v, VEHICLES, w), "copter"
+    )
+    bank = _optional(data, "bank", where, _positive, None)
+    if bank is not None and bank >= 90:
+        (where / "bank").fail(f"must be below 90 degrees, got {bank!r}")
+    values["bank_deg"] = bank
+    values["tolerance_m"] = _optional(data, "tolerance", where, _non_negative, 0.0)
+    return AutopilotSettings(**values)
+
+
 def _rally(value: Any, where: Where, home: Home) -> tuple[RallyPoint, ...]:
     points = []
     for index, raw in enumerate(expect_list(value, where)):
@@ -355,6 +385,7 @@ def mission_config_from_data(data: Any, source: Path) -> MissionConfig:
         ),
         fence=_optional(data, "fence", root, lambda v, w: _fence(v, w, home), FenceSettings()),
         rally=_optional(data, "rally", root, lambda v, w: _rally(v, w, home), ()),
+        autopilot=_optional(data, "autopilot", root, _autopilot, AutopilotSettings()),
     )
 
 

@@ -1,0 +1,260 @@
+"""The swept corridor certified: every corner region the autopilot may cut (mission.cornering),
+grown by the world's margin and the model's tolerance, checked with the exact segment tests;
+blocked corners repaired where the firmware allows, the rest refused (issue 25).
+
+Certification (conservative up to a tangency allowance of 1e-6 · world.scale, as the exact
+tests allow 1e-9 · world.scale): every obstacle is convex, so its signed distance
+(geometry.PointField, exact) is a convex function that lies above its tangent plane at any
+point. Over a piece of a triangle, the least of those planes at the piece's vertices bounds
+the clearance from below; branch and bound splits pieces until the bound proves the triangle
+free, a point of it is found inside the margin, or a depth cap is reached (then: blocked).
+Unlike a Lipschitz bound, the tangent planes prove a corner whose legs graze an obstacle
+from outside the turn (its legs are free, tangency included) without endless splitting.
+
+Repairs, per blocked corner: ArduPilot copter, a hold there (param1, whole seconds: not a
+fast waypoint, so no blend); PX4 copter, a smaller acceptance radius (param2, which PX4
+honours for multicopters), halved until the corner is free; planes: none (refused). The
+world's bounds and the geofence are not checked here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uavplan.geometry import clearance, signed_distances
+from uavplan.mission.cornering import COPTER, AutopilotSettings, CornerRegions, corner_regions
+from uavplan.mission.items import ARDUPILOT
+from uavplan.world import World
+
+# Certification's tangency allowance and the clearance's accuracy, as multiples of
+# world.scale, and the most times a triangle is split in four.
+TANGENCY_PER_SCALE = 1e-6
+CLEARANCE_TOLERANCE_PER_SCALE = 1e-3
+MAX_DEPTH = 14
+# ArduPilot's hold repair (its loiter time is whole seconds); PX4's smallest acceptance radius
+# tried, as a multiple of world.scale, before the corner is refused.
+HOLD_S = 1.0
+MIN_ACCEPTANCE_PER_SCALE = 1e-3
+
+
+def _piece_bounds(world: World, pieces: np.ndarray, extra: float) -> tuple[np.ndarray, ...]:
+    """Clearance (signed distance - margin - ``extra``) at the centroid of each triangle of
+    ``pieces`` (P, 3, 3), and a lower bound of it over the piece: per obstacle, the signed
+    distance is convex, so it lies above its tangent plane at the centroid, whose least value
+    over the piece is at a vertex (obstacles the 1-Lipschitz bound already puts beyond the
+    centroid's own value cannot lower it and are skipped)."""
+    centroid = pieces.mean(axis=1)
+    distances = signed_distances(world, centroid)  # (P, M)
+    nearest = distances.min(axis=1)
+    reach = np.linalg.norm(pieces - centroid[:, None], axis=2).max(axis=1)
+    k, m = np.nonzero(distances - reach[:, None] < nearest[:, None])
+    bound = nearest.copy()
+    if len(k):
+        normal = world.point_field.normals(centroid[k], m)  # (Q, 3) unit gradients
+        along = np.einsum("qvj,qj->qv", pieces[k] - centroid[k, None], normal).min(axis=1)
+        np.minimum.at(bound, k, distances[k, m] + along)
+    shift = world.margin + extra
+    return nearest - shift, bound - shift
+
+
+def triangle_clearance(
+    world: World, triangles: np.ndarray, extra: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Least clearance (signed distance - margin - ``extra``) over each triangle (K, 3, 3):
+    (K,) lower bounds and (K,) values found at points of it, metres.
+
+    Branch and bound over pieces (``_piece_bounds``), split in four while a piece's bound is
+    more than 1e-3 · world.scale below the best value found, or below -1e-6 · world.scale
+    (the tangency allowance) while no point below 0 has been found. The true least clearance
+    lies between the two answers; a triangle is free when its lower bound is at least minus
+    the tangency allowance. +inf with no obstacles.
+    """
+    triangles = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
+    count = len(triangles)
+    lower, best = np.full(count, np.inf), np.full(count, np.inf)
+    if count == 0 or world.obstacle_count == 0:
+        return lower, best
+    accuracy = CLEARANCE_TOLERANCE_PER_SCALE * world.scale
+    tangency = TANGENCY_PER_SCALE * world.scale
+    pieces, owner = triangles, np.arange(count)
+    for depth in range(MAX_DEPTH + 1):
+        value, bound = _piece_bounds(world, pieces, extra)
+        np.minimum.at(best, owner, value)
+        split = (bound < best[owner] - accuracy) | ((bound < -tangency) & (best[owner] >= 0))
+        if depth == MAX_DEPTH:
+            split[:] = False
+        np.minimum.at(lower, owner[~split], bound[~split])
+        pieces, owner = pieces[split], owner[split]
+        if not len(pieces):
+            break
+        a, b, c = pieces[:, 0], pieces[:, 1], pieces[:, 2]
+        ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
+        pieces = np.concatenate(
+            [
+                np.stack([a, ab, ca], 1),
+                np.stack([ab, b, bc], 1),
+                np.stack([ca, bc, c], 1),
+                np.stack([ab, bc, ca], 1),
+            ]
+        )
+        owner = np.tile(owner, 4)
+    return lower, best
+
+
+def triangles_free(world: World, lower: np.ndarray) -> np.ndarray:
+    """(K,) the triangles whose clearance lower bounds ``lower`` certify them free."""
+    return lower >= -TANGENCY_PER_SCALE * world.scale
+
+
+@dataclass(frozen=True, eq=False)
+class Corridor:
+    """The certified corridor of a mission's waypoints.
+
+    ``regions`` the final corner bounds; ``clearance_m`` (N,) the least clearance of each
+    waypoint's region (its corner triangle; the point itself at start and goal);
+    ``acceptance_m`` and ``hold_s`` (N,) each waypoint's param2 and param1 after the repairs;
+    ``broken`` how many corners broke the margin before them; ``repairs`` and ``refusals``
+    one line each (a refusal: a corner that could not be made safe)."""
+
+    firmware: str
+    vehicle: str
+    tolerance_m: float
+    regions: CornerRegions
+    clearance_m: np.ndarray
+    acceptance_m: np.ndarray
+    hold_s: np.ndarray
+    broken: int
+    repairs: tuple[str, ...] = ()
+    refusals: tuple[str, ...] = ()
+
+    @property
+    def safe(self) -> bool:
+        return not self.refusals
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``corridor`` key of the JSON plan result."""
+        regions = self.regions
+        return {
+            "firmware": self.firmware,
+            "vehicle": self.vehicle,
+            "tolerance_m": self.tolerance_m,
+            "safe": self.safe,
+            "broken_before_repair": self.broken,
+            "clearance_m": [_finite_or_none(v) for v in self.clearance_m],
+            "repairs": list(self.repairs),
+            "refusals": list(self.refusals),
+            "corners": [
+                {
+                    "waypoint": int(i),
+                    "entry": e.tolist(),
+                    "corner": c.tolist(),
+                    "exit": x.tolist(),
+                    "modelled": bool(m),
+                }
+                for i, e, c, x, m in zip(
+                    regions.index,
+                    regions.entry,
+                    regions.corner,
+                    regions.exit,
+                    regions.modelled,
+                    strict=True,
+                )
+            ],
+        }
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def certify_corridor(
+    world: World,
+    waypoints: np.ndarray,
+    firmware: str,
+    autopilot: AutopilotSettings,
+    acceptance_m: float,
+    speed: float,
+) -> Corridor:
+    """Certify the corridor flying ``waypoints`` (N, 3) whose legs are already free, with
+    each waypoint's param2 ``acceptance_m`` at ``speed`` m/s; repair what the firmware
+    allows and name each repair; what cannot be made safe is a refusal."""
+    w = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+    param2 = np.full(len(w), float(acceptance_m))
+    hold = np.zeros(len(w))
+    tolerance = autopilot.tolerance_m
+
+    def judge(param2: np.ndarray, hold: np.ndarray) -> tuple[CornerRegions, np.ndarray]:
+        regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
+        lower, _ = triangle_clearance(world, regions.triangles, tolerance)
+        return regions, lower
+
+    regions, lower = judge(param2, hold)
+    free = regions.modelled & triangles_free(world, lower)
+    broken = int((~free).sum())
+    before = lower
+    repairs: list[str] = []
+    if broken and autopilot.vehicle == COPTER:
+        blocked = regions.index[~free]
+        if firmware == ARDUPILOT:
+            hold[blocked] = HOLD_S
+            regions, lower = judge(param2, hold)
+            free = regions.modelled & triangles_free(world, lower)
+            for i in blocked:
+                fixed = bool(free[i - 1])
+                repairs.append(
+                    f"waypoint {i}: the S-curve's corner cut {_breach(before[i - 1])}: "
+                    f"hold {HOLD_S:g} s there (param1), so ArduPilot does not cut it"
+                    + ("" if fixed else " (still not free)")
+                )
+        else:
+            smallest = MIN_ACCEPTANCE_PER_SCALE * world.scale
+            radius = autopilot.acceptance(param2)
+            todo = blocked
+            while len(todo):
+                radius[todo] *= 0.5
+                todo = todo[radius[todo] >= smallest]
+                param2[todo] = radius[todo]
+                regions, lower = judge(param2, hold)
+                free = regions.modelled & triangles_free(world, lower)
+                todo = todo[~free[todo - 1]]
+            for i in blocked:
+                if free[i - 1]:
+                    repairs.append(
+                        f"waypoint {i}: the turn inside the acceptance radius "
+                        f"{_breach(before[i - 1])}: acceptance radius (param2) {param2[i]:.3g} m there"
+                    )
+    refusals = [
+        f"waypoint {i}: the corridor at this corner cannot be made safe "
+        + (
+            "(the corner is not modelled: the turn reaches beyond half a leg)"
+            if not modelled
+            else f"({firmware} {autopilot.vehicle}: no repair keeps the margin)"
+        )
+        for i, ok, modelled in zip(regions.index, free, regions.modelled, strict=True)
+        if not ok
+    ]
+    per_waypoint = clearance(world, w) - tolerance
+    per_waypoint[regions.index] = lower
+    return Corridor(
+        firmware=firmware,
+        vehicle=autopilot.vehicle,
+        tolerance_m=tolerance,
+        regions=regions,
+        clearance_m=per_waypoint,
+        acceptance_m=param2,
+        hold_s=hold,
+        broken=broken,
+        repairs=tuple(repairs),
+        refusals=tuple(refusals),
+    )
+
+
+def _breach(clearance_m: float) -> str:
+    """How a corner region breaks the margin, from its least clearance."""
+    if clearance_m < 0:
+        return f"breaks the margin (by up to {-clearance_m:.3g} m)"
+    return "cannot be proved to keep the margin"
