@@ -22,7 +22,7 @@ What e and x are, per autopilot (sources read at the commits named in docs/corne
   the waypoint is reached when the horizontal distance is at most param2 (rotary wing, when
   set) else ``NAV_ACC_RAD``; the trajectory then turns on a circle tangent to both legs at
   that distance (``TrajMath::computeMaxSpeedInWaypoint`` limits the speed so that it can).
-  e and x are the distances along each leg whose horizontal part is the radius. A radius
+  e = x = the distance along the incoming leg whose horizontal part is the radius. A radius
   beyond half a leg lets the vehicle skip waypoints: not modelled (the region is unknown).
 * Planes (both firmwares; PX4 ignores param2 for fixed wing): a turn of radius
   r = v²/(g·tan(bank)) tangent to both legs, e = x = r·tan(θ/2) for a heading change θ;
@@ -170,9 +170,10 @@ def corner_regions(
     elif firmware == ARDUPILOT:
         along_in, along_out = half_in, half_out
     else:
+        # The switch where the horizontal distance is the radius; the turn's circle is
+        # tangent to both legs as far from the corner (computeMaxSpeedInWaypoint's d).
         accept = settings.acceptance(np.asarray(param2, dtype=float)[index])
-        along_in = _scaled(accept, _along_per_horizontal(u_in))
-        along_out = _scaled(accept, _along_per_horizontal(u_out))
+        along_in = along_out = _scaled(accept, _along_per_horizontal(u_in))
     if settings.vehicle == PLANE or firmware == PX4:
         modelled = (along_in <= half_in + 1e-12) & (along_out <= half_out + 1e-12)
         along_in = np.where(modelled, along_in, half_in)

@@ -1,0 +1,1 @@
+"""Emulated vehicles: how a vehicle flies and talks, for tests and checks."""
