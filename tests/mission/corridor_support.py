@@ -40,6 +40,8 @@ def dense_triangle_points(triangle: np.ndarray, count: int) -> np.ndarray:
     i, j = np.meshgrid(np.arange(count + 1), np.arange(count + 1), indexing="ij")
     keep = i + j <= count
     u, v = i[keep] / count, j[keep] / count
-    return triangle[0] + u[:, None] * (triangle[1] - triangle[0]) + v[:, None] * (
-        triangle[2] - triangle[0]
+    return (
+        triangle[0]
+        + u[:, None] * (triangle[1] - triangle[0])
+        + v[:, None] * (triangle[2] - triangle[0])
     )

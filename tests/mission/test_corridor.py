@@ -131,7 +131,9 @@ def test_a_plane_that_cannot_turn_in_time_is_refused():
     world = sphere_world([4.6, 5.4, 2.0], 0.2, margin=0.1)
     settings = AutopilotSettings(vehicle=PLANE)
     corridor = certify_corridor(world, L_PATH, "px4", settings, 0.5, 5.0)
-    assert not corridor.safe and len(corridor.refusals) == 1 and "waypoint 2" in corridor.refusals[0]
+    assert (
+        not corridor.safe and len(corridor.refusals) == 1 and "waypoint 2" in corridor.refusals[0]
+    )
     data = corridor.to_dict()
     assert data["safe"] is False and len(data["clearance_m"]) == len(L_PATH)
     assert [c["waypoint"] for c in data["corners"]] == [1, 2, 3]
