@@ -16,7 +16,9 @@ What a plan figure shows, in the paper's colours where it names them:
   partition-biased sampling), and, once there is a path, the informed ellipsoids (informed
   presets): foci at the pair's roots, C_best = the length of that pair's part of the path,
   semi-axes C_best/2 and √(C_best² − C_min²)/2. Pair 1 (start side) blue, pair 2 red;
-* the raw (dark red), pruned, smoothed paths and the waypoints, each in its own colour.
+* the raw (dark red), pruned, smoothed paths and the waypoints, each in its own colour;
+* the swept corridor's corner regions (issue 25: the triangles an autopilot may cut), light
+  blue, where the result holds them.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ PATH_STYLES = {
     "pruned_path": ("pruned path", "#ff7f0e", "--", 1.5),
 }
 WAYPOINT_COLOUR = "#ffd700"
+CORRIDOR_COLOUR = "#4fa3e0"
 PLANNER_COLOURS = ("#8b0000", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#17becf", "#7f7f7f")
 
 
@@ -99,6 +102,7 @@ class PlotData:
     middle: np.ndarray | None = None
     trees: tuple[tuple[str, np.ndarray], ...] = ()
     r1: float | None = None  # the partition cylinder's radius, as the result recorded it
+    corridor: np.ndarray | None = None  # (K, 3, 3) corner triangles: entry, corner, exit
 
     @classmethod
     def from_result(cls, result: dict[str, Any] | None, source: str = "result") -> PlotData:
@@ -140,7 +144,21 @@ class PlotData:
             waypoints=_points(result, "waypoints", source),
             middle=None if middle is None else _array(middle, f"{source}: middle_point", (3,)),
             trees=tuple(trees),
+            corridor=_corridor(result.get("corridor"), source),
         )
+
+
+def _corridor(corridor: Any, source: str) -> np.ndarray | None:
+    """(K, 3, 3) the corner triangles of a result's ``corridor`` (None when it has none)."""
+    if corridor is None:
+        return None
+    corners = corridor.get("corners") if isinstance(corridor, dict) else None
+    if not isinstance(corners, list) or not all(isinstance(c, dict) for c in corners):
+        raise InputError(f"{source}: corridor.corners: must be a list of objects")
+    where = f"{source}: corridor.corners"
+    return _array(
+        [[c.get("entry"), c.get("corner"), c.get("exit")] for c in corners], where, (-1, 3, 3)
+    )
 
 
 def _points(result: dict[str, Any], key: str, source: str) -> np.ndarray | None:
@@ -391,6 +409,7 @@ def _legend_size(world: World, data: PlotData, trees: bool, domains: list[Domain
     count = (1 if world.obstacle_count else 0) + 2 + (data.middle is not None) + len(domains)
     count += sum(getattr(data, key) is not None for key in PATH_STYLES)
     count += data.waypoints is not None
+    count += data.corridor is not None and len(data.corridor) > 0
     if trees:
         count += sum(1 for _, edges in data.trees if len(edges))
     return count
@@ -478,6 +497,11 @@ def _draw_3d(
             nodes = edges.reshape(-1, 3)
             axes.scatter(nodes[:, 0], nodes[:, 1], nodes[:, 2], s=2, c="black", depthshade=False)
             legend.setdefault(_tree_label(name, len(edges)), _line(colour, 1.2))
+    if data.corridor is not None and len(data.corridor):
+        axes.add_collection3d(
+            Poly3DCollection(data.corridor, facecolor=CORRIDOR_COLOUR, alpha=0.45, linewidth=0)
+        )
+        legend.setdefault("swept corridor", Patch(facecolor=CORRIDOR_COLOUR, alpha=0.5))
     for key, (label, colour, style, width) in PATH_STYLES.items():
         points = getattr(data, key)
         if points is not None:
@@ -605,6 +629,19 @@ def _draw_plane(
             nodes = edges.reshape(-1, 3)
             axes.plot(nodes[:, first], nodes[:, second], ".", color="black", markersize=2)
             legend.setdefault(_tree_label(name, len(edges)), _line(colour, 1.2))
+    if data.corridor is not None and len(data.corridor):
+        from matplotlib.collections import PolyCollection
+
+        axes.add_collection(
+            PolyCollection(
+                data.corridor[:, :, [first, second]],
+                facecolor=CORRIDOR_COLOUR,
+                alpha=0.45,
+                linewidth=0,
+                zorder=3,
+            )
+        )
+        legend.setdefault("swept corridor", _patch(CORRIDOR_COLOUR))
     for key, (label, colour, style, width) in PATH_STYLES.items():
         points = getattr(data, key)
         if points is not None:

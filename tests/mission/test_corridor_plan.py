@@ -83,3 +83,25 @@ def test_strict_refuses_a_corridor_that_cannot_be_made_safe(tmp_path):
     allowed = runner.invoke(app, [*args, "--no-strict"])
     assert allowed.exit_code == 0 and plan_file.exists()
     assert "cannot be made safe" in allowed.stderr  # still said
+
+
+def test_plot_draws_the_corridor_of_a_result(tmp_path):
+    from uavplan.plot import PlotData, plot_result
+    from uavplan.world import load_world
+
+    result_file = tmp_path / "a.json"
+    planned = runner.invoke(
+        app,
+        ["plan", "--mission", str(mission_file(tmp_path, "{}")), "--iterations", "300"]
+        + ["--output", str(result_file)],
+    )
+    assert planned.exit_code == 0, planned.output
+    data = json.loads(result_file.read_text())
+    triangles = PlotData.from_result(data).corridor
+    assert triangles.shape == (len(data["waypoints"]) - 2, 3, 3)
+    figure = tmp_path / "a.png"
+    plot_result(load_world(WORLD_A), data, figure, view="top", trees=False, domains=False)
+    assert figure.stat().st_size > 0
+    data["corridor"]["corners"][0]["entry"] = [1, 2]
+    with pytest.raises(InputError, match="corridor.corners"):
+        PlotData.from_result(data)
