@@ -117,7 +117,8 @@ class Corridor:
     ``regions`` the final corner bounds; ``clearance_m`` (N,) the least clearance of each
     waypoint's region (its corner triangle; the point itself at start and goal);
     ``acceptance_m`` and ``hold_s`` (N,) each waypoint's param2 and param1 after the repairs;
-    ``broken`` how many corners broke the margin before them; ``repairs`` and ``refusals``
+    before them, ``broken`` how many corners were not certified free (unmodelled ones among
+    them) and ``breached`` how many had a point found inside the margin; ``repairs`` and ``refusals``
     one line each (a refusal: a corner that could not be made safe)."""
 
     firmware: str
@@ -128,6 +129,7 @@ class Corridor:
     acceptance_m: np.ndarray
     hold_s: np.ndarray
     broken: int
+    breached: int
     repairs: tuple[str, ...] = ()
     refusals: tuple[str, ...] = ()
 
@@ -144,6 +146,7 @@ class Corridor:
             "tolerance_m": self.tolerance_m,
             "safe": self.safe,
             "broken_before_repair": self.broken,
+            "breached_before_repair": self.breached,
             "clearance_m": [_finite_or_none(v) for v in self.clearance_m],
             "repairs": list(self.repairs),
             "refusals": list(self.refusals),
@@ -187,46 +190,54 @@ def certify_corridor(
     hold = np.zeros(len(w))
     tolerance = autopilot.tolerance_m
 
-    def judge(param2: np.ndarray, hold: np.ndarray) -> tuple[CornerRegions, np.ndarray]:
-        regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
-        lower, _ = triangle_clearance(world, regions.triangles, tolerance)
-        return regions, lower
-
-    regions, lower = judge(param2, hold)
+    regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
+    lower, best = triangle_clearance(world, regions.triangles, tolerance)
     free = regions.modelled & triangles_free(world, lower)
     broken = int((~free).sum())
-    before = lower
+    breached = int((regions.modelled & (best < 0)).sum())
+    before, modelled_before = lower.copy(), regions.modelled.copy()
+
+    def rejudge(corners: np.ndarray) -> CornerRegions:
+        """The regions after a repair, ``lower`` and ``free`` updated at interior waypoint
+        indices ``corners`` (only those change)."""
+        regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
+        rows = corners - 1
+        lower[rows] = triangle_clearance(world, regions.triangles[rows], tolerance)[0]
+        free[rows] = regions.modelled[rows] & triangles_free(world, lower[rows])
+        return regions
+
     repairs: list[str] = []
-    if broken and autopilot.vehicle == COPTER:
-        blocked = regions.index[~free]
-        if firmware == ARDUPILOT:
-            hold[blocked] = HOLD_S
-            regions, lower = judge(param2, hold)
-            free = regions.modelled & triangles_free(world, lower)
-            for i in blocked:
-                fixed = bool(free[i - 1])
-                repairs.append(
-                    f"waypoint {i}: the S-curve's corner cut {_breach(before[i - 1])}: "
-                    f"hold {HOLD_S:g} s there (param1), so ArduPilot does not cut it"
-                    + ("" if fixed else " (still not free)")
-                )
-        else:
-            smallest = MIN_ACCEPTANCE_PER_SCALE * world.scale
-            radius = autopilot.acceptance(param2)
-            todo = blocked
-            while len(todo):
-                radius[todo] *= 0.5
-                todo = todo[radius[todo] >= smallest]
-                param2[todo] = radius[todo]
-                regions, lower = judge(param2, hold)
-                free = regions.modelled & triangles_free(world, lower)
-                todo = todo[~free[todo - 1]]
-            for i in blocked:
-                if free[i - 1]:
-                    repairs.append(
-                        f"waypoint {i}: the turn inside the acceptance radius "
-                        f"{_breach(before[i - 1])}: acceptance radius (param2) {param2[i]:.3g} m there"
-                    )
+    blocked = regions.index[~free]
+    if len(blocked) and autopilot.vehicle == COPTER and firmware == ARDUPILOT:
+        hold[blocked] = HOLD_S
+        regions = rejudge(blocked)
+        repairs = [
+            f"waypoint {i}: the S-curve's corner cut {_breach(before[i - 1])}: hold {HOLD_S:g} s "
+            "there (param1), so ArduPilot does not cut it"
+            + ("" if free[i - 1] else " (still not free)")
+            for i in blocked
+        ]
+    elif len(blocked) and autopilot.vehicle == COPTER:
+        smallest = MIN_ACCEPTANCE_PER_SCALE * world.scale
+        radius = autopilot.acceptance(param2)
+        todo = blocked
+        while len(todo):
+            radius[todo] *= 0.5
+            todo = todo[radius[todo] >= smallest]
+            param2[todo] = radius[todo]
+            regions = rejudge(todo)
+            todo = todo[~free[todo - 1]]
+        repairs = [
+            f"waypoint {i}: the turn inside the acceptance radius "
+            + (
+                _breach(before[i - 1])
+                if modelled_before[i - 1]
+                else "reaches beyond half a leg (PX4 would skip waypoints)"
+            )
+            + f": acceptance radius (param2) {param2[i]:.3g} m there"
+            for i in blocked
+            if free[i - 1]
+        ]
     refusals = [
         f"waypoint {i}: the corridor at this corner cannot be made safe "
         + (
@@ -248,6 +259,7 @@ def certify_corridor(
         acceptance_m=param2,
         hold_s=hold,
         broken=broken,
+        breached=breached,
         repairs=tuple(repairs),
         refusals=tuple(refusals),
     )
