@@ -11,7 +11,8 @@ target exactly (no wind, no tracking error); what it models is where the target 
   legs' motions add. A hold: the next leg starts after the hold, from rest.
 * PX4 copter: along each leg at the cruise speed (MPC_XY_CRUISE at most) until the
   horizontal distance to the waypoint is at most its acceptance radius (param2, else
-  NAV_ACC_RAD), then a circular turn tangent to both legs at that distance.
+  NAV_ACC_RAD), then a circular turn tangent to both legs at that distance; after a hold,
+  from that point straight back to the outgoing line, reached at the middle of the leg.
 * Planes: the same turn with the radius v²/(g·tan(bank)), started where it is tangent.
 """
 
@@ -164,11 +165,13 @@ def fly_turning(
     reach_m: np.ndarray,
     speed: float,
     step_s: float = DEFAULT_STEP_S,
+    rejoin: np.ndarray | None = None,
 ) -> FlightTrack:
     """Straight legs at ``speed``, switching at each interior waypoint i when the horizontal
     distance to it is at most ``reach_m[i]`` (PX4's acceptance radius) and turning on the
     circle tangent to both legs there; ``reach_m`` (N,) horizontal metres, negative: a plane
-    that switches where its turn (radius -reach_m) is tangent."""
+    that switches where its turn (radius -reach_m) is tangent. Where ``rejoin[i]`` (a PX4
+    hold), straight from the switch to the middle of the outgoing leg instead of a turn."""
     w = np.asarray(waypoints, dtype=float).reshape(-1, 3)
     pieces = [w[:1]]
     here = w[0]
@@ -188,7 +191,11 @@ def fly_turning(
         fractions = np.linspace(0.0, 1.0, count + 1)[1:, None]
         switch = corner - along * u_in
         pieces.append(here + fractions * (switch - here))
-        if along > 0:
+        if along > 0 and rejoin is not None and rejoin[i]:
+            here = corner + 0.5 * length_out * u_out
+            count = max(int(math.ceil(np.linalg.norm(here - switch) / (speed * step_s))), 1)
+            pieces.append(switch + np.linspace(0.0, 1.0, count + 1)[1:, None] * (here - switch))
+        elif along > 0:
             pieces.append(_tangent_arc(switch, corner, corner + along * u_out, speed * step_s))
             here = corner + along * u_out
         else:
@@ -241,8 +248,9 @@ def fly(
         return fly_turning(waypoints, np.full(len(waypoints), -radius), speed, step_s)
     if firmware == ARDUPILOT:
         return fly_ardupilot(waypoints, hold_s, speed, autopilot, step_s)
-    reach = np.where(np.asarray(hold_s) > 0, 0.0, autopilot.acceptance(acceptance_m))
-    return fly_turning(waypoints, reach, min(speed, autopilot.MPC_XY_CRUISE), step_s)
+    reach = autopilot.acceptance(acceptance_m)
+    cruise = min(speed, autopilot.MPC_XY_CRUISE)
+    return fly_turning(waypoints, reach, cruise, step_s, rejoin=np.asarray(hold_s) > 0)
 
 
 def fly_mission(

@@ -24,6 +24,11 @@ What e and x are, per autopilot (sources read at the commits named in docs/corne
   that distance (``TrajMath::computeMaxSpeedInWaypoint`` limits the speed so that it can).
   e = x = the distance along the incoming leg whose horizontal part is the radius. A radius
   beyond half a leg lets the vehicle skip waypoints: not modelled (the region is unknown).
+  With a hold (param1 > 0) PX4 sets no next setpoint (``mission.cpp``, "vehicle will be
+  paused on current waypoint, don't set next item"): the vehicle brakes toward the
+  waypoint, is somewhere within the radius of it when the hold ends, and flies the line to
+  the next waypoint from there: e as above, x = half the outgoing leg (where it is back on
+  the line, a modelling assumption of PX4's line following).
 * Planes (both firmwares; PX4 ignores param2 for fixed wing): a turn of radius
   r = v²/(g·tan(bank)) tangent to both legs, e = x = r·tan(θ/2) for a heading change θ;
   beyond half a leg: not modelled.
@@ -178,10 +183,13 @@ def corner_regions(
         modelled = (along_in <= half_in + 1e-12) & (along_out <= half_out + 1e-12)
         along_in = np.where(modelled, along_in, half_in)
         along_out = np.where(modelled, along_out, half_out)
-    # A hold stops the vehicle at the waypoint: it sweeps the legs only (no plane hovers).
-    if settings.vehicle == COPTER:
+    # A hold: ArduPilot stops at the waypoint and sweeps the legs only; PX4 leaves from within
+    # its radius and rejoins the outgoing line (planes do not hover).
+    if settings.vehicle == COPTER and firmware == ARDUPILOT:
         along_in = np.where(hold, 0.0, along_in)
         along_out = np.where(hold, 0.0, along_out)
+    elif settings.vehicle == COPTER:
+        along_out = np.where(hold & modelled, half_out, along_out)
     along_in = np.minimum(along_in, length_in)
     along_out = np.minimum(along_out, length_out)
     return CornerRegions(
@@ -191,6 +199,23 @@ def corner_regions(
         exit=corner + along_out[:, None] * u_out,
         modelled=modelled,
     )
+
+
+def largest_modelled_acceptance(waypoints: np.ndarray) -> np.ndarray:
+    """(N,) the largest PX4 acceptance radius at each waypoint whose turn the model bounds
+    (its switch within half of either leg); 0 at the start and the goal."""
+    w = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+    largest = np.zeros(len(w))
+    if len(w) < 3:
+        return largest
+    incoming, outgoing = w[1:-1] - w[:-2], w[2:] - w[1:-1]
+    half = 0.5 * np.minimum(np.linalg.norm(incoming, axis=1), np.linalg.norm(outgoing, axis=1))
+    largest[1:-1] = (
+        half
+        * np.hypot(incoming[:, 0], incoming[:, 1])
+        / np.maximum(np.linalg.norm(incoming, axis=1), 1e-300)
+    )
+    return largest
 
 
 def _scaled(radius: np.ndarray, factor: np.ndarray) -> np.ndarray:

@@ -13,7 +13,9 @@ from outside the turn (its legs are free, tangency included) without endless spl
 
 Repairs, per blocked corner: ArduPilot copter, a hold there (param1, whole seconds: not a
 fast waypoint, so no blend); PX4 copter, a smaller acceptance radius (param2, which PX4
-honours for multicopters), halved until the corner is free; planes: none (refused). The
+honours for multicopters), halved until the corner is free, and where that fails a hold
+with the radius halved again (cornering: PX4 then leaves from within the radius); planes:
+none (refused). The
 world's bounds and the geofence are not checked here.
 """
 
@@ -25,40 +27,56 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.geometry import clearance, signed_distances
-from uavplan.mission.cornering import COPTER, AutopilotSettings, CornerRegions, corner_regions
+from uavplan.geometry import clearance, signed_distance, signed_distances
+from uavplan.mission.cornering import (
+    COPTER,
+    AutopilotSettings,
+    CornerRegions,
+    corner_regions,
+    largest_modelled_acceptance,
+)
 from uavplan.mission.items import ARDUPILOT
 from uavplan.world import World
 
 # Certification's tangency allowance and the clearance's accuracy, as multiples of
-# world.scale, and the most times a triangle is split in four.
+# world.scale, and the most rounds of splitting a triangle in sixteen.
 TANGENCY_PER_SCALE = 1e-6
 CLEARANCE_TOLERANCE_PER_SCALE = 1e-3
-MAX_DEPTH = 14
-# ArduPilot's hold repair (its loiter time is whole seconds); PX4's smallest acceptance radius
-# tried, as a multiple of world.scale, before the corner is refused.
+MAX_DEPTH = 7  # rounds of 16 pieces each
+# The hold repair (ArduPilot's loiter time is whole seconds); the smallest acceptance radius
+# tried for PX4 before the corner is refused (a GNSS fix is not much better than this).
 HOLD_S = 1.0
-MIN_ACCEPTANCE_PER_SCALE = 1e-3
+MIN_ACCEPTANCE_M = 0.01
 
 
 def _piece_bounds(world: World, pieces: np.ndarray, extra: float) -> tuple[np.ndarray, ...]:
-    """Clearance (signed distance - margin - ``extra``) at the centroid of each triangle of
-    ``pieces`` (P, 3, 3), and a lower bound of it over the piece: per obstacle, the signed
-    distance is convex, so it lies above its tangent plane at the centroid, whose least value
-    over the piece is at a vertex (obstacles the 1-Lipschitz bound already puts beyond the
-    centroid's own value cannot lower it and are skipped)."""
+    """Clearance (signed distance - margin - ``extra``) found at points of each triangle of
+    ``pieces`` (P, 3, 3) (its centroid and the vertex its bound points to), and a lower bound
+    of it over the piece: per obstacle, the signed distance is convex, so it lies above its
+    tangent plane at the centroid, whose least value over the piece is at a vertex
+    (obstacles the 1-Lipschitz bound already puts beyond the centroid's own value cannot
+    lower it and are skipped)."""
     centroid = pieces.mean(axis=1)
     distances = signed_distances(world, centroid)  # (P, M)
     nearest = distances.min(axis=1)
     reach = np.linalg.norm(pieces - centroid[:, None], axis=2).max(axis=1)
     k, m = np.nonzero(distances - reach[:, None] < nearest[:, None])
     bound = nearest.copy()
+    found = nearest
     if len(k):
         normal = world.point_field.normals(centroid[k], m)  # (Q, 3) unit gradients
-        along = np.einsum("qvj,qj->qv", pieces[k] - centroid[k, None], normal).min(axis=1)
-        np.minimum.at(bound, k, distances[k, m] + along)
+        along = np.einsum("qvj,qj->qv", pieces[k] - centroid[k, None], normal)
+        low = distances[k, m] + along.min(axis=1)
+        np.minimum.at(bound, k, low)
+        # The vertex where each piece's bound is lowest: a real point, often the minimum.
+        order = np.lexsort((low, k))
+        first = order[np.r_[True, k[order][1:] != k[order][:-1]]]
+        pieces_k = k[first]
+        vertex = pieces[pieces_k, along[first].argmin(axis=1)]
+        found = nearest.copy()
+        found[pieces_k] = np.minimum(nearest[pieces_k], signed_distance(world, vertex))
     shift = world.margin + extra
-    return nearest - shift, bound - shift
+    return found - shift, bound - shift
 
 
 def triangle_clearance(
@@ -67,9 +85,10 @@ def triangle_clearance(
     """Least clearance (signed distance - margin - ``extra``) over each triangle (K, 3, 3):
     (K,) lower bounds and (K,) values found at points of it, metres.
 
-    Branch and bound over pieces (``_piece_bounds``), split in four while a piece's bound is
-    more than 1e-3 · world.scale below the best value found, or below -1e-6 · world.scale
-    (the tangency allowance) while no point below 0 has been found. The true least clearance
+    Branch and bound over pieces (``_piece_bounds``), split in sixteen while a piece's bound is
+    below minus the tangency allowance (1e-6 · world.scale) or more than 1e-3 · world.scale
+    (or a tenth of the value) below the best value found, until a point is found inside the
+    margin (then the triangle is blocked, its lower bound loose). The true least clearance
     lies between the two answers; a triangle is free when its lower bound is at least minus
     the tangency allowance. +inf with no obstacles.
     """
@@ -84,30 +103,53 @@ def triangle_clearance(
     for depth in range(MAX_DEPTH + 1):
         value, bound = _piece_bounds(world, pieces, extra)
         np.minimum.at(best, owner, value)
-        split = (bound < best[owner] - accuracy) | ((bound < -tangency) & (best[owner] >= 0))
+        # Accurate to 1e-3 · scale near the margin, to a tenth of the clearance beyond it; a
+        # triangle with a point found inside the margin is blocked: no more splitting.
+        slack = np.maximum(accuracy, 0.1 * best[owner])
+        split = (best[owner] >= -tangency) & ((bound < best[owner] - slack) | (bound < -tangency))
         if depth == MAX_DEPTH:
             split[:] = False
         np.minimum.at(lower, owner[~split], bound[~split])
         pieces, owner = pieces[split], owner[split]
         if not len(pieces):
             break
-        a, b, c = pieces[:, 0], pieces[:, 1], pieces[:, 2]
-        ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
-        pieces = np.concatenate(
-            [
-                np.stack([a, ab, ca], 1),
-                np.stack([ab, b, bc], 1),
-                np.stack([ca, bc, c], 1),
-                np.stack([ab, bc, ca], 1),
-            ]
-        )
-        owner = np.tile(owner, 4)
+        pieces = _quarters(_quarters(pieces))  # 16 a round: fewer rounds of fixed numpy cost
+        owner = np.tile(owner, 16)
     return lower, best
+
+
+def _quarters(pieces: np.ndarray) -> np.ndarray:
+    """(4P, 3, 3) the four triangles of each of (P, 3, 3) ``pieces`` cut at edge midpoints."""
+    a, b, c = pieces[:, 0], pieces[:, 1], pieces[:, 2]
+    ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
+    return np.concatenate(
+        [
+            np.stack([a, ab, ca], 1),
+            np.stack([ab, b, bc], 1),
+            np.stack([ca, bc, c], 1),
+            np.stack([ab, bc, ca], 1),
+        ]
+    )
 
 
 def triangles_free(world: World, lower: np.ndarray) -> np.ndarray:
     """(K,) the triangles whose clearance lower bounds ``lower`` certify them free."""
     return lower >= -TANGENCY_PER_SCALE * world.scale
+
+
+def _modelled_clearance(
+    world: World, regions: CornerRegions, rows: np.ndarray, extra: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``triangle_clearance`` of the regions' triangles at ``rows`` (lower bounds, values
+    found), -inf where a corner is not modelled (its triangle bounds nothing)."""
+    lower, best = np.full(len(rows), -np.inf), np.full(len(rows), -np.inf)
+    triangles = regions.triangles[rows]
+    # A corner not cut (a hold) is the waypoint itself: its clearance, no search.
+    point = (triangles == triangles[:, 1:2]).all(axis=(1, 2))
+    lower[point] = best[point] = clearance(world, triangles[point, 1]) - extra
+    search = regions.modelled[rows] & ~point
+    lower[search], best[search] = triangle_clearance(world, triangles[search], extra)
+    return lower, best
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,18 +233,18 @@ def certify_corridor(
     tolerance = autopilot.tolerance_m
 
     regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
-    lower, best = triangle_clearance(world, regions.triangles, tolerance)
+    lower, best = _modelled_clearance(world, regions, np.arange(len(regions.index)), tolerance)
     free = regions.modelled & triangles_free(world, lower)
     broken = int((~free).sum())
     breached = int((regions.modelled & (best < 0)).sum())
-    before, modelled_before = lower.copy(), regions.modelled.copy()
+    before, modelled_before = best.copy(), regions.modelled.copy()
 
     def rejudge(corners: np.ndarray) -> CornerRegions:
         """The regions after a repair, ``lower`` and ``free`` updated at interior waypoint
         indices ``corners`` (only those change)."""
         regions = corner_regions(w, firmware, autopilot, param2, hold, speed)
         rows = corners - 1
-        lower[rows] = triangle_clearance(world, regions.triangles[rows], tolerance)[0]
+        lower[rows] = _modelled_clearance(world, regions, rows, tolerance)[0]
         free[rows] = regions.modelled[rows] & triangles_free(world, lower[rows])
         return regions
 
@@ -218,15 +260,23 @@ def certify_corridor(
             for i in blocked
         ]
     elif len(blocked) and autopilot.vehicle == COPTER:
-        smallest = MIN_ACCEPTANCE_PER_SCALE * world.scale
-        radius = autopilot.acceptance(param2)
-        todo = blocked
-        while len(todo):
-            radius[todo] *= 0.5
-            todo = todo[radius[todo] >= smallest]
-            param2[todo] = radius[todo]
-            regions = rejudge(todo)
-            todo = todo[~free[todo - 1]]
+        # A smaller acceptance radius (halved down to MIN_ACCEPTANCE_M); where that is not
+        # enough, a hold with the radius halved again from the start.
+        # Radii beyond what the model bounds need not be tried.
+        start = 2.0 * np.minimum(autopilot.acceptance(param2), largest_modelled_acceptance(w))
+        for held in (False, True):
+            todo = blocked[~free[blocked - 1]]
+            hold[todo] = HOLD_S if held else 0.0
+            radius = start.copy()
+            while len(todo):
+                radius[todo] *= 0.5
+                todo = todo[radius[todo] >= MIN_ACCEPTANCE_M]
+                param2[todo] = radius[todo]
+                regions = rejudge(todo)
+                todo = todo[~free[todo - 1]]
+        failed = blocked[~free[blocked - 1]]
+        hold[failed], param2[failed] = 0.0, acceptance_m  # nothing kept where nothing helped
+        regions = rejudge(failed)
         repairs = [
             f"waypoint {i}: the turn inside the acceptance radius "
             + (
@@ -235,6 +285,7 @@ def certify_corridor(
                 else "reaches beyond half a leg (PX4 would skip waypoints)"
             )
             + f": acceptance radius (param2) {param2[i]:.3g} m there"
+            + (f" and a hold of {HOLD_S:g} s (param1)" if hold[i] > 0 else "")
             for i in blocked
             if free[i - 1]
         ]
@@ -265,8 +316,8 @@ def certify_corridor(
     )
 
 
-def _breach(clearance_m: float) -> str:
-    """How a corner region breaks the margin, from its least clearance."""
-    if clearance_m < 0:
-        return f"breaks the margin (by up to {-clearance_m:.3g} m)"
+def _breach(found_m: float) -> str:
+    """How a corner region breaks the margin, from the least clearance found at a point."""
+    if found_m < 0:
+        return f"breaks the margin (by {-found_m:.3g} m or more)"
     return "cannot be proved to keep the margin"

@@ -277,9 +277,7 @@ class SearchPair:
         own = (self._link_a, self._link_b)[side][links]
         far = (self._link_b, self._link_a)[side][links]
         # A link that leaves the root itself turns there toward its node in the other tree.
-        return np.where(
-            (own == 0)[:, None], other.positions[far], tree.positions[tree.branch[own]]
-        )
+        return np.where((own == 0)[:, None], other.positions[far], tree.positions[tree.branch[own]])
 
 
 # Nodes a tree holds before its blocked samples may come from the bridge test (bridge).
