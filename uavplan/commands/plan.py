@@ -145,6 +145,7 @@ def plan_command(
 ) -> None:
     """Plan a collision-free path through WORLD and turn it into a mission."""
     from uavplan.mission.config import load_mission_config
+    from uavplan.mission.corridor import corridor_summary
     from uavplan.mission.fence import fence_summary
     from uavplan.mission.files import MissionFormat
     from uavplan.run import RunSettings, parse_param_options, plan_mission
@@ -205,6 +206,8 @@ def plan_command(
         )
         if mission is not None and fence_summary(mission.fence):
             typer.echo(f"fence    {fence_summary(mission.fence)}")
+        if run.corridor is not None:
+            typer.echo(f"corridor {corridor_summary(run.corridor)}")
     if not result.solved:
         raise NoPathError(
             f"{world_file}: {settings.planner}: {result.status.value} ({result.samples} samples, "

@@ -212,6 +212,17 @@ class Corridor:
         }
 
 
+def corridor_summary(corridor: Corridor) -> str:
+    """One line: the corners certified, repaired and refused, and the least clearance."""
+    least = corridor.clearance_m.min(initial=np.inf)
+    return (
+        f"{len(corridor.regions.index)} corners ({corridor.firmware} {corridor.vehicle}): "
+        f"{corridor.broken} not certified as flown, {len(corridor.repairs)} repaired, "
+        f"{len(corridor.refusals)} refused; least clearance "
+        + (f"{least:.3g} m" if math.isfinite(least) else "n/a")
+    )
+
+
 def _finite_or_none(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
@@ -236,7 +247,7 @@ def certify_corridor(
     lower, best = _modelled_clearance(world, regions, np.arange(len(regions.index)), tolerance)
     free = regions.modelled & triangles_free(world, lower)
     broken = int((~free).sum())
-    breached = int((regions.modelled & (best < 0)).sum())
+    breached = int((regions.modelled & (best < -TANGENCY_PER_SCALE * world.scale)).sum())
     before, modelled_before = best.copy(), regions.modelled.copy()
 
     def rejudge(corners: np.ndarray) -> CornerRegions:
@@ -318,6 +329,6 @@ def certify_corridor(
 
 def _breach(found_m: float) -> str:
     """How a corner region breaks the margin, from the least clearance found at a point."""
-    if found_m < 0:
+    if found_m < 0:  # within the tangency allowance too: the message says by how much
         return f"breaks the margin (by {-found_m:.3g} m or more)"
     return "cannot be proved to keep the margin"
