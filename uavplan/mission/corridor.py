@@ -1,6 +1,6 @@
 """The swept corridor certified: every corner region the autopilot may cut (mission.cornering),
-grown by the world's margin and the model's tolerance, checked with the exact segment tests;
-blocked corners repaired where the firmware allows, the rest refused (issue 25).
+grown by the world's margin and the model's tolerance, checked with the world's exact signed
+distances; blocked corners repaired where the firmware allows, the rest refused (issue 25).
 
 Certification (conservative up to a tangency allowance of 1e-6 · world.scale, as the exact
 tests allow 1e-9 · world.scale): every obstacle is convex, so its signed distance
@@ -13,10 +13,7 @@ from outside the turn (its legs are free, tangency included) without endless spl
 
 Repairs, per blocked corner: ArduPilot copter, a hold there (param1, whole seconds: not a
 fast waypoint, so no blend); PX4 copter, a smaller acceptance radius (param2, which PX4
-honours for multicopters), halved until the corner is free, and where that fails a hold
-with the radius halved again (cornering: PX4 then leaves from within the radius); planes:
-none (refused). The
-world's bounds and the geofence are not checked here.
+honours for multicopters), halved until the corner is free; planes: none (refused). The world's bounds and the geofence are not checked here.
 """
 
 from __future__ import annotations
@@ -43,7 +40,7 @@ from uavplan.world import World
 TANGENCY_PER_SCALE = 1e-6
 CLEARANCE_TOLERANCE_PER_SCALE = 1e-3
 MAX_DEPTH = 7  # rounds of 16 pieces each
-# The hold repair (ArduPilot's loiter time is whole seconds); the smallest acceptance radius
+# ArduPilot's hold repair (its loiter time is whole seconds); the smallest acceptance radius
 # tried for PX4 before the corner is refused (a GNSS fix is not much better than this).
 HOLD_S = 1.0
 MIN_ACCEPTANCE_M = 0.01
@@ -271,22 +268,18 @@ def certify_corridor(
             for i in blocked
         ]
     elif len(blocked) and autopilot.vehicle == COPTER:
-        # A smaller acceptance radius (halved down to MIN_ACCEPTANCE_M); where that is not
-        # enough, a hold with the radius halved again from the start.
-        # Radii beyond what the model bounds need not be tried.
-        start = 2.0 * np.minimum(autopilot.acceptance(param2), largest_modelled_acceptance(w))
-        for held in (False, True):
-            todo = blocked[~free[blocked - 1]]
-            hold[todo] = HOLD_S if held else 0.0
-            radius = start.copy()
-            while len(todo):
-                radius[todo] *= 0.5
-                todo = todo[radius[todo] >= MIN_ACCEPTANCE_M]
-                param2[todo] = radius[todo]
-                regions = rejudge(todo)
-                todo = todo[~free[todo - 1]]
+        # A smaller acceptance radius, halved down to MIN_ACCEPTANCE_M. (A hold would not
+        # help: PX4 leaves a held waypoint from within the radius, a larger region.)
+        radius = 2.0 * np.minimum(autopilot.acceptance(param2), largest_modelled_acceptance(w))
+        todo = blocked
+        while len(todo):
+            radius[todo] *= 0.5
+            todo = todo[radius[todo] >= MIN_ACCEPTANCE_M]
+            param2[todo] = radius[todo]
+            regions = rejudge(todo)
+            todo = todo[~free[todo - 1]]
         failed = blocked[~free[blocked - 1]]
-        hold[failed], param2[failed] = 0.0, acceptance_m  # nothing kept where nothing helped
+        param2[failed] = acceptance_m  # nothing kept where nothing helped
         regions = rejudge(failed)
         repairs = [
             f"waypoint {i}: the turn inside the acceptance radius "
@@ -296,7 +289,6 @@ def certify_corridor(
                 else "reaches beyond half a leg (PX4 would skip waypoints)"
             )
             + f": acceptance radius (param2) {param2[i]:.3g} m there"
-            + (f" and a hold of {HOLD_S:g} s (param1)" if hold[i] > 0 else "")
             for i in blocked
             if free[i - 1]
         ]
