@@ -7,7 +7,8 @@ model's track points outside the corridor; the corridor's cost beside post-proce
 
 World i is ``passage`` for even i and ``city`` for odd i, seed first_seed + i, planned with
 `plan`'s defaults (baifr, seed 0, the default budget, prune, smooth). Each solved plan is
-judged for four autopilots: ArduPilot copter (WPNAV_* defaults), PX4 copter with the
+judged for five autopilots: ArduPilot copter (WPNAV_* defaults, and again with
+WPNAV_RADIUS 0.5 m and WPNAV_ACCEL_C 1 m/s², which only changes the flight), PX4 copter with the
 mission's default param2 (0.5 m), PX4 copter with param2 0 (NAV_ACC_RAD 10 m), PX4 plane
 (FW_R_LIM 50°), all at the mission's default 5 m/s. "Breached": a point of a corner region
 found inside the margin; "broken": a corner not certified (breached, unproved or not
@@ -48,6 +49,11 @@ from uavplan.worldgen import generate_world  # noqa: E402
 MISSION = MissionSettings()
 VARIANTS = {
     "ardupilot": ("ardupilot", AutopilotSettings(), MISSION.acceptance_radius_m),
+    "ardupilot-tight": (
+        "ardupilot",
+        AutopilotSettings(WPNAV_RADIUS=0.5, WPNAV_ACCEL_C=1.0),
+        MISSION.acceptance_radius_m,
+    ),
     "px4": ("px4", AutopilotSettings(), MISSION.acceptance_radius_m),
     "px4-nav-acc-rad": ("px4", AutopilotSettings(), 0.0),
     "px4-plane": ("px4", AutopilotSettings(vehicle=PLANE), MISSION.acceptance_radius_m),

@@ -63,8 +63,10 @@ def main() -> None:
     width = max(len(name) for name in COMMANDS)
     for name, runs in walls.items():
         shown = " ".join(f"{t:.3f}" for t in runs)
-        print(f"{name:<{width}}  median {statistics.median(runs):.3f} s  ({shown})  "
-              f"CPU {statistics.median(cpus[name]):.3f} s")
+        print(
+            f"{name:<{width}}  median {statistics.median(runs):.3f} s  ({shown})  "
+            f"CPU {statistics.median(cpus[name]):.3f} s"
+        )
 
 
 if __name__ == "__main__":

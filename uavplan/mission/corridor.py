@@ -40,6 +40,7 @@ from uavplan.world import World
 TANGENCY_PER_SCALE = 1e-6
 CLEARANCE_TOLERANCE_PER_SCALE = 1e-3
 MAX_DEPTH = 7  # rounds of 16 pieces each
+MAX_PIECES = 1024  # pieces of one triangle in a round
 # ArduPilot's hold repair (its loiter time is whole seconds); the smallest acceptance radius
 # tried for PX4 before the corner is refused (a GNSS fix is not much better than this).
 HOLD_S = 1.0
@@ -85,7 +86,8 @@ def triangle_clearance(
     Branch and bound over pieces (``_piece_bounds``), split in sixteen while a piece's bound is
     below minus the tangency allowance (1e-6 · world.scale) or more than 1e-3 · world.scale
     (or a tenth of the value) below the best value found, until a point is found inside the
-    margin (then the triangle is blocked, its lower bound loose). The true least clearance
+    margin (then the triangle is blocked, its lower bound loose), or a triangle would need
+    more than ``MAX_PIECES`` pieces (then it stays undecided). The true least clearance
     lies between the two answers; a triangle is free when its lower bound is at least minus
     the tangency allowance. +inf with no obstacles.
     """
@@ -106,6 +108,10 @@ def triangle_clearance(
         split = (best[owner] >= -tangency) & ((bound < best[owner] - slack) | (bound < -tangency))
         if depth == MAX_DEPTH:
             split[:] = False
+        # A triangle grazing a curved surface along a whole edge would need ever more pieces:
+        # past a budget it stays undecided (counted blocked, conservative).
+        crowded = np.bincount(owner[split], minlength=count) * 16 > MAX_PIECES
+        split &= ~crowded[owner]
         np.minimum.at(lower, owner[~split], bound[~split])
         pieces, owner = pieces[split], owner[split]
         if not len(pieces):
