@@ -64,15 +64,12 @@ def _piece_bounds(world: World, pieces: np.ndarray, extra: float) -> tuple[np.nd
     if len(k):
         normal = world.point_field.normals(centroid[k], m)  # (Q, 3) unit gradients
         along = np.einsum("qvj,qj->qv", pieces[k] - centroid[k, None], normal)
-        low = distances[k, m] + along.min(axis=1)
-        np.minimum.at(bound, k, low)
-        # The vertex where each piece's bound is lowest: a real point, often the minimum.
-        order = np.lexsort((low, k))
-        first = order[np.r_[True, k[order][1:] != k[order][:-1]]]
-        pieces_k = k[first]
-        vertex = pieces[pieces_k, along[first].argmin(axis=1)]
+        np.minimum.at(bound, k, distances[k, m] + along.min(axis=1))
+        # The vertex the nearest obstacle's plane points to: a real point, often the minimum.
+        own = (m == distances.argmin(axis=1)[k]).nonzero()[0]
+        vertex = pieces[k[own], along[own].argmin(axis=1)]
         found = nearest.copy()
-        found[pieces_k] = np.minimum(nearest[pieces_k], signed_distance(world, vertex))
+        found[k[own]] = np.minimum(nearest[k[own]], signed_distance(world, vertex))
     shift = world.margin + extra
     return found - shift, bound - shift
 
@@ -116,8 +113,9 @@ def triangle_clearance(
         pieces, owner = pieces[split], owner[split]
         if not len(pieces):
             break
-        pieces = _quarters(_quarters(pieces))  # 16 a round: fewer rounds of fixed numpy cost
-        owner = np.tile(owner, 16)
+        # 16 a round (fewer rounds of fixed numpy cost), each child an affine mix of corners.
+        pieces = np.einsum("cvw,pwj->pcvj", _SIXTEENTHS, pieces).reshape(-1, 3, 3)
+        owner = np.repeat(owner, 16)
     return lower, best
 
 
@@ -133,6 +131,11 @@ def _quarters(pieces: np.ndarray) -> np.ndarray:
             np.stack([ab, bc, ca], 1),
         ]
     )
+
+
+# (16, 3, 3) each sixteenth of a triangle as weights of its corners: child c's vertex v is
+# Σ_w _SIXTEENTHS[c, v, w] · corner w (quarters of quarters, built once).
+_SIXTEENTHS = _quarters(_quarters(np.eye(3)[None]))
 
 
 def triangles_free(world: World, lower: np.ndarray) -> np.ndarray:
