@@ -38,7 +38,8 @@ nav:
   - Engine notes: engine.md
   - Exit codes: exit-codes.md
   # Pages other branches add (the lead puts them here at merge):
-  #   limits.md, corners.md
+  #   limits.md
+  - Corners the autopilot cuts: corners.md
   - Uploads that recover: uploads.md
   - Terrain and altitude frames: terrain.md
   - Maps and GeoJSON: maps.md

@@ -3,10 +3,10 @@ grown by the world's margin and the model's tolerance, checked with the world's 
 distances; blocked corners repaired where the firmware allows, the rest refused (issue 25).
 
 Certification (conservative up to a tangency allowance of 1e-6 · world.scale, as the exact
-tests allow 1e-9 · world.scale): every obstacle is convex, so its signed distance
-(geometry.PointField, exact) is a convex function that lies above its tangent plane at any
-point. Over a piece of a triangle, the least of those planes at the piece's vertices bounds
-the clearance from below; branch and bound splits pieces until the bound proves the triangle
+tests allow 1e-9 · world.scale): spheres, cylinders and boxes are convex, so their signed
+distance (geometry.PointField, exact) is a convex function that lies above its tangent plane
+at any point; prisms (non-convex footprints) and the ground get the weaker 1-Lipschitz bound.
+Over a piece of a triangle, the least of those bounds bounds the clearance from below; branch and bound splits pieces until the bound proves the triangle
 free, a point of it is found inside the margin, or a depth cap is reached (then: blocked).
 Unlike a Lipschitz bound, the tangent planes prove a corner whose legs graze an obstacle
 from outside the turn (its legs are free, tangency included) without endless splitting.
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.geometry import clearance, signed_distance, signed_distances
+from uavplan.geometry import clearance, ground_gap, signed_distance, signed_distances
 from uavplan.mission.cornering import (
     COPTER,
     AutopilotSettings,
@@ -50,23 +50,30 @@ MIN_ACCEPTANCE_M = 0.01
 def _piece_bounds(world: World, pieces: np.ndarray, extra: float) -> tuple[np.ndarray, ...]:
     """Clearance (signed distance - margin - ``extra``) found at points of each triangle of
     ``pieces`` (P, 3, 3) (its centroid and the vertex its bound points to), and a lower bound
-    of it over the piece: per obstacle, the signed distance is convex, so it lies above its
-    tangent plane at the centroid, whose least value over the piece is at a vertex
-    (obstacles the 1-Lipschitz bound already puts beyond the centroid's own value cannot
-    lower it and are skipped)."""
+    of it over the piece.
+
+    Every surface's signed distance is 1-Lipschitz, so over a piece it is at least its value
+    at the centroid less the piece's reach: that bounds prisms (non-convex footprints) and the
+    ground (``geometry.ground_gap``, 1-Lipschitz). Spheres, cylinders and boxes are convex, so
+    theirs lies above its tangent plane at the centroid, whose least value over the piece is
+    at a vertex: a tighter bound (obstacles the Lipschitz bound already puts beyond the
+    centroid's own value cannot lower it and are skipped)."""
     centroid = pieces.mean(axis=1)
     distances = signed_distances(world, centroid)  # (P, M)
-    nearest = distances.min(axis=1)
+    nearest = signed_distance(world, centroid)  # (P,) every surface, the ground included
     reach = np.linalg.norm(pieces - centroid[:, None], axis=2).max(axis=1)
-    k, m = np.nonzero(distances - reach[:, None] < nearest[:, None])
-    bound = nearest.copy()
+    convex = world.point_field.first_prism  # columns before it: spheres, cylinders, boxes
+    bound = np.minimum(nearest, distances[:, convex:].min(axis=1, initial=np.inf) - reach)
+    if world.terrain is not None:
+        bound = np.minimum(bound, world.margin + ground_gap(world, centroid) - reach)
+    k, m = np.nonzero(distances[:, :convex] - reach[:, None] < nearest[:, None])
     found = nearest
     if len(k):
         normal = world.point_field.normals(centroid[k], m)  # (Q, 3) unit gradients
         along = np.einsum("qvj,qj->qv", pieces[k] - centroid[k, None], normal)
         np.minimum.at(bound, k, distances[k, m] + along.min(axis=1))
         # The vertex the nearest obstacle's plane points to: a real point, often the minimum.
-        own = (m == distances.argmin(axis=1)[k]).nonzero()[0]
+        own = (m == distances[:, :convex].argmin(axis=1)[k]).nonzero()[0]
         vertex = pieces[k[own], along[own].argmin(axis=1)]
         found = nearest.copy()
         found[k[own]] = np.minimum(nearest[k[own]], signed_distance(world, vertex))
@@ -91,7 +98,7 @@ def triangle_clearance(
     triangles = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
     count = len(triangles)
     lower, best = np.full(count, np.inf), np.full(count, np.inf)
-    if count == 0 or world.obstacle_count == 0:
+    if count == 0 or (world.obstacle_count == 0 and world.terrain is None):
         return lower, best
     accuracy = CLEARANCE_TOLERANCE_PER_SCALE * world.scale
     tangency = TANGENCY_PER_SCALE * world.scale
