@@ -103,6 +103,51 @@ def test_certification_agrees_with_a_dense_check(seed):
     assert free.any() and (~free).any()  # both answers were exercised
 
 
+def _l_prism(rng: np.random.Generator) -> dict:
+    """A random L-shaped (non-convex) prism in the 10 m world."""
+    x, y = rng.uniform(2, 6, 2)
+    w, h = rng.uniform(1.0, 3.0, 2)
+    a, b = rng.uniform(0.3, 0.7, 2)
+    z_min = float(rng.uniform(0, 4))
+    ring = [
+        [x, y],
+        [x + w, y],
+        [x + w, y + b * h],
+        [x + a * w, y + b * h],
+        [x + a * w, y + h],
+        [x, y + h],
+    ]
+    return {"prism": {"footprint": ring, "z_min": z_min, "z_max": z_min + rng.uniform(1, 5)}}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_certification_agrees_with_a_dense_check_near_non_convex_prisms(seed):
+    # A tangent plane of a non-convex prism's distance is no lower bound: the check must not
+    # rely on one (the corner inside an L is where it would be optimistic).
+    rng = np.random.default_rng(7100 + seed)
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+            "start": [0.2, 0.2, 9.8],
+            "goal": [9.8, 9.8, 9.8],
+            "safety_margin": float(rng.uniform(0.0, 0.3)),
+            "obstacles": [_l_prism(rng) for _ in range(4)],
+        }
+    )
+    triangles = rng.uniform([1, 1, 0], [9, 9, 9], size=(40, 1, 3)) + rng.normal(
+        0.0, 0.8, size=(40, 3, 3)
+    )
+    lower, _ = triangle_clearance(world, triangles)
+    free = triangles_free(world, lower)
+    tangency = TANGENCY_PER_SCALE * world.scale
+    for triangle, low, ok in zip(triangles, lower, free, strict=True):
+        dense = clearance(world, dense_triangle_points(triangle, 40)).min()
+        assert low <= dense + 1e-12
+        if dense < -tangency:
+            assert not ok
+    assert free.any() and (~free).any()
+
+
 def test_a_corner_whose_legs_graze_an_obstacle_outside_the_turn_is_certified():
     # The sphere touches both legs from outside the turn (below y = 5 and right of x = 5).
     world = sphere_world([5.0 + 1.0, 5.0 - 1.0, 2.0], 1.0)
