@@ -12,6 +12,7 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+import pytest
 import typer
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -133,6 +134,31 @@ def violating_plan_args(runner, app) -> list[str]:
         if json.loads(reported.stdout)["constraints"]["violations"]:
             return args
     raise AssertionError("no STRICT_CASES run violates its limits any more: find a new one")
+
+
+def strict_violating_run(strict: bool = True):
+    """A MissionRun on envs/A.yaml whose waypoints break a 20 deg yaw limit because the
+    planner's own path does: OMPL's planners ignore the limits (uavplan's keep them, and
+    post-processing then keeps them too). Skips without OMPL (an optional extra)."""
+    pytest.importorskip("ompl")
+    from uavplan.run import RunSettings, plan_mission
+    from uavplan.settings import RunChoices
+    from uavplan.world import load_world
+
+    for seed in (2, 3, 4, 5, 6):
+        choices = RunChoices(
+            planner="ompl:RRTConnect",
+            seed=seed,
+            first_solution=True,
+            strict=strict,
+            params={"max_yaw_deg": 20.0},
+        )
+        run = plan_mission(
+            load_world(ROOT / "envs" / "A.yaml"), RunSettings.resolve(overrides=choices)
+        )
+        if run.mission is not None and not run.stages.report.ok:
+            return run
+    raise AssertionError("no OMPL run on envs/A.yaml breaks a 20 deg yaw limit: find another")
 
 
 def make_app(*modules) -> typer.Typer:

@@ -7,11 +7,11 @@ import dataclasses
 import json
 
 import pytest
-from support import ROOT
+from support import ROOT, strict_violating_run
 from typer.testing import CliRunner
 
 from uavplan.cli import app
-from uavplan.errors import InputError
+from uavplan.errors import InputError, UnsafeMissionError
 from uavplan.mission.config import load_mission_config
 from uavplan.run import RunSettings, plan_mission, write_mission_file
 from uavplan.settings import RunChoices
@@ -93,3 +93,45 @@ def test_plan_mission_is_the_cli_run(tmp_path):
     target = tmp_path / "A.plan"
     write_mission_file(target, run.mission)
     assert json.loads(target.read_text())["fileType"] == "Plan"
+
+
+# ----------------------------------------------------------------------------------------------
+# Whether a run may be flown: the verdict is the run API's, not the CLI's
+
+
+def test_a_strict_run_outside_the_limits_is_not_flyable(tmp_path):
+    run = strict_violating_run()
+    assert not run.flyable and len(run.refusals) == 1
+    (reason,) = run.refusals
+    assert reason.startswith("limits: ") and "the planner's own path breaks them" in reason
+    assert run.mission.safety.reasons == run.refusals and run.mission.safety.checks == ("limits",)
+    data = json.loads(json.dumps(run.to_dict(), allow_nan=False))
+    assert data["flyable"] is False and data["refusals"] == [reason]
+    assert data["raw_constraints"]["ok"] is False  # the planner's path, reported as such
+    target = tmp_path / "A.plan"
+    with pytest.raises(UnsafeMissionError, match="must not be flown: limits: ") as refused:
+        write_mission_file(target, run.mission)
+    assert refused.value.exit_code == 1 and not target.exists()
+    write_mission_file(target, run.mission, allow_unsafe=True)  # said in so many words
+    assert json.loads(target.read_text())["fileType"] == "Plan"
+
+
+def test_without_strict_the_same_run_is_flyable_and_its_violations_reported():
+    run = strict_violating_run(strict=False)
+    assert run.flyable and run.refusals == () and run.mission.safety.checks == ("limits",)
+    assert run.to_dict()["constraints"]["violations"]
+
+
+def test_a_run_without_a_path_is_not_flyable(tmp_path):
+    sealed = tmp_path / "sealed.yaml"  # the goal boxed in
+    sealed.write_text(
+        "bounds: {min: [0, 0, 0], max: [10, 10, 10]}\nstart: [0, 0, 2]\ngoal: [9, 9, 5]\n"
+        "obstacles:\n  - box: {min: [6.5, 6.5, 3], max: [10, 10, 3.5]}\n"
+        "  - box: {min: [6.5, 6.5, 6.5], max: [10, 10, 7]}\n"
+        "  - box: {min: [6.5, 6.5, 3], max: [7, 10, 7]}\n"
+        "  - box: {min: [6.5, 6.5, 3], max: [10, 7, 7]}\n"
+    )
+    settings = RunSettings.resolve(overrides=RunChoices(iterations=200, time_s=60.0))
+    run = plan_mission(load_world(sealed), settings)
+    assert not run.solved and not run.flyable and run.refusals == ()
+    assert run.to_dict()["flyable"] is False

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 import pytest
-from support import CONNECT, FAST, address, make_mission
+from support import CONNECT, FAST, address, make_mission, strict_violating_run
 
-from uavplan.errors import InputError
+from uavplan.errors import EXIT_FAILED, InputError, UnsafeMissionError
 from uavplan.mavlink.reports import ClearReport, DownloadReport, UploadReport
 from uavplan.mavlink.transfer import compare_items
 from uavplan.mission.files import write_mission
@@ -93,3 +93,26 @@ def test_bad_types_and_log_are_input_errors_before_any_link(tmp_path):
         upload(make_mission(3), nowhere, types="mission,geofence")
     with pytest.raises(InputError, match="--log"):
         clear(nowhere, log=tmp_path / "no" / "such" / "dir.log")
+
+
+def test_a_script_cannot_fly_what_strict_refuses(make_vehicle):
+    """plan_mission + upload, as a script does: a --strict refusal sends nothing; the explicit
+    override sends it."""
+    run = strict_violating_run()
+    assert not run.flyable
+    vehicle = make_vehicle(ARDUPILOT)
+    for what in (run, run.mission):
+        with pytest.raises(UnsafeMissionError, match="nothing was sent.*limits: ") as refused:
+            upload(what, address(vehicle), connect=CONNECT, transfer=FAST)
+        assert refused.value.exit_code == EXIT_FAILED
+    assert vehicle.events_of("upload") == [] and len(vehicle.mission) <= 1  # ArduPilot's home
+    report = upload(run, address(vehicle), connect=CONNECT, transfer=FAST, allow_unsafe=True)
+    assert report.verify is not None and report.verify.compared == len(run.mission.items) + 1
+    assert compare_items(run.mission.items, vehicle.mission[1:]) == ()
+
+
+def test_a_run_without_strict_flies(make_vehicle):
+    run = strict_violating_run(strict=False)
+    vehicle = make_vehicle(PX4)
+    upload(run, address(vehicle), connect=CONNECT, transfer=FAST)
+    assert compare_items(run.mission.items, vehicle.mission) == ()

@@ -45,6 +45,13 @@ class NoPathError(UavplanError):
     exit_code = EXIT_FAILED
 
 
+class UnsafeMissionError(UavplanError):
+    """A mission the run API judged not to be flown (its ``safety`` reasons) was to be
+    uploaded or written; nothing was."""
+
+    exit_code = EXIT_FAILED
+
+
 class VehicleRefusedError(UavplanError):
     """The vehicle answered, but refused (a MISSION_ACK other than accepted) or holds other items."""
 

@@ -7,12 +7,20 @@ notebook or another tool.
 
     settings = RunSettings.resolve(overrides=RunChoices(planner="baifr", seed=1, iterations=2000))
     run = plan_mission(load_world("envs/A.yaml"), settings)
-    if run.mission is not None:
+    if run.flyable:
         write_mission_file("A.plan", run.mission)
+    else:
+        print(*run.refusals, sep="\n")  # why it must not be flown (or no mission at all)
 
 ``RunSettings.resolve`` merges the layers once (uavplan.settings: defaults < mission file <
 overrides) and checks every value; ``plan_mission`` runs search, post-processing and the
 mission build and returns a frozen ``MissionRun``. Nothing here prints: warnings are returned.
+
+The run API, not the CLI, decides whether a mission may be flown: ``plan_mission`` runs the
+safety checks (``SAFETY_CHECKS``) and stores their verdict in the mission (``mission.safety``,
+a :class:`uavplan.mission.items.Safety`), so ``uavplan.vehicle.upload`` and
+``write_mission_file`` refuse a mission that must not be flown, wherever it came from, unless
+called with ``allow_unsafe=True``.
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from uavplan.settings import DEFAULTS, MISSION_FILE, RunChoices, merge
 
 if TYPE_CHECKING:
     from uavplan.mission.config import MissionConfig
-    from uavplan.mission.items import Mission
+    from uavplan.mission.items import Mission, Safety
     from uavplan.planning.presets import PlannerParameters
     from uavplan.planning.search import Budget, SearchResult
     from uavplan.postprocess import PostprocessOptions, PostprocessResult
@@ -139,6 +147,16 @@ class MissionRun:
     def solved(self) -> bool:
         return self.result.solved
 
+    @property
+    def refusals(self) -> tuple[str, ...]:
+        """Why the mission must not be flown, one line each (the safety checks' reasons)."""
+        return () if self.mission is None else self.mission.safety.reasons
+
+    @property
+    def flyable(self) -> bool:
+        """A mission was made and no safety check refuses it."""
+        return self.mission is not None and self.mission.safety.flyable
+
     def to_dict(self, world_path: str | None = None) -> dict[str, Any]:
         """The JSON plan result; ``world_path`` as given on the command line (default: the
         settings' world file, else the world's source)."""
@@ -154,6 +172,8 @@ class MissionRun:
         )
         if self.stages is not None and self.mission is not None:
             data.update(mission_result_fields(self.stages, self.mission))
+        data["flyable"] = self.flyable
+        data["refusals"] = list(self.refusals)
         return data
 
 
@@ -181,6 +201,7 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
         mission = with_fence_and_rally(
             mission, world, stages.waypoints, config.fence, config.rally, warn=warnings.append
         )
+        mission = dataclasses.replace(mission, safety=mission_safety(stages, settings))
     return MissionRun(
         settings=settings,
         world=world,
@@ -195,13 +216,75 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
 
 
 def write_mission_file(
-    path: str | os.PathLike[str], mission: Mission, warn: Callable[[str], None] | None = None
+    path: str | os.PathLike[str],
+    mission: Mission,
+    warn: Callable[[str], None] | None = None,
+    *,
+    allow_unsafe: bool = False,
 ) -> None:
     """Write ``mission`` as .plan, .waypoints or uavplan's mission .json (by extension),
-    atomically; ``warn`` hears what a .waypoints file leaves out."""
+    atomically; ``warn`` hears what a .waypoints file leaves out. A mission whose ``safety``
+    refuses it is not written (UnsafeMissionError, exit 1) unless ``allow_unsafe``."""
     from uavplan.mission.files import write_mission
 
+    refuse_unsafe(mission, f"{path}: not written", allow_unsafe)
     write_mission(Path(path), mission, on_warning=warn or (lambda line: None))
+
+
+# ----------------------------------------------------------------------------------------------
+# Whether a mission may be flown
+
+
+def limit_refusals(stages: PostprocessResult, settings: RunSettings) -> tuple[str, ...]:
+    """Under ``strict``: the waypoints' yaw/pitch violations, and whether the planner's own
+    path already breaks the limits (post-processing keeps them wherever that path does)."""
+    report = stages.report
+    if not settings.strict or report.ok:
+        return ()
+    first = report.violations[0]
+    own = stages.raw_report
+    if own.ok:
+        cause = "post-processing could not keep them (see its notes)"
+    else:
+        cause = (
+            f"the planner's own path breaks them ({len(own.violations)} violation(s), first "
+            f"at path point {own.violations[0].index}: {_violation_text(own.violations[0])})"
+        )
+    return (
+        f"limits: {len(report.violations)} yaw/pitch violation(s), first at waypoint "
+        f"{first.index}: {_violation_text(first)}; {cause}",
+    )
+
+
+def _violation_text(violation: Any) -> str:
+    return f"{violation.kind} {violation.angle_deg:.1f} deg > {violation.limit_deg:.1f} deg"
+
+
+# The checks whose reasons make up a mission's Safety: (name, check), each check taking the
+# post-processing result and the settings and returning one line per reason to refuse.
+SafetyCheck = Callable[["PostprocessResult", RunSettings], tuple[str, ...]]
+SAFETY_CHECKS: tuple[tuple[str, SafetyCheck], ...] = (("limits", limit_refusals),)
+
+
+def mission_safety(stages: PostprocessResult, settings: RunSettings) -> Safety:
+    """The verdict of every check in ``SAFETY_CHECKS`` on one run's post-processed path."""
+    from uavplan.mission.items import Safety
+
+    reasons = tuple(reason for _, check in SAFETY_CHECKS for reason in check(stages, settings))
+    return Safety(reasons=reasons, checks=tuple(name for name, _ in SAFETY_CHECKS))
+
+
+def refuse_unsafe(mission: Mission, withheld: str, allow_unsafe: bool) -> None:
+    """Raise UnsafeMissionError (``withheld`` says what was not done, then the reasons) when
+    ``mission.safety`` refuses it and the caller did not say ``allow_unsafe``."""
+    from uavplan.errors import UnsafeMissionError
+
+    if allow_unsafe or mission.safety.flyable:
+        return
+    raise UnsafeMissionError(
+        f"{withheld}: the mission must not be flown: {'; '.join(mission.safety.reasons)} "
+        "(allow_unsafe=True to override)"
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -353,6 +436,7 @@ def mission_result_fields(stages: PostprocessResult, mission: Mission) -> dict[s
         "waypoints": fields["waypoints"],
         "waypoints_geo": geo.tolist(),
         "constraints": fields["report"],
+        "raw_constraints": fields["raw_report"],
         "min_clearance_m": fields["min_clearance"],
         "postprocess_notes": fields["notes"],
         "waypoints_length_m": path_length(stages.waypoints),

@@ -3,6 +3,7 @@
     from uavplan.vehicle import upload, download, clear
 
     report = upload(run.mission, "udpout:127.0.0.1:14550")        # -> UploadReport
+    upload(run, "udpout:127.0.0.1:14550")                          # a MissionRun: its mission
     upload("demo.plan", "udpout:127.0.0.1:14550")                  # a file, by its extension
     print(report.wire_items, report.verify.compared)
     held = download("udpout:127.0.0.1:14550", types=("mission", "fence")).mission
@@ -12,7 +13,9 @@ The CLI's ``upload``, ``download``, ``clear`` and ``plan --upload`` call these a
 returns the frozen report of :mod:`uavplan.mavlink.reports` (``to_dict()`` is what the
 command's ``--json`` prints) and raises uavplan errors: LinkError (exit 3) when the link fails,
 VehicleRefusedError (exit 1) on a refusal or a read-back that differs, InputError (exit 2) on
-bad options. Nothing here prints. (The emulated vehicle the tests fly against is
+bad options, UnsafeMissionError (exit 1, nothing sent) for a mission the run API judged
+must not be flown (``mission.safety``, e.g. ``--strict`` limits) unless ``allow_unsafe=True``
+says in so many words to fly it anyway. Nothing here prints. (The emulated vehicle the tests fly against is
 :mod:`uavplan.mavlink.vehicle`.)
 """
 
@@ -30,6 +33,7 @@ if TYPE_CHECKING:
     from uavplan.mavlink.options import ConnectOptions, TransferOptions
     from uavplan.mavlink.reports import ClearReport, DownloadReport, UploadReport
     from uavplan.mission.items import Mission
+    from uavplan.run import MissionRun
 
 # pymavlink is imported only when one of these runs (by uavplan.mavlink.transfer).
 
@@ -52,7 +56,7 @@ def log_trace(log: LogPath) -> Iterator[Callable[[str], None] | None]:
 
 
 def upload(
-    mission: Mission | str | os.PathLike[str],
+    mission: Mission | MissionRun | str | os.PathLike[str],
     connection: str | Session,
     *,
     types: str | Sequence[str] | None = None,
@@ -61,17 +65,28 @@ def upload(
     transfer: TransferOptions | None = None,
     log: LogPath = None,
     on_progress: Progress | None = None,
+    allow_unsafe: bool = False,
 ) -> UploadReport:
     """Upload ``mission``'s ``types`` ("mission,fence" or a sequence; default: what it holds)
     to the vehicle on ``connection`` and, unless ``verify`` is off, read each back and compare.
-    ``mission`` may be a mission file (.plan, .waypoints or .json, read by its extension)."""
+    ``mission`` may be a MissionRun (its mission) or a mission file (.plan, .waypoints or
+    .json, read by its extension). A mission whose ``safety`` refuses it is not sent
+    (UnsafeMissionError, before any link is opened) unless ``allow_unsafe``."""
     from uavplan.mavlink.transfer import parse_types, types_held, upload_mission
     from uavplan.mission.items import Mission
+    from uavplan.run import MissionRun, refuse_unsafe
 
-    if not isinstance(mission, Mission):
+    if isinstance(mission, MissionRun):
+        if mission.mission is None:
+            from uavplan.errors import NoPathError
+
+            raise NoPathError("upload: the run found no path: there is no mission to upload")
+        mission = mission.mission
+    elif not isinstance(mission, Mission):
         from uavplan.mission.files import read_mission
 
         mission = read_mission(mission)
+    refuse_unsafe(mission, "upload: nothing was sent", allow_unsafe)
     chosen = types_held(mission) if types is None else parse_types(types)
     with log_trace(log) as trace:
         return upload_mission(

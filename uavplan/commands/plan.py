@@ -15,7 +15,6 @@ from uavplan.settings import DEFAULTS
 if TYPE_CHECKING:
     from uavplan.mission.files import MissionFormat
     from uavplan.planning.search import SearchResult
-    from uavplan.postprocess import PostprocessResult
 
 # `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
 # (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
@@ -180,13 +179,9 @@ def plan_command(
         typer.echo(line, err=True)
     result, processed, mission = run.result, run.stages, run.mission
     data = run.to_dict(str(world_file))
-    # Under --strict a mission outside the yaw/pitch limits is refused before it can be flown:
+    # A mission the run API refuses (--strict: outside the yaw/pitch limits) is not flown:
     # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
-    refusal = (
-        _strict_refusal(world_file, processed, upload, kind)
-        if settings.strict and mission
-        else None
-    )
+    refusal = _refusal(world_file, run.refusals, upload, kind) if run.refusals else None
     written = output is not None and mission is not None and refusal is None
     if written or kind is MissionFormat.JSON:
         write_output(output, kind, data, mission)
@@ -217,25 +212,16 @@ def plan_command(
         upload_from_plan(mission, upload, quiet=as_json)
 
 
-def _strict_refusal(
-    world_file, processed: PostprocessResult, upload: str | None, kind: MissionFormat | None
-) -> str | None:
-    """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
-    or None if it has none."""
+def _refusal(
+    world_file, refusals: tuple[str, ...], upload: str | None, kind: MissionFormat | None
+) -> str:
+    """The --strict error line: the run's refusals and what was withheld."""
     from uavplan.mission.files import MissionFormat
 
-    report = processed.report
-    if report.ok:
-        return None
-    first = report.violations[0]
     withheld = (["nothing was uploaded"] if upload is not None else []) + (
         ["no mission file was written"] if kind not in (None, MissionFormat.JSON) else []
     )
-    return (
-        f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
-        f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
-        + "".join(f"; {part}" for part in withheld)
-    )
+    return f"{world_file}: --strict: " + "; ".join([*refusals, *withheld])
 
 
 def output_kind(output: Path | None) -> MissionFormat | None:

@@ -155,12 +155,30 @@ class RallyPoint:
 
 
 @dataclass(frozen=True)
+class Safety:
+    """Whether a mission may be flown: one line per reason it must not be (empty: it may).
+
+    Each reason starts with the name of the check that gave it (``"limits: ..."``); the checks
+    that ran are in ``checks``. Built by the run API (``uavplan.run.plan_mission``); a mission
+    read from a file or made by hand carries no verdict, which lets it be flown.
+    """
+
+    reasons: tuple[str, ...] = ()
+    checks: tuple[str, ...] = ()
+
+    @property
+    def flyable(self) -> bool:
+        return not self.reasons
+
+
+@dataclass(frozen=True)
 class Mission:
     """A mission as a ground station holds it: the items, *without* any home item at seq 0,
     and the geofence and rally points that go with it (empty when there are none).
 
     Firmware policy (ArduPilot's home at seq 0) is applied by the uploader and the
-    .waypoints writer, not stored here.
+    .waypoints writer, not stored here. ``safety`` is the run API's verdict on it; files do
+    not hold it.
     """
 
     items: tuple[MissionItem, ...]
@@ -171,6 +189,7 @@ class Mission:
     hover_speed: float = 3.0
     fence: GeoFence = GeoFence()
     rally: tuple[RallyPoint, ...] = ()
+    safety: Safety = Safety()
 
 
 def x_y_as_params(item: MissionItem) -> tuple[float, float]:

@@ -56,6 +56,8 @@ class PostprocessResult:
     pruned polyline when smoothing is off), ``waypoints`` (W, 3). ``min_clearance``: least
     clearance (signed distance − margin, metres) along each stage's polyline, keys ``raw``,
     ``pruned``, ``smoothed``, ``waypoints``. ``notes``: what the stages had to do and why.
+    ``report`` judges the waypoints against the limits, ``raw_report`` the raw path: the
+    waypoints keep the limits wherever the raw path does.
     """
 
     raw_path: np.ndarray
@@ -63,6 +65,7 @@ class PostprocessResult:
     smoothed_path: np.ndarray
     waypoints: np.ndarray
     report: ConstraintReport
+    raw_report: ConstraintReport
     min_clearance: Mapping[str, float]
     notes: tuple[str, ...]
 
@@ -74,6 +77,7 @@ class PostprocessResult:
             "smoothed_path": self.smoothed_path.tolist(),
             "waypoints": self.waypoints.tolist(),
             "report": self.report.to_dict(),
+            "raw_report": self.raw_report.to_dict(),
             "min_clearance": {
                 stage: (value if np.isfinite(value) else None)
                 for stage, value in self.min_clearance.items()
@@ -135,6 +139,7 @@ def postprocess(
         smoothed_path=curve,
         waypoints=waypoints,
         report=check_path(waypoints, options.limits),
+        raw_report=check_path(raw, options.limits),
         min_clearance=MappingProxyType(clearances),
         notes=tuple(notes),
     )
