@@ -20,6 +20,7 @@ import time
 from collections import Counter
 
 from uavplan.kinematics import path_within
+from uavplan.polyline import drop_repeated_points
 from uavplan.run import RunSettings, plan_mission
 from uavplan.settings import RunChoices
 from uavplan.worldgen import KINDS, generate_world
@@ -35,7 +36,10 @@ def run_one(kind: str, seed: int, planner: str, limits: dict[str, float]) -> dic
     record["time_s"] = time.perf_counter() - started
     if run.stages is None:
         return record
-    record["raw_keeps"] = bool(path_within(run.stages.raw_path, settings.postprocess.limits))
+    # Judged without repeated points: a zero-length leg has no heading, and would hide the turn
+    # between the legs on either side of it.
+    raw = drop_repeated_points(run.stages.raw_path)
+    record["raw_keeps"] = bool(path_within(raw, settings.postprocess.limits))
     report = run.stages.report
     record["waypoints_keep"] = report.ok
     record["violations"] = [v.to_dict() for v in report.violations]

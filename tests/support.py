@@ -88,45 +88,29 @@ def dense_path_clearance(world: World, path: np.ndarray, spacing: float = 0.002)
     return worst
 
 
-# The planner keeps every turn and climb of its path within the limits (the join at the middle
-# point included); smoothing can still exceed them slightly. These runs do (searched for once;
-# the first that still violates is used, and at least one must).
+# uavplan's planners keep every turn and climb of their paths within the limits, and
+# post-processing keeps the waypoints within them wherever the planner's path is (issue 25).
+# OMPL's planners ignore the limits: these runs break them (searched for once; the first that
+# still violates is used, and at least one must).
 STRICT_CASES = [
     [
-        "envs/paper-like/3.yaml",
+        "envs/A.yaml",
         "--planner",
-        "bi-rrt-star",
+        "ompl:RRTConnect",
         "--seed",
-        "3",
+        str(seed),
         "--param",
         "max_yaw_deg=20",
-    ],
-    [
-        "envs/paper-like/5.yaml",
-        "--planner",
-        "bi-rrt-star",
-        "--seed",
-        "3",
-        "--param",
-        "max_yaw_deg=20",
-    ],
-    [
-        "envs/C.yaml",
-        "--planner",
-        "bi-rrt-star",
-        "--seed",
-        "1",
-        "--param",
-        "max_climb_deg=15",
-        "--param",
-        "max_descent_deg=10",
-    ],
+    ]
+    for seed in (2, 3, 4, 5, 6)
 ]
 
 
 def violating_plan_args(runner, app) -> list[str]:
     """``plan`` arguments whose mission breaks a yaw or pitch limit, found among STRICT_CASES
-    by running them through ``app`` (the uavplan Typer app) with ``runner``."""
+    by running them through ``app`` (the uavplan Typer app) with ``runner``. Skips without
+    OMPL (an optional extra)."""
+    pytest.importorskip("ompl")
     for case in STRICT_CASES:
         args = ["plan", str(ROOT / case[0]), *case[1:], "--iterations", "400"]
         reported = runner.invoke(app, [*args, "--json"])

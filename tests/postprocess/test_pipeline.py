@@ -133,7 +133,7 @@ def test_a_colliding_output_is_never_returned(monkeypatch):
     raw = np.array([world.start, [6.0, 4.0, 5.0], world.goal])
 
     def broken_resample(world, curve, **_):
-        return ResampleResult(np.array([world.start, world.goal]), 1.0, 0, 0, ())
+        return ResampleResult(np.array([world.start, world.goal]), 1.0, 0, 0, (), np.zeros(2))
 
     monkeypatch.setattr(pipeline_module, "resample_curve", broken_resample)
     with pytest.raises(RuntimeError, match="collide"):

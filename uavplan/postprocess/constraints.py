@@ -7,6 +7,10 @@ and the descent limit when it sinks (a multicopter climbs and sinks at different
 
 Indices: a yaw violation names the waypoint where the turn happens (1 … N−2); a climb or
 descent violation names the waypoint the leg starts from (leg i runs from waypoint i to i+1).
+
+Repeated points (a zero-length leg, as where a planner's trees join) are judged through: the
+turn there is the one between the legs on either side of them, named at the first copy, and a
+leg starts from the last copy. (A zero-length leg has no heading, and would hide the turn.)
 """
 
 from __future__ import annotations
@@ -84,6 +88,11 @@ class ConstraintReport:
 def check_path(path: np.ndarray, limits: KinematicLimits) -> ConstraintReport:
     """Check the turn at every interior waypoint and the pitch of every leg of an (N, 3) path."""
     path = np.asarray(path, dtype=float).reshape(-1, 3)
+    count = len(path)
+    moves = np.flatnonzero(np.any(path[1:] != path[:-1], axis=1))
+    first_copy = np.concatenate([[0], moves + 1])  # of each distinct point, in order
+    last_copy = np.concatenate([moves, [count - 1]]) if count else np.zeros(0, dtype=int)
+    path = path[first_copy] if count else path
     # Eq. 3-5: the turn at waypoint i, between legs i−1→i and i→i+1.
     yaw = turn_angles(path[:-2], path[1:-1], path[2:]) if len(path) >= 3 else np.zeros(0)
     # Eq. 6, signed: positive climbs, negative descends.
@@ -93,13 +102,14 @@ def check_path(path: np.ndarray, limits: KinematicLimits) -> ConstraintReport:
 
     found: list[ConstraintViolation] = []
     for i in np.flatnonzero(yaw > limits.max_yaw_deg + ANGLE_TOLERANCE_DEG):
-        found.append(ConstraintViolation(int(i) + 1, "yaw", float(yaw[i]), limits.max_yaw_deg))
+        at = int(first_copy[i + 1])
+        found.append(ConstraintViolation(at, "yaw", float(yaw[i]), limits.max_yaw_deg))
     for i in np.flatnonzero(climb > limits.max_climb_deg + ANGLE_TOLERANCE_DEG):
-        found.append(ConstraintViolation(int(i), "climb", float(climb[i]), limits.max_climb_deg))
+        at = int(last_copy[i])
+        found.append(ConstraintViolation(at, "climb", float(climb[i]), limits.max_climb_deg))
     for i in np.flatnonzero(descent > limits.max_descent_deg + ANGLE_TOLERANCE_DEG):
-        found.append(
-            ConstraintViolation(int(i), "descent", float(descent[i]), limits.max_descent_deg)
-        )
+        at = int(last_copy[i])
+        found.append(ConstraintViolation(at, "descent", float(descent[i]), limits.max_descent_deg))
     order = {"yaw": 0, "climb": 1, "descent": 2}
     found.sort(key=lambda v: (v.index, order[v.kind]))
     return ConstraintReport(
@@ -108,5 +118,5 @@ def check_path(path: np.ndarray, limits: KinematicLimits) -> ConstraintReport:
         max_yaw_deg=float(yaw.max(initial=0.0)),
         max_climb_deg=float(climb.max(initial=0.0)),
         max_descent_deg=float(descent.max(initial=0.0)),
-        waypoint_count=len(path),
+        waypoint_count=count,
     )

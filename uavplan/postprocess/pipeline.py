@@ -1,12 +1,21 @@
 """Raw planner path → flyable waypoints: prune, smooth, resample, certify, report.
 
-    raw path ─prune (4.5)─▶ pruned ─B-spline (eq. 26-28), kept clear─▶ dense curve
+    raw path ─prune (4.5), limits kept─▶ pruned ─B-spline (eq. 26-28), kept clear─▶ dense curve
              ─resample, legs kept clear─▶ waypoints ─certify (path_free)─▶ constraint report
 
 Each stage can be switched off: without pruning the raw path is smoothed, without smoothing
 the pruned polyline itself is resampled. The waypoints and the straight legs between them are
 certified with the exact segment test before anything is returned (user needs 14-15); a
 failure there is a bug and raises RuntimeError rather than handing out a colliding path.
+
+Limits (issue 25). The waypoints keep the yaw, climb and descent limits wherever the raw path
+does: pruning puts path points back where a shortcut breaks them, and where the waypoints taken
+from the curve break them, the corners of the pruned path that shape that stretch of the curve
+are repaired as collisions are, locally: first a tighter fit (``LIMIT_TIGHTEN_LEVELS`` more
+rounds of control points on their legs), then, if that is not enough, the corner left sharp (the
+polyline flown there, with a waypoint on the corner itself, so the turn and the pitches flown are
+the pruned path's own). Without smoothing the corners are kept as waypoints where needed. Each
+repair is noted. Violations the pruned path has itself are left as they are, and reported.
 """
 
 from __future__ import annotations
@@ -21,14 +30,22 @@ import numpy as np
 from uavplan.errors import InputError
 from uavplan.geometry import path_free
 from uavplan.kinematics import KinematicLimits
-from uavplan.postprocess.constraints import ConstraintReport, check_path
-from uavplan.postprocess.prune import drop_repeated_points, min_clearance_along, prune_path
+from uavplan.postprocess.constraints import ConstraintReport, ConstraintViolation, check_path
+from uavplan.postprocess.prune import (
+    drop_repeated_points,
+    format_point,
+    min_clearance_along,
+    prune_within_limits,
+)
 from uavplan.postprocess.resample import ResampleResult, resample_curve
-from uavplan.postprocess.smooth import smooth_path
+from uavplan.postprocess.smooth import SmoothResult, chord_parameters, smooth_path
 from uavplan.world import World
 
 # Start and goal of a raw path must match the world's within this multiple of world.scale.
 ENDPOINT_TOLERANCE_PER_SCALE = 1e-9
+# A corner whose waypoints break a limit first gets this many more rounds of control points
+# (a tighter fit); if it is blamed again, it is left sharp.
+LIMIT_TIGHTEN_LEVELS = 2
 
 
 @dataclass(frozen=True)
@@ -98,19 +115,22 @@ def postprocess(
     raw = _checked_raw_path(world, raw_path)
     notes: list[str] = []
 
-    pruned = prune_path(world, raw) if options.prune else raw.copy()
+    if options.prune:
+        pruned, prune_notes = prune_within_limits(world, raw, options.limits)
+        notes.extend(prune_notes)
+    else:
+        pruned = raw.copy()
     if options.smooth:
-        smoothed = smooth_path(world, pruned)
+        smoothed, resampled = _smooth_within_limits(world, pruned, options, notes)
         curve = smoothed.curve
-        notes.extend(smoothed.notes)
         pruned_clearance, curve_clearance = (
             smoothed.min_clearance_before,
             smoothed.min_clearance_after,
         )
     else:
         curve = drop_repeated_points(pruned)
+        resampled = _resample_within_limits(world, curve, options, notes)
         pruned_clearance = curve_clearance = min_clearance_along(world, pruned)
-    resampled = _resample(world, curve, options)
     cap = options.max_waypoints
     if cap is not None and len(resampled.waypoints) > cap and options.smooth:
         # The curve's waypoints cannot fit; the pruned polyline's may (its own vertices do,
@@ -145,14 +165,147 @@ def postprocess(
     )
 
 
-def _resample(world: World, curve: np.ndarray, options: PostprocessOptions) -> ResampleResult:
+def _resample(
+    world: World, curve: np.ndarray, options: PostprocessOptions, anchors: tuple[int, ...] = ()
+) -> ResampleResult:
     return resample_curve(
         world,
         curve,
         spacing=options.spacing,
         max_waypoints=options.max_waypoints,
         adaptive=options.adaptive,
+        anchors=anchors,
     )
+
+
+# ----------------------------------------------------------------------------------------------
+# Keeping the limits
+
+
+def _smooth_within_limits(
+    world: World, pruned: np.ndarray, options: PostprocessOptions, notes: list[str]
+) -> tuple[SmoothResult, ResampleResult]:
+    """The smoothed curve and its waypoints, corners repaired until the waypoints keep the
+    limits wherever the pruned path does (or every corner to blame is already sharp)."""
+    polygon = drop_repeated_points(pruned)
+    own = _own_violation_corners(polygon, options.limits)
+    levels = None
+    repairs: dict[int, ConstraintViolation] = {}  # corner → the violation that first blamed it
+    while True:
+        smoothed = smooth_path(world, polygon, start_levels=levels)
+        resampled = _resample(world, smoothed.curve, options, smoothed.anchors)
+        report = check_path(resampled.waypoints, options.limits)
+        if report.ok or options.limits.unlimited:
+            break
+        sharp = smoothed.levels >= smoothed.fallback_level
+        blamed = _blamed_corners(
+            report, resampled, smoothed.curve, smoothed.parameters, smoothed.corner_parameters,
+            own, sharp,
+        )  # fmt: skip
+        if not blamed:
+            break
+        levels = smoothed.levels.copy()
+        for corner, violation in blamed.items():
+            if (
+                corner in repairs
+                or levels[corner] + LIMIT_TIGHTEN_LEVELS >= smoothed.fallback_level
+            ):
+                levels[corner] = smoothed.fallback_level
+            else:
+                levels[corner] += LIMIT_TIGHTEN_LEVELS
+            repairs.setdefault(corner, violation)
+    notes.extend(smoothed.notes)
+    for corner, violation in sorted(repairs.items()):
+        how = (
+            "the corner was left unsmoothed (the pruned path's own corner is flown there)"
+            if smoothed.levels[corner] >= smoothed.fallback_level
+            else "the fit there was tightened (control points added on its legs)"
+        )
+        notes.append(
+            f"smooth: the waypoints broke the {_violation_text(violation)} near corner {corner} "
+            f"of the pruned path {format_point(polygon[corner])}; {how}"
+        )
+    return smoothed, resampled
+
+
+def _resample_within_limits(
+    world: World, polygon: np.ndarray, options: PostprocessOptions, notes: list[str]
+) -> ResampleResult:
+    """Waypoints along the (unsmoothed) polyline, its corners kept as waypoints where legs
+    cutting them would break the limits the polyline keeps."""
+    own = _own_violation_corners(polygon, options.limits)
+    parameters = chord_parameters(polygon)
+    anchored = np.zeros(len(polygon), dtype=bool)
+    first: dict[int, ConstraintViolation] = {}
+    while True:
+        resampled = _resample(world, polygon, options, tuple(np.flatnonzero(anchored)))
+        report = check_path(resampled.waypoints, options.limits)
+        if report.ok or options.limits.unlimited:
+            break
+        blamed = _blamed_corners(report, resampled, polygon, parameters, parameters, own, anchored)
+        if not blamed:
+            break
+        anchored[list(blamed)] = True
+        for corner, violation in blamed.items():
+            first.setdefault(corner, violation)
+    for corner, violation in sorted(first.items()):
+        notes.append(
+            f"resample: the waypoints broke the {_violation_text(violation)} near corner "
+            f"{corner} {format_point(polygon[corner])}; a waypoint is kept on the corner"
+        )
+    return resampled
+
+
+def _own_violation_corners(polygon: np.ndarray, limits) -> np.ndarray:
+    """(N,) True at the polyline's points where it breaks the limits itself (a turn there,
+    or a leg from or to it)."""
+    own = np.zeros(len(polygon), dtype=bool)
+    for violation in check_path(polygon, limits).violations:
+        if violation.kind == "yaw":
+            own[violation.index] = True
+        else:
+            own[violation.index : violation.index + 2] = True
+    return own
+
+
+def _blamed_corners(
+    report: ConstraintReport,
+    resampled: ResampleResult,
+    curve: np.ndarray,
+    curve_parameters: np.ndarray,
+    corner_parameters: np.ndarray,
+    own: np.ndarray,
+    sharp: np.ndarray,
+) -> dict[int, ConstraintViolation]:
+    """The corners to repair for each waypoint violation: the polyline's interior points
+    whose parameters lie in the violation's stretch of the curve (the waypoints around it,
+    mapped to the spline parameter), and ``reach`` more on either side, widened until some
+    corner there can still be repaired (not ``sharp``). A stretch that holds one of the
+    polyline's ``own`` violations is the polyline's doing and left alone."""
+    curve_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
+    waypoint_parameters = np.interp(resampled.arc, curve_arc, curve_parameters)
+    last = len(corner_parameters) - 1
+    blamed: dict[int, ConstraintViolation] = {}
+    for violation in report.violations:
+        i = violation.index
+        low, high = (i - 1, i + 1) if violation.kind == "yaw" else (i, i + 1)
+        # The polyline points just before and after the stretch, and those inside it.
+        first = int(np.searchsorted(corner_parameters, waypoint_parameters[low], "right")) - 1
+        after = int(np.searchsorted(corner_parameters, waypoint_parameters[high], "left"))
+        if own[max(first, 0) : min(after, last) + 1].any():
+            continue
+        for reach in range(0, last + 1):
+            corners = np.arange(max(first - reach, 1), min(after + reach, last - 1) + 1)
+            movable = corners[~sharp[corners]]
+            if len(movable) or (first - reach <= 1 and after + reach >= last - 1):
+                break
+        for corner in movable:
+            blamed.setdefault(int(corner), violation)
+    return blamed
+
+
+def _violation_text(violation: ConstraintViolation) -> str:
+    return f"{violation.kind} limit ({violation.angle_deg:.1f} deg > {violation.limit_deg:.1f} deg)"
 
 
 def _checked_raw_path(world: World, raw_path: np.ndarray) -> np.ndarray:

@@ -10,6 +10,10 @@ curve points is a piece of the curve, which is free.
 With ``adaptive``, a waypoint is dropped where the leg arriving at it (from the last kept
 waypoint) and the leg leaving it are collinear within ``collinear_tolerance_deg`` and the merged
 leg stays free, so straight stretches need few waypoints. Merged legs may exceed ``spacing``.
+
+``anchors`` are curve points that must be waypoints (the corners a smoothed curve keeps sharp:
+a leg that cut such a corner would turn and pitch differently from it). The curve is then cut
+at them and each piece into the fewest equal legs no longer than the spacing; merging keeps them.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavplan.geometry import segments_free
-from uavplan.postprocess.prune import drop_repeated_points, prune_path
+from uavplan.postprocess.prune import drop_repeated_points, prune_path, subsequence_indices
 from uavplan.world import World
 
 # Default waypoint spacing, as a multiple of world.scale (1 m in the paper's 10 m world).
@@ -36,6 +40,7 @@ class ResampleResult:
     the spacing asked, wider only when needed for ``max_waypoints``).
     ``restored_points``: curve points put back into legs that cut into an obstacle.
     ``merged_points``: waypoints dropped on straight stretches (adaptive).
+    ``arc`` (W,): each waypoint's arc length along the curve (metres from its start).
     """
 
     waypoints: np.ndarray
@@ -43,6 +48,7 @@ class ResampleResult:
     restored_points: int
     merged_points: int
     notes: tuple[str, ...]
+    arc: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +71,7 @@ def resample_curve(
     max_waypoints: int | None = None,
     adaptive: bool = False,
     collinear_tolerance_deg: float = DEFAULT_COLLINEAR_TOLERANCE_DEG,
+    anchors: tuple[int, ...] = (),
 ) -> ResampleResult:
     """Waypoints along a collision-free (M, 3) polyline ``curve``; the legs between them free.
 
@@ -75,6 +82,7 @@ def resample_curve(
     the number of equal legs is bisected down to the most that fit. The fallback, and the
     fewest waypoints tried, is the pruning rule run over the curve's points (from each kept
     point, the farthest one it sees); if even those are too many they are returned, with a note.
+    ``anchors``: indices into ``curve`` (without repeated points) that must be waypoints.
     """
     if max_waypoints is not None and max_waypoints < 2:
         raise ValueError(f"max_waypoints must be at least 2 (start and goal), got {max_waypoints}")
@@ -83,6 +91,7 @@ def resample_curve(
     points = drop_repeated_points(curve)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     dense = _Curve(points, arc)
+    anchor_arc = np.unique(arc[np.asarray(anchors, dtype=int)]) if len(anchors) else None
     asked = spacing
     if spacing is None:
         spacing = (
@@ -92,7 +101,7 @@ def resample_curve(
         )
 
     def at(legs: int) -> ResampleResult:
-        return _resample_at(world, dense, legs, adaptive, collinear_tolerance_deg)
+        return _resample_at(world, dense, legs, adaptive, collinear_tolerance_deg, anchor_arc)
 
     legs = _legs_for(dense.length, spacing)
     result = at(legs)
@@ -101,7 +110,8 @@ def resample_curve(
     # Too many. The fewest this module knows how to make: from each kept curve point, jump to
     # the farthest curve point it sees (the pruning rule, applied to the dense curve).
     skeleton = prune_path(world, dense.points)
-    fewest = ResampleResult(skeleton, float(_longest_leg(skeleton)), 0, 0, ())
+    skeleton_arc = dense.arc[subsequence_indices(skeleton, dense.points)]
+    fewest = ResampleResult(skeleton, float(_longest_leg(skeleton)), 0, 0, (), skeleton_arc)
     if len(skeleton) > max_waypoints:
         note = (
             f"resample: max_waypoints={max_waypoints} cannot be met: the fewest waypoints found "
@@ -130,25 +140,51 @@ def _legs_for(length: float, spacing: float) -> int:
 
 
 def _resample_at(
-    world: World, curve: _Curve, legs: int, adaptive: bool, tolerance_deg: float
+    world: World,
+    curve: _Curve,
+    legs: int,
+    adaptive: bool,
+    tolerance_deg: float,
+    anchor_arc: np.ndarray | None = None,
 ) -> ResampleResult:
-    """``legs`` equal-arc legs, colliding ones split by curve points, then merged if adaptive."""
+    """``legs`` equal-arc legs (between anchors: pieces of legs no longer than those), colliding
+    ones split by curve points, then merged if adaptive (anchors kept)."""
     spacing = curve.length / legs
-    arc = np.linspace(0.0, curve.length, legs + 1)
+    if anchor_arc is None:
+        arc = np.linspace(0.0, curve.length, legs + 1)
+    else:
+        arc = _arc_between_anchors(curve.length, anchor_arc, spacing)
     points = _points_at(curve, arc)
+    if anchor_arc is not None:  # exactly the curve's own points (interpolation may round)
+        at = np.searchsorted(curve.arc, anchor_arc)
+        points[np.searchsorted(arc, anchor_arc)] = curve.points[at]
     arc, points, restored = _restore_until_free(world, curve, arc, points)
     merged = 0
     if adaptive and len(points) > 2:
-        before = len(points)
-        points = _merge_collinear(world, points, tolerance_deg)
-        merged = before - len(points)
+        fixed = np.zeros(len(points), dtype=bool)
+        if anchor_arc is not None:
+            fixed[np.isin(arc, anchor_arc)] = True
+        keep = _merge_collinear(world, points, tolerance_deg, fixed)
+        merged = len(points) - int(keep.sum())
+        points, arc = points[keep], arc[keep]
     notes = ()
     if restored:
         notes = (
             f"resample: {restored} curve points put back where straight legs between waypoints "
             "cut into an obstacle",
         )
-    return ResampleResult(points, float(spacing), restored, merged, notes)
+    return ResampleResult(points, float(spacing), restored, merged, notes, arc)
+
+
+def _arc_between_anchors(length: float, anchor_arc: np.ndarray, spacing: float) -> np.ndarray:
+    """Arc lengths of the waypoints: the anchors, and between each two (and the ends) the
+    fewest equal legs no longer than ``spacing``."""
+    bounds = np.unique(np.concatenate([[0.0], anchor_arc, [length]]))
+    pieces = [
+        np.linspace(a, b, _legs_for(b - a, spacing) + 1)[:-1]
+        for a, b in zip(bounds[:-1], bounds[1:])
+    ]
+    return np.concatenate([*pieces, [length]])
 
 
 def _points_at(curve: _Curve, arc: np.ndarray) -> np.ndarray:
@@ -197,9 +233,12 @@ def _restore_until_free(
         suspect[new_index] = True
 
 
-def _merge_collinear(world: World, points: np.ndarray, tolerance_deg: float) -> np.ndarray:
-    """Drop waypoints where the merged leg so far and the next leg are collinear within the
-    tolerance; merged legs that would collide get their points back. Ends kept."""
+def _merge_collinear(
+    world: World, points: np.ndarray, tolerance_deg: float, fixed: np.ndarray
+) -> np.ndarray:
+    """(W,) mask of the waypoints kept when those where the merged leg so far and the next leg
+    are collinear within the tolerance are dropped; merged legs that would collide get their
+    points back. Ends and ``fixed`` (W,) points kept."""
     cos_tolerance = math.cos(math.radians(tolerance_deg))
     rows = points.tolist()
     kept = [0]
@@ -209,19 +248,18 @@ def _merge_collinear(world: World, points: np.ndarray, tolerance_deg: float) -> 
         outgoing = (fx - hx, fy - hy, fz - hz)
         dot = incoming[0] * outgoing[0] + incoming[1] * outgoing[1] + incoming[2] * outgoing[2]
         norms = math.hypot(*incoming) * math.hypot(*outgoing)
-        if norms == 0 or dot < cos_tolerance * norms:
+        if norms == 0 or dot < cos_tolerance * norms or fixed[i]:
             kept.append(i)
     kept.append(len(rows) - 1)
     kept_index = np.array(kept)
     runs = np.flatnonzero(np.diff(kept_index) > 1)
+    keep = np.zeros(len(points), dtype=bool)
+    keep[kept_index] = True
     if len(runs):
         free = segments_free(world, points[kept_index[runs]], points[kept_index[runs + 1]])
-        keep = np.zeros(len(points), dtype=bool)
-        keep[kept_index] = True
         for run in runs[~free]:
             keep[kept_index[run] : kept_index[run + 1]] = True
-        return points[keep]
-    return points[kept_index]
+    return keep
 
 
 def _with_note(result: ResampleResult, note: str) -> ResampleResult:
@@ -231,6 +269,7 @@ def _with_note(result: ResampleResult, note: str) -> ResampleResult:
         result.restored_points,
         result.merged_points,
         result.notes + (note,),
+        result.arc,
     )
 
 

@@ -25,6 +25,12 @@ fails falls back: its control point is repeated ``degree`` times, which makes th
 through the corner and run exactly along the pruned polyline's legs around it — the stretch is
 flown as the polyline, joined to the curve on both sides, and a note says so. If anything still
 failed (it cannot: every window is then collinear), the whole pruned polyline is output instead.
+
+A caller may ask for corners to start tighter (``start_levels``, e.g. where the waypoints taken
+from the curve broke a yaw or pitch limit): the collision repair then starts from there. At a
+corner at the fallback level the curve sample at the corner is the corner itself, exactly; its
+index is in ``SmoothResult.anchors`` (waypoints are to be kept there, so that the flown turn is
+the polyline's own).
 """
 
 from __future__ import annotations
@@ -35,7 +41,12 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from uavplan.geometry import path_free, points_free, segments_free
-from uavplan.postprocess.prune import drop_repeated_points, min_clearance_along, sample_polyline
+from uavplan.postprocess.prune import (
+    drop_repeated_points,
+    format_point,
+    min_clearance_along,
+    sample_polyline,
+)
 from uavplan.world import World
 
 # Default dense-sample spacing along each span's control polygon, as a multiple of world.scale.
@@ -48,14 +59,19 @@ class SmoothResult:
     """The smoothed curve and how it was obtained.
 
     ``curve`` (M, 3): the dense polyline of curve samples, collision-free with the margin, from
-    the exact start to the exact goal. ``control_points`` (C, 3) and ``knots`` (C + degree + 1,)
-    define the final spline. ``repaired_corners`` / ``fallback_corners``: indices into the
-    input polyline of corners that needed extra control points / that kept the polyline.
+    the exact start to the exact goal; ``parameters`` (M,) the spline parameter of each sample.
+    ``control_points`` (C, 3) and ``knots`` (C + degree + 1,) define the final spline.
+    ``repaired_corners`` / ``fallback_corners``: indices into the input polyline of corners that
+    the collision repair gave extra control points / made keep the polyline. ``levels`` (N,):
+    every polyline point's final repair level (0 untouched … ``fallback_level``, the polyline
+    kept there); ``anchors``: indices into ``curve`` of the samples that are fallen-back corners
+    (exactly). ``corner_parameters`` (N,): each polyline point's chord-length parameter.
     ``min_clearance_before`` / ``_after``: least clearance (signed distance − margin) along the
     input polyline and along the curve, sampled (see ``min_clearance_along``).
     """
 
     curve: np.ndarray
+    parameters: np.ndarray
     control_points: np.ndarray
     knots: np.ndarray
     degree: int
@@ -66,6 +82,10 @@ class SmoothResult:
     min_clearance_before: float
     min_clearance_after: float
     notes: tuple[str, ...]
+    levels: np.ndarray
+    fallback_level: int
+    anchors: tuple[int, ...]
+    corner_parameters: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,11 +105,14 @@ def smooth_path(
     sample_spacing: float | None = None,
     max_repair_rounds: int = DEFAULT_MAX_REPAIR_ROUNDS,
     degree: int = 3,
+    start_levels: np.ndarray | None = None,
 ) -> SmoothResult:
     """Smooth a collision-free (N, 3) polyline into a collision-free dense (M, 3) curve.
 
-    ``sample_spacing`` defaults to 0.01 · world.scale. Raises ValueError if the input polyline
-    itself is not collision-free (the repair's guarantee rests on it).
+    ``sample_spacing`` defaults to 0.01 · world.scale. ``start_levels`` (N,), of the polyline
+    without repeated points: the repair level each corner starts at (clipped to 0 …
+    max_repair_rounds + 1, the fallback). Raises ValueError if the input polyline itself is not
+    collision-free (the repair's guarantee rests on it).
     """
     if degree < 1 or max_repair_rounds < 0:
         raise ValueError("smooth_path: degree must be >= 1 and max_repair_rounds >= 0")
@@ -99,8 +122,12 @@ def smooth_path(
     spacing = _spacing(world, sample_spacing)
     before = min_clearance_along(world, polygon)
     fallback_level = max_repair_rounds + 1
-    vertex_parameters = _chord_parameters(polygon)
+    vertex_parameters = chord_parameters(polygon)
     levels = np.zeros(len(polygon), dtype=int)  # per corner: 0 untouched … fallback_level
+    if start_levels is not None:
+        levels = np.clip(np.asarray(start_levels, dtype=int), 0, fallback_level)
+        levels[[0, -1]] = 0  # the ends are not corners
+    started = levels.copy()
     notes: list[str] = []
 
     rounds = 0
@@ -115,6 +142,7 @@ def smooth_path(
         knots = _clamped_averaged_knots(control.parameters, k)
         params = _sample_parameters(control.points, knots, k, spacing)
         samples = _evaluate(world, control.points, knots, k, params)
+        _snap_fallen_corners(samples, params, polygon, vertex_parameters, levels, fallback_level)
         samples, params = _drop_repeated_samples(samples, params)
         keys = _segment_keys(samples[:-1], samples[1:])
         failing = np.zeros(len(keys), dtype=bool)
@@ -131,17 +159,18 @@ def smooth_path(
         levels[movable] += 1
         rounds += 1
 
-    repaired = tuple(int(i) for i in np.flatnonzero((levels > 0) & (levels < fallback_level)))
-    fallen = tuple(int(i) for i in np.flatnonzero(levels == fallback_level))
+    raised = levels > started  # by the collision repair (the caller's start levels aside)
+    repaired = tuple(int(i) for i in np.flatnonzero(raised & (levels < fallback_level)))
+    fallen = tuple(int(i) for i in np.flatnonzero(raised & (levels == fallback_level)))
     for i in repaired:
         notes.append(
             f"smooth: the curve cut into an obstacle near corner {i} of the polyline "
-            f"{_format_point(polygon[i])}; repaired in {int(levels[i])} round(s) of control "
+            f"{format_point(polygon[i])}; repaired in {int(levels[i])} round(s) of control "
             "points added on its legs"
         )
     for i in fallen:
         notes.append(
-            f"smooth: the curve near corner {i} of the polyline {_format_point(polygon[i])} "
+            f"smooth: the curve near corner {i} of the polyline {format_point(polygon[i])} "
             f"could not be kept clear in {max_repair_rounds} rounds; the polyline itself is "
             "flown there (a sharp corner)"
         )
@@ -154,8 +183,12 @@ def smooth_path(
         control = _ControlPolygon(polygon.copy(), vertex_parameters, np.full(len(polygon), -1))
         k = 1
         knots = _clamped_averaged_knots(control.parameters, k)
+        levels = np.full(len(polygon), fallback_level)
+        levels[[0, -1]] = 0
+        params = _polyline_parameters(curve, polygon, vertex_parameters)
     return SmoothResult(
         curve=curve,
+        parameters=params,
         control_points=control.points,
         knots=knots,
         degree=k,
@@ -166,7 +199,54 @@ def smooth_path(
         min_clearance_before=before,
         min_clearance_after=min_clearance_along(world, curve),
         notes=tuple(notes),
+        levels=levels,
+        fallback_level=fallback_level,
+        anchors=_anchors(curve, polygon, levels, fallback_level),
+        corner_parameters=vertex_parameters,
     )
+
+
+def _snap_fallen_corners(
+    samples: np.ndarray,
+    params: np.ndarray,
+    polygon: np.ndarray,
+    vertex_parameters: np.ndarray,
+    levels: np.ndarray,
+    fallback_level: int,
+) -> None:
+    """Set the sample at each fallen-back corner's knot to the corner itself, exactly.
+
+    The curve passes through such a corner (its control point is repeated ``degree`` times);
+    the basis sums to one only up to rounding, and a waypoint there must be the polyline's own
+    vertex for the flown turn to be the polyline's. (Before the collision test, which so tests
+    exactly what is output.)
+    """
+    for i in np.flatnonzero(levels == fallback_level):
+        at = int(np.argmin(np.abs(params - vertex_parameters[i])))
+        samples[at] = polygon[i]
+
+
+def _anchors(
+    curve: np.ndarray, polygon: np.ndarray, levels: np.ndarray, fallback_level: int
+) -> tuple[int, ...]:
+    """Indices into the (M, 3) curve of the samples equal to a fallen-back corner, in order."""
+    corners = polygon[np.flatnonzero(levels == fallback_level)]
+    if len(corners) == 0:
+        return ()
+    equal = (curve[:, None, :] == corners[None, :, :]).all(axis=2).any(axis=1)
+    equal[[0, -1]] = False
+    return tuple(int(i) for i in np.flatnonzero(equal))
+
+
+def _polyline_parameters(
+    samples: np.ndarray, polygon: np.ndarray, vertex_parameters: np.ndarray
+) -> np.ndarray:
+    """(M,) chord-length parameters of points sampled along the polyline itself."""
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(samples, axis=0), axis=1))])
+    vertex_arc = np.concatenate(
+        [[0.0], np.cumsum(np.linalg.norm(np.diff(polygon, axis=0), axis=1))]
+    )
+    return np.interp(arc / arc[-1] * vertex_arc[-1], vertex_arc, vertex_parameters)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -221,7 +301,7 @@ def _control_polygon(
     return _ControlPolygon(np.array(points), np.array(parameters), np.array(corner_of))
 
 
-def _chord_parameters(points: np.ndarray) -> np.ndarray:
+def chord_parameters(points: np.ndarray) -> np.ndarray:
     """(N,) cumulative chord length of the (N, 3) points, scaled to run from 0 to 1."""
     chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
     u = np.concatenate([[0.0], np.cumsum(chords)])
@@ -302,7 +382,3 @@ def _segment_keys(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(K,) opaque keys, equal exactly when both ends of two segments are bit-for-bit equal."""
     pairs = np.ascontiguousarray(np.hstack([a, b]), dtype=float)
     return pairs.view(np.dtype((np.void, pairs.itemsize * 6))).ravel()
-
-
-def _format_point(point: np.ndarray) -> str:
-    return "(" + ", ".join(f"{v:.3f}" for v in point) + ")"
