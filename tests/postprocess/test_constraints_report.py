@@ -74,3 +74,14 @@ def test_two_point_path_and_json():
     assert data["violations"] == [
         {"index": 1, "kind": "yaw", "angle_deg": pytest.approx(90.0), "limit_deg": 10}
     ]
+
+
+def test_a_repeated_point_does_not_hide_the_turn_at_it():
+    # A planner's trees join at a point both hold: a zero-length leg, which has no heading.
+    path = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 1, 0], [2, 1, 0.0]], float)
+    report = check_path(path, KinematicLimits(max_yaw_deg=60))
+    assert [(v.index, v.kind) for v in report.violations] == [(1, "yaw"), (3, "yaw")]
+    assert report.waypoint_count == 5
+    climbing = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [2, 0, 1.0]], float)
+    (violation,) = check_path(climbing, KinematicLimits(max_climb_deg=30)).violations
+    assert (violation.index, violation.kind) == (2, "climb")  # the leg from the last copy

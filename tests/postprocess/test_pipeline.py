@@ -152,3 +152,66 @@ def test_a_cap_the_pruned_path_meets_is_always_met(case):
     result = postprocess(world, raw, options)
     _check_result(world, raw, result, options)
     assert len(result.waypoints) <= cap
+
+
+# ----------------------------------------------------------------------------------------------
+# The limits: kept by the waypoints wherever the planner's path keeps them (issue 25)
+
+LIMIT_OPTIONS = {
+    "default": {},
+    "adaptive": {"adaptive": True},
+    "no-smooth": {"smooth": False},
+}
+
+
+def _own_limits(world, raw):
+    """The tightest limits the pruned path keeps: its own largest turn, climb and descent."""
+    pruned = postprocess(world, raw, PostprocessOptions(smooth=False)).pruned_path
+    report = check_path(pruned, KinematicLimits(180.0, 90.0, 90.0))
+    return pruned, KinematicLimits(report.max_yaw_deg, report.max_climb_deg, report.max_descent_deg)
+
+
+@pytest.mark.parametrize("name", list(LIMIT_OPTIONS))
+@pytest.mark.parametrize(
+    "case", [("random", s) for s in SEEDS] + [("slalom", s) for s in SLALOM_SEEDS]
+)
+def test_waypoints_keep_the_limits_the_pruned_path_keeps(case, name):
+    # The limits are the pruned path's own largest angles: every corner of it is at a limit,
+    # where a fitted curve and the chords between its waypoints break them most easily.
+    kind, seed = case
+    world, raw = random_case(seed) if kind == "random" else slalom_case(seed)
+    pruned, limits = _own_limits(world, raw)
+    options = PostprocessOptions(limits=limits, **LIMIT_OPTIONS[name])
+    result = postprocess(world, pruned, options)  # a planner path that keeps the limits
+    _check_result(world, pruned, result, options)
+    assert result.report.ok, result.report.violations
+    assert result.raw_report.ok
+    # Every repair says where: a corner named by its point.
+    for note in result.notes:
+        if "broke the" in note:
+            assert "near corner" in note and "(" in note
+
+
+def test_a_repair_is_noted_and_keeps_the_curve_elsewhere():
+    # Slalom 0 at its own limits needs repairs (and today's smoother alone breaks them).
+    world, raw = slalom_case(0)
+    pruned, limits = _own_limits(world, raw)
+    plain = postprocess(world, pruned, PostprocessOptions(limits=KinematicLimits(180, 90, 90)))
+    assert not check_path(plain.waypoints, limits).ok
+    result = postprocess(world, pruned, PostprocessOptions(limits=limits))
+    assert result.report.ok
+    repairs = [note for note in result.notes if "broke the" in note]
+    assert repairs and all(note.startswith("smooth: the waypoints broke the") for note in repairs)
+    # Local: the corners not named keep their curve (the waypoints are not the polyline's).
+    assert len(repairs) < len(pruned) - 2
+
+
+def test_the_planner_s_own_violations_are_left_and_reported():
+    world = corner_world()
+    raw = np.array([world.start, [6.5, 3.0, 5.0], world.goal])  # turns about 81 deg at (6.5, 3)
+    options = PostprocessOptions(limits=KinematicLimits(max_yaw_deg=10), spacing=3.0)
+    result = postprocess(world, raw, options)
+    assert not result.raw_report.ok and not result.report.ok
+    assert result.raw_report.violations[0].index == 1
+    assert not any("broke the" in note for note in result.notes)  # nothing to repair there
+    assert json.loads(json.dumps(result.to_dict()))["raw_report"]["ok"] is False

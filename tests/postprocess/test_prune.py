@@ -14,8 +14,11 @@ from support import (
 )
 
 from uavplan.geometry import path_free, segments_free
+from uavplan.kinematics import KinematicLimits
 from uavplan.polyline import drop_repeated_points, path_length, prune_path
-from uavplan.postprocess.prune import min_clearance_along
+from uavplan.postprocess import PostprocessOptions, postprocess
+from uavplan.postprocess.constraints import check_path
+from uavplan.postprocess.prune import min_clearance_along, prune_within_limits
 
 
 def _check_pruned(world, raw, pruned):
@@ -86,3 +89,45 @@ def test_min_clearance_along_matches_a_dense_check():
         # Both are upper bounds of the truth: the measure within its tolerance (1e-4 · scale),
         # the dense check within half its spacing.
         assert abs(measured - dense) <= 1e-4 * world.scale + 2.5e-4
+
+
+UNLIMITED = KinematicLimits(180.0, 90.0, 90.0)
+
+
+def _limits_of(path):
+    """The tightest limits ``path`` keeps: its own largest turn, climb and descent."""
+    report = check_path(path, UNLIMITED)
+    return KinematicLimits(report.max_yaw_deg, report.max_climb_deg, report.max_descent_deg)
+
+
+def test_a_shortcut_that_turns_too_sharply_gets_the_path_back():
+    # Around the box's edge (6, 4) in steps of 30 deg at most; the shortcut turns 68 deg at once.
+    world = corner_world()
+    arc = [[6.0, 3.5, 5], [6.25, 3.567, 5], [6.433, 3.75, 5], [6.5, 4.0, 5]]
+    raw = np.array([world.start, [4.0, 3.4, 5], *arc, [6.8, 6.5, 5], world.goal])
+    limits = _limits_of(raw)
+    pruned = prune_path(world, raw)
+    assert not check_path(pruned, limits).ok  # the plain shortcut breaks the limits
+    kept, notes = prune_within_limits(world, raw, limits)
+    assert check_path(kept, limits).ok and len(kept) > len(pruned)
+    _check_pruned(world, raw, kept)
+    assert len(notes) == 1 and "put back" in notes[0] and "limits" in notes[0]
+    unlimited, none = prune_within_limits(world, raw, UNLIMITED)
+    assert np.array_equal(unlimited, pruned) and none == ()
+    # Where the path itself breaks a limit, nothing can be put back there.
+    too_tight = KinematicLimits(max_yaw_deg=1.0)
+    same, nothing = prune_within_limits(world, raw, too_tight)
+    assert np.array_equal(same, pruned) and nothing == ()
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_pruned_within_limits_keeps_them_wherever_the_path_does(seed):
+    world, raw = random_case(seed)
+    # The waypoints of a smoothed path turn gently, as a limited planner's path does; the
+    # jumps of pruning between them may turn (and pitch) more sharply than any of them.
+    raw = postprocess(world, raw, PostprocessOptions(limits=UNLIMITED)).waypoints
+    limits = _limits_of(raw)
+    kept, notes = prune_within_limits(world, raw, limits)
+    _check_pruned(world, raw, kept)
+    assert check_path(kept, limits).ok
+    assert bool(notes) == (not check_path(prune_path(world, raw), limits).ok)

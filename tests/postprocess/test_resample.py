@@ -131,3 +131,20 @@ def test_bad_arguments():
         resample_curve(world, polyline, max_waypoints=1)
     with pytest.raises(ValueError, match="spacing"):
         resample_curve(world, polyline, spacing=0.0)
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+@pytest.mark.parametrize("seed", SLALOM_SEEDS)
+def test_anchors_are_waypoints_and_arc_is_where_each_lies(seed, adaptive):
+    world, raw = slalom_case(seed)
+    curve = _curve(world, raw)
+    anchors = tuple(range(7, len(curve) - 1, max(1, len(curve) // 5)))
+    result = resample_curve(world, curve, adaptive=adaptive, anchors=anchors)
+    _check_waypoints(world, curve, result.waypoints)
+    held = {tuple(point) for point in result.waypoints.tolist()}
+    assert all(tuple(curve[i]) in held for i in anchors)  # exactly the curve's points
+    arc = np.concatenate([[0.0], np.cumsum(_legs(curve))])
+    assert len(result.arc) == len(result.waypoints) and np.all(np.diff(result.arc) > 0)
+    assert np.allclose(np.interp(result.arc, arc, curve[:, 0]), result.waypoints[:, 0])
+    if not adaptive:
+        assert _legs(result.waypoints).max() <= 0.1 * world.scale + 1e-9

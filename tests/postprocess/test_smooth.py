@@ -17,7 +17,7 @@ from support import (
 
 from uavplan.geometry import path_free
 from uavplan.postprocess.prune import prune_path
-from uavplan.postprocess.smooth import smooth_path
+from uavplan.postprocess.smooth import DEFAULT_MAX_REPAIR_ROUNDS, smooth_path
 
 
 def _distance_to_polyline(points, polyline):
@@ -138,3 +138,17 @@ def test_a_colliding_input_is_refused():
     world = corner_world()
     with pytest.raises(ValueError, match="not collision-free"):
         smooth_path(world, np.array([world.start, world.goal]))
+
+
+def test_start_levels_make_a_sharp_corner_that_is_exactly_on_the_curve():
+    world = corner_world()
+    polygon = np.array([world.start, [6.5, 3.5, 5.0], [7.0, 7.0, 5.0], world.goal])
+    smooth = smooth_path(world, polygon)
+    assert smooth.anchors == () and not (smooth.curve == polygon[1]).all(axis=1).any()
+    sharp_level = DEFAULT_MAX_REPAIR_ROUNDS + 1
+    sharp = smooth_path(world, polygon, start_levels=np.array([0, sharp_level, 0, 0]))
+    _check_curve(world, polygon, sharp)
+    (anchor,) = sharp.anchors
+    assert np.array_equal(sharp.curve[anchor], polygon[1]) and sharp.levels[1] == sharp_level
+    assert sharp.fallback_corners == ()  # asked for, not a collision repair: no note
+    assert len(sharp.parameters) == len(sharp.curve) and np.all(np.diff(sharp.parameters) >= 0)
