@@ -274,16 +274,19 @@ def mission_safety(stages: PostprocessResult, settings: RunSettings) -> Safety:
     return Safety(reasons=reasons, checks=tuple(name for name, _ in SAFETY_CHECKS))
 
 
-def refuse_unsafe(mission: Mission, withheld: str, allow_unsafe: bool) -> None:
-    """Raise UnsafeMissionError (``withheld`` says what was not done, then the reasons) when
-    ``mission.safety`` refuses it and the caller did not say ``allow_unsafe``."""
+def refuse_unsafe(
+    mission: Mission, withheld: str, allow_unsafe: bool, override: str = "allow_unsafe=True"
+) -> None:
+    """Raise UnsafeMissionError (``withheld`` says what was not done, then the reasons and
+    ``override``, how to do it anyway) when ``mission.safety`` refuses it and the caller did
+    not say ``allow_unsafe``."""
     from uavplan.errors import UnsafeMissionError
 
     if allow_unsafe or mission.safety.flyable:
         return
     raise UnsafeMissionError(
         f"{withheld}: the mission must not be flown: {'; '.join(mission.safety.reasons)} "
-        "(allow_unsafe=True to override)"
+        f"({override} to override)"
     )
 
 

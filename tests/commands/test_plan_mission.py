@@ -109,3 +109,22 @@ def test_a_violation_is_reported_and_strict_makes_it_exit_1(tmp_path):
     assert strict.exit_code == 1
     assert "--strict" in strict.stderr and "no mission file was written" in strict.stderr
     assert not plan_file.exists()
+
+
+def test_a_refused_result_is_neither_exported_nor_uploaded_from_its_file(tmp_path):
+    args = violating_plan_args(runner, app)
+    saved = tmp_path / "result.json"
+    refused = runner.invoke(app, [*args, "--strict", "--output", str(saved)])
+    assert refused.exit_code == 1 and saved.exists()  # the JSON result, to inspect
+    assert json.loads(saved.read_text())["refusals"][0].startswith("limits: ")
+    plan_file = tmp_path / "m.plan"
+    exported = runner.invoke(app, ["export", str(saved), "--output", str(plan_file)])
+    assert exported.exit_code == 1 and not plan_file.exists()
+    assert "must not be flown: limits: " in exported.stderr
+    assert "without --strict" in exported.stderr
+    uploaded = runner.invoke(app, ["upload", str(saved), "-c", "udpout:127.0.0.1:9"])
+    assert uploaded.exit_code == 1 and "nothing was sent" in uploaded.stderr  # no link opened
+    # Planned without --strict, the same run exports.
+    lenient = runner.invoke(app, [*args, "--output", str(saved)])
+    assert lenient.exit_code == 0, lenient.output
+    assert runner.invoke(app, ["export", str(saved), "--output", str(plan_file)]).exit_code == 0

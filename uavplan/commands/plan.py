@@ -40,13 +40,16 @@ def export_command(
     ),
 ) -> None:
     """Convert a saved plan result into a QGroundControl .plan or a QGC WPL 110 .waypoints file."""
-    from uavplan.mission.files import mission_from_document, read_json_document
+    from uavplan.mission.files import MissionFormat, mission_from_document, read_json_document
+    from uavplan.run import refuse_unsafe
 
     kind = output_kind(output)
     data = read_json_document(result_file)
     if not isinstance(data, dict) or "mission" not in data:
         raise InputError(f"{result_file}: mission: missing (was the plan solved?)")
     mission = mission_from_document(data, str(result_file))
+    if kind is not MissionFormat.JSON:  # a mission file is for flying: not a refused run's
+        refuse_unsafe(mission, f"{output}: not written", False, "plan it again without --strict")
     write_output(output, kind, data, mission)
 
 

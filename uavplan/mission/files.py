@@ -123,10 +123,23 @@ def mission_from_document(data: Any, source: str) -> Mission:
     from uavplan.mission.serialize import mission_from_dict
 
     if isinstance(data, dict) and "mission" in data:
-        return mission_from_dict(data["mission"], f"{source}: mission")
+        mission = mission_from_dict(data["mission"], f"{source}: mission")
+        return _with_refusals(mission, data.get("refusals", []), source)
     if isinstance(data, dict) and "planner" in data:  # a plan result without a mission
         (Where(source) / "mission").fail("missing (was the plan solved?)")
     return mission_from_dict(data, source)
+
+
+def _with_refusals(mission: Mission, refusals: Any, source: str) -> Mission:
+    """A plan result's mission keeps the run's verdict (its ``refusals``): a result the run
+    refused is refused again when uploaded or exported from the file."""
+    from dataclasses import replace
+
+    from uavplan.mission.items import Safety
+
+    if not isinstance(refusals, list) or not all(isinstance(r, str) for r in refusals):
+        (Where(source) / "refusals").fail("must be a list of strings")
+    return replace(mission, safety=Safety(reasons=tuple(refusals))) if refusals else mission
 
 
 def read_json_document(path: str | os.PathLike[str]) -> Any:
