@@ -204,8 +204,11 @@ def _smooth_within_limits(
         )  # fmt: skip
         if not blamed:
             break
-        levels = smoothed.levels.copy()
+        # Only the blamed corners start higher: the others' collision repair is redone alike
+        # (and so still noted).
+        levels = np.zeros(len(polygon), dtype=int) if levels is None else levels
         for corner, violation in blamed.items():
+            levels[corner] = max(levels[corner], smoothed.levels[corner])
             if (
                 corner in repairs
                 or levels[corner] + LIMIT_TIGHTEN_LEVELS >= smoothed.fallback_level
