@@ -1,6 +1,7 @@
 """Do the waypoints keep the yaw, climb and descent limits wherever the planner's path does?
 
     python scripts/limits_kept.py --worlds 300 --first-seed 25000 --out limits.jsonl
+    python scripts/limits_kept.py --summarize limits.jsonl      # the table of a saved run
 
 Plans one generated world per seed (uavplan.worldgen; the kinds taken in turn, world seed and
 planner seed both the seed) with the given limits and the planner's first path, runs the
@@ -55,7 +56,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--yaw", type=float, default=45.0)
     parser.add_argument("--pitch", type=float, default=30.0, help="climb and descent limit")
     parser.add_argument("--out", default=None, help="JSON lines, one world each")
+    parser.add_argument(
+        "--summarize", default=None, metavar="FILE", help="only summarize a saved --out file"
+    )
     args = parser.parse_args(argv)
+    if args.summarize is not None:
+        with open(args.summarize, encoding="utf-8") as saved:
+            summarize([json.loads(line) for line in saved], sys.stdout)
+        return
     limits = {"max_yaw_deg": args.yaw, "max_climb_deg": args.pitch, "max_descent_deg": args.pitch}
     kinds = list(KINDS)
     out = open(args.out, "w", encoding="utf-8") if args.out else None
