@@ -2,6 +2,7 @@
 
     python scripts/limits_kept.py --worlds 300 --first-seed 25000 --out limits.jsonl
     python scripts/limits_kept.py --summarize limits.jsonl      # the table of a saved run
+    python scripts/limits_kept.py --compare before.jsonl after.jsonl
 
 Plans one generated world per seed (uavplan.worldgen; the kinds taken in turn, world seed and
 planner seed both the seed) with the given limits and the planner's first path, runs the
@@ -59,10 +60,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--summarize", default=None, metavar="FILE", help="only summarize a saved --out file"
     )
+    parser.add_argument(
+        "--compare",
+        nargs=2,
+        default=None,
+        metavar=("BEFORE", "AFTER"),
+        help="compare two saved --out files of the same worlds",
+    )
     args = parser.parse_args(argv)
     if args.summarize is not None:
-        with open(args.summarize, encoding="utf-8") as saved:
-            summarize([json.loads(line) for line in saved], sys.stdout)
+        summarize(read_records(args.summarize), sys.stdout)
+        return
+    if args.compare is not None:
+        compare(read_records(args.compare[0]), read_records(args.compare[1]), sys.stdout)
         return
     limits = {"max_yaw_deg": args.yaw, "max_climb_deg": args.pitch, "max_descent_deg": args.pitch}
     kinds = list(KINDS)
@@ -75,6 +85,35 @@ def main(argv: list[str] | None = None) -> None:
             out.write(json.dumps(record) + "\n")
             out.flush()
     summarize(records, sys.stdout)
+
+
+def read_records(path: str) -> list[dict]:
+    with open(path, encoding="utf-8") as saved:
+        return [json.loads(line) for line in saved]
+
+
+def compare(before: list[dict], after: list[dict], stream) -> None:
+    """On the worlds both runs solved with a raw path that keeps the limits: how many each
+    refused; and how many of the after run's plans carry a limit repair note."""
+    by_world = {(r["kind"], r["seed"]): r for r in before}
+    both = [
+        (by_world[key], r)
+        for r in after
+        if (key := (r["kind"], r["seed"])) in by_world
+        and r["solved"]
+        and by_world[key]["solved"]
+        and r["raw_keeps"]
+        and by_world[key]["raw_keeps"]
+    ]
+    refused = [sum(not pair[side]["waypoints_keep"] for pair in both) for side in (0, 1)]
+    repaired = sum(
+        any("broke the" in note or "put back" in note for note in r.get("notes", ())) for r in after
+    )
+    stream.write(
+        f"worlds both solved, raw path keeping the limits: {len(both)}; refused before "
+        f"{refused[0]}, after {refused[1]}; after-run plans with a limit repair note: "
+        f"{repaired}\n"
+    )
 
 
 def summarize(records: list[dict], stream) -> None:

@@ -259,7 +259,7 @@ def _resample_within_limits(
     return resampled
 
 
-def _own_violation_corners(polygon: np.ndarray, limits) -> np.ndarray:
+def _own_violation_corners(polygon: np.ndarray, limits: KinematicLimits) -> np.ndarray:
     """(N,) True at the polyline's points where it breaks the limits itself (a turn there,
     or a leg from or to it)."""
     own = np.zeros(len(polygon), dtype=bool)
@@ -280,11 +280,14 @@ def _blamed_corners(
     own: np.ndarray,
     sharp: np.ndarray,
 ) -> dict[int, ConstraintViolation]:
-    """The corners to repair for each waypoint violation: the polyline's interior points
-    whose parameters lie in the violation's stretch of the curve (the waypoints around it,
-    mapped to the spline parameter), and ``reach`` more on either side, widened until some
-    corner there can still be repaired (not ``sharp``). A stretch that holds one of the
-    polyline's ``own`` violations is the polyline's doing and left alone."""
+    """The corners to repair for each waypoint violation, with the violation that blamed each.
+
+    A violation's stretch of the curve runs between the waypoints around it, mapped to the
+    spline parameter. Blamed are the polyline's interior points in that stretch and the one
+    just before and after it, widened one point at a time on either side while none of them
+    can still be repaired (all ``sharp``). A stretch that holds one of the polyline's ``own``
+    violations is the polyline's doing and left alone.
+    """
     curve_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
     waypoint_parameters = np.interp(resampled.arc, curve_arc, curve_parameters)
     last = len(corner_parameters) - 1
