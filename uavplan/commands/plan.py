@@ -15,7 +15,6 @@ from uavplan.settings import DEFAULTS
 if TYPE_CHECKING:
     from uavplan.mission.files import MissionFormat
     from uavplan.planning.search import SearchResult
-    from uavplan.postprocess import PostprocessResult
 
 # `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
 # (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.
@@ -62,10 +61,12 @@ def export_command(
     \b
     Exit codes:
       0  written
+      1  the result's run was refused (--strict): no .plan or .waypoints is written
       2  bad input (not a solved plan result, unknown extension) or usage
       4  a bug in uavplan (one line; the traceback in a file, or --debug)
     """
     from uavplan.mission.files import MissionFormat, mission_from_document, read_json_document
+    from uavplan.run import refuse_unsafe
 
     kind = output_kind(output)
     data = read_json_document(result_file)
@@ -80,6 +81,8 @@ def export_command(
     world = _result_world(result_file, data) if needs_world else None
     if altitude_frame is not None:
         mission = _reframed(mission, altitude_frame, world)
+    if kind is not MissionFormat.JSON:  # a mission file is for flying: not a refused run's
+        refuse_unsafe(mission, f"{output}: not written", False, "plan it again without --strict")
     write_output(output, kind, data, mission, world)
 
 
@@ -278,14 +281,9 @@ def plan_command(
         typer.echo(line, err=True)
     result, processed, mission = run.result, run.stages, run.mission
     data = run.to_dict(str(world_file))
-    # Under --strict a mission outside the yaw/pitch limits is refused before it can be flown:
+    # A mission the run API refuses (--strict: outside the yaw/pitch limits) is not flown:
     # no .plan or .waypoints file and no upload (the JSON result is still written, to inspect).
-    refusal = (
-        _strict_refusal(world_file, processed, upload, kind)
-        or _corridor_refusal(world_file, run.corridor_refusals, upload, kind)
-        if settings.strict and mission
-        else None
-    )
+    refusal = _refusal(world_file, run.refusals, upload, kind) if run.refusals else None
     written = output is not None and mission is not None and refusal is None
     if written or kind is MissionFormat.JSON:
         write_output(output, kind, data, mission, run.world)
@@ -318,42 +316,16 @@ def plan_command(
         upload_from_plan(mission, upload, quiet=as_json)
 
 
-def _withheld(upload: str | None, kind: MissionFormat | None) -> str:
-    """What a --strict refusal withheld, as "; ..." parts."""
+def _refusal(
+    world_file, refusals: tuple[str, ...], upload: str | None, kind: MissionFormat | None
+) -> str:
+    """The --strict error line: the run's refusals and what was withheld."""
     from uavplan.mission.files import MissionFormat
 
     withheld = (["nothing was uploaded"] if upload is not None else []) + (
         ["no mission file was written"] if kind not in (None, MissionFormat.JSON) else []
     )
-    return "".join(f"; {part}" for part in withheld)
-
-
-def _corridor_refusal(
-    world_file, refusals: tuple[str, ...], upload: str | None, kind: MissionFormat | None
-) -> str | None:
-    """The --strict error for a swept corridor that could not be made safe (issue 25)."""
-    if not refusals:
-        return None
-    return (
-        f"{world_file}: --strict: {len(refusals)} corner(s) of the swept corridor cannot be "
-        f"made safe, first {refusals[0]}" + _withheld(upload, kind)
-    )
-
-
-def _strict_refusal(
-    world_file, processed: PostprocessResult, upload: str | None, kind: MissionFormat | None
-) -> str | None:
-    """The --strict error for a mission with yaw/pitch violations (saying what was withheld),
-    or None if it has none."""
-    report = processed.report
-    if report.ok:
-        return None
-    first = report.violations[0]
-    return (
-        f"{world_file}: --strict: {len(report.violations)} yaw/pitch violation(s), first at "
-        f"waypoint {first.index}: {first.kind} {first.angle_deg:.1f} deg > {first.limit_deg:.1f} deg"
-        + _withheld(upload, kind)
-    )
+    return f"{world_file}: --strict: " + "; ".join([*refusals, *withheld])
 
 
 def output_kind(output: Path | None) -> MissionFormat | None:
