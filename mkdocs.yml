@@ -37,8 +37,7 @@ nav:
   - Python API: api.md
   - Engine notes: engine.md
   - Exit codes: exit-codes.md
-  # Pages other branches add (the lead puts them here at merge):
-  #   limits.md
+  - Limits kept and the run's verdict: limits.md
   - Corners the autopilot cuts: corners.md
   - Uploads that recover: uploads.md
   - Terrain and altitude frames: terrain.md

@@ -104,7 +104,7 @@ def test_a_strict_run_outside_the_limits_is_not_flyable(tmp_path):
     assert not run.flyable and len(run.refusals) == 1
     (reason,) = run.refusals
     assert reason.startswith("limits: ") and "the planner's own path breaks them" in reason
-    assert run.mission.safety.reasons == run.refusals and run.mission.safety.checks == ("limits",)
+    assert run.mission.safety.reasons == run.refusals and run.mission.safety.checks == ("limits", "corridor")
     data = json.loads(json.dumps(run.to_dict(), allow_nan=False))
     assert data["flyable"] is False and data["refusals"] == [reason]
     assert data["raw_constraints"]["ok"] is False  # the planner's path, reported as such
@@ -118,7 +118,7 @@ def test_a_strict_run_outside_the_limits_is_not_flyable(tmp_path):
 
 def test_without_strict_the_same_run_is_flyable_and_its_violations_reported():
     run = strict_violating_run(strict=False)
-    assert run.flyable and run.refusals == () and run.mission.safety.checks == ("limits",)
+    assert run.flyable and run.refusals == () and run.mission.safety.checks == ("limits", "corridor")
     assert run.to_dict()["constraints"]["violations"]
 
 

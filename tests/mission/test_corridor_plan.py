@@ -105,3 +105,24 @@ def test_plot_draws_the_corridor_of_a_result(tmp_path):
     data["corridor"]["corners"][0]["entry"] = [1, 2]
     with pytest.raises(InputError, match="corridor.corners"):
         PlotData.from_result(data)
+
+
+def test_the_library_refuses_to_write_or_fly_a_corridor_strict_refuses(tmp_path):
+    # The run API, not the CLI, holds the verdict: a script that plans and then writes or
+    # uploads gets the same refusal (nothing written, nothing sent).
+    from uavplan.errors import UnsafeMissionError
+    from uavplan.run import RunSettings, plan_mission, write_mission_file
+    from uavplan.settings import RunChoices
+    from uavplan.vehicle import upload
+    from uavplan.world import load_world
+
+    path = mission_file(tmp_path, "{vehicle: plane, bank: 5}", firmware="px4")
+    settings = RunSettings.resolve(path, RunChoices(iterations=300))
+    run = plan_mission(load_world(WORLD_A), settings)
+    assert not run.flyable
+    assert any(reason.startswith("corridor: ") for reason in run.refusals)
+    with pytest.raises(UnsafeMissionError):
+        write_mission_file(tmp_path / "m.plan", run.mission)
+    assert not (tmp_path / "m.plan").exists()
+    with pytest.raises(UnsafeMissionError):  # refused before any link is opened
+        upload(run, "udpout:127.0.0.1:9")
