@@ -17,30 +17,22 @@ markdown_extensions:
   - pymdownx.highlight
 validation:
   nav:
-    omitted_files: info
-    not_found: warn
-  links:
-    not_found: warn
-    anchors: warn
-    absolute_links: info
-    unrecognized_links: warn
-nav:
   - Home: index.md
   - Worlds and world kinds: worlds.md
+  - Buildings as prisms: prisms.md
+  - Maps and GeoJSON: maps.md
+  - Terrain and altitude frames: terrain.md
   - Planners and presets: planners.md
   - baifr and the paper: baifr.md
   - From path to mission: mission.md
+  - Limits kept and the run's verdict: limits.md
+  - Corners the autopilot cuts: corners.md
   - Figures: plotting.md
   - Files: files.md
   - Flying it: flying.md
+  - Uploads that recover: uploads.md
   - Benchmarks: benchmarks.md
   - Python API: api.md
   - Engine notes: engine.md
   - Exit codes: exit-codes.md
-  - Limits kept and the run's verdict: limits.md
-  - Corners the autopilot cuts: corners.md
-  - Uploads that recover: uploads.md
-  - Terrain and altitude frames: terrain.md
-  - Maps and GeoJSON: maps.md
-  - Buildings as prisms: prisms.md
   - Writing these docs: contributing.md
