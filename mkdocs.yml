@@ -17,6 +17,14 @@ markdown_extensions:
   - pymdownx.highlight
 validation:
   nav:
+    omitted_files: info
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: info
+    unrecognized_links: warn
+nav:
   - Home: index.md
   - Worlds and world kinds: worlds.md
   - Buildings as prisms: prisms.md
