@@ -21,6 +21,7 @@ from uavplan.commands import mavlink_commands
 from uavplan.emulator import Faults, Rejection
 from uavplan.errors import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_LINK, UavplanError
 from uavplan.mavlink.transfer import MAV_MISSION_NO_SPACE, compare_items
+from uavplan.mission.files import read_mission, write_mission
 from uavplan.mission.items import ARDUPILOT, PX4
 from uavplan.mission.serialize import mission_to_dict
 
@@ -54,10 +55,9 @@ def test_upload_json_mission_with_json_output(make_vehicle, tmp_path):
 
 
 def test_upload_plan_file_and_human_summary(make_vehicle, tmp_path):
-    files = pytest.importorskip("uavplan.mission.files")
     vehicle = make_vehicle(PX4)
     mission = make_mission(15, PX4)
-    files.write_mission(tmp_path / "m.plan", mission)
+    write_mission(tmp_path / "m.plan", mission)
     result = invoke("upload", tmp_path / "m.plan", "-c", address(vehicle), *FAST_ARGS)
     assert result.exit_code == 0, result.output
     assert "uploaded 15 mission items to system 1/1" in result.stdout
@@ -130,7 +130,6 @@ def test_download_to_json_then_upload_that_file(make_vehicle, tmp_path):
 
 
 def test_download_to_waypoints(make_vehicle, tmp_path):
-    files = pytest.importorskip("uavplan.mission.files")
     vehicle = make_vehicle(ARDUPILOT)
     mission = make_mission(9)
     vehicle.set_mission((vehicle.mission[0], *mission.items))
@@ -138,7 +137,7 @@ def test_download_to_waypoints(make_vehicle, tmp_path):
     result = invoke("download", "-c", address(vehicle), "-o", out, *FAST_ARGS)
     assert result.exit_code == 0, result.output
     assert "downloaded 9 mission items" in result.stdout
-    differences = compare_items(mission.items, files.read_mission(out).items)
+    differences = compare_items(mission.items, read_mission(out).items)
     # QGC WPL text has no NaN: the unset yaw comes back as 0; everything else is exact.
     assert {(d.field, math.isnan(d.sent)) for d in differences} <= {("param4", True)}
 
@@ -269,15 +268,14 @@ def test_upload_from_plan_prints_unless_quiet(make_vehicle, capsys):
 
 def test_plan_upload_through_the_uavplan_cli(make_vehicle, tmp_path):
     """`uavplan plan WORLD --upload CONN` end to end, as the lead wires it in uavplan.cli."""
-    cli = pytest.importorskip("uavplan.cli")
     world = Path(__file__).resolve().parents[2] / "envs" / "A.yaml"
-    help_text = CliRunner().invoke(cli.app, ["plan", "--help"]).output
+    help_text = CliRunner().invoke(app, ["plan", "--help"]).output
     if "--upload" not in help_text or not world.exists():
         pytest.skip("uavplan plan has no --upload (or no envs/A.yaml) in this checkout")
     vehicle = make_vehicle(ARDUPILOT)
     out = tmp_path / "result.json"
     result = CliRunner().invoke(
-        cli.app, ["plan", str(world), "--output", str(out), "--upload", address(vehicle)]
+        app, ["plan", str(world), "--output", str(out), "--upload", address(vehicle)]
     )
     assert result.exit_code == 0, result.output
     assert "verified: the vehicle holds the same" in result.stdout
