@@ -381,7 +381,21 @@ class Machine:
         raise NotImplementedError
 
 
-class UploadMachine(Machine):
+class _RestartingMachine(Machine):
+    """A transfer that starts again from its first message when the vehicle abandoned it."""
+
+    def _refusal_final(self, now: float) -> list[Any]:
+        # A held error or cancel (the vehicle gave up, or is busy with a transfer it dropped):
+        # start again rather than fail, while restarts last.
+        if self.refusal in RESTART_ON and self._may_restart():
+            return self._restart(now)
+        return super()._refusal_final(now)
+
+    def _restart(self, now: float) -> list[Any]:
+        raise NotImplementedError
+
+
+class UploadMachine(_RestartingMachine):
     """The ground side of a mission upload (SEND_COUNT -> SEND_ITEMS -> DONE)."""
 
     TYPES = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT"})
@@ -507,11 +521,6 @@ class UploadMachine(Machine):
         if self.refusal == MAV_MISSION_ERROR and self.step is Step.SEND_COUNT:
             return False
         return super()._final_refusal
-
-    def _refusal_final(self, now: float) -> list[Any]:
-        if self.refusal in RESTART_ON and self._may_restart():
-            return self._restart(now)
-        return super()._refusal_final(now)
 
     def _restart(self, now: float) -> list[Any]:
         """Begin the upload again with a new MISSION_COUNT (or fail, once restarts ran out)."""
@@ -651,7 +660,7 @@ class UploadMachine(Machine):
         return []
 
 
-class DownloadMachine(Machine):
+class DownloadMachine(_RestartingMachine):
     """The ground side of a mission download (REQUEST_LIST -> REQUEST_ITEMS -> DONE).
 
     ``serving``: the items of an upload whose final ACK was lost. A vehicle that did not get
@@ -751,13 +760,6 @@ class DownloadMachine(Machine):
         if self.serving and self.refusal == MAV_MISSION_DENIED and self.step is Step.REQUEST_LIST:
             return False
         return super()._final_refusal
-
-    def _refusal_final(self, now: float) -> list[Any]:
-        # An error held over the list (a late one from the download PX4 dropped, or PX4 busy
-        # with another transfer): ask again rather than fail, while restarts last.
-        if self.refusal in RESTART_ON and self._may_restart():
-            return self._restart(now)
-        return super()._refusal_final(now)
 
     def _restart(self, now: float) -> list[Any]:
         """Ask for the list again and download from seq 0 (or fail, once restarts ran out)."""
