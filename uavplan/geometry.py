@@ -96,13 +96,24 @@ class Geometry:
     # The ground (uavplan.terrain), kept apart from the obstacles: it is not one of the M
     # obstacles of the distance arrays; the point and segment tests below add it.
     terrain: Terrain | None = None
+    # Which engine runs the tests (uavplan.engines): "numpy", the specification, or
+    # "compiled", the same formulas compiled by uavplan.compiled (same answers, bit for bit).
+    engine: str = "numpy"
 
     @cached_property
     def point_field(self) -> PointField:
+        if self.engine == "compiled":
+            from uavplan.compiled.geometry import CompiledPointField
+
+            return CompiledPointField(self)
         return PointField(self)
 
     @cached_property
     def segment_checker(self) -> SegmentChecker:
+        if self.engine == "compiled":
+            from uavplan.compiled.geometry import CompiledSegmentChecker
+
+            return CompiledSegmentChecker(self)
         return SegmentChecker(self)
 
     def contains(self, points: np.ndarray) -> np.ndarray:

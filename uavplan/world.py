@@ -116,6 +116,8 @@ class World:
     terrain: Terrain | None = None
     # The terrain file (its absolute path, for to_dict) and its voids policy.
     terrain_spec: dict[str, str] = field(default_factory=dict)
+    # The engine of its tests (uavplan.engines); not part of its content or digest.
+    engine: str = "numpy"
 
     @property
     def obstacle_count(self) -> int:
@@ -153,7 +155,15 @@ class World:
             boxes=self.boxes,
             prisms=self.prisms,
             terrain=self.terrain,
+            engine=self.engine,
         )
+
+    def with_engine(self, engine: str) -> World:
+        """This world with its tests run by ``engine`` ("numpy" or "compiled"); itself if
+        it already is. A new world: its per-world arrays are built again, on first use."""
+        if engine == self.engine:
+            return self
+        return dataclasses.replace(self, engine=engine)
 
     @property
     def point_field(self) -> PointField:

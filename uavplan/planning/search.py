@@ -299,7 +299,7 @@ class Search:
         self.rng = rng
         # Every edge's segment test and kinematic limits, counted (choose-parent, rewiring,
         # links, the joins at the middle point).
-        self.motion = MotionValidator(world.segment_checker, strategy.limits)
+        self.motion = MotionValidator.for_world(world, strategy.limits)
         self.connect_distance = strategy.step.max_length
         # γ of RRT* (Karaman & Frazzoli) from the volume of the bounds, with a 10% margin.
         volume = float(np.prod(world.extent))

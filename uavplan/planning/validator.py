@@ -19,11 +19,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from uavplan.engines import KinematicKernels, kinematic_kernels
 from uavplan.geometry import SegmentChecker
-from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
+from uavplan.kinematics import KinematicLimits
+
+if TYPE_CHECKING:
+    from uavplan.world import World
 
 # A neighbour of each edge's end for a turn: one (3,) point shared by every edge, or
 # (positions (N, 3), index (K,)) — edge k's neighbour is positions[index[k]], none where
@@ -52,6 +57,12 @@ class MotionValidator:
     checker: SegmentChecker
     limits: KinematicLimits
     counts: MotionCounts = field(default_factory=MotionCounts, compare=False)
+    kernels: KinematicKernels = field(default_factory=lambda: kinematic_kernels("numpy"))
+
+    @classmethod
+    def for_world(cls, world: World, limits: KinematicLimits) -> MotionValidator:
+        """The validator of ``world``'s engine: its segment checker and kinematic kernels."""
+        return cls(world.segment_checker, limits, kernels=kinematic_kernels(world.engine))
 
     @cached_property
     def any_pitch(self) -> bool:
@@ -84,8 +95,8 @@ class MotionValidator:
         if self.any_pitch:
             return np.ones(len(starts), dtype=bool)
         if side == 0:
-            return pitch_within(starts, ends, self.limits)
-        return pitch_within(ends, starts, self.limits)
+            return self.kernels.pitch_within(starts, ends, self.limits)
+        return self.kernels.pitch_within(ends, starts, self.limits)
 
     def edges_ok(
         self,
@@ -134,9 +145,9 @@ class MotionValidator:
         else:
             points = repeat_rows(neighbours, len(starts))
         if at_start:
-            turned = turn_within(points, starts, ends, limits)
+            turned = self.kernels.turn_within(points, starts, ends, limits)
         else:
-            turned = turn_within(starts, ends, points, limits)
+            turned = self.kernels.turn_within(starts, ends, points, limits)
         if rows is None:
             ok &= turned
         else:
@@ -149,7 +160,7 @@ class MotionValidator:
         counts = self.counts
         counts.turn_calls += 1
         counts.turns += len(here)
-        return turn_within(previous, here, following, self.limits)
+        return self.kernels.turn_within(previous, here, following, self.limits)
 
     def joins_ok(self, before: np.ndarray, here: np.ndarray, after: np.ndarray) -> np.ndarray:
         """(P, Q) may a path arriving from before[p] ((P, 3)) at ``here`` (3,) go on to after[q]
@@ -157,7 +168,9 @@ class MotionValidator:
         counts = self.counts
         counts.join_calls += 1
         counts.joins += len(before) * len(after)
-        return turn_within(before[:, None, :], here[None, None, :], after[None, :, :], self.limits)
+        return self.kernels.turn_within(
+            before[:, None, :], here[None, None, :], after[None, :, :], self.limits
+        )
 
 
 def repeat_rows(point: np.ndarray, count: int) -> np.ndarray:
