@@ -77,6 +77,7 @@ class RunSettings:
     strict: bool
     mission: MissionConfig
     altitude_frame: str = "relative"  # uavplan.mission.altitude.ALTITUDE_FRAMES
+    engine: str = "auto"  # uavplan.engines.ENGINE_CHOICES
 
     @classmethod
     def resolve(
@@ -106,6 +107,7 @@ class RunSettings:
         choices = merge(*layers, dataclasses.replace(overrides, params=None))
         get_preset(choices.planner)  # unknown, or a missing extra: before any other work
         _check_altitude_frame(choices.altitude_frame, config)
+        _check_engine(choices.engine)
         parameters = planner_parameters(
             params_file, dict(overrides.params or {}), dict(config.run.params or {})
         )
@@ -128,7 +130,15 @@ class RunSettings:
             strict=choices.strict,
             mission=config,
             altitude_frame=choices.altitude_frame,
+            engine=choices.engine,
         )
+
+
+def _check_engine(name: str) -> None:
+    from uavplan.engines import ENGINE_CHOICES
+
+    if name not in ENGINE_CHOICES:
+        raise InputError(f"engine: unknown engine {name!r} (choose {', '.join(ENGINE_CHOICES)})")
 
 
 def _check_altitude_frame(name: str, config: MissionConfig) -> None:
@@ -193,10 +203,14 @@ class MissionRun:
         return data
 
 
-def plan_mission(world: World, settings: RunSettings) -> MissionRun:
+def plan_mission(
+    world: World, settings: RunSettings, progress: Callable[[str], None] | None = None
+) -> MissionRun:
     """Plan ``world`` with ``settings``: search, then (when a path is found) post-processing,
     the mission, its geofence and rally points. Raises InputError for parameters that do not
-    fit this world; an unsolved search is a MissionRun with no mission, not an error."""
+    fit this world; an unsolved search is a MissionRun with no mission, not an error.
+    ``progress`` receives the engine loader's lines (a first compile takes seconds)."""
+    from uavplan.engines import choose_engine
     from uavplan.mission.altitude import in_altitude_frame, world_ground
     from uavplan.mission.build import build_mission
     from uavplan.mission.corridor import certify_corridor
@@ -211,12 +225,14 @@ def plan_mission(world: World, settings: RunSettings) -> MissionRun:
             "altitude frame: terrain needs a world with terrain (terrain: {file: DEM}) to give "
             "each waypoint its height above the ground"
         )
+    engine = choose_engine(settings.engine, world, settings.budget, progress)
+    world = world.with_engine(engine.engine)
     parameters = settings.parameters.resolved(world)  # ordered pairs, with this world's defaults
     result, setup_s = plan(
         world, get_preset(settings.planner), settings.parameters, settings.budget, settings.seed
     )
     stages = mission = corridor = None
-    warnings: list[str] = list(world.notes)
+    warnings: list[str] = list(world.notes) + ([engine.notice] if engine.notice else [])
     if result.solved:
         stages = postprocess(world, result.path, settings.postprocess)
         config = settings.mission.over(origin_home(world.origin))  # home: the origin's default

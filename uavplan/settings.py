@@ -41,6 +41,7 @@ class RunChoices:
     adaptive: bool | None = None
     strict: bool | None = None
     altitude_frame: str | None = None  # relative | amsl | terrain (uavplan.mission.altitude)
+    engine: str | None = None  # auto | numpy | compiled (uavplan.engines)
 
 
 # Every default of a run, defined here only.
@@ -54,6 +55,7 @@ DEFAULTS = RunChoices(
     adaptive=False,
     strict=False,
     altitude_frame="relative",
+    engine="auto",
 )
 
 # A mission file describes a mission to be flown: its yaw/pitch limits are enforced (--strict)

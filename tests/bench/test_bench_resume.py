@@ -80,7 +80,7 @@ def test_a_file_of_another_benchmark_is_refused(tiny_bench, tmp_path, changes, f
     with pytest.raises(Interrupted):
         run_resumable(tiny_bench.config, path, on_progress=interrupt_after(1))
     other = BenchConfig(**{**tiny_bench.config.__dict__, **changes})
-    with pytest.raises(InputError, match=f"another benchmark \\({field} differ"):
+    with pytest.raises(InputError, match=f"another benchmark \\({field}[ ,]"):
         run_resumable(other, path)
 
 

@@ -58,6 +58,7 @@ from pathlib import Path
 
 from uavplan import __version__
 from uavplan.bench.runner import BenchResult, RunRecord
+from uavplan.engines import split_engine_label
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text
 from uavplan.planning.presets import PlannerParameters, get_preset
@@ -239,7 +240,7 @@ def _common_properties(
     planner: str, params: PlannerParameters, world: World
 ) -> list[tuple[str, str]]:
     """The planner's configuration: its strategies and its parameters resolved for the world."""
-    preset = get_preset(planner)
+    preset = get_preset(split_engine_label(planner)[0])
     if preset.ompl is not None:  # OMPL's own planner with its defaults; uavplan's parameters unused
         return [("exact_motion_validator", "1"), ("ompl_planner", preset.ompl)]
     resolved = params.resolved(world)

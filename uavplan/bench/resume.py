@@ -71,6 +71,8 @@ def benchmark_identity(config: BenchConfig, worlds: Mapping[str, World]) -> dict
             {"key": key, "sha256": _digest(world.to_dict())} for key, world in worlds.items()
         ],
         "planners": list(config.planners),
+        # Times depend on the engine (the answers do not): a file holds one engine's runs.
+        "engines": config.engines,
         "budgets": [{"label": b.label, **dataclasses.asdict(b.budget)} for b in config.budgets],
         "runs": config.runs,
         "seed": config.seed,

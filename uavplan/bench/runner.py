@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import Any, Protocol
 
+from uavplan.engines import split_engine_label
 from uavplan.errors import InputError
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
@@ -78,6 +79,9 @@ class BenchConfig:
     seed: int = 0
     workers: int = 1
     params: PlannerParameters = field(default_factory=PlannerParameters)
+    # The engine of the planners whose label names none ("baifr@numpy" names one): "numpy" or
+    # "compiled" ("auto" is resolved before a benchmark: uavplan.engines.bench_engine).
+    engine: str = "numpy"
 
     def __post_init__(self) -> None:
         if not self.worlds:
@@ -86,8 +90,14 @@ class BenchConfig:
             raise InputError("--planners: give at least one planner")
         if len(set(self.planners)) != len(self.planners):
             raise InputError(f"--planners: a planner is named twice: {','.join(self.planners)}")
-        for name in self.planners:
+        for label in self.planners:
+            try:
+                name, _ = split_engine_label(label)
+            except ValueError as error:
+                raise InputError(str(error)) from None
             get_preset(name)  # an unknown name is an InputError naming the known ones
+        if self.engine not in ("numpy", "compiled"):
+            raise InputError(f"--engine: a benchmark runs numpy or compiled, not {self.engine!r}")
         if not self.budgets:
             raise InputError("bench: give at least one budget")
         if self.runs < 1:
@@ -98,6 +108,11 @@ class BenchConfig:
     @property
     def run_count(self) -> int:
         return len(self.worlds) * len(self.budgets) * len(self.planners) * self.runs
+
+    @property
+    def engines(self) -> dict[str, str]:
+        """Each planner label's engine: the one it names, else ``engine``."""
+        return {label: split_engine_label(label)[1] or self.engine for label in self.planners}
 
 
 @dataclass(frozen=True)
@@ -349,16 +364,19 @@ class WorkerPayload:
     planners: tuple[str, ...]
     params: PlannerParameters
     budgets: tuple[BenchBudget, ...]
+    engines: tuple[str, ...] = ()  # each planner's engine (BenchConfig.engines); () all numpy
 
     @classmethod
     def of(cls, config: BenchConfig, worlds: Mapping[str, World]) -> WorkerPayload:
         data = tuple((key, world.to_dict()) for key, world in worlds.items())
-        return cls(data, config.planners, config.params, config.budgets)
+        engines = tuple(config.engines[label] for label in config.planners)
+        return cls(data, config.planners, config.params, config.budgets, engines)
 
     def build(self) -> WorkerContext:
         """Parse the worlds and warm every planner up on each (once per worker)."""
         worlds = {key: world_from_data(data, source=key) for key, data in self.worlds}
-        return WorkerContext.build(worlds, self.planners, self.params, self.budgets)
+        engines = dict(zip(self.planners, self.engines or ("numpy",) * len(self.planners)))
+        return WorkerContext.build(worlds, self.planners, self.params, self.budgets, engines)
 
 
 @dataclass(frozen=True)
@@ -366,9 +384,12 @@ class WorkerContext:
     """What a worker keeps between runs: the worlds, each preset's Setup, the parameters."""
 
     worlds: dict[str, World]
-    setups: dict[str, Setup]
+    setups: dict[str, Setup]  # by planner label
     params: PlannerParameters
     budgets: tuple[BenchBudget, ...]
+    # Each world of each engine, by (key, engine), and each planner label's engine.
+    engine_worlds: dict[tuple[str, str], World] = field(default_factory=dict)
+    engines: dict[str, str] = field(default_factory=dict)
 
     @classmethod
     def build(
@@ -377,20 +398,37 @@ class WorkerContext:
         planners: Sequence[str],
         params: PlannerParameters,
         budgets: tuple[BenchBudget, ...],
+        engines: Mapping[str, str] | None = None,
     ) -> WorkerContext:
-        setups = {name: Setup.for_preset(get_preset(name)) for name in planners}
+        engines = {label: (engines or {}).get(label, "numpy") for label in planners}
+        if "compiled" in engines.values():
+            from uavplan.engines import load_compiled
+
+            load_compiled()  # the kernels compiled or loaded before any timed run
+        setups = {label: Setup.for_preset(_preset(label)) for label in planners}
+        engine_worlds = {
+            (key, engine): world.with_engine(engine)
+            for key, world in worlds.items()
+            for engine in sorted(set(engines.values()))
+        }
         # Warm up: build each world's segment checker and run each planner a few samples, so
         # the first timed run pays for no lazy set-up (imports, caches) the others do not.
         warm_up = Budget(iterations=WARM_UP_SAMPLES, time_s=1.0, first_solution=False)
-        for world in worlds.values():
+        for (_key, engine), world in engine_worlds.items():
             world.segment_checker  # noqa: B018 - built now, not inside the first timed run
-            for name in planners:
-                plan(world, get_preset(name), params, warm_up, 0, setups[name])
-        return cls(worlds, setups, params, budgets)
+            for label in planners:
+                if engines[label] == engine:
+                    plan(world, _preset(label), params, warm_up, 0, setups[label])
+        return cls(worlds, setups, params, budgets, engine_worlds, engines)
+
+    def world_for(self, key: str, planner: str) -> World:
+        """The world ``key`` in the engine of the planner labelled ``planner``."""
+        engine = self.engines.get(planner, "numpy")
+        return self.engine_worlds.get((key, engine)) or self.worlds[key].with_engine(engine)
 
     def execute(self, task: RunTask) -> RunRecord:
         """Run one task: the one per-run function of every executor."""
-        world = self.worlds[task.world]
+        world = self.world_for(task.world, task.planner)
         bench_budget = self.budgets[task.budget_index]
         budget = bench_budget.budget
         common = {
@@ -406,7 +444,7 @@ class WorkerContext:
         }
         started = time.perf_counter()
         try:
-            preset = get_preset(task.planner)
+            preset = _preset(task.planner)
             result, _ = plan(
                 world, preset, self.params, budget, task.seed, self.setups[task.planner]
             )
@@ -490,6 +528,11 @@ def _execute_in_worker(task: RunTask) -> RunRecord:
     if _worker_context is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("benchmark worker used before its initializer ran")
     return _worker_context.execute(task)
+
+
+def _preset(label: str):
+    """The preset of a planner label ("baifr", "baifr@compiled")."""
+    return get_preset(split_engine_label(label)[0])
 
 
 def _stem(path: str) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import sys
@@ -123,6 +124,14 @@ def bench_command(
             "same arguments to run only what it lacks.",
         ),
     ] = None,
+    engine: Annotated[
+        str | None,
+        typer.Option(
+            "--engine",
+            help="Engine of the planners that name none (baifr@numpy names one): auto "
+            "(compiled), numpy or compiled; or $UAVPLAN_ENGINE.",
+        ),
+    ] = None,
 ) -> None:
     """Benchmark planners on worlds: the paper's Tables 2-4.
 
@@ -176,6 +185,16 @@ def bench_command(
         workers=workers if workers is not None else (os.cpu_count() or 1),
         params=parameters,
     )
+    from uavplan.commands.plan import echo_err, engine_option
+    from uavplan.engines import EngineUnavailable, bench_engine
+
+    try:
+        engine_choice = bench_engine(engine_option(engine), chosen, echo_err)
+    except EngineUnavailable as error:
+        raise InputError(f"--planners: a planner names the compiled engine, but {error}") from None
+    if engine_choice.notice:
+        typer.echo(engine_choice.notice, err=True)
+    config = dataclasses.replace(config, engine=engine_choice.engine)
     progress = _ProgressBar() if sys.stderr.isatty() else None
     try:
         with _executor(scheduler, config.workers) as executor:

@@ -21,6 +21,10 @@ if TYPE_CHECKING:
 # A command parses its options, calls the run API (uavplan.run) and prints.
 
 
+ENGINE_HELP = (
+    "auto, numpy or compiled (default auto: compiled for long runs and large worlds; "
+    "or $UAVPLAN_ENGINE)."
+)
 ALTITUDE_FRAME_HELP = (
     "Waypoint altitudes: relative (above home, MAV_FRAME 3), amsl (0) or terrain (10, above "
     "the world's DEM; ArduPilot only)"
@@ -225,6 +229,7 @@ def plan_command(
     altitude_frame: str | None = typer.Option(
         None, "--altitude-frame", help=ALTITUDE_FRAME_HELP + " (default relative)."
     ),
+    engine: str | None = typer.Option(None, "--engine", help=ENGINE_HELP),
 ) -> None:
     """Plan a collision-free path through WORLD into a mission.
 
@@ -265,6 +270,7 @@ def plan_command(
         adaptive=adaptive,
         strict=strict,
         altitude_frame=altitude_frame,
+        engine=engine_option(engine),
     )
     config = load_mission_config(mission_file) if mission_file is not None else None
     if world_file is None and (config is None or config.world is None):
@@ -276,7 +282,7 @@ def plan_command(
 
         check_figure_path(plot_file, "--plot")
     world_file = settings.world
-    run = plan_mission(load_world(world_file), settings)
+    run = plan_mission(load_world(world_file), settings, progress=echo_err)
     for line in run.warnings:
         typer.echo(line, err=True)
     result, processed, mission = run.result, run.stages, run.mission
@@ -314,6 +320,23 @@ def plan_command(
         from uavplan.commands.mavlink_commands import upload_from_plan
 
         upload_from_plan(mission, upload, quiet=as_json)
+
+
+def echo_err(line: str) -> None:
+    """One line on stderr (the engine loader's notices)."""
+    typer.echo(line, err=True)
+
+
+def engine_option(option: str | None) -> str:
+    """--engine, else $UAVPLAN_ENGINE, else auto; one line (exit 2) for an unknown name."""
+    import os
+
+    from uavplan.engines import requested_engine
+
+    try:
+        return requested_engine(option, os.environ)
+    except ValueError as error:
+        raise InputError(str(error)) from None
 
 
 def _refusal(

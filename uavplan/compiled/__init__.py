@@ -8,11 +8,17 @@ ZeroDivisionError), and cached on disk so that only the first run compiles.
 
 from __future__ import annotations
 
+import importlib
+
 import numba
 
 # Every kernel's decorator: the options that keep numpy's bits (see the module docstring).
 jit = numba.njit(cache=True, error_model="numpy", fastmath=False, nogil=True)
 
+KERNEL_MODULES = ("geometry", "kinematics")
 
-def load() -> None:
+
+def load(progress=None) -> None:
     """Import (and so compile or load from the cache) every kernel module."""
+    for name in KERNEL_MODULES:
+        importlib.import_module(f"uavplan.compiled.{name}")
