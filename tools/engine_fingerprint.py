@@ -1,13 +1,15 @@
 """Fingerprint the planners' results by seed, to prove an engine change bit-identical.
 
-    python tools/engine_fingerprint.py dump OUT.json [--runs N] [--planners a,b] [WORLD.yaml ...]
+    python tools/engine_fingerprint.py dump OUT.json [--runs N] [--planners a,b]
+        [--engine numpy|compiled] [WORLD.yaml ...]
     python tools/engine_fingerprint.py diff BEFORE.json AFTER.json
 
 ``dump`` runs every preset on every world (default: envs/A, B, C and envs/paper-like/*) at
 ``--first-solution`` and ``--iterations 500``, seeds 0..N-1, through ``uavplan bench``'s own
 runner (so the records are the bench JSON records), and writes each record with its times
 removed plus SHA-256 digests of the exact bytes of the returned path and of every tree's
-edges. ``diff`` prints every record that differs and exits 1 if any does. Run the old code with
+edges. ``--engine`` runs every world in that engine (default numpy): a dump of each engine,
+diffed, checks that the compiled engine gives the numpy engine's results. ``diff`` prints every record that differs and exits 1 if any does. Run the old code with
 ``PYTHONPATH=<checkout of the old commit>`` to dump the "before" file.
 """
 
@@ -32,13 +34,15 @@ def _digest(array) -> str | None:
     return None if array is None else hashlib.sha256(array.tobytes()).hexdigest()[:16]
 
 
-def dump(out: str, worlds: list[str], runs: int, planners: tuple[str, ...]) -> None:
+def dump(
+    out: str, worlds: list[str], runs: int, planners: tuple[str, ...], engine: str = "numpy"
+) -> None:
     budgets = (
         BenchBudget.of(make_budget(None, None, True)),
         BenchBudget.of(make_budget(500, None, False)),
     )
     params = PlannerParameters()
-    loaded = {path: load_world(path) for path in worlds}
+    loaded = {path: load_world(path).with_engine(engine) for path in worlds}
     context = WorkerContext.build(loaded, planners, params, budgets)
     records = []
     for path in worlds:
@@ -97,17 +101,19 @@ def main(argv: list[str]) -> int:
         print(__doc__)
         return 2
     out, rest = argv[1], argv[2:]
-    runs, planners = 3, tuple(PRESETS)
-    while rest[:1] in (["--runs"], ["--planners"]):
+    runs, planners, engine = 3, tuple(PRESETS), "numpy"
+    while rest[:1] in (["--runs"], ["--planners"], ["--engine"]):
         if rest[0] == "--runs":
             runs = int(rest[1])
+        elif rest[0] == "--engine":
+            engine = rest[1]
         else:
             planners = tuple(rest[1].split(","))
         rest = rest[2:]
     worlds = rest or [str(ROOT / "envs" / f"{name}.yaml") for name in ("A", "B", "C")] + sorted(
         glob.glob(str(ROOT / "envs" / "paper-like" / "*.yaml"))
     )
-    dump(out, worlds, runs, planners)
+    dump(out, worlds, runs, planners, engine)
     return 0
 
 
