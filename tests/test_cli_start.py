@@ -11,6 +11,8 @@ import pytest
 from support import ROOT
 
 HEAVY = ("numpy", "scipy", "skfuzzy", "networkx", "matplotlib", "pymavlink", "yaml", "pymap3d")
+# The JIT of the compiled engine (issue 24): ~0.6 s to import, so only runs that choose it.
+JIT = ("numba", "llvmlite")
 # Typer 0.29 checks option values with pydantic (~0.1-0.15 s of imports; pyproject keeps typer
 # below 0.29), and rich renders help and errors when asked to (uavplan.cli does not ask).
 NOT_FOR_ANY = ("pydantic", "pydantic_core", "rich")
@@ -45,7 +47,7 @@ def imported_by(args: list[str], *, full: bool = False) -> set[str]:
 )
 def test_help_and_planners_import_no_heavy_library(args):
     modules = imported_by(args, full=True)
-    assert {m.split(".")[0] for m in modules}.isdisjoint(HEAVY + NOT_FOR_HELP)
+    assert {m.split(".")[0] for m in modules}.isdisjoint(HEAVY + JIT + NOT_FOR_HELP)
     assert modules.isdisjoint(NOT_FOR_HELP_INSIDE)
 
 
@@ -63,3 +65,11 @@ def test_plan_does_not_import_scikit_fuzzy():
     assert "numpy" in modules and "scipy" in modules  # it did plan and smooth
     assert modules.isdisjoint({"skfuzzy", "networkx", "matplotlib", "pymavlink", *NOT_FOR_ANY})
     assert "shapely" not in modules  # only worlds with prisms validate footprints with it
+    # A short run on a small world: "auto" keeps numpy (the JIT's import would cost more).
+    assert modules.isdisjoint(JIT)
+
+
+def test_plan_with_the_numpy_engine_never_imports_the_jit():
+    # A world with terrain, where "auto" would choose the compiled engine.
+    args = ["plan", "envs/jacksboro/jacksboro.yaml", "--first-solution", "--engine", "numpy"]
+    assert imported_by(args).isdisjoint(JIT)
