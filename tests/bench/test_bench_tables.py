@@ -103,7 +103,8 @@ def test_table_2_layout_values_and_changes(first_path_records):
     assert "changes relative to ref" in lines[0]
     assert "Path length (m)" in lines[1] and "Running time (ms)" in lines[1]
     assert "Sampling points" in lines[1] and "Success" in lines[1]
-    assert lines[2].split() == ["Algorithm"] + ["Max", "Average", "Min"] * 3 + ["rate"]
+    assert "Per sample (µs)" in lines[1]
+    assert lines[2].split() == ["Algorithm"] + ["Max", "Average", "Min"] * 3 + ["Average", "rate"]
     fast = next(line for line in lines if line.startswith("fast "))
     assert fast.split() == [
         "fast",
@@ -116,6 +117,7 @@ def test_table_2_layout_values_and_changes(first_path_records):
         "50",
         "40.0",
         "30",
+        "148",  # (4/30 + 6/40 + 8/50) ms / 3 per sample: the failed run is not counted
         "3/4",
         "(75%)",
     ]
@@ -163,7 +165,16 @@ def test_tables_3_4_one_row_per_budget_and_planner():
     assert body[0].startswith("100 iterations") and body[2].startswith("200 iterations")
     assert body[1].startswith(" ") and body[3].startswith(" ")  # the budget printed once
     cells = [c.strip() for c in body[0].split("  ") if c.strip()]
-    assert cells == ["100 iterations", "ref", "16.000", "50.0", "100.0", "90.0", "2/2 (100%)"]
+    assert cells == [
+        "100 iterations",
+        "ref",
+        "16.000",
+        "50.0",
+        "100.0",
+        "90.0",
+        "500",
+        "2/2 (100%)",
+    ]
     cells = [c.strip() for c in body[1].split("  ") if c.strip()]
     assert cells == [
         "baifr",
@@ -171,6 +182,7 @@ def test_tables_3_4_one_row_per_budget_and_planner():
         f"25.0 ({MINUS}50.0%)",
         "100.0 (0.0%)",
         f"45.0 ({MINUS}50.0%)",
+        f"250 ({MINUS}50.0%)",
         "1/2 (50%)",
     ]
     # the whole report: every world, the fixed budgets together

@@ -76,6 +76,9 @@ class PlannerStats:
     time_ms: Stat | None
     samples: Stat | None
     nodes: Stat | None
+    # Run time over samples, per run that drew any (of the first path with a first-solution
+    # budget): the cost of one sample, in microseconds.
+    sample_us: Stat | None = None
 
     @property
     def success_rate(self) -> float:
@@ -98,6 +101,7 @@ class PlannerStats:
             "time_ms": stat(self.time_ms),
             "samples": stat(self.samples),
             "nodes": stat(self.nodes),
+            "sample_us": stat(self.sample_us),
         }
 
 
@@ -154,6 +158,9 @@ def summarize(records: Sequence[RunRecord]) -> BenchSummary:
                 time_ms=Stat.of(times),
                 samples=Stat.of(samples),
                 nodes=Stat.of(r.nodes for r in ok),
+                sample_us=Stat.of(
+                    1e3 * t / n for t, n in zip(times, samples) if t is not None and n
+                ),
             )
         )
     return BenchSummary(
@@ -207,8 +214,8 @@ def format_first_path_table(
     reference = _reference(rows, against)
     title = _title(rows, "first path", against if reference is not None else None)
     header_groups = ["", "Path length (m)", "", "", "Running time (ms)", "", "", "Sampling points"]
-    header_groups += ["", "", "Success"]
-    header = ["Algorithm"] + ["Max", "Average", "Min"] * 3 + ["rate"]
+    header_groups += ["", "", "Per sample (µs)", "Success"]
+    header = ["Algorithm"] + ["Max", "Average", "Min"] * 3 + ["Average", "rate"]
     body = []
     for row in rows:
         body.append(
@@ -216,6 +223,7 @@ def format_first_path_table(
             + _max_avg_min(row.length_m, "{:.3f}", "{:.3f}")
             + _max_avg_min(row.time_ms, "{:.1f}", "{:.1f}")
             + _max_avg_min(row.samples, "{:.0f}", "{:.1f}")
+            + [_average_cell(row.sample_us, None, "{:.0f}")]
             + [_success(row)]
         )
     text = [title, _render([header_groups, header], body)]
@@ -253,6 +261,7 @@ def format_budget_table(
         "Avg time (ms)",
         "Avg samples",
         "Avg nodes",
+        "µs/sample",
         "Success",
     ]
     body = []
@@ -316,6 +325,7 @@ class KindRow:
     time: KindRatio
     samples: KindRatio
     length: KindRatio
+    per_sample: KindRatio = KindRatio(None, None, None, 0)
 
 
 # Which statistic of a world stands for the planner there: the targets are stated in
@@ -324,6 +334,7 @@ _KIND_QUANTITIES = (
     ("time", "time_ms", "median"),
     ("samples", "samples", "median"),
     ("length", "length_m", "average"),
+    ("per_sample", "sample_us", "median"),
 )
 
 
@@ -383,11 +394,12 @@ def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], again
         worlds = max(r.worlds for r in group)
         title = (
             f"Kind {kind} — {worlds} world{'s' if worlds != 1 else ''}, {budget}; per-world "
-            f"ratios to {against} (median time, median samples, mean length): median over the "
+            f"ratios to {against} (median time, median samples, mean length, median time per "
+            "sample): median over the "
             "worlds, the worst world, and the worlds where its time is above the reference's"
         )
         header = ["Algorithm", "Solved"]
-        for name in ("Time", "Samples", "Length"):
+        for name in ("Time", "Samples", "Length", "Per sample"):
             header += [name, "worst (world)"] + (["slower on"] if name == "Time" else [])
         body = []
         for row in group:
@@ -395,7 +407,7 @@ def format_kind_summaries(summary: BenchSummary, kinds: Mapping[str, str], again
                 row.planner,
                 f"{row.successes}/{row.runs} ({100.0 * row.successes / row.runs:.0f}%)",
             ]
-            for ratio in (row.time, row.samples, row.length):
+            for ratio in (row.time, row.samples, row.length, row.per_sample):
                 slower = [f"{ratio.above} of {ratio.worlds}"] if ratio is row.time else []
                 if row.planner == against:
                     cells += ["1", ""] + [""] * len(slower)
@@ -422,6 +434,7 @@ _BUDGET_COLUMNS = (
     ("time_ms", "{:.1f}"),
     ("samples", "{:.1f}"),
     ("nodes", "{:.1f}"),
+    ("sample_us", "{:.0f}"),
 )
 
 
