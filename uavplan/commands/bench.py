@@ -185,19 +185,14 @@ def bench_command(
         workers=workers if workers is not None else (os.cpu_count() or 1),
         params=parameters,
     )
-    from uavplan.commands.plan import echo_err, engine_option
-    from uavplan.engines import EngineUnavailable, bench_engine
+    from uavplan.commands.plan import engine_option
 
-    try:
-        engine_choice = bench_engine(engine_option(engine), chosen, echo_err)
-    except EngineUnavailable as error:
-        raise InputError(f"--planners: a planner names the compiled engine, but {error}") from None
-    if engine_choice.notice:
-        typer.echo(engine_choice.notice, err=True)
-    config = dataclasses.replace(config, engine=engine_choice.engine)
+    requested_engine = engine_option(engine)
     progress = _ProgressBar() if sys.stderr.isatty() else None
     try:
         with _executor(scheduler, config.workers) as executor:
+            # After every check of the input: a first compile takes seconds.
+            config = dataclasses.replace(config, engine=_bench_engine(requested_engine, chosen))
             result = run_resumable(
                 config,
                 resume,
@@ -342,6 +337,20 @@ def _iteration_list(text: str | None) -> list[int]:
     if len(set(counts)) != len(counts):
         raise InputError(f"--iterations: a budget is given twice: {text}")
     return counts
+
+
+def _bench_engine(requested: str, planners: tuple[str, ...]) -> str:
+    """The engine of the planners that name none, its notice (if any) on stderr."""
+    from uavplan.commands.plan import echo_err
+    from uavplan.engines import EngineUnavailable, bench_engine
+
+    try:
+        choice = bench_engine(requested, planners, echo_err)
+    except EngineUnavailable as error:
+        raise InputError(f"--planners: a planner names the compiled engine, but {error}") from None
+    if choice.notice:
+        echo_err(choice.notice)
+    return choice.engine
 
 
 def _check_folder(option: str, target: Path) -> None:
