@@ -1,0 +1,109 @@
+"""The turn and pitch checks of ``uavplan.kinematics``, compiled: the same booleans.
+
+Each row's angle is computed as ``turn_angles`` and ``pitch_angles`` compute it, operation for
+operation: the 2-term dot product as numpy's ``einsum`` adds it (from +0.0, so that it is never
+-0.0: the sign of a zero steers atan2), ``hypot``, ``atan2``, ``degrees``. numpy's
+``arctan2`` may be a SIMD version a few ulps away from libm's (AVX-512 builds), so a row whose
+angle lies within ``_BAND_DEG`` of its limit is left undecided by the kernel and decided by the
+numpy formula itself; every other row's answer cannot depend on those ulps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavplan.compiled import FLOAT, ROWS, as_rows, jit
+from uavplan.kinematics import _BAND_DEG, KinematicLimits, pitch_angles, turn_angles
+
+# A kernel's code for a row it leaves to numpy (True is 1, False 0).
+_UNDECIDED = 2
+
+
+@jit(ROWS, ROWS, ROWS, FLOAT, FLOAT)
+def turn_codes(previous, here, following, limit, band):
+    """(N,) uint8: 1 where the turn at here[k] ((N, ≥2) each) is at most ``limit`` degrees,
+    0 where not, ``_UNDECIDED`` within ``band`` of it; and how many are undecided."""
+    count = here.shape[0]
+    codes = np.empty(count, np.uint8)
+    undecided = 0
+    for k in range(count):
+        ix = here[k, 0] - previous[k, 0]
+        iy = here[k, 1] - previous[k, 1]
+        ox = following[k, 0] - here[k, 0]
+        oy = following[k, 1] - here[k, 1]
+        cross = ix * oy - iy * ox
+        dot = 0.0 + ix * ox + iy * oy
+        angle = math.degrees(abs(math.atan2(cross, dot)))
+        if abs(angle - limit) <= band:
+            codes[k] = 2
+            undecided += 1
+        else:
+            codes[k] = angle <= limit
+    return codes, undecided
+
+
+@jit(ROWS, ROWS, FLOAT, FLOAT, FLOAT)
+def pitch_codes(a, b, climb, descent, band):
+    """(N,) uint8: 1 where segment a[k]→b[k] ((N, 3) each) pitches at most ``climb`` degrees
+    up and ``descent`` down, 0 where not, ``_UNDECIDED`` within ``band`` of either; and how many
+    are undecided."""
+    count = a.shape[0]
+    codes = np.empty(count, np.uint8)
+    undecided = 0
+    for k in range(count):
+        dx = b[k, 0] - a[k, 0]
+        dy = b[k, 1] - a[k, 1]
+        dz = b[k, 2] - a[k, 2]
+        pitch = math.degrees(math.atan2(dz, math.hypot(dx, dy)))
+        if abs(pitch - climb) <= band or abs(-pitch - descent) <= band:
+            codes[k] = 2
+            undecided += 1
+        else:
+            codes[k] = (pitch <= climb) & (-pitch <= descent)
+    return codes, undecided
+
+
+def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
+    """``uavplan.kinematics.turn_within``: True where the turn at ``here`` is within the yaw
+    limit. (N, 3) arrays, or any shapes that broadcast ((P, 1, 3), (1, 1, 3), (1, Q, 3) →
+    (P, Q))."""
+    limit = limits.max_yaw_deg + 1e-9
+    shape, (previous, here, following) = _rows(previous, here, following)
+    codes, undecided = turn_codes(previous, here, following, limit, _BAND_DEG)
+    if undecided:
+        rows = np.flatnonzero(codes == _UNDECIDED)
+        codes[rows] = turn_angles(previous[rows], here[rows], following[rows]) <= limit
+    return codes.view(bool).reshape(shape)
+
+
+def pitch_within(a, b, limits: KinematicLimits) -> np.ndarray:
+    """``uavplan.kinematics.pitch_within``: True where segment a→b climbs and descends within
+    the limits. (N, 3) arrays, or shapes that broadcast."""
+    climb = limits.max_climb_deg + 1e-9
+    descent = limits.max_descent_deg + 1e-9
+    shape, (a, b) = _rows(a, b)
+    codes, undecided = pitch_codes(a, b, climb, descent, _BAND_DEG)
+    if undecided:
+        rows = np.flatnonzero(codes == _UNDECIDED)
+        pitch = pitch_angles(a[rows], b[rows])
+        codes[rows] = (pitch <= climb) & (-pitch <= descent)
+    return codes.view(bool).reshape(shape)
+
+
+def _rows(*arrays) -> tuple[tuple[int, ...], tuple[np.ndarray, ...]]:
+    """The result's shape and the inputs as (N, D) kernel rows: as they are when they are
+    (N, D) arrays of one shape, else broadcast against each other and flattened."""
+    first = arrays[0]
+    if (
+        type(first) is np.ndarray
+        and first.ndim == 2
+        and all(type(array) is np.ndarray and array.shape == first.shape for array in arrays)
+    ):
+        return first.shape[:1], tuple(as_rows(array) for array in arrays)
+    broadcast = np.broadcast_arrays(*(np.asarray(array, float) for array in arrays))
+    shape = broadcast[0].shape
+    return shape[:-1], tuple(
+        np.array(array.reshape(-1, shape[-1]), order="C") for array in broadcast
+    )
