@@ -37,7 +37,7 @@ try:
     from numba import types as _types
 except ImportError as _error:  # numba missing (Python 3.10), or its numpy is not this one
     numba = None
-    _NUMBA_MISSING = f"{_error}"
+    _NUMBA_MISSING = f"the compiled engine needs numba, which does not import here ({_error})"
 else:
     _NUMBA_MISSING = ""
 
@@ -55,6 +55,8 @@ if numba is not None:
     INDICES = _types.Array(_types.int64, 1, "C")
     FLOAT = _types.float64
     INT = _types.int64
+else:  # so that the kernel modules import, and their first ``jit`` says numba is missing
+    ROWS = VALUES = INDICES = FLOAT = INT = None
 
 # A rough compile time per declared kernel, for the first run's notice only.
 _COMPILE_ESTIMATE_S = 1.5
@@ -126,7 +128,7 @@ def jit(*signature):
     ``@jit(ROWS, ROWS, FLOAT)`` (its argument types, compiled by ``load``; call it with exactly
     those types, see ``as_rows``, or numba compiles another version)."""
     if numba is None:
-        raise EngineUnavailable(f"the compiled engine needs numba ({_NUMBA_MISSING})")
+        raise EngineUnavailable(_NUMBA_MISSING)
     if len(signature) == 1 and callable(signature[0]) and not isinstance(signature[0], _types.Type):
         return _decorate(signature[0], None)
     return lambda function: _decorate(function, tuple(signature))
@@ -166,6 +168,28 @@ class Loading:
         )
 
 
+class ConsoleProgress:
+    """A ``load`` progress display on a text stream (the CLI's stderr): the one-line notice
+    before a first compile, then "kernel k of n" on one line once it has taken a second."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.shown = False
+
+    def __call__(self, loading: Loading) -> None:
+        if not loading.compiling:
+            return
+        if loading.done == 0:
+            print(loading.notice, file=self.stream, flush=True)
+            return
+        if loading.elapsed_s > 1.0:
+            self.stream.write(f"\r  kernel {loading.done} of {loading.total}")
+            self.shown = True
+        if self.shown and loading.done == loading.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
 def load(progress: Callable[[Loading], None] | None = None) -> None:
     """Import every kernel module and make each declared kernel ready: loaded from the cache,
     or compiled (and cached). ``progress`` is called before the first kernel and after each
@@ -173,7 +197,7 @@ def load(progress: Callable[[Loading], None] | None = None) -> None:
     compile."""
     started = time.perf_counter()
     if numba is None:
-        raise EngineUnavailable(f"the compiled engine needs numba ({_NUMBA_MISSING})")
+        raise EngineUnavailable(_NUMBA_MISSING)
     try:
         kernels = [
             (f"{module.__name__.rpartition('.')[2]}.{name}", kernel)
