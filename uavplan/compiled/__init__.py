@@ -78,6 +78,20 @@ def as_rows(array) -> np.ndarray:
     return np.array(array, dtype=np.float64, order="C", ndmin=2)
 
 
+def as_values(array) -> np.ndarray:
+    """``array`` as the (N,) float64 C-contiguous writable array a kernel is compiled for
+    (itself when it is one already)."""
+    if (
+        type(array) is np.ndarray
+        and array.dtype == _FLOAT64
+        and array.ndim == 1
+        and array.flags.c_contiguous
+        and array.flags.writeable
+    ):
+        return array
+    return np.array(array, dtype=np.float64, order="C", ndmin=1).reshape(-1)
+
+
 def cache_location(package: Path, environ: Mapping[str, str]) -> str | Path | None:
     """Where the kernels of ``package`` (a directory) are cached: "numba" (the user's
     ``NUMBA_CACHE_DIR``), "in-tree" (its ``__pycache__``), a directory, or None (no writable
