@@ -53,13 +53,11 @@ def requested_engine(option: str | None, environ: Mapping[str, str]) -> str:
     return value
 
 
-def load_compiled() -> None:
-    """Load the compiled kernels (compiling them on the first run, then from the cache).
-    Raises ``EngineUnavailable`` with a one-line reason when they cannot load."""
-    try:
-        from uavplan import compiled
-    except ImportError as error:  # numba missing, or an unsupported Python
-        raise EngineUnavailable(
-            f"the compiled engine needs numba ({error}); pip install 'uavplan[compiled]'"
-        ) from None
-    compiled.load()
+def load_compiled(progress: Callable | None = None) -> None:
+    """Load the compiled kernels (compiling them on the first run, then from the cache),
+    reporting to ``progress`` (see ``uavplan.compiled.load``). Raises ``EngineUnavailable``
+    with a one-line reason when they cannot load (numba missing, an unsupported Python, a
+    kernel that does not compile)."""
+    from uavplan import compiled
+
+    compiled.load(progress)
