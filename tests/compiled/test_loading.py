@@ -144,6 +144,28 @@ def test_a_writable_install_caches_next_to_its_modules(tmp_path):
     assert not files_under(home, "*.nb[ic]")
 
 
+def test_the_cache_location_in_order_of_preference(tmp_path):
+    package = tmp_path / "site" / "uavplan" / "compiled"
+    package.mkdir(parents=True)
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    unwritable = blocker / "compiled"  # under a file: no directory can be made there
+    home, xdg = tmp_path / "home", tmp_path / "xdg"
+    place = compiled.cache_location
+    assert place(package, {"HOME": str(home)}) == "in-tree"
+    assert place(package, {"HOME": str(home), "NUMBA_CACHE_DIR": str(xdg)}) == "numba"
+    assert place(unwritable, {"HOME": str(home)}) == home / ".cache" / "uavplan" / "numba"
+    assert place(unwritable, {"HOME": str(home), "XDG_CACHE_HOME": str(xdg)}) == (
+        xdg / "uavplan" / "numba"
+    )
+    # a relative XDG_CACHE_HOME is invalid (the XDG specification): ignored
+    assert place(unwritable, {"HOME": str(home), "XDG_CACHE_HOME": "cache"}) == (
+        home / ".cache" / "uavplan" / "numba"
+    )
+    assert place(unwritable, {}) is None
+    assert place(unwritable, {"HOME": str(blocker)}) is None
+
+
 BLOCK_NUMBA = """
 import sys
 

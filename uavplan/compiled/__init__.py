@@ -53,13 +53,14 @@ if numba is not None:
     ROWS = _types.Array(_types.float64, 2, "C")
     VALUES = _types.Array(_types.float64, 1, "C")
     INDICES = _types.Array(_types.int64, 1, "C")
+    CODES = _types.Array(_types.uint8, 1, "C")  # a kernel's answers: 0, 1 or a code of its own
     FLOAT = _types.float64
     INT = _types.int64
 else:  # so that the kernel modules import, and their first ``jit`` says numba is missing
-    ROWS = VALUES = INDICES = FLOAT = INT = None
+    ROWS = VALUES = INDICES = CODES = FLOAT = INT = None
 
 # A rough compile time per declared kernel, for the first run's notice only.
-_COMPILE_ESTIMATE_S = 1.5
+_COMPILE_ESTIMATE_S = 1.0
 
 _FLOAT64 = np.dtype(np.float64)
 
@@ -67,12 +68,12 @@ _FLOAT64 = np.dtype(np.float64)
 def as_rows(array) -> np.ndarray:
     """``array`` as the (N, D) float64 C-contiguous writable array a kernel is compiled for
     (itself when it is one already: no copy)."""
+    # flags.carray: C-contiguous, aligned and writeable, as numba's type of the kernels' arrays
     if (
         type(array) is np.ndarray
-        and array.dtype == _FLOAT64
+        and array.dtype is _FLOAT64
         and array.ndim == 2
-        and array.flags.c_contiguous
-        and array.flags.writeable
+        and array.flags.carray
     ):
         return array
     return np.array(array, dtype=np.float64, order="C", ndmin=2)
@@ -81,12 +82,12 @@ def as_rows(array) -> np.ndarray:
 def as_values(array) -> np.ndarray:
     """``array`` as the (N,) float64 C-contiguous writable array a kernel is compiled for
     (itself when it is one already)."""
+    # flags.carray: C-contiguous, aligned and writeable, as numba's type of the kernels' arrays
     if (
         type(array) is np.ndarray
-        and array.dtype == _FLOAT64
+        and array.dtype is _FLOAT64
         and array.ndim == 1
-        and array.flags.c_contiguous
-        and array.flags.writeable
+        and array.flags.carray
     ):
         return array
     return np.array(array, dtype=np.float64, order="C", ndmin=1).reshape(-1)
@@ -100,10 +101,10 @@ def cache_location(package: Path, environ: Mapping[str, str]) -> str | Path | No
         return "numba"
     if _writable(package / "__pycache__"):
         return "in-tree"
-    base = environ.get("XDG_CACHE_HOME") or (
-        os.path.join(environ["HOME"], ".cache") if environ.get("HOME") else ""
-    )
-    if base and Path(base).is_absolute():
+    base = environ.get("XDG_CACHE_HOME", "")
+    if not os.path.isabs(base):  # unset, or relative: invalid (the XDG specification)
+        base = os.path.join(environ.get("HOME", ""), ".cache")
+    if os.path.isabs(base):
         user = Path(base) / "uavplan" / "numba"
         if _writable(user):
             return user

@@ -14,19 +14,19 @@ import math
 
 import numpy as np
 
-from uavplan.compiled import FLOAT, ROWS, as_rows, jit
+from uavplan.compiled import CODES, FLOAT, ROWS, as_rows, jit
 from uavplan.kinematics import _BAND_DEG, KinematicLimits, pitch_angles, turn_angles
 
 # A kernel's code for a row it leaves to numpy (True is 1, False 0).
 _UNDECIDED = 2
 
 
-@jit(ROWS, ROWS, ROWS, FLOAT, FLOAT)
-def turn_codes(previous, here, following, limit, band):
-    """(N,) uint8: 1 where the turn at here[k] ((N, ≥2) each) is at most ``limit`` degrees,
-    0 where not, ``_UNDECIDED`` within ``band`` of it; and how many are undecided."""
+@jit(ROWS, ROWS, ROWS, FLOAT, FLOAT, CODES)
+def turn_codes(previous, here, following, limit, band, codes):
+    """Fill ``codes`` (N,): 1 where the turn at here[k] ((N, ≥2) each) is at most ``limit``
+    degrees, 0 where not, ``_UNDECIDED`` within ``band`` of it; return how many are undecided.
+    (The caller allocates ``codes``: numpy makes an array faster than numba returns one.)"""
     count = here.shape[0]
-    codes = np.empty(count, np.uint8)
     undecided = 0
     for k in range(count):
         ix = here[k, 0] - previous[k, 0]
@@ -41,16 +41,15 @@ def turn_codes(previous, here, following, limit, band):
             undecided += 1
         else:
             codes[k] = angle <= limit
-    return codes, undecided
+    return undecided
 
 
-@jit(ROWS, ROWS, FLOAT, FLOAT, FLOAT)
-def pitch_codes(a, b, climb, descent, band):
-    """(N,) uint8: 1 where segment a[k]→b[k] ((N, 3) each) pitches at most ``climb`` degrees
-    up and ``descent`` down, 0 where not, ``_UNDECIDED`` within ``band`` of either; and how many
-    are undecided."""
+@jit(ROWS, ROWS, FLOAT, FLOAT, FLOAT, CODES)
+def pitch_codes(a, b, climb, descent, band, codes):
+    """Fill ``codes`` (N,): 1 where segment a[k]→b[k] ((N, 3) each) pitches at most ``climb``
+    degrees up and ``descent`` down, 0 where not, ``_UNDECIDED`` within ``band`` of either;
+    return how many are undecided."""
     count = a.shape[0]
-    codes = np.empty(count, np.uint8)
     undecided = 0
     for k in range(count):
         dx = b[k, 0] - a[k, 0]
@@ -62,7 +61,7 @@ def pitch_codes(a, b, climb, descent, band):
             undecided += 1
         else:
             codes[k] = (pitch <= climb) & (-pitch <= descent)
-    return codes, undecided
+    return undecided
 
 
 def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarray:
@@ -70,12 +69,23 @@ def turn_within(previous, here, following, limits: KinematicLimits) -> np.ndarra
     limit. (N, 3) arrays, or any shapes that broadcast ((P, 1, 3), (1, 1, 3), (1, Q, 3) →
     (P, Q))."""
     limit = limits.max_yaw_deg + 1e-9
-    shape, (previous, here, following) = _rows(previous, here, following)
-    codes, undecided = turn_codes(previous, here, following, limit, _BAND_DEG)
+    if (
+        type(here) is np.ndarray
+        and here.ndim == 2
+        and type(previous) is np.ndarray
+        and type(following) is np.ndarray
+        and previous.shape == here.shape == following.shape
+    ):
+        shape = None
+        previous, here, following = as_rows(previous), as_rows(here), as_rows(following)
+    else:
+        shape, (previous, here, following) = _broadcast_rows(previous, here, following)
+    codes = np.empty(len(here), np.uint8)
+    undecided = turn_codes(previous, here, following, limit, _BAND_DEG, codes)
     if undecided:
         rows = np.flatnonzero(codes == _UNDECIDED)
         codes[rows] = turn_angles(previous[rows], here[rows], following[rows]) <= limit
-    return codes.view(bool).reshape(shape)
+    return codes.view(bool) if shape is None else codes.view(bool).reshape(shape)
 
 
 def pitch_within(a, b, limits: KinematicLimits) -> np.ndarray:
@@ -83,26 +93,36 @@ def pitch_within(a, b, limits: KinematicLimits) -> np.ndarray:
     the limits. (N, 3) arrays, or shapes that broadcast."""
     climb = limits.max_climb_deg + 1e-9
     descent = limits.max_descent_deg + 1e-9
-    shape, (a, b) = _rows(a, b)
-    codes, undecided = pitch_codes(a, b, climb, descent, _BAND_DEG)
+    if type(a) is np.ndarray and a.ndim == 2 and type(b) is np.ndarray and a.shape == b.shape:
+        shape = None
+        a, b = as_rows(a), as_rows(b)
+    else:
+        shape, (a, b) = _broadcast_rows(a, b)
+    codes = np.empty(len(a), np.uint8)
+    undecided = pitch_codes(a, b, climb, descent, _BAND_DEG, codes)
     if undecided:
         rows = np.flatnonzero(codes == _UNDECIDED)
         pitch = pitch_angles(a[rows], b[rows])
         codes[rows] = (pitch <= climb) & (-pitch <= descent)
-    return codes.view(bool).reshape(shape)
+    return codes.view(bool) if shape is None else codes.view(bool).reshape(shape)
 
 
-def _rows(*arrays) -> tuple[tuple[int, ...], tuple[np.ndarray, ...]]:
-    """The result's shape and the inputs as (N, D) kernel rows: as they are when they are
-    (N, D) arrays of one shape, else broadcast against each other and flattened."""
-    first = arrays[0]
-    if (
-        type(first) is np.ndarray
-        and first.ndim == 2
-        and all(type(array) is np.ndarray and array.shape == first.shape for array in arrays)
-    ):
-        return first.shape[:1], tuple(as_rows(array) for array in arrays)
-    broadcast = np.broadcast_arrays(*(np.asarray(array, float) for array in arrays))
+def _broadcast_rows(*arrays) -> tuple[tuple[int, ...], tuple[np.ndarray, ...]]:
+    """The result's shape and the inputs broadcast against each other, as (N, D) kernel rows.
+    The joins' pairings ((P, 1, D), (1, 1, D), (1, Q, D)) are repeated and tiled directly:
+    ``np.broadcast_arrays`` costs tens of microseconds."""
+    arrays = [np.asarray(array, float) for array in arrays]
+    shapes = [array.shape for array in arrays]
+    if len(arrays) == 3 and all(len(shape) == 3 for shape in shapes):
+        (p, one, d), here, (one_, q, d_) = shapes
+        if one == 1 and one_ == 1 and here == (1, 1, d) and d_ == d:
+            before, point, after = (array.reshape(-1, d) for array in arrays)
+            return (p, q), (
+                np.repeat(before, q, axis=0),
+                point.repeat(p * q, axis=0),
+                np.tile(after, (p, 1)),
+            )
+    broadcast = np.broadcast_arrays(*arrays)
     shape = broadcast[0].shape
     return shape[:-1], tuple(
         np.array(array.reshape(-1, shape[-1]), order="C") for array in broadcast
