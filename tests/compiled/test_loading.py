@@ -155,6 +155,7 @@ def test_the_cache_location_in_order_of_preference(tmp_path):
     assert place(package, {"HOME": str(home)}) == "in-tree"
     assert place(package, {"HOME": str(home), "NUMBA_CACHE_DIR": str(xdg)}) == "numba"
     assert place(unwritable, {"HOME": str(home)}) == home / ".cache" / "uavplan" / "numba"
+    assert place(package, {"HOME": str(home), "NUMBA_CACHE_DIR": str(unwritable)}) == "in-tree"
     assert place(unwritable, {"HOME": str(home), "XDG_CACHE_HOME": str(xdg)}) == (
         xdg / "uavplan" / "numba"
     )

@@ -5,12 +5,13 @@ a good part of a second. Every kernel is compiled with ``jit`` below: no ``fastm
 ``parallel`` (both reorder floating-point operations), numpy's error model (inf and nan, not
 ZeroDivisionError), and cached on disk so that only the first run compiles.
 
-Where the cache goes (``cache_location``, decided once when this package is imported): next
-``$NUMBA_CACHE_DIR`` if the user set one (numba's own rule); else next to the kernel modules
-(``__pycache__``) when that directory is writable; else ``$XDG_CACHE_HOME/uavplan/numba`` (or
-``~/.cache/uavplan/numba``); else nowhere, and the kernels compile in every process. numba
-picks a function's cache directory when it is decorated, so ``jit`` sets
-``numba.config.CACHE_DIR`` around each decoration only and restores it.
+Where the cache goes (``cache_location``, decided once when this package is imported):
+``$NUMBA_CACHE_DIR`` if the user set a writable one (numba's own rule); else next to the kernel
+modules (``__pycache__``) when that directory is writable; else
+``$XDG_CACHE_HOME/uavplan/numba`` (or ``~/.cache/uavplan/numba``); else nowhere, and the
+kernels compile in every process. numba picks a function's cache directory when it is
+decorated, so ``jit`` sets ``numba.config.CACHE_DIR`` around each decoration only and restores
+it.
 
 ``load`` compiles (or loads from the cache) every kernel that declares its argument types
 (``@jit(ROWS, ROWS, FLOAT)``) before the search starts, reporting to the caller's ``progress``
@@ -97,7 +98,7 @@ def cache_location(package: Path, environ: Mapping[str, str]) -> str | Path | No
     """Where the kernels of ``package`` (a directory) are cached: "numba" (the user's
     ``NUMBA_CACHE_DIR``), "in-tree" (its ``__pycache__``), a directory, or None (no writable
     place: uncached)."""
-    if environ.get("NUMBA_CACHE_DIR"):
+    if environ.get("NUMBA_CACHE_DIR") and _writable(Path(environ["NUMBA_CACHE_DIR"])):
         return "numba"
     if _writable(package / "__pycache__"):
         return "in-tree"
