@@ -69,29 +69,26 @@ _FLOAT64 = np.dtype(np.float64)
 def as_rows(array) -> np.ndarray:
     """``array`` as the (N, D) float64 C-contiguous writable array a kernel is compiled for
     (itself when it is one already: no copy)."""
-    # flags.carray: C-contiguous, aligned and writeable, as numba's type of the kernels' arrays
-    if (
-        type(array) is np.ndarray
-        and array.dtype is _FLOAT64
-        and array.ndim == 2
-        and array.flags.carray
-    ):
-        return array
-    return np.array(array, dtype=np.float64, order="C", ndmin=2)
+    return _kernel_array(array, 2)
 
 
 def as_values(array) -> np.ndarray:
     """``array`` as the (N,) float64 C-contiguous writable array a kernel is compiled for
     (itself when it is one already)."""
+    return _kernel_array(array, 1)
+
+
+def _kernel_array(array, ndim: int) -> np.ndarray:
     # flags.carray: C-contiguous, aligned and writeable, as numba's type of the kernels' arrays
     if (
         type(array) is np.ndarray
         and array.dtype is _FLOAT64
-        and array.ndim == 1
+        and array.ndim == ndim
         and array.flags.carray
     ):
         return array
-    return np.array(array, dtype=np.float64, order="C", ndmin=1).reshape(-1)
+    converted = np.array(array, dtype=np.float64, order="C", ndmin=ndim)
+    return converted if ndim != 1 else converted.reshape(-1)
 
 
 def cache_location(package: Path, environ: Mapping[str, str]) -> str | Path | None:
@@ -124,7 +121,7 @@ def _writable(directory: Path) -> bool:
     return True
 
 
-CACHE = cache_location(Path(__file__).parent, os.environ)
+CACHE = cache_location(Path(__file__).parent, os.environ) if numba is not None else None
 
 
 @contextlib.contextmanager
