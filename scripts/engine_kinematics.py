@@ -38,18 +38,27 @@ def per_call_us(call: Callable[[], object], calls: int, repeats: int) -> float:
     return best / calls * 1e6
 
 
+def same(a, b) -> bool:
+    """Equal answers: arrays, numbers, or tuples of them."""
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    return np.array_equal(a, b)
+
+
 def row(name: str, numpy_call, compiled_call, calls: int, repeats: int) -> None:
     """Time both engines' calls (functools.partial of a function and its arguments)."""
     expected, answer = numpy_call(), compiled_call()
-    assert np.array_equal(np.asarray(expected), np.asarray(answer)), name
+    assert same(expected, answer), name
     numpy_us = per_call_us(numpy_call, calls, repeats)
     compiled_us = per_call_us(compiled_call, calls, repeats)
     print(f"{name:<34} {numpy_us:9.2f} {compiled_us:9.2f} {numpy_us / compiled_us:7.1f}x")
 
 
-def near_set(tree: Tree, point: np.ndarray, radius2: float) -> np.ndarray:
-    """The numpy engine's near set, as the search computes it."""
-    return (tree.squared_distances(point) <= radius2).nonzero()[0]
+def near_set(tree: Tree, point: np.ndarray, radius2: float) -> tuple[np.ndarray, np.ndarray]:
+    """The numpy engine's near set and its squared distances, as the search computes them."""
+    squared = tree.squared_distances(point)
+    near = (squared <= radius2).nonzero()[0]
+    return near, squared[near]
 
 
 def main() -> None:

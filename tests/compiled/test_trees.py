@@ -44,9 +44,10 @@ def test_near_sets_and_the_nearest_node_match_the_tree(seed):
             assert trees.nearest(tree.positions, tree.size, point) == tree.nearest(point)
             # radii: none, some, every node, and exactly at a node's squared distance
             for radius2 in (0.0, float(np.median(expected)), float(expected.max()), np.inf, -1.0):
-                near = trees.near_within(tree.positions, tree.size, point, radius2)
+                near, squared = trees.near_within(tree.positions, tree.size, point, radius2)
                 assert near.dtype == np.int64
                 np.testing.assert_array_equal(near, (expected <= radius2).nonzero()[0])
+                np.testing.assert_array_equal(bits(squared), bits(expected[near]))
 
 
 @pytest.mark.parametrize("order", range(len(trees.ORDERS)))
@@ -57,12 +58,14 @@ def test_every_order_of_the_squares_adds_as_written(order):
     squares = (positions - point) ** 2
     a, b, c = trees.ORDERS[order]
     expected = (squares[:, a] + squares[:, b]) + squares[:, c]
-    squared = trees.squared_kernel(positions, 300, point, order)
+    squared = np.empty(300)
+    trees.squared_kernel(positions, 300, point, order, squared)
     np.testing.assert_array_equal(bits(squared), bits(expected))
-    np.testing.assert_array_equal(
-        trees.near_kernel(positions, 300, point, float(np.median(expected)), order),
-        (expected <= np.median(expected)).nonzero()[0],
-    )
+    near, near_squared = np.empty(300, np.int64), np.empty(300)
+    radius2 = float(np.median(expected))
+    count = trees.near_kernel(positions, 300, point, radius2, order, near, near_squared)
+    np.testing.assert_array_equal(near[:count], (expected <= radius2).nonzero()[0])
+    np.testing.assert_array_equal(bits(near_squared[:count]), bits(expected[near[:count]]))
     assert trees.nearest_kernel(positions, 300, point, order) == expected.argmin()
 
 
@@ -74,13 +77,13 @@ def test_ties_nan_and_other_inputs():
         expected = np.einsum("ij,ij->i", offset, offset)
         assert trees.nearest(positions, size, origin) == int(expected.argmin())
         np.testing.assert_array_equal(
-            trees.near_within(positions, size, origin, 1.0), (expected <= 1.0).nonzero()[0]
+            trees.near_within(positions, size, origin, 1.0)[0], (expected <= 1.0).nonzero()[0]
         )
     # a read-only buffer, a list point, integer coordinates: converted, the same answers
     frozen = positions[:4].copy()
     frozen.setflags(write=False)
     assert trees.nearest(frozen, 4, [0, 0, 0]) == 0
-    np.testing.assert_array_equal(trees.near_within(frozen.astype(int), 4, [1, 0, 0], 0.0), [0, 3])
+    np.testing.assert_array_equal(trees.near_within(frozen.astype(int), 4, [1, 0, 0], 0.0)[0], [0, 3])
     assert len(trees.squared_distances(positions, 0, origin)) == 0
     with pytest.raises(ValueError):
         trees.nearest(positions, 0, origin)

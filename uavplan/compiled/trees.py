@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavplan.compiled import FLOAT, INT, ROWS, VALUES, as_rows, as_values, jit
+from uavplan.compiled import FLOAT, INDICES, INT, ROWS, VALUES, as_rows, as_values, jit
 
 # The orders a row's squares may be added in: (x² + z²) + y², (x² + y²) + z², (y² + z²) + x².
 ORDERS = ((0, 2, 1), (0, 1, 2), (1, 2, 0))
@@ -46,25 +46,26 @@ def _squared(positions, k, point, order):
     return (y * y + z * z) + x * x
 
 
-@jit(ROWS, INT, VALUES, INT)
-def squared_kernel(positions, size, point, order):
-    """(size,) squared distance from positions[:size] ((N, 3)) to ``point`` (3,)."""
-    squared = np.empty(size)
+@jit(ROWS, INT, VALUES, INT, VALUES)
+def squared_kernel(positions, size, point, order, squared):
+    """Fill ``squared`` (≥ size,) with the squared distances from positions[:size] ((N, 3)) to
+    ``point`` (3,). (The caller allocates: numpy makes an array faster than numba returns one.)"""
     for k in range(size):
         squared[k] = _squared(positions, k, point, order)
-    return squared
 
 
-@jit(ROWS, INT, VALUES, FLOAT, INT)
-def near_kernel(positions, size, point, radius2, order):
-    """(K,) ascending indices k < size whose squared distance to ``point`` is ≤ ``radius2``."""
-    near = np.empty(size, np.int64)
+@jit(ROWS, INT, VALUES, FLOAT, INT, INDICES, VALUES)
+def near_kernel(positions, size, point, radius2, order, near, squared):
+    """Fill near[:K] with the ascending indices k < size whose squared distance to ``point`` is
+    ≤ ``radius2``, and squared[:K] with those distances; return K."""
     count = 0
     for k in range(size):
-        if _squared(positions, k, point, order) <= radius2:
+        distance = _squared(positions, k, point, order)
+        if distance <= radius2:
             near[count] = k
+            squared[count] = distance
             count += 1
-    return near[:count]
+    return count
 
 
 @jit(ROWS, INT, VALUES, INT)
@@ -88,14 +89,26 @@ def squared_distances(positions: np.ndarray, size: int, point: np.ndarray) -> np
     if SQUARES_ORDER < 0:
         offset = positions[:size] - point
         return np.einsum("ij,ij->i", offset, offset)
-    return squared_kernel(as_rows(positions), size, as_values(point), SQUARES_ORDER)
+    squared = np.empty(size)
+    squared_kernel(as_rows(positions), size, as_values(point), SQUARES_ORDER, squared)
+    return squared
 
 
-def near_within(positions: np.ndarray, size: int, point: np.ndarray, radius2: float) -> np.ndarray:
-    """(K,) ``(Tree.squared_distances(point) <= radius2).nonzero()[0]``."""
+def near_within(
+    positions: np.ndarray, size: int, point: np.ndarray, radius2: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The near set: (K,) ``near = (squared <= radius2).nonzero()[0]`` and (K,)
+    ``squared[near]``, where ``squared`` is ``Tree.squared_distances(point)``."""
     if SQUARES_ORDER < 0:
-        return (squared_distances(positions, size, point) <= radius2).nonzero()[0]
-    return near_kernel(as_rows(positions), size, as_values(point), float(radius2), SQUARES_ORDER)
+        squared = squared_distances(positions, size, point)
+        near = (squared <= radius2).nonzero()[0]
+        return near, squared[near]
+    near = np.empty(size, np.int64)
+    squared = np.empty(size)
+    count = near_kernel(
+        as_rows(positions), size, as_values(point), float(radius2), SQUARES_ORDER, near, squared
+    )
+    return near[:count], squared[:count]
 
 
 def nearest(positions: np.ndarray, size: int, point: np.ndarray) -> int:
