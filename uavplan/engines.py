@@ -58,21 +58,14 @@ def requested_engine(option: str | None, environ: Mapping[str, str]) -> str:
     return value
 
 
-def load_compiled(progress: Callable[[str], None] | None = None) -> None:
-    """Load the compiled kernels (compiling them on the first run, then from the cache);
-    ``progress`` receives one-line notices. Raises ``EngineUnavailable`` with a one-line
-    reason when they cannot load."""
-    try:
-        from uavplan import compiled
-    except ImportError as error:  # numba missing, or an unsupported Python
-        raise EngineUnavailable(
-            f"the compiled engine needs numba, which does not import here ({error}); "
-            "pip install numba (Python 3.11 or later)"
-        ) from None
-    try:
-        compiled.load(progress)
-    except ImportError as error:
-        raise EngineUnavailable(f"the compiled kernels do not load ({error})") from None
+def load_compiled(progress: Callable | None = None) -> None:
+    """Load the compiled kernels (compiling them on the first run, then from the cache),
+    reporting to ``progress`` (see ``uavplan.compiled.load``). Raises ``EngineUnavailable``
+    with a one-line reason when they cannot load (numba missing, an unsupported Python, a
+    kernel that does not compile)."""
+    from uavplan import compiled
+
+    compiled.load(progress)
 
 
 # "auto" picks the compiled engine for the work where it pays for itself: importing numba and
@@ -110,11 +103,11 @@ def choose_engine(
     requested: str,
     world: World,
     budget: Budget,
-    progress: Callable[[str], None] | None = None,
+    progress: Callable | None = None,
 ) -> EngineChoice:
     """Resolve ``requested`` ("auto", "numpy" or "compiled") for this run, and load the compiled
     kernels if they are chosen (``progress`` receives the loader's lines: a first compile is
-    announced). Where they cannot load, the run falls back to numpy with a notice."""
+    announced; see ``uavplan.compiled.load``). Where they cannot load, the run falls back to numpy with a notice."""
     engine = auto_engine(world, budget) if requested == "auto" else requested
     if engine == "numpy":
         return EngineChoice("numpy")
@@ -143,7 +136,7 @@ def split_engine_label(label: str) -> tuple[str, str | None]:
 
 
 def bench_engine(
-    requested: str, labels: tuple[str, ...], progress: Callable[[str], None] | None = None
+    requested: str, labels: tuple[str, ...], progress: Callable | None = None
 ) -> EngineChoice:
     """The engine of a benchmark's planners that name none: "auto" is the compiled engine
     (a benchmark's workers load the kernels once, before any timed run). Where the kernels

@@ -341,15 +341,15 @@ def _iteration_list(text: str | None) -> list[int]:
 
 def _bench_engine(requested: str, planners: tuple[str, ...]) -> str:
     """The engine of the planners that name none, its notice (if any) on stderr."""
-    from uavplan.commands.plan import echo_err
+    from uavplan.commands.plan import EngineProgress
     from uavplan.engines import EngineUnavailable, bench_engine
 
     try:
-        choice = bench_engine(requested, planners, echo_err)
+        choice = bench_engine(requested, planners, EngineProgress())
     except EngineUnavailable as error:
         raise InputError(f"--planners: a planner names the compiled engine, but {error}") from None
     if choice.notice:
-        echo_err(choice.notice)
+        typer.echo(choice.notice, err=True)
     return choice.engine
 
 

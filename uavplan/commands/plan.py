@@ -282,7 +282,7 @@ def plan_command(
 
         check_figure_path(plot_file, "--plot")
     world_file = settings.world
-    run = plan_mission(load_world(world_file), settings, progress=echo_err)
+    run = plan_mission(load_world(world_file), settings, progress=EngineProgress())
     for line in run.warnings:
         typer.echo(line, err=True)
     result, processed, mission = run.result, run.stages, run.mission
@@ -322,9 +322,21 @@ def plan_command(
         upload_from_plan(mission, upload, quiet=as_json)
 
 
-def echo_err(line: str) -> None:
-    """One line on stderr (the engine loader's notices)."""
-    typer.echo(line, err=True)
+class EngineProgress:
+    """The compiled engine loader's notice and progress on stderr: ``uavplan.compiled``'s
+    ConsoleProgress, made at the loader's first report (importing it imports numba)."""
+
+    def __init__(self) -> None:
+        self._console = None
+
+    def __call__(self, loading) -> None:
+        if self._console is None:
+            import sys
+
+            from uavplan.compiled import ConsoleProgress
+
+            self._console = ConsoleProgress(sys.stderr)
+        self._console(loading)
 
 
 def engine_option(option: str | None) -> str:
