@@ -1,0 +1,392 @@
+"""Kernels of the segment tests: ``SegmentChecker``'s broad phase, prefilters and exact tests
+for spheres, cylinders and boxes (``uavplan.geometry``), segment by segment with an early exit.
+
+Every formula is numpy's, term by term in numpy's order: einsum's 3-term products add as
+(x0·y0 + x2·y2) + x1·y1 on contiguous rows, ``sum(-1)`` of 3 as (x0 + x1) + x2, ``4.0 * a * c``
+as (4.0·a)·c. The pair tests only numpy can answer bit for bit (the rim tori: LAPACK's
+eigenvalues; prisms: their own module) are handed back as pending pairs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavplan.compiled import jit
+
+# What a pair test says: free, hit, or "ask numpy" (a rim torus).
+FREE, HIT, PENDING = 0, 1, 2
+
+
+@jit
+def _maximum(x, y):
+    """np.maximum of two floats (nan propagates)."""
+    return x if (x >= y or x != x) else y
+
+
+@jit
+def _minimum(x, y):
+    """np.minimum of two floats (nan propagates)."""
+    return x if (x <= y or x != x) else y
+
+
+@jit
+def _into_unit(x):
+    return _minimum(_maximum(x, 0.0), 1.0)
+
+
+@jit
+def _dot3(x0, x1, x2, y0, y1, y2):
+    """np.einsum("pj,pj->p") of one row: (x0·y0 + x2·y2) + x1·y1."""
+    return (x0 * y0 + x2 * y2) + x1 * y1
+
+
+# ----------------------------------------------------------------------------------------------
+# Cylinders (geometry._radial_span, _vertical_span, _entered, _pairs_hit_cylinders)
+
+
+@jit
+def _radial_span(ax, ay, dx, dy, cx, cy, radius):
+    """(t0, t1, ok): the line is inside the infinite vertical cylinder for t0 < t < t1."""
+    qx = ax - cx
+    qy = ay - cy
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (qx * dx + qy * dy)
+    qc = qx * qx + qy * qy - radius * radius
+    disc = qb * qb - 4.0 * qa * qc
+    if qa > 0:
+        root = math.sqrt(_maximum(disc, 0.0))
+        safe_qa = 2.0 * qa
+        return (-qb - root) / safe_qa, (-qb + root) / safe_qa, disc > 0
+    return -np.inf, np.inf, qc < 0
+
+
+@jit
+def _vertical_span(az, dz, z_low, z_high):
+    """(lo, hi, ok): the line is inside the open slab z_low..z_high for lo < t < hi."""
+    if dz != 0:
+        s0 = (z_low - az) / dz
+        s1 = (z_high - az) / dz
+        return _minimum(s0, s1), _maximum(s0, s1), True
+    return -np.inf, np.inf, (az > z_low) and (az < z_high)
+
+
+@jit
+def _entered(t0, t1, radial_ok, lo_z, hi_z, vertical_ok):
+    lo = _maximum(_maximum(t0, lo_z), 0.0)
+    hi = _minimum(_minimum(t1, hi_z), 1.0)
+    return radial_ok and vertical_ok and (lo < hi)
+
+
+@jit
+def _xy_gap2(ax, ay, dx, dy, cx, cy):
+    """geometry._xy_gap2 of one pair."""
+    qx = cx - ax
+    qy = cy - ay
+    dd = dx * dx + dy * dy
+    t = (qx * dx + qy * dy) / dd if dd > 0 else 0.0
+    t = _into_unit(t)
+    gx = qx - t * dx
+    gy = qy - t * dy
+    return gx * gx + gy * gy
+
+
+@jit
+def _cylinder_verdict(ax, ay, az, dx, dy, dz, cx, cy, r, z0, z1, delta, rims):
+    """geometry._pairs_hit_cylinders of one pair: FREE, HIT, or PENDING with ``rims`` (2,)
+    set to which rim tori (low, high) numpy must test."""
+    rims[0] = False
+    rims[1] = False
+    if delta <= 0:
+        t0, t1, rok = _radial_span(ax, ay, dx, dy, cx, cy, r + delta)
+        lo, hi, vok = _vertical_span(az, dz, z0 - delta, z1 + delta)
+        return HIT if _entered(t0, t1, rok, lo, hi, vok) else FREE
+    t0, t1, rok = _radial_span(ax, ay, dx, dy, cx, cy, r + delta)
+    lo, hi, vok = _vertical_span(az, dz, z0 - delta, z1 + delta)
+    if not _entered(t0, t1, rok, lo, hi, vok):  # the holder of every piece
+        return FREE
+    lo, hi, vok = _vertical_span(az, dz, z0, z1)
+    if _entered(t0, t1, rok, lo, hi, vok):  # widened
+        return HIT
+    s0, s1, sok = _radial_span(ax, ay, dx, dy, cx, cy, r)
+    lo, hi, vok = _vertical_span(az, dz, z0 - delta, z1 + delta)
+    if _entered(s0, s1, sok, lo, hi, vok):  # stretched
+        return HIT
+    lo, hi, vok = _vertical_span(az, dz, z0 - delta, z0 + delta)
+    rims[0] = _entered(t0, t1, rok, lo, hi, vok)
+    lo, hi, vok = _vertical_span(az, dz, z1 - delta, z1 + delta)
+    rims[1] = _entered(t0, t1, rok, lo, hi, vok)
+    return PENDING if (rims[0] or rims[1]) else FREE
+
+
+# ----------------------------------------------------------------------------------------------
+# Boxes (geometry._box_verdicts, _pairs_hit_boxes)
+
+
+@jit
+def _box_verdict(a, d, low, high, j):
+    """geometry._box_verdicts of one pair with box j: FREE, HIT, or PENDING (undecided: the
+    exact test decides). ``low``, ``high``: (3, B, S) planes."""
+    slabs = low.shape[2]
+    first_meets = False
+    for s in range(slabs):
+        first = -np.inf
+        last = np.inf
+        for axis in range(3):
+            step = d[axis] if d[axis] != 0 else 1e-300
+            to_low = (low[axis, j, s] - a[axis]) / step
+            to_high = (high[axis, j, s] - a[axis]) / step
+            if step > 0:
+                first = to_low if axis == 0 else _maximum(first, to_low)
+                last = to_high if axis == 0 else _minimum(last, to_high)
+            else:
+                first = to_high if axis == 0 else _maximum(first, to_high)
+                last = to_low if axis == 0 else _minimum(last, to_low)
+        meets = _maximum(first, 0.0) <= _minimum(last, 1.0)
+        if s == 0:
+            first_meets = meets
+        elif meets:
+            return HIT
+    return PENDING if first_meets else FREE
+
+
+@jit
+def _box_hit(a, d, mins, maxs, delta):
+    """geometry._pairs_hit_boxes of one pair: the exact squared distance against ``delta``."""
+    shrink = _maximum(-delta, 0.0)
+    reach = _maximum(delta, 0.0)
+    low = np.empty(3)
+    high = np.empty(3)
+    edges = np.empty(8)
+    edges[0] = 0.0
+    for j in range(3):
+        low[j] = mins[j] + shrink
+        high[j] = maxs[j] - shrink
+        if d[j] != 0:
+            edges[1 + j] = _into_unit((low[j] - a[j]) / d[j])
+            edges[4 + j] = _into_unit((high[j] - a[j]) / d[j])
+        else:
+            edges[1 + j] = 0.0
+            edges[4 + j] = 0.0
+    edges[7] = 1.0
+    # Insertion sort: np.sort's values (only equal zeros' signs may swap, and no zero's sign
+    # reaches the squared gaps below).
+    for i in range(1, 8):
+        value = edges[i]
+        k = i - 1
+        while k >= 0 and edges[k] > value:
+            edges[k + 1] = edges[k]
+            k -= 1
+        edges[k + 1] = value
+    gap = np.inf
+    for i in range(7):
+        e0 = edges[i]
+        e1 = edges[i + 1]
+        mid = 0.5 * (e0 + e1)
+        dd = 0.0
+        pull = 0.0
+        for j in range(3):
+            at_mid = a[j] + mid * d[j]
+            below = at_mid < low[j]
+            above = at_mid > high[j]
+            bound = low[j] if below else high[j]
+            active = below or above
+            term_dd = d[j] * d[j] if active else 0.0
+            term_pull = d[j] * (bound - a[j]) if active else 0.0
+            # sum(-1) of three: (x0 + x1) + x2
+            dd = term_dd if j == 0 else dd + term_dd
+            pull = term_pull if j == 0 else pull + term_pull
+        t = pull / dd if dd > 0 else mid
+        t = _minimum(_maximum(t, e0), e1)
+        piece = 0.0
+        for j in range(3):
+            at_t = a[j] + t * d[j]
+            excess = _maximum(_maximum(low[j] - at_t, at_t - high[j]), 0.0)
+            square = excess * excess
+            piece = square if j == 0 else piece + square
+        gap = _minimum(gap, piece) if i > 0 else piece
+    return (gap <= 0.0) or (gap < reach * reach)
+
+
+# ----------------------------------------------------------------------------------------------
+# The whole test
+
+
+@jit
+def _grow(array, count):
+    """``array`` with room for twice ``count`` rows (the first ``count`` kept)."""
+    bigger = np.empty((2 * max(count, 8),) + array.shape[1:], dtype=array.dtype)
+    bigger[:count] = array[:count]
+    return bigger
+
+
+@jit
+def obstacles_free(
+    a,
+    b,
+    distances_a,
+    distances_b,
+    use_distances,
+    certificate_offset,
+    bound_centers,
+    bound_radii2,
+    exact_radii2,
+    box_low,
+    box_high,
+    counts,
+    cylinder_centers,
+    cylinder_radii,
+    cylinder_z,
+    cylinder_reach2,
+    planes_low,
+    planes_high,
+    box_mins,
+    box_maxs,
+    delta,
+    grid_origin,
+    grid_cell,
+    grid_dims,
+    grid_starts,
+    grid_items,
+):
+    """``SegmentChecker.obstacles_free`` for (K, 3) ``a``, ``b``, less the pairs only numpy
+    can judge. Returns ``(free, tori, prisms)``: (K,) bool; the rim tori to test, (T, 5) rows
+    (segment, centre x, y, z, major radius); and the prism pairs, (Q, 2) int64 rows (segment,
+    prism); both listed only for segments no pair has hit.
+
+    ``distances_a``, ``distances_b``: (K or 1, M) end distances (used when
+    ``use_distances``). ``counts``: (spheres, cylinders, boxes, prisms). ``cylinder_z``:
+    (C, 2) z_min, z_max. The grid (``ObstacleGrid``'s arrays) is used when ``grid_cell`` > 0;
+    otherwise every obstacle is a candidate (the same answers, see ``SegmentChecker.free``).
+    """
+    count = a.shape[0]
+    obstacles = bound_radii2.shape[0]
+    spheres = counts[0]
+    first_box = spheres + counts[1]
+    first_prism = first_box + counts[2]
+    free = np.ones(count, dtype=np.bool_)
+    tori = np.empty((8, 5))
+    n_tori = 0
+    pairs = np.empty((8, 2), dtype=np.int64)
+    n_pairs = 0
+    seen = np.zeros(obstacles, dtype=np.int64)  # the last segment (+1) that met obstacle m
+    rims = np.zeros(2, dtype=np.bool_)
+    d = np.empty(3)
+    lo = np.empty(3)
+    hi = np.empty(3)
+    use_grid = grid_cell > 0
+    row_a = distances_a.shape[0] > 1
+    row_b = distances_b.shape[0] > 1
+    for k in range(count):
+        for j in range(3):
+            d[j] = b[k, j] - a[k, j]
+        for j in range(3):
+            end = a[k, j] + d[j]  # numpy's b = a + d
+            lo[j] = _minimum(a[k, j], end)
+            hi[j] = _maximum(a[k, j], end)
+        ak = a[k]
+        dd = _dot3(d[0], d[1], d[2], d[0], d[1], d[2])
+        reach = math.sqrt(dd) + certificate_offset
+        first_torus = n_tori
+        first_pair = n_pairs
+        hit = False
+        if use_grid:
+            samples = np.int64(math.sqrt(dd) / grid_cell) + 2
+            visits = samples
+        else:
+            samples = 0
+            visits = 1
+        for visit in range(visits):
+            if use_grid:
+                t = visit / (samples - 1)
+                cell = np.int64(0)
+                for j in range(3):
+                    index = np.int64(math.floor((ak[j] + t * d[j] - grid_origin[j]) / grid_cell))
+                    index = min(max(index, 0), grid_dims[j] - 1)
+                    cell = cell * grid_dims[j] + index if j else index
+                start = grid_starts[cell]
+                stop = grid_starts[cell + 1]
+            else:
+                start = 0
+                stop = obstacles
+            for item in range(start, stop):
+                m = grid_items[item] if use_grid else item
+                if use_grid:
+                    if seen[m] == k + 1:
+                        continue
+                    seen[m] = k + 1
+                if use_distances:
+                    total = distances_a[k if row_a else 0, m] + distances_b[k if row_b else 0, m]
+                    if not total < reach:
+                        continue
+                # The broad phase: bounding sphere and bounding box (_pairs_center_gap2).
+                o0 = bound_centers[m, 0] - ak[0]
+                o1 = bound_centers[m, 1] - ak[1]
+                o2 = bound_centers[m, 2] - ak[2]
+                t = _dot3(o0, o1, o2, d[0], d[1], d[2])
+                t = _into_unit(t / dd if dd > 0 else 0.0)
+                g0 = o0 - t * d[0]
+                g1 = o1 - t * d[1]
+                g2 = o2 - t * d[2]
+                gap = _dot3(g0, g1, g2, g0, g1, g2)
+                if not gap < bound_radii2[m]:
+                    continue
+                if not (
+                    lo[0] <= box_high[m, 0]
+                    and lo[1] <= box_high[m, 1]
+                    and lo[2] <= box_high[m, 2]
+                    and hi[0] >= box_low[m, 0]
+                    and hi[1] >= box_low[m, 1]
+                    and hi[2] >= box_low[m, 2]
+                ):
+                    continue
+                if m < spheres:
+                    hit = gap < exact_radii2[m]
+                elif m < first_box:
+                    j = m - spheres
+                    cx = cylinder_centers[j, 0]
+                    cy = cylinder_centers[j, 1]
+                    if _xy_gap2(ak[0], ak[1], d[0], d[1], cx, cy) >= cylinder_reach2[j]:
+                        continue
+                    z0 = cylinder_z[j, 0]
+                    z1 = cylinder_z[j, 1]
+                    r = cylinder_radii[j]
+                    verdict = _cylinder_verdict(
+                        ak[0], ak[1], ak[2], d[0], d[1], d[2], cx, cy, r, z0, z1, delta, rims
+                    )
+                    hit = verdict == HIT
+                    if verdict == PENDING:
+                        for rim in range(2):
+                            if rims[rim]:
+                                if n_tori == tori.shape[0]:
+                                    tori = _grow(tori, n_tori)
+                                tori[n_tori, 0] = k
+                                tori[n_tori, 1] = cx
+                                tori[n_tori, 2] = cy
+                                tori[n_tori, 3] = z0 if rim == 0 else z1
+                                tori[n_tori, 4] = r
+                                n_tori += 1
+                elif m < first_prism:
+                    j = m - first_box
+                    verdict = _box_verdict(ak, d, planes_low, planes_high, j)
+                    if verdict == PENDING:
+                        hit = _box_hit(ak, d, box_mins[j], box_maxs[j], delta)
+                    else:
+                        hit = verdict == HIT
+                else:
+                    if n_pairs == pairs.shape[0]:
+                        pairs = _grow(pairs, n_pairs)
+                    pairs[n_pairs, 0] = k
+                    pairs[n_pairs, 1] = m - first_prism
+                    n_pairs += 1
+                if hit:
+                    break
+            if hit:
+                break
+        if hit:
+            free[k] = False
+            # A hit settles the segment: its pending pairs need no test.
+            n_tori = first_torus
+            n_pairs = first_pair
+    return free, tori[:n_tori], pairs[:n_pairs]
