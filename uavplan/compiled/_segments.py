@@ -214,11 +214,35 @@ def _box_hit(a, d, mins, maxs, delta):
 
 
 @jit
-def _grow(array, count):
-    """``array`` with room for twice ``count`` rows (the first ``count`` kept)."""
-    bigger = np.empty((2 * max(count, 8),) + array.shape[1:], dtype=array.dtype)
-    bigger[:count] = array[:count]
+def _grow_tori(array, count):
+    """``array`` (count, 5) with room for as many rows again (element by element: a slice
+    assignment takes numba seconds to compile)."""
+    bigger = np.empty((2 * count, 5))
+    for i in range(count):
+        for j in range(5):
+            bigger[i, j] = array[i, j]
     return bigger
+
+
+@jit
+def _grow_pairs(array, count):
+    """``array`` (count, 2) int64 with room for as many rows again."""
+    bigger = np.empty((2 * count, 2), dtype=np.int64)
+    for i in range(count):
+        bigger[i, 0] = array[i, 0]
+        bigger[i, 1] = array[i, 1]
+    return bigger
+
+
+# Columns of the per-obstacle table ``obstacles_free`` reads (``pack``): the bounding sphere's
+# centre and squared radius, the exact squared radius (spheres), the bounding box.
+CENTER, BOUND2, EXACT2, BOX_LOW, BOX_HIGH, OBSTACLE_COLUMNS = 0, 3, 4, 5, 8, 11
+# Columns of the cylinder table: centre x, y, radius, z_min, z_max, squared reach from the axis.
+CYLINDER_COLUMNS = 6
+# The parameters: delta, the certificate's offset, the grid's cell (0: no grid) and origin.
+DELTA, OFFSET, CELL, ORIGIN = 0, 1, 2, 3
+# The integers: the counts of spheres, cylinders, boxes and prisms, and the grid's dims.
+SPHERES, CYLINDERS, BOXES, DIMS = 0, 1, 2, 4
 
 
 @jit
@@ -228,25 +252,12 @@ def obstacles_free(
     distances_a,
     distances_b,
     use_distances,
-    certificate_offset,
-    bound_centers,
-    bound_radii2,
-    exact_radii2,
-    box_low,
-    box_high,
-    counts,
-    cylinder_centers,
-    cylinder_radii,
-    cylinder_z,
-    cylinder_reach2,
-    planes_low,
-    planes_high,
-    box_mins,
-    box_maxs,
-    delta,
-    grid_origin,
-    grid_cell,
-    grid_dims,
+    table,
+    cylinders,
+    planes,
+    boxes,
+    params,
+    ints,
     grid_starts,
     grid_items,
 ):
@@ -256,26 +267,35 @@ def obstacles_free(
     prism); both listed only for segments no pair has hit.
 
     ``distances_a``, ``distances_b``: (K or 1, M) end distances (used when
-    ``use_distances``). ``counts``: (spheres, cylinders, boxes, prisms). ``cylinder_z``:
-    (C, 2) z_min, z_max. The grid (``ObstacleGrid``'s arrays) is used when ``grid_cell`` > 0;
-    otherwise every obstacle is a candidate (the same answers, see ``SegmentChecker.free``).
+    ``use_distances``). The world, as ``pack`` lays it out: ``table`` (M, OBSTACLE_COLUMNS),
+    ``cylinders`` (C, CYLINDER_COLUMNS), ``planes`` (2, 3, B, S) the box prefilter's low and
+    high corners, ``boxes`` (B, 2, 3) mins and maxs, ``params`` and ``ints`` (see the column
+    names above), and the grid (``ObstacleGrid``'s starts and items), used when its cell is
+    positive; otherwise every obstacle is a candidate (the same answers, see
+    ``SegmentChecker.free``).
     """
     count = a.shape[0]
-    obstacles = bound_radii2.shape[0]
-    spheres = counts[0]
-    first_box = spheres + counts[1]
-    first_prism = first_box + counts[2]
+    obstacles = table.shape[0]
+    spheres = ints[SPHERES]
+    first_box = spheres + ints[CYLINDERS]
+    first_prism = first_box + ints[BOXES]
+    delta = params[DELTA]
+    certificate_offset = params[OFFSET]
+    grid_cell = params[CELL]
+    planes_low = planes[0]
+    planes_high = planes[1]
     free = np.ones(count, dtype=np.bool_)
     tori = np.empty((8, 5))
     n_tori = 0
     pairs = np.empty((8, 2), dtype=np.int64)
     n_pairs = 0
-    seen = np.zeros(obstacles, dtype=np.int64)  # the last segment (+1) that met obstacle m
     rims = np.zeros(2, dtype=np.bool_)
     d = np.empty(3)
     lo = np.empty(3)
     hi = np.empty(3)
     use_grid = grid_cell > 0
+    # The last segment (+1) that met obstacle m, so that the grid's repeats are tested once.
+    seen = np.zeros(obstacles if use_grid else 0, dtype=np.int64)
     row_a = distances_a.shape[0] > 1
     row_b = distances_b.shape[0] > 1
     for k in range(count):
@@ -302,9 +322,11 @@ def obstacles_free(
                 t = visit / (samples - 1)
                 cell = np.int64(0)
                 for j in range(3):
-                    index = np.int64(math.floor((ak[j] + t * d[j] - grid_origin[j]) / grid_cell))
-                    index = min(max(index, 0), grid_dims[j] - 1)
-                    cell = cell * grid_dims[j] + index if j else index
+                    index = np.int64(
+                        math.floor((ak[j] + t * d[j] - params[ORIGIN + j]) / grid_cell)
+                    )
+                    index = min(max(index, 0), ints[DIMS + j] - 1)
+                    cell = cell * ints[DIMS + j] + index if j else index
                 start = grid_starts[cell]
                 stop = grid_starts[cell + 1]
             else:
@@ -320,38 +342,35 @@ def obstacles_free(
                     total = distances_a[k if row_a else 0, m] + distances_b[k if row_b else 0, m]
                     if not total < reach:
                         continue
+                row = table[m]
                 # The broad phase: bounding sphere and bounding box (_pairs_center_gap2).
-                o0 = bound_centers[m, 0] - ak[0]
-                o1 = bound_centers[m, 1] - ak[1]
-                o2 = bound_centers[m, 2] - ak[2]
+                o0 = row[CENTER] - ak[0]
+                o1 = row[CENTER + 1] - ak[1]
+                o2 = row[CENTER + 2] - ak[2]
                 t = _dot3(o0, o1, o2, d[0], d[1], d[2])
                 t = _into_unit(t / dd if dd > 0 else 0.0)
                 g0 = o0 - t * d[0]
                 g1 = o1 - t * d[1]
                 g2 = o2 - t * d[2]
                 gap = _dot3(g0, g1, g2, g0, g1, g2)
-                if not gap < bound_radii2[m]:
+                if not gap < row[BOUND2]:
                     continue
                 if not (
-                    lo[0] <= box_high[m, 0]
-                    and lo[1] <= box_high[m, 1]
-                    and lo[2] <= box_high[m, 2]
-                    and hi[0] >= box_low[m, 0]
-                    and hi[1] >= box_low[m, 1]
-                    and hi[2] >= box_low[m, 2]
+                    lo[0] <= row[BOX_HIGH]
+                    and lo[1] <= row[BOX_HIGH + 1]
+                    and lo[2] <= row[BOX_HIGH + 2]
+                    and hi[0] >= row[BOX_LOW]
+                    and hi[1] >= row[BOX_LOW + 1]
+                    and hi[2] >= row[BOX_LOW + 2]
                 ):
                     continue
                 if m < spheres:
-                    hit = gap < exact_radii2[m]
+                    hit = gap < row[EXACT2]
                 elif m < first_box:
-                    j = m - spheres
-                    cx = cylinder_centers[j, 0]
-                    cy = cylinder_centers[j, 1]
-                    if _xy_gap2(ak[0], ak[1], d[0], d[1], cx, cy) >= cylinder_reach2[j]:
+                    c = cylinders[m - spheres]
+                    cx, cy, r, z0, z1 = c[0], c[1], c[2], c[3], c[4]
+                    if _xy_gap2(ak[0], ak[1], d[0], d[1], cx, cy) >= c[5]:
                         continue
-                    z0 = cylinder_z[j, 0]
-                    z1 = cylinder_z[j, 1]
-                    r = cylinder_radii[j]
                     verdict = _cylinder_verdict(
                         ak[0], ak[1], ak[2], d[0], d[1], d[2], cx, cy, r, z0, z1, delta, rims
                     )
@@ -360,7 +379,7 @@ def obstacles_free(
                         for rim in range(2):
                             if rims[rim]:
                                 if n_tori == tori.shape[0]:
-                                    tori = _grow(tori, n_tori)
+                                    tori = _grow_tori(tori, n_tori)
                                 tori[n_tori, 0] = k
                                 tori[n_tori, 1] = cx
                                 tori[n_tori, 2] = cy
@@ -371,12 +390,12 @@ def obstacles_free(
                     j = m - first_box
                     verdict = _box_verdict(ak, d, planes_low, planes_high, j)
                     if verdict == PENDING:
-                        hit = _box_hit(ak, d, box_mins[j], box_maxs[j], delta)
+                        hit = _box_hit(ak, d, boxes[j, 0], boxes[j, 1], delta)
                     else:
                         hit = verdict == HIT
                 else:
                     if n_pairs == pairs.shape[0]:
-                        pairs = _grow(pairs, n_pairs)
+                        pairs = _grow_pairs(pairs, n_pairs)
                     pairs[n_pairs, 0] = k
                     pairs[n_pairs, 1] = m - first_prism
                     n_pairs += 1

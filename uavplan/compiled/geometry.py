@@ -33,11 +33,30 @@ except ImportError:
 
 def _rows(values) -> np.ndarray:
     """``values`` as a float64 C-contiguous (K, 3) array (one kernel signature)."""
+    if (
+        type(values) is np.ndarray
+        and values.ndim == 2
+        and values.dtype == np.float64
+        and values.flags.c_contiguous
+    ):
+        return values
     return np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(-1, 3))
 
 
+def _table(values, columns: int) -> np.ndarray:
+    """``values`` ((K, M) or (M,)) as a float64 C-contiguous (K or 1, M) array."""
+    if (
+        type(values) is np.ndarray
+        and values.ndim == 2
+        and values.dtype == np.float64
+        and values.flags.c_contiguous
+    ):
+        return values
+    return np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(-1, columns))
+
+
 _NO_DISTANCES = np.zeros((1, 1))
-_NO_GRID = (np.zeros(3), 0.0, np.ones(3, dtype=np.int64), np.zeros(1, dtype=np.int64))
+_NO_GRID = np.zeros(1, dtype=np.int64)
 
 
 class CompiledSegmentChecker(SegmentChecker):
@@ -46,39 +65,42 @@ class CompiledSegmentChecker(SegmentChecker):
 
     def __init__(self, space: Space):
         super().__init__(space)
-        c, b = self.cylinders, self.boxes
-        self._counts = np.array(
-            [self.sphere_count, self.cylinder_count, len(b.mins), len(self.prisms)], dtype=np.int64
+        c, b, s = self.cylinders, self.boxes, _segments
+        # The world in a few arrays: the kernel's dispatch costs about as much per argument as
+        # a numpy call, so it takes few (columns: uavplan.compiled._segments).
+        table = np.empty((self.obstacle_count, s.OBSTACLE_COLUMNS))
+        table[:, s.CENTER : s.CENTER + 3] = self.bound_centers
+        table[:, s.BOUND2] = self.bound_radii2
+        table[:, s.EXACT2] = self.exact_radii2
+        table[:, s.BOX_LOW : s.BOX_LOW + 3] = self.box_low
+        table[:, s.BOX_HIGH : s.BOX_HIGH + 3] = self.box_high
+        cylinders = np.column_stack(
+            [c.centers.reshape(-1, 2), c.radii, c.z_min, c.z_max, self.cylinder_reach2]
         )
-        contiguous = np.ascontiguousarray
-        self._arrays = (
-            contiguous(self.bound_centers, dtype=np.float64).reshape(-1, 3),
-            contiguous(self.bound_radii2, dtype=np.float64),
-            contiguous(self.exact_radii2, dtype=np.float64),
-            contiguous(self.box_low, dtype=np.float64).reshape(-1, 3),
-            contiguous(self.box_high, dtype=np.float64).reshape(-1, 3),
-            self._counts,
-            contiguous(c.centers, dtype=np.float64).reshape(-1, 2),
-            contiguous(c.radii, dtype=np.float64),
-            contiguous(np.column_stack([c.z_min, c.z_max]), dtype=np.float64).reshape(-1, 2),
-            contiguous(self.cylinder_reach2, dtype=np.float64),
-            contiguous(self.box_planes[0], dtype=np.float64),
-            contiguous(self.box_planes[1], dtype=np.float64),
-            contiguous(b.mins, dtype=np.float64).reshape(-1, 3),
-            contiguous(b.maxs, dtype=np.float64).reshape(-1, 3),
-            float(self.delta),
+        planes = np.ascontiguousarray(np.stack(self.box_planes), dtype=np.float64)
+        boxes = np.ascontiguousarray(np.stack([b.mins, b.maxs], axis=1), dtype=np.float64)
+        params = np.zeros(s.ORIGIN + 3)
+        params[s.DELTA] = self.delta
+        params[s.OFFSET] = self.certificate_offset
+        ints = np.zeros(s.DIMS + 3, dtype=np.int64)
+        ints[: s.DIMS] = [self.sphere_count, self.cylinder_count, len(b.mins), len(self.prisms)]
+        starts = items = _NO_GRID
+        if self.grid is not None:
+            params[s.CELL] = self.grid.cell
+            params[s.ORIGIN :] = self.grid.origin
+            ints[s.DIMS :] = self.grid.dims
+            starts = np.ascontiguousarray(self.grid.starts, dtype=np.int64)
+            items = np.ascontiguousarray(self.grid.items, dtype=np.int64)
+        self._world = (
+            table,
+            np.ascontiguousarray(cylinders, dtype=np.float64).reshape(-1, s.CYLINDER_COLUMNS),
+            planes,
+            boxes.reshape(-1, 2, 3),
+            params,
+            ints,
+            starts,
+            items,
         )
-        grid = self.grid
-        if grid is None:
-            self._grid = _NO_GRID
-        else:
-            self._grid = (
-                contiguous(grid.origin, dtype=np.float64),
-                float(grid.cell),
-                contiguous(grid.dims, dtype=np.int64),
-                contiguous(grid.starts, dtype=np.int64),
-            )
-            self._grid_items = contiguous(grid.items, dtype=np.int64)
 
     def free(
         self,
@@ -90,7 +112,7 @@ class CompiledSegmentChecker(SegmentChecker):
         """``SegmentChecker.free``: (K,) True where segment a[k]→b[k] keeps the margin from
         every obstacle and, with terrain, the clearance above the ground."""
         a, b = _rows(a), _rows(b)
-        free = self.obstacles_free(a, b, distances_a, distances_b)
+        free = self._obstacles_free(a, b, distances_a, distances_b)
         if self.terrain is not None and free.any():
             rows = np.flatnonzero(free)
             free[rows] = _terrain_clear(self.terrain, a[rows], b[rows], self.scale)
@@ -105,35 +127,21 @@ class CompiledSegmentChecker(SegmentChecker):
     ) -> np.ndarray:
         """``SegmentChecker.obstacles_free``: (K,) True where segment a[k]→b[k] keeps the
         margin from every obstacle; ``distances_a``, ``distances_b``: (K, M) or (M,), or None."""
-        a, b = _rows(a), _rows(b)
+        return self._obstacles_free(_rows(a), _rows(b), distances_a, distances_b)
+
+    def _obstacles_free(self, a, b, distances_a, distances_b) -> np.ndarray:
+        """``obstacles_free`` of (K, 3) float64 C-contiguous ``a``, ``b``."""
         if self.obstacle_count == 0:
             return np.ones(len(a), dtype=bool)
         use = distances_a is not None
         if use:
-            sides = [
-                np.ascontiguousarray(
-                    np.asarray(side, dtype=np.float64).reshape(-1, self.obstacle_count)
-                )
-                for side in (distances_a, distances_b)
-            ]
+            side_a, side_b = (
+                _table(distances_a, self.obstacle_count),
+                _table(distances_b, self.obstacle_count),
+            )
         else:
-            sides = [_NO_DISTANCES, _NO_DISTANCES]
-        origin, cell, dims, starts = self._grid
-        items = self._grid_items if self.grid is not None else starts
-        free, tori, pairs = _segments.obstacles_free(
-            a,
-            b,
-            sides[0],
-            sides[1],
-            use,
-            float(self.certificate_offset),
-            *self._arrays,
-            origin,
-            cell,
-            dims,
-            starts,
-            items,
-        )
+            side_a = side_b = _NO_DISTANCES
+        free, tori, pairs = _segments.obstacles_free(a, b, side_a, side_b, use, *self._world)
         if len(tori):
             self._settle_tori(a, b, free, tori)
         if len(pairs):
