@@ -306,12 +306,14 @@ def test_cylinder_and_box_pieces_have_numpys_bits(seed):
     shrunk = reference._pairs_hit_boxes(a, d, low, high, -1e-12)
     for k in np.flatnonzero(~shrunk)[:60]:
         gap = _box_gap2(reference, a[k], d[k], low[k], high[k])
+        row = np.zeros(_segments.OBSTACLE_COLUMNS)
+        row[_segments.SHAPE : _segments.SHAPE + 6] = np.concatenate([low[k], high[k]])
         for step in range(-3, 4):
             delta = np.sqrt(gap) + step * np.spacing(np.sqrt(gap))
             theirs = reference._pairs_hit_boxes(
                 a[k : k + 1], d[k : k + 1], low[k : k + 1], high[k : k + 1], delta
             )
-            assert _segments._box_hit(a[k], d[k], low[k], high[k], delta) == theirs[0]
+            assert _segments._box_hit(a[k], d[k], row, delta) == theirs[0]
 
 
 def _box_gap2(reference, a, d, low, high) -> float:

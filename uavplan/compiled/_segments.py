@@ -18,6 +18,22 @@ from uavplan.compiled import jit
 # What a pair test says: free, hit, or "ask numpy" (a rim torus).
 FREE, HIT, PENDING = 0, 1, 2
 
+# The columns of the per-obstacle table ``obstacles_free`` reads (built by
+# ``CompiledSegmentChecker``): the bounding sphere's centre and squared radius, the exact
+# squared radius (spheres), the bounding box; from SHAPE on, the kind's own numbers: a
+# cylinder's centre x, y, radius, z_min, z_max and squared reach from the axis (the
+# prefilter), a box's mins and maxs, then from PLANES its prefilter boxes, slab by slab six
+# numbers (the low corner, then the high one).
+CENTER, BOUND2, EXACT2, BOX_LOW, BOX_HIGH, SHAPE = 0, 3, 4, 5, 8, 11
+PLANES = SHAPE + 6
+MAX_SLABS = 5
+OBSTACLE_COLUMNS = PLANES + 6 * MAX_SLABS
+# The parameters: delta, the certificate's offset, the grid's cell (0: no grid) and origin.
+DELTA, OFFSET, CELL, ORIGIN = 0, 1, 2, 3
+# The integers: the counts of spheres, cylinders, boxes and prisms, the grid's dims, the box
+# prefilter's slabs, and how many of the grid array's entries are its starts (its items follow).
+SPHERES, CYLINDERS, BOXES, DIMS, SLABS, STARTS, INTS = 0, 1, 2, 4, 7, 8, 9
+
 
 @jit
 def _maximum(x, y):
@@ -125,18 +141,18 @@ def _cylinder_verdict(ax, ay, az, dx, dy, dz, cx, cy, r, z0, z1, delta, rims):
 
 
 @jit
-def _box_verdict(a, d, low, high, j):
-    """geometry._box_verdicts of one pair with box j: FREE, HIT, or PENDING (undecided: the
-    exact test decides). ``low``, ``high``: (3, B, S) planes."""
-    slabs = low.shape[2]
+def _box_verdict(a, d, row, slabs):
+    """geometry._box_verdicts of one pair: FREE, HIT, or PENDING (undecided: the exact test
+    decides). ``row``: the box's table row (its ``slabs`` prefilter boxes from PLANES)."""
     first_meets = False
     for s in range(slabs):
         first = -np.inf
         last = np.inf
+        base = PLANES + 6 * s
         for axis in range(3):
             step = d[axis] if d[axis] != 0 else 1e-300
-            to_low = (low[axis, j, s] - a[axis]) / step
-            to_high = (high[axis, j, s] - a[axis]) / step
+            to_low = (row[base + axis] - a[axis]) / step
+            to_high = (row[base + 3 + axis] - a[axis]) / step
             if step > 0:
                 first = to_low if axis == 0 else _maximum(first, to_low)
                 last = to_high if axis == 0 else _minimum(last, to_high)
@@ -152,8 +168,9 @@ def _box_verdict(a, d, low, high, j):
 
 
 @jit
-def _box_hit(a, d, mins, maxs, delta):
-    """geometry._pairs_hit_boxes of one pair: the exact squared distance against ``delta``."""
+def _box_hit(a, d, row, delta):
+    """geometry._pairs_hit_boxes of one pair: the exact squared distance against ``delta``
+    (``row``: the box's table row, its mins and maxs from SHAPE)."""
     shrink = _maximum(-delta, 0.0)
     reach = _maximum(delta, 0.0)
     low = np.empty(3)
@@ -161,8 +178,8 @@ def _box_hit(a, d, mins, maxs, delta):
     edges = np.empty(8)
     edges[0] = 0.0
     for j in range(3):
-        low[j] = mins[j] + shrink
-        high[j] = maxs[j] - shrink
+        low[j] = row[SHAPE + j] + shrink
+        high[j] = row[SHAPE + 3 + j] - shrink
         if d[j] != 0:
             edges[1 + j] = _into_unit((low[j] - a[j]) / d[j])
             edges[4 + j] = _into_unit((high[j] - a[j]) / d[j])
@@ -234,45 +251,17 @@ def _grow_pairs(array, count):
     return bigger
 
 
-# Columns of the per-obstacle table ``obstacles_free`` reads (``pack``): the bounding sphere's
-# centre and squared radius, the exact squared radius (spheres), the bounding box.
-CENTER, BOUND2, EXACT2, BOX_LOW, BOX_HIGH, OBSTACLE_COLUMNS = 0, 3, 4, 5, 8, 11
-# Columns of the cylinder table: centre x, y, radius, z_min, z_max, squared reach from the axis.
-CYLINDER_COLUMNS = 6
-# The parameters: delta, the certificate's offset, the grid's cell (0: no grid) and origin.
-DELTA, OFFSET, CELL, ORIGIN = 0, 1, 2, 3
-# The integers: the counts of spheres, cylinders, boxes and prisms, and the grid's dims.
-SPHERES, CYLINDERS, BOXES, DIMS = 0, 1, 2, 4
-
-
 @jit
-def obstacles_free(
-    a,
-    b,
-    distances_a,
-    distances_b,
-    use_distances,
-    table,
-    cylinders,
-    planes,
-    boxes,
-    params,
-    ints,
-    grid_starts,
-    grid_items,
-):
+def obstacles_free(a, b, distances_a, distances_b, table, params, ints, grid):
     """``SegmentChecker.obstacles_free`` for (K, 3) ``a``, ``b``, less the pairs only numpy
     can judge. Returns ``(free, tori, prisms)``: (K,) bool; the rim tori to test, (T, 5) rows
     (segment, centre x, y, z, major radius); and the prism pairs, (Q, 2) int64 rows (segment,
     prism); both listed only for segments no pair has hit.
 
-    ``distances_a``, ``distances_b``: (K or 1, M) end distances (used when
-    ``use_distances``). The world, as ``pack`` lays it out: ``table`` (M, OBSTACLE_COLUMNS),
-    ``cylinders`` (C, CYLINDER_COLUMNS), ``planes`` (2, 3, B, S) the box prefilter's low and
-    high corners, ``boxes`` (B, 2, 3) mins and maxs, ``params`` and ``ints`` (see the column
-    names above), and the grid (``ObstacleGrid``'s starts and items), used when its cell is
-    positive; otherwise every obstacle is a candidate (the same answers, see
-    ``SegmentChecker.free``).
+    ``distances_a``, ``distances_b``: (K or 1, M) end distances, or (1, 0) when unknown. The
+    world: ``table`` (M, OBSTACLE_COLUMNS), ``params``, ``ints`` (see the names above) and
+    ``grid``, ``ObstacleGrid``'s starts then its items, used when the cell is positive;
+    otherwise every obstacle is a candidate (the same answers, see ``SegmentChecker.free``).
     """
     count = a.shape[0]
     obstacles = table.shape[0]
@@ -282,8 +271,9 @@ def obstacles_free(
     delta = params[DELTA]
     certificate_offset = params[OFFSET]
     grid_cell = params[CELL]
-    planes_low = planes[0]
-    planes_high = planes[1]
+    slabs = ints[SLABS]
+    items = ints[STARTS]  # where the grid's items begin
+    use_distances = distances_a.shape[1] > 0
     free = np.ones(count, dtype=np.bool_)
     tori = np.empty((8, 5))
     n_tori = 0
@@ -327,13 +317,13 @@ def obstacles_free(
                     )
                     index = min(max(index, 0), ints[DIMS + j] - 1)
                     cell = cell * ints[DIMS + j] + index if j else index
-                start = grid_starts[cell]
-                stop = grid_starts[cell + 1]
+                start = items + grid[cell]
+                stop = items + grid[cell + 1]
             else:
                 start = 0
                 stop = obstacles
             for item in range(start, stop):
-                m = grid_items[item] if use_grid else item
+                m = grid[item] if use_grid else item
                 if use_grid:
                     if seen[m] == k + 1:
                         continue
@@ -367,9 +357,9 @@ def obstacles_free(
                 if m < spheres:
                     hit = gap < row[EXACT2]
                 elif m < first_box:
-                    c = cylinders[m - spheres]
-                    cx, cy, r, z0, z1 = c[0], c[1], c[2], c[3], c[4]
-                    if _xy_gap2(ak[0], ak[1], d[0], d[1], cx, cy) >= c[5]:
+                    cx, cy, r = row[SHAPE], row[SHAPE + 1], row[SHAPE + 2]
+                    z0, z1 = row[SHAPE + 3], row[SHAPE + 4]
+                    if _xy_gap2(ak[0], ak[1], d[0], d[1], cx, cy) >= row[SHAPE + 5]:
                         continue
                     verdict = _cylinder_verdict(
                         ak[0], ak[1], ak[2], d[0], d[1], d[2], cx, cy, r, z0, z1, delta, rims
@@ -387,10 +377,9 @@ def obstacles_free(
                                 tori[n_tori, 4] = r
                                 n_tori += 1
                 elif m < first_prism:
-                    j = m - first_box
-                    verdict = _box_verdict(ak, d, planes_low, planes_high, j)
+                    verdict = _box_verdict(ak, d, row, slabs)
                     if verdict == PENDING:
-                        hit = _box_hit(ak, d, boxes[j, 0], boxes[j, 1], delta)
+                        hit = _box_hit(ak, d, row, delta)
                     else:
                         hit = verdict == HIT
                 else:

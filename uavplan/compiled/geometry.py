@@ -55,7 +55,7 @@ def _table(values, columns: int) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(-1, columns))
 
 
-_NO_DISTANCES = np.zeros((1, 1))
+_NO_DISTANCES = np.zeros((1, 0))  # no distances known
 _NO_GRID = np.zeros(1, dtype=np.int64)
 
 
@@ -66,41 +66,41 @@ class CompiledSegmentChecker(SegmentChecker):
     def __init__(self, space: Space):
         super().__init__(space)
         c, b, s = self.cylinders, self.boxes, _segments
-        # The world in a few arrays: the kernel's dispatch costs about as much per argument as
-        # a numpy call, so it takes few (columns: uavplan.compiled._segments).
-        table = np.empty((self.obstacle_count, s.OBSTACLE_COLUMNS))
+        # The world in four arrays: the kernel's dispatch costs about as much per argument as
+        # a numpy call, so it takes few (their columns: uavplan.compiled._segments).
+        table = np.zeros((self.obstacle_count, s.OBSTACLE_COLUMNS))
         table[:, s.CENTER : s.CENTER + 3] = self.bound_centers
         table[:, s.BOUND2] = self.bound_radii2
         table[:, s.EXACT2] = self.exact_radii2
         table[:, s.BOX_LOW : s.BOX_LOW + 3] = self.box_low
         table[:, s.BOX_HIGH : s.BOX_HIGH + 3] = self.box_high
-        cylinders = np.column_stack(
-            [c.centers.reshape(-1, 2), c.radii, c.z_min, c.z_max, self.cylinder_reach2]
-        )
-        planes = np.ascontiguousarray(np.stack(self.box_planes), dtype=np.float64)
-        boxes = np.ascontiguousarray(np.stack([b.mins, b.maxs], axis=1), dtype=np.float64)
+        first_box = self.sphere_count + self.cylinder_count
+        cylinders = table[self.sphere_count : first_box, s.SHAPE :]
+        cylinders[:, :2] = c.centers.reshape(-1, 2)
+        cylinders[:, 2:6] = np.column_stack([c.radii, c.z_min, c.z_max, self.cylinder_reach2])
+        boxes = table[first_box : self.first_prism, s.SHAPE :]
+        boxes[:, :3], boxes[:, 3:6] = b.mins, b.maxs
+        low, high = self.box_planes  # (3, B, S) each
+        slabs = low.shape[2]
+        for slab in range(slabs):
+            base = s.PLANES - s.SHAPE + 6 * slab
+            boxes[:, base : base + 3] = low[:, :, slab].T
+            boxes[:, base + 3 : base + 6] = high[:, :, slab].T
         params = np.zeros(s.ORIGIN + 3)
         params[s.DELTA] = self.delta
         params[s.OFFSET] = self.certificate_offset
-        ints = np.zeros(s.DIMS + 3, dtype=np.int64)
+        ints = np.zeros(s.INTS, dtype=np.int64)
         ints[: s.DIMS] = [self.sphere_count, self.cylinder_count, len(b.mins), len(self.prisms)]
-        starts = items = _NO_GRID
+        ints[s.SLABS] = slabs
+        grid = _NO_GRID
         if self.grid is not None:
             params[s.CELL] = self.grid.cell
             params[s.ORIGIN :] = self.grid.origin
-            ints[s.DIMS :] = self.grid.dims
-            starts = np.ascontiguousarray(self.grid.starts, dtype=np.int64)
-            items = np.ascontiguousarray(self.grid.items, dtype=np.int64)
-        self._world = (
-            table,
-            np.ascontiguousarray(cylinders, dtype=np.float64).reshape(-1, s.CYLINDER_COLUMNS),
-            planes,
-            boxes.reshape(-1, 2, 3),
-            params,
-            ints,
-            starts,
-            items,
-        )
+            ints[s.DIMS : s.DIMS + 3] = self.grid.dims
+            ints[s.STARTS] = len(self.grid.starts)
+            grid = np.concatenate([self.grid.starts, self.grid.items]).astype(np.int64)
+        self._world = (table, params, ints, np.ascontiguousarray(grid))
+        self._count = self.obstacle_count
 
     def free(
         self,
@@ -131,17 +131,13 @@ class CompiledSegmentChecker(SegmentChecker):
 
     def _obstacles_free(self, a, b, distances_a, distances_b) -> np.ndarray:
         """``obstacles_free`` of (K, 3) float64 C-contiguous ``a``, ``b``."""
-        if self.obstacle_count == 0:
+        if self._count == 0:
             return np.ones(len(a), dtype=bool)
-        use = distances_a is not None
-        if use:
-            side_a, side_b = (
-                _table(distances_a, self.obstacle_count),
-                _table(distances_b, self.obstacle_count),
-            )
+        if distances_a is not None:
+            side_a, side_b = _table(distances_a, self._count), _table(distances_b, self._count)
         else:
             side_a = side_b = _NO_DISTANCES
-        free, tori, pairs = _segments.obstacles_free(a, b, side_a, side_b, use, *self._world)
+        free, tori, pairs = _segments.obstacles_free(a, b, side_a, side_b, *self._world)
         if len(tori):
             self._settle_tori(a, b, free, tori)
         if len(pairs):
