@@ -326,3 +326,11 @@ def _box_gap2(reference, a, d, low, high) -> float:
             (below, middle) if reference._pairs_hit_boxes(*one, middle)[0] else (middle, above)
         )
     return above * above
+
+
+def test_warm_up_compiles_every_kernel_of_the_module():
+    from uavplan.compiled import _points, _segments, geometry
+
+    geometry.warm_up()
+    kernels = (_segments.obstacles_free, _points.general_distances, _points.split_distances)
+    assert all(len(kernel.signatures) == 1 for kernel in (*kernels, _points.normals))

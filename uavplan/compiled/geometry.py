@@ -188,3 +188,26 @@ class CompiledPointField(PointField):
             return super().normals(point, obstacles)  # its non-prism part comes back here
         point = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(3))
         return _points.normals(point, obstacles, self._centers, self._mixing, self._half)
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel of this module, on a world of one sphere,
+    one cylinder and one box: each kernel has one signature, so later worlds reuse them."""
+    from uavplan.geometry import Boxes, Cylinders, Geometry, Spheres
+
+    world = Geometry(
+        np.zeros(3),
+        np.full(3, 10.0),
+        0.5,
+        10.0,
+        spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
+        cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
+        boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
+        engine="compiled",
+    )
+    points = np.array([[0.5, 0.5, 0.5], [9.5, 9.5, 9.5]])
+    field, checker = world.point_field, world.segment_checker
+    distances = field.signed_distances(points)  # the general formula (few pairs)
+    field.signed_distances(np.zeros((SPLIT_MIN, 3)))  # the kind-by-kind one
+    field.normals(points[0], np.arange(3))
+    checker.free(points[:1], points[1:], distances[:1], distances[1:])
