@@ -14,8 +14,9 @@ engines, the ratio, and whether every answer agreed.
 
 ``samples``: the generated city worlds ``--seed``, ``--seed`` + 1, ... (``uavplan bench
 --generate city:W --seed S``'s worlds), each planner ``--runs`` runs (run i: seed S + i) of
-``--iterations`` samples; printed: median µs per sample (run time over samples), both engines,
-and whether every run's path has the same bytes in both.
+``--iterations`` samples; printed: median µs per sample (the search's run time over its
+samples, as ``uavplan bench`` reports it; and the process time over samples, steadier on a shared
+machine), both engines, and whether every run's path has the same bytes in both.
 """
 
 from __future__ import annotations
@@ -135,6 +136,7 @@ def samples_table(worlds: int, seed: int, runs: int, iterations: int, planners: 
             for run in range(runs):
                 paths = {}
                 for engine in engines:
+                    started = time.process_time()
                     result, _ = plan(
                         pair[engine],
                         preset,
@@ -143,15 +145,20 @@ def samples_table(worlds: int, seed: int, runs: int, iterations: int, planners: 
                         seed + run,
                         setup,
                     )
-                    cost.setdefault((name, engine), []).append(
-                        1e6 * result.time_s / max(result.samples, 1)
-                    )
+                    cpu = time.process_time() - started
+                    samples = max(result.samples, 1)
+                    cost.setdefault((name, engine), []).append(1e6 * result.time_s / samples)
+                    cost.setdefault((name, engine, "cpu"), []).append(1e6 * cpu / samples)
                     paths[engine] = None if result.path is None else result.path.tobytes()
                 same &= paths["numpy"] == paths["compiled"]
-    print("planner        numpy µs/sample  compiled µs/sample  ratio")
+    print("planner        µs/sample: numpy  compiled  ratio  (CPU: numpy  compiled  ratio)")
     for name in planners.split(","):
-        numpy_us, compiled_us = (float(np.median(cost[(name, e)])) for e in engines)
-        print(f"{name:14s} {numpy_us:15.0f}  {compiled_us:18.0f}  {numpy_us / compiled_us:5.2f}")
+        wall = [float(np.median(cost[(name, e)])) for e in engines]
+        cpu = [float(np.median(cost[(name, e, "cpu")])) for e in engines]
+        print(
+            f"{name:14s} {wall[0]:16.0f}  {wall[1]:8.0f}  {wall[0] / wall[1]:5.2f}"
+            f"        {cpu[0]:5.0f}  {cpu[1]:8.0f}  {cpu[0] / cpu[1]:5.2f}"
+        )
     print(f"same paths, byte for byte: {same}")
 
 
