@@ -171,6 +171,12 @@ class CompiledPointField(PointField):
         self._half = contiguous(self.half, dtype=np.float64).reshape(-1, 3)
         self._counts = np.array(self._kinds, dtype=np.int64)
 
+    def signed_distances(self, points: np.ndarray) -> np.ndarray:
+        """``PointField.signed_distances``: (N, M) for the (N, 3) points."""
+        if len(self.prisms):  # numpy's prisms, concatenated after the rest
+            return super().signed_distances(points)
+        return self._analytic_distances(points)
+
     def _analytic_distances(self, p: np.ndarray) -> np.ndarray:
         """(N, M') signed distances to the spheres, cylinders and boxes, for (N, 3) points: the
         formula numpy's field would take for these points, compiled."""
