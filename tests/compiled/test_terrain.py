@@ -101,3 +101,18 @@ def test_empty_inputs():
     assert compiled.lowest_heights(terrain, none, none).shape == (0,)
     assert compiled.ground(terrain, np.zeros((0, 2))).shape == (0,)
     assert compiled.points_clear(terrain, none, 10.0).shape == (0,)
+
+
+def test_a_compiled_terrain_answers_as_the_numpy_one():
+    for rng, terrain, a, b in cases(24_600, 20):
+        fast = compiled.CompiledTerrain.of(terrain)
+        assert compiled.CompiledTerrain.of(fast) is fast
+        scale = float(rng.uniform(1.0, 5000.0))
+        assert np.array_equal(fast.segments_clear(a, b, scale), terrain.segments_clear(a, b, scale))
+        assert np.array_equal(fast.points_clear(a, scale), terrain.points_clear(a, scale))
+        assert same_bits(fast.lowest_heights(a, b), terrain.lowest_heights(a, b))
+        assert same_bits(fast.distance_bound(a), terrain.distance_bound(a))
+        assert same_bits(fast.ground(a[:, :2]), terrain.ground(a[:, :2]))
+        assert same_bits(fast.normal(a[0]), terrain.normal(a[0]))
+        low, high = np.minimum(a[0, :2], b[0, :2]), np.maximum(a[0, :2], b[0, :2])
+        assert fast.ground_range(low, high) == terrain.ground_range(low, high)

@@ -8,11 +8,16 @@ in order along the segment, are merged (the sorted parameters numpy builds with 
 block broad phase (``Terrain._block_highest``) and the cells' bilinear coefficients
 (``Terrain._cells``) are the numpy engine's own cached arrays, so a compiled test adds no
 per-world set-up.
+
+``CompiledTerrain`` is a ``Terrain`` whose tests are these kernels: a compiled world's geometry
+holds one in place of its terrain, and every caller runs compiled unchanged.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -194,49 +199,59 @@ def _rows(points: np.ndarray, width: int = 3) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, width))
 
 
-def _frame(terrain: Terrain) -> tuple:
-    return (
-        np.ascontiguousarray(terrain.heights, dtype=np.float64),
-        float(terrain.x0),
-        float(terrain.y0),
-        float(terrain.dx),
-        float(terrain.dy),
-    )
+@dataclass(frozen=True)
+class _Arrays:
+    """A terrain's kernel arguments: ``heights`` (NY, NX), ``cells`` (NY−1, NX−1, 4) the
+    cells' bilinear coefficients, ``blocks`` (BY, BX) the blocks' highest nodes (float64,
+    C-contiguous), the highest node and the grid's origin and spacing."""
+
+    heights: np.ndarray
+    cells: np.ndarray
+    blocks: np.ndarray
+    highest: float
+    frame: tuple[float, float, float, float]  # x0, y0, dx, dy
+
+    @staticmethod
+    def of(terrain: Terrain) -> _Arrays:
+        contiguous = np.ascontiguousarray
+        return _Arrays(
+            heights=contiguous(terrain.heights, dtype=np.float64),
+            cells=contiguous(terrain._cells, dtype=np.float64),
+            blocks=contiguous(terrain._block_highest, dtype=np.float64),
+            highest=terrain.highest,
+            frame=(float(terrain.x0), float(terrain.y0), float(terrain.dx), float(terrain.dy)),
+        )
+
+
+def _arrays(terrain: Terrain) -> _Arrays:
+    return terrain.kernel_arrays if isinstance(terrain, CompiledTerrain) else _Arrays.of(terrain)
 
 
 def lowest_heights(terrain: Terrain, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(K,) ``Terrain.lowest_heights``, bit for bit."""
-    _, x0, y0, dx, dy = _frame(terrain)
-    cells = np.ascontiguousarray(terrain._cells, dtype=np.float64)
-    return lowest_heights_kernel(cells, x0, y0, dx, dy, _rows(a), _rows(b))
+    arrays = _arrays(terrain)
+    return lowest_heights_kernel(arrays.cells, *arrays.frame, _rows(a), _rows(b))
 
 
 def segments_clear(terrain: Terrain, a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
     """(K,) ``Terrain.segments_clear``: the same booleans on every input."""
-    _, x0, y0, dx, dy = _frame(terrain)
+    arrays = _arrays(terrain)
     need = terrain.clearance - TOLERANCE * scale
     return segments_clear_kernel(
-        np.ascontiguousarray(terrain._cells, dtype=np.float64),
-        np.ascontiguousarray(terrain._block_highest, dtype=np.float64),
-        terrain.highest,
-        x0,
-        y0,
-        dx,
-        dy,
-        float(need),
-        _rows(a),
-        _rows(b),
+        arrays.cells, arrays.blocks, arrays.highest, *arrays.frame, float(need), _rows(a), _rows(b)
     )
 
 
 def ground(terrain: Terrain, xy: np.ndarray) -> np.ndarray:
     """(N,) ``Terrain.ground``, bit for bit."""
-    return ground_kernel(*_frame(terrain), _rows(xy, np.shape(xy)[-1]))
+    arrays = _arrays(terrain)
+    return ground_kernel(arrays.heights, *arrays.frame, _rows(xy, np.shape(xy)[-1]))
 
 
 def height_above(terrain: Terrain, points: np.ndarray) -> np.ndarray:
     """(N,) ``Terrain.height_above``, bit for bit."""
-    return height_above_kernel(*_frame(terrain), _rows(points))
+    arrays = _arrays(terrain)
+    return height_above_kernel(arrays.heights, *arrays.frame, _rows(points))
 
 
 def points_clear(terrain: Terrain, points: np.ndarray, scale: float) -> np.ndarray:
@@ -256,4 +271,39 @@ def distance_bound(terrain: Terrain, points: np.ndarray) -> np.ndarray:
 
 def normal(terrain: Terrain, point: np.ndarray) -> np.ndarray:
     """(3,) ``Terrain.normal``, bit for bit."""
-    return normal_kernel(*_frame(terrain), np.ascontiguousarray(point, dtype=np.float64)[:3])
+    arrays = _arrays(terrain)
+    p = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(-1)[:3])
+    return normal_kernel(arrays.heights, *arrays.frame, p)
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledTerrain(Terrain):
+    """A ``Terrain`` whose point and segment tests run the kernels above: the same values
+    and verdicts, so a compiled world's geometry can hold it in place of the numpy one and
+    every caller (the segment checker, ``geometry.points_free`` and ``ground_gap``, the
+    potential field's ``normal``) runs compiled without knowing it."""
+
+    @staticmethod
+    def of(terrain: Terrain) -> CompiledTerrain:
+        if isinstance(terrain, CompiledTerrain):
+            return terrain
+        return CompiledTerrain(**{f.name: getattr(terrain, f.name) for f in fields(Terrain)})
+
+    @cached_property
+    def kernel_arrays(self) -> _Arrays:
+        return _Arrays.of(self)
+
+    def ground(self, xy: np.ndarray) -> np.ndarray:
+        return ground(self, xy)
+
+    def height_above(self, points: np.ndarray) -> np.ndarray:
+        return height_above(self, points)
+
+    def normal(self, point: np.ndarray) -> np.ndarray:
+        return normal(self, point)
+
+    def segments_clear(self, a: np.ndarray, b: np.ndarray, scale: float) -> np.ndarray:
+        return segments_clear(self, a, b, scale)
+
+    def lowest_heights(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return lowest_heights(self, a, b)
