@@ -9,6 +9,9 @@ random crest height and a pass), wavy foothills, 8 random towers (vertical cylin
 the flat twin), and start and goal 30 m above the ground.
 
 Usage: python scripts/terrain_worlds.py [--worlds 300] [--seed 23700] [--iterations 500]
+    [--engine numpy|compiled]
+
+``--engine`` runs both worlds of each pair with that engine's tests (``World.with_engine``).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from terrain_reference import reference_lowest  # noqa: E402
 
+from uavplan.engines import ENGINES  # noqa: E402
 from uavplan.run import RunSettings, plan_mission  # noqa: E402
 from uavplan.settings import RunChoices  # noqa: E402
 from uavplan.world import load_world  # noqa: E402
@@ -107,6 +111,7 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=300)
     parser.add_argument("--seed", type=int, default=23_700)
     parser.add_argument("--iterations", type=int, default=500)
+    parser.add_argument("--engine", choices=ENGINES, default="numpy")
     args = parser.parse_args()
     below = {p: 0 for p in PLANNERS}
     crashes = {p: 0 for p in PLANNERS}
@@ -117,7 +122,8 @@ def main() -> None:
         for index in range(args.worlds):
             rng = np.random.default_rng([args.seed, index])
             world_file, flat_file = write_world(folder, rng, index)
-            world, flat = load_world(world_file), load_world(flat_file)
+            world = load_world(world_file).with_engine(args.engine)
+            flat = load_world(flat_file).with_engine(args.engine)
             band = 1e-9 * world.scale
             for planner in PLANNERS:
                 choices = RunChoices(planner=planner, seed=index, iterations=args.iterations)
@@ -146,7 +152,8 @@ def main() -> None:
     for planner in PLANNERS:
         r = ratios[planner] or [float("nan")]
         print(
-            f"{planner}: {args.worlds} worlds (seed {args.seed}, {args.iterations} samples): "
+            f"{planner}: {args.worlds} worlds (seed {args.seed}, {args.iterations} samples, "
+            f"{args.engine} engine): "
             f"segments below the clearance {below[planner]}, crashes {crashes[planner]}, "
             f"unsolved {unsolved[planner]}; time per sample / flat twin's, over the "
             f"{len(ratios[planner])} pairs that drew the whole budget: median "

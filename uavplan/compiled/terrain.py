@@ -77,8 +77,9 @@ def _piece_lowest(cells, nx, ny, sx, sy, du, dv, az, dz, t0, t1):
 
 
 @jit
-def _lowest(cells, x0, y0, dx, dy, a, b, k):
-    """Segment k's least height above the ground (``Terrain.lowest_heights`` for one row)."""
+def _lowest(cells, x0, y0, dx, dy, a, b, k, stop_below):
+    """Segment k's least height above the ground (``Terrain.lowest_heights`` for one row);
+    or, once a piece is lower than ``stop_below``, that piece's (enough for a verdict)."""
     ny, nx = cells.shape[0] + 1, cells.shape[1] + 1
     scale_x, scale_y = 1.0 / dx, 1.0 / dy
     sx, sy = (a[k, 0] - x0) * scale_x, (a[k, 1] - y0) * scale_y
@@ -87,24 +88,25 @@ def _lowest(cells, x0, y0, dx, dy, a, b, k):
     low_x, count_x = _crossing_range(sx, du, nx)
     low_y, count_y = _crossing_range(sy, dv, ny)
     # The pieces: consecutive parameters of {0, the crossings merged in order, 1}.
+    ix = iy = 0
+    tx = _crossing(low_x, count_x, sx, du, 0) if count_x else 2.0
+    ty = _crossing(low_y, count_y, sy, dv, 0) if count_y else 2.0
     lowest = 0.0
     t0 = 0.0
-    ix = iy = 0
     for piece_index in range(count_x + count_y + 1):
-        if ix < count_x and iy < count_y:
-            tx = _crossing(low_x, count_x, sx, du, ix)
-            ty = _crossing(low_y, count_y, sy, dv, iy)
-            if tx <= ty:
-                t1, ix = tx, ix + 1
-            else:
-                t1, iy = ty, iy + 1
-        elif ix < count_x:
-            t1, ix = _crossing(low_x, count_x, sx, du, ix), ix + 1
+        if ix < count_x and (iy >= count_y or tx <= ty):
+            t1 = tx
+            ix += 1
+            tx = _crossing(low_x, count_x, sx, du, ix) if ix < count_x else 2.0
         elif iy < count_y:
-            t1, iy = _crossing(low_y, count_y, sy, dv, iy), iy + 1
+            t1 = ty
+            iy += 1
+            ty = _crossing(low_y, count_y, sy, dv, iy) if iy < count_y else 2.0
         else:
             t1 = 1.0
         piece = _piece_lowest(cells, nx, ny, sx, sy, du, dv, az, dz, t0, t1)
+        if piece < stop_below:
+            return piece
         lowest = piece if piece_index == 0 else _min(lowest, piece)
         t0 = t1
     return lowest
@@ -115,7 +117,7 @@ def lowest_heights_kernel(cells, x0, y0, dx, dy, a, b):
     """(K,) least height above the ground along each segment a[k]→b[k] ((K, 3) each)."""
     out = np.empty(a.shape[0])
     for k in range(a.shape[0]):
-        out[k] = _lowest(cells, x0, y0, dx, dy, a, b, k)
+        out[k] = _lowest(cells, x0, y0, dx, dy, a, b, k, -np.inf)
     return out
 
 
@@ -143,7 +145,7 @@ def segments_clear_kernel(cells, blocks, highest, x0, y0, dx, dy, need, a, b):
         if _min(a[k, 2], b[k, 2]) >= bound + need:
             out[k] = True
         else:
-            out[k] = _lowest(cells, x0, y0, dx, dy, a, b, k) >= need
+            out[k] = _lowest(cells, x0, y0, dx, dy, a, b, k, need) >= need
     return out
 
 
