@@ -29,13 +29,13 @@ from uavplan.prisms import Prisms
 @jit
 def _max(a, b):
     """numpy's ``maximum`` of two floats: NaN if either is, else ``b`` unless a > b."""
-    return a if (a > b or a != a) else b
+    return a if (a > b) | (a != a) else b
 
 
 @jit
 def _min(a, b):
     """numpy's ``minimum`` of two floats: NaN if either is, else ``b`` unless a < b."""
-    return a if (a < b or a != a) else b
+    return a if (a < b) | (a != a) else b
 
 
 @jit
@@ -53,7 +53,7 @@ def _edge_term(px, py, start, step, inv_length2, slope, k):
     wx, wy = px - sx, py - sy
     t = _min(_max((wx * ux + wy * uy) * inv_length2[k], 0.0), 1.0)
     gx, gy = wx - t * ux, wy - t * uy
-    crosses = ((sy > py) != (sy + uy > py)) and (px < sx + (py - sy) * slope[k])
+    crosses = ((sy > py) != (sy + uy > py)) & (px < sx + (py - sy) * slope[k])
     return gx * gx + gy * gy, t, crosses
 
 
@@ -72,6 +72,20 @@ def _horizontal(px, py, j, start, step, inv_length2, slope, first, count):
         inside ^= crosses
     horizontal = math.sqrt(least)
     return (-horizontal if inside else horizontal), best, best_t
+
+
+@jit
+def _horizontal_distance(px, py, j, start, step, inv_length2, slope, first, count):
+    """Prism j's signed horizontal distance at (px, py) (``_horizontal`` without the nearest
+    edge, for the distances alone: no branch in the loop)."""
+    least = np.inf
+    inside = False
+    for k in range(first[j], first[j] + count[j]):
+        d2, _, crosses = _edge_term(px, py, start, step, inv_length2, slope, k)
+        least = _min(least, d2)
+        inside ^= crosses
+    horizontal = math.sqrt(least)
+    return -horizontal if inside else horizontal
 
 
 @jit
@@ -94,7 +108,9 @@ def signed_distances_kernel(start, step, inv_length2, slope, first, count, z_min
     for n in range(points.shape[0]):
         px, py, pz = points[n, 0], points[n, 1], points[n, 2]
         for j in range(first.shape[0]):
-            horizontal, _, _ = _horizontal(px, py, j, start, step, inv_length2, slope, first, count)
+            horizontal = _horizontal_distance(
+                px, py, j, start, step, inv_length2, slope, first, count
+            )
             out[n, j] = _capped(horizontal, _vertical(pz, z_min[j], z_max[j]))
     return out
 
@@ -290,7 +306,9 @@ def pairs_hit_kernel(start, step, inv_length2, slope, first, count, z_min, z_max
             ex, ey, ez = a[q, 0], a[q, 1], a[q, 2]
             if end == 1:
                 ex, ey, ez = ex + d[q, 0], ey + d[q, 1], ez + d[q, 2]
-            horizontal, _, _ = _horizontal(ex, ey, j, start, step, inv_length2, slope, first, count)
+            horizontal = _horizontal_distance(
+                ex, ey, j, start, step, inv_length2, slope, first, count
+            )
             if _capped(horizontal, _vertical(ez, z0, z1)) < delta:
                 hit = True
                 break

@@ -28,13 +28,13 @@ from uavplan.terrain import BLOCK, TOLERANCE, Terrain
 @jit
 def _max(a, b):
     """numpy's ``maximum`` of two floats: NaN if either is, else ``b`` unless a > b."""
-    return a if (a > b or a != a) else b
+    return a if (a > b) | (a != a) else b
 
 
 @jit
 def _min(a, b):
     """numpy's ``minimum`` of two floats: NaN if either is, else ``b`` unless a < b."""
-    return a if (a < b or a != a) else b
+    return a if (a < b) | (a != a) else b
 
 
 @jit
