@@ -217,9 +217,8 @@ def _enters_open(ax, ay, cx, cy, j, start, step, inv_length2, slope, first, coun
     """Without a margin: does the slab part (ax, ay) + u (cx, cy), u in [0, 1], have a piece
     between consecutive boundary hits whose midpoint is strictly inside prism j's footprint?
     ``buffer``: scratch of at least count[j] + 2 floats."""
-    hits = 0
-    buffer[hits] = 0.0
-    buffer[hits + 1] = 1.0
+    # The hits' parameters, kept sorted by insertion (a handful: no sort routine to compile).
+    buffer[0], buffer[1] = 0.0, 1.0
     hits = 2
     for k in range(first[j], first[j] + count[j]):
         sx, sy = start[k, 0], start[k, 1]
@@ -230,11 +229,14 @@ def _enters_open(ax, ay, cx, cy, j, start, step, inv_length2, slope, first, coun
             u = (py * ux - px * uy) / denom
             v = (py * cx - px * cy) / denom
             if u >= 0 and u <= 1 and v >= 0 and v <= 1:
-                buffer[hits] = u
+                at = hits
+                while at > 0 and buffer[at - 1] > u:
+                    buffer[at] = buffer[at - 1]
+                    at -= 1
+                buffer[at] = u
                 hits += 1
-    u_sorted = np.sort(buffer[:hits])
     for i in range(hits - 1):
-        u0, u1 = u_sorted[i], u_sorted[i + 1]
+        u0, u1 = buffer[i], buffer[i + 1]
         if u1 > u0:
             half = 0.5 * (u0 + u1)
             if _strictly_inside(
