@@ -113,11 +113,3 @@ def test_empty_inputs():
     assert compiled.normals(p, points[0], np.zeros(0, dtype=int)).shape == (0, 3)
     got = compiled.pairs_hit(p, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), 0.5)
     assert got.shape == (0,) and got.dtype == bool
-
-
-def test_max_and_min_are_numpys_even_for_signed_zeros_and_nan():
-    values = np.array([-0.0, 0.0, np.nan, 1.0, -1.0])
-    for x in values:
-        for y in values:
-            assert same_bits(compiled._max(x, y), np.maximum(x, y)), (x, y)
-            assert same_bits(compiled._min(x, y), np.minimum(x, y)), (x, y)

@@ -10,9 +10,8 @@ each prism's ``first`` edge and edge ``count`` (P,) int64, and ``z_min``, ``z_ma
 wrappers convert every argument to float64 (int64 for indices) C-contiguous arrays, so each
 kernel has one signature and compiles once.
 
-numpy's ``maximum`` and ``minimum`` return their second argument when the two are equal (so
-max(−0.0, 0.0) is 0.0) and propagate NaN; ``_max`` and ``_min`` below do the same, so that even
-the sign of a zero matches. numpy's three-term ``einsum`` adds (x0·y0 + x2·y2) + x1·y1;
+``_max`` and ``_min`` are numpy's ``maximum`` and ``minimum`` (``uavplan.compiled.ufuncs``), so
+that even the sign of a zero matches. numpy's three-term ``einsum`` adds (x0·y0 + x2·y2) + x1·y1;
 ``_dot`` adds in that order.
 """
 
@@ -23,19 +22,10 @@ import math
 import numpy as np
 
 from uavplan.compiled import jit
+from uavplan.compiled.ufuncs import kernel_array
+from uavplan.compiled.ufuncs import maximum as _max
+from uavplan.compiled.ufuncs import minimum as _min
 from uavplan.prisms import Prisms
-
-
-@jit
-def _max(a, b):
-    """numpy's ``maximum`` of two floats: NaN if either is, else ``b`` unless a > b."""
-    return a if (a > b) | (a != a) else b
-
-
-@jit
-def _min(a, b):
-    """numpy's ``minimum`` of two floats: NaN if either is, else ``b`` unless a < b."""
-    return a if (a < b) | (a != a) else b
 
 
 @jit
@@ -75,15 +65,23 @@ def _horizontal(px, py, j, start, step, inv_length2, slope, first, count):
 
 
 @jit
-def _horizontal_distance(px, py, j, start, step, inv_length2, slope, first, count):
-    """Prism j's signed horizontal distance at (px, py) (``_horizontal`` without the nearest
-    edge, for the distances alone: no branch in the loop)."""
+def _footprint(px, py, j, start, step, inv_length2, slope, first, count):
+    """The least squared distance from (px, py) to prism j's edges, and whether the point is
+    inside the footprint (odd crossings); no branch in the loop."""
     least = np.inf
     inside = False
     for k in range(first[j], first[j] + count[j]):
         d2, _, crosses = _edge_term(px, py, start, step, inv_length2, slope, k)
         least = _min(least, d2)
         inside ^= crosses
+    return least, inside
+
+
+@jit
+def _horizontal_distance(px, py, j, start, step, inv_length2, slope, first, count):
+    """Prism j's signed horizontal distance at (px, py) (``_horizontal`` without the nearest
+    edge, for the distances alone)."""
+    least, inside = _footprint(px, py, j, start, step, inv_length2, slope, first, count)
     horizontal = math.sqrt(least)
     return -horizontal if inside else horizontal
 
@@ -203,12 +201,7 @@ def _segments_gap2(p0, p1, p2, e0, e1, e2, q0, q1, q2, f0, f1, f2):
 @jit
 def _strictly_inside(x, y, j, start, step, inv_length2, slope, first, count):
     """Is (x, y) strictly inside prism j's footprint (odd crossings, off every edge)?"""
-    least = np.inf
-    inside = False
-    for k in range(first[j], first[j] + count[j]):
-        d2, _, crosses = _edge_term(x, y, start, step, inv_length2, slope, k)
-        least = _min(least, d2)
-        inside ^= crosses
+    least, inside = _footprint(x, y, j, start, step, inv_length2, slope, first, count)
     return inside and least > 0
 
 
@@ -343,18 +336,17 @@ def edge_arrays(prisms: Prisms) -> tuple[np.ndarray, ...]:
     """The kernels' first eight arguments for ``prisms``: start (E, 2), step (E, 2),
     inv_length2 (E,), slope (E,), first (P,), count (P,), z_min (P,), z_max (P,)."""
     e = prisms.edges
-    floats = (e.start, e.step, e.inv_length2, e.slope)
     return (
-        *(np.ascontiguousarray(x, dtype=np.float64) for x in floats),
-        np.ascontiguousarray(e.first, dtype=np.int64),
-        np.ascontiguousarray(e.count, dtype=np.int64),
-        np.ascontiguousarray(prisms.z_min, dtype=np.float64),
-        np.ascontiguousarray(prisms.z_max, dtype=np.float64),
+        *(kernel_array(x) for x in (e.start, e.step, e.inv_length2, e.slope)),
+        kernel_array(e.first, np.int64),
+        kernel_array(e.count, np.int64),
+        kernel_array(prisms.z_min),
+        kernel_array(prisms.z_max),
     )
 
 
 def _points(points: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
+    return kernel_array(np.asarray(points, dtype=np.float64).reshape(-1, 3))
 
 
 def signed_distances(prisms: Prisms, points: np.ndarray) -> np.ndarray:
@@ -375,16 +367,16 @@ def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarr
 
 def normals(prisms: Prisms, point: np.ndarray, index: np.ndarray) -> np.ndarray:
     """(K, 3) ``uavplan.prisms.normals``, bit for bit."""
-    index = np.ascontiguousarray(index, dtype=np.int64).reshape(-1)
+    index = kernel_array(np.asarray(index, dtype=np.int64).reshape(-1), np.int64)
     if len(index) == 0:
         return np.zeros((0, 3))
-    p = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(3))
+    p = kernel_array(np.asarray(point, dtype=np.float64).reshape(3))
     return normals_kernel(*edge_arrays(prisms), p, index)
 
 
 def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta: float):
     """(Q,) ``uavplan.prisms.pairs_hit``: the same booleans on every input."""
-    j = np.ascontiguousarray(j, dtype=np.int64).reshape(-1)
+    j = kernel_array(np.asarray(j, dtype=np.int64).reshape(-1), np.int64)
     if len(j) == 0:
         return np.zeros(0, dtype=bool)
     return pairs_hit_kernel(*edge_arrays(prisms), _points(a), _points(d), j, float(delta))

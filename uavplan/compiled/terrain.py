@@ -22,19 +22,10 @@ from functools import cached_property
 import numpy as np
 
 from uavplan.compiled import jit
+from uavplan.compiled.ufuncs import kernel_array
+from uavplan.compiled.ufuncs import maximum as _max
+from uavplan.compiled.ufuncs import minimum as _min
 from uavplan.terrain import BLOCK, TOLERANCE, Terrain
-
-
-@jit
-def _max(a, b):
-    """numpy's ``maximum`` of two floats: NaN if either is, else ``b`` unless a > b."""
-    return a if (a > b) | (a != a) else b
-
-
-@jit
-def _min(a, b):
-    """numpy's ``minimum`` of two floats: NaN if either is, else ``b`` unless a < b."""
-    return a if (a < b) | (a != a) else b
 
 
 @jit
@@ -198,7 +189,7 @@ def normal_kernel(heights, x0, y0, dx, dy, point):
 
 
 def _rows(points: np.ndarray, width: int = 3) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, width))
+    return kernel_array(np.asarray(points, dtype=np.float64).reshape(-1, width))
 
 
 @dataclass(frozen=True)
@@ -215,11 +206,10 @@ class _Arrays:
 
     @staticmethod
     def of(terrain: Terrain) -> _Arrays:
-        contiguous = np.ascontiguousarray
         return _Arrays(
-            heights=contiguous(terrain.heights, dtype=np.float64),
-            cells=contiguous(terrain._cells, dtype=np.float64),
-            blocks=contiguous(terrain._block_highest, dtype=np.float64),
+            heights=kernel_array(terrain.heights),
+            cells=kernel_array(terrain._cells),
+            blocks=kernel_array(terrain._block_highest),
             highest=terrain.highest,
             frame=(float(terrain.x0), float(terrain.y0), float(terrain.dx), float(terrain.dy)),
         )
@@ -274,7 +264,7 @@ def distance_bound(terrain: Terrain, points: np.ndarray) -> np.ndarray:
 def normal(terrain: Terrain, point: np.ndarray) -> np.ndarray:
     """(3,) ``Terrain.normal``, bit for bit."""
     arrays = _arrays(terrain)
-    p = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(-1)[:3])
+    p = kernel_array(np.asarray(point, dtype=np.float64).reshape(-1)[:3])
     return normal_kernel(arrays.heights, *arrays.frame, p)
 
 
