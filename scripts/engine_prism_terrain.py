@@ -22,6 +22,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -52,15 +53,19 @@ def per_call_us(call: Callable[[], object], calls: int, repeats: int) -> float:
     return best * 1e6
 
 
-def row(name: str, numpy_us: float, compiled_us: float) -> None:
-    print(f"| {name} | {numpy_us:,.1f} | {compiled_us:,.1f} | {numpy_us / compiled_us:,.1f}× |")
-
-
 def same(x, y) -> bool:
     x, y = np.asarray(x), np.asarray(y)
     if x.dtype == bool:
         return np.array_equal(x, y)
     return x.shape == y.shape and np.array_equal(x.view(np.int64), y.view(np.int64))
+
+
+def compare(name: str, numpy_call: Callable, compiled_call: Callable, args) -> None:
+    """Check the compiled call's answer against numpy's, time both and print a table row."""
+    assert same(compiled_call(), numpy_call()), name
+    numpy_us = per_call_us(numpy_call, args.calls, args.repeats)
+    compiled_us = per_call_us(compiled_call, args.calls, args.repeats)
+    print(f"| {name} | {numpy_us:,.1f} | {compiled_us:,.1f} | {numpy_us / compiled_us:,.1f}× |")
 
 
 def prism_rows(label: str, world: World, rng: np.random.Generator, args) -> None:
@@ -77,28 +82,20 @@ def prism_rows(label: str, world: World, rng: np.random.Generator, args) -> None
     direction = rng.normal(0, 1, (count, 3))
     direction /= np.linalg.norm(direction, axis=1)[:, None]
     d = direction * rng.uniform(2.0, 20.0, (count, 1))
-    for size in SIZES:
-        args_ = (p, a[:size], d[:size], owner[:size], delta)
-        assert same(compiled_prisms.pairs_hit(*args_), prisms.pairs_hit(*args_))
-        row(
-            f"{label}: pairs_hit, {size} pairs",
-            per_call_us(lambda: prisms.pairs_hit(*args_), args.calls, args.repeats),  # noqa: B023
-            per_call_us(lambda: compiled_prisms.pairs_hit(*args_), args.calls, args.repeats),  # noqa: B023
+    point, near = a[:1], owner[:3]
+    calls = [
+        (f"pairs_hit, {size} pairs", "pairs_hit", (p, a[:size], d[:size], owner[:size], delta))
+        for size in SIZES
+    ]
+    calls.append((f"signed_distances, 1 point × {len(p)} prisms", "signed_distances", (p, point)))
+    calls.append(("normals, 1 point × 3 prisms", "normals", (p, point[0], near)))
+    for name, function, arguments in calls:
+        compare(
+            f"{label}: {name}",
+            partial(getattr(prisms, function), *arguments),
+            partial(getattr(compiled_prisms, function), *arguments),
+            args,
         )
-    point = a[:1]
-    assert same(compiled_prisms.signed_distances(p, point), prisms.signed_distances(p, point))
-    row(
-        f"{label}: signed_distances, 1 point × {len(p)} prisms",
-        per_call_us(lambda: prisms.signed_distances(p, point), args.calls, args.repeats),
-        per_call_us(lambda: compiled_prisms.signed_distances(p, point), args.calls, args.repeats),
-    )
-    near = owner[:3]
-    assert same(compiled_prisms.normals(p, point[0], near), prisms.normals(p, point[0], near))
-    row(
-        f"{label}: normals, 1 point × 3 prisms",
-        per_call_us(lambda: prisms.normals(p, point[0], near), args.calls, args.repeats),
-        per_call_us(lambda: compiled_prisms.normals(p, point[0], near), args.calls, args.repeats),
-    )
 
 
 def terrain_rows(label: str, world: World, rng: np.random.Generator, args) -> None:
@@ -109,38 +106,31 @@ def terrain_rows(label: str, world: World, rng: np.random.Generator, args) -> No
     low = np.array([numpy_terrain.x0, numpy_terrain.y0]) + cell
     high = low + cell * [nx - 3, ny - 3]
     count = max(SIZES)
-    a_xy = rng.uniform(low, high, (count, 2))
-    angle = rng.uniform(0, 2 * np.pi, count)
-    length = rng.uniform(1.0, 20.0, count)[:, None] * cell.min()
-    b_xy = np.clip(a_xy + length * np.column_stack([np.cos(angle), np.sin(angle)]), low, high)
-    relief = float(np.ptp(numpy_terrain.heights))
-    need = numpy_terrain.clearance
-    a = np.column_stack(
-        [a_xy, numpy_terrain.ground(a_xy) + need + rng.normal(0, 0.1 * relief, count)]
-    )
-    b = np.column_stack(
-        [b_xy, numpy_terrain.ground(b_xy) + need + rng.normal(0, 0.1 * relief, count)]
-    )
-    scale = world.scale
-    for size in SIZES:
-        ends = (a[:size], b[:size], scale)
-        assert same(fast.segments_clear(*ends), numpy_terrain.segments_clear(*ends))
-        row(
-            f"{label}: segments_clear, {size} segments",
-            per_call_us(lambda: numpy_terrain.segments_clear(*ends), args.calls, args.repeats),  # noqa: B023
-            per_call_us(lambda: fast.segments_clear(*ends), args.calls, args.repeats),  # noqa: B023
-        )
-    point = a[:1]
-    for name, call in (
-        ("points_clear", lambda t: t.points_clear(point, scale)),
-        ("distance_bound", lambda t: t.distance_bound(point)),
-        ("normal", lambda t: t.normal(point[0])),
-    ):
-        assert same(call(fast), call(numpy_terrain))
-        row(
-            f"{label}: {name}, 1 point",
-            per_call_us(lambda: call(numpy_terrain), args.calls, args.repeats),  # noqa: B023
-            per_call_us(lambda: call(fast), args.calls, args.repeats),  # noqa: B023
+    ends = []
+    for _ in range(2):  # sample-sized segments (1-20 cells), ends around the clearance
+        xy = rng.uniform(low, high, (count, 2)) if not ends else ends[0][:, :2]
+        if ends:
+            angle = rng.uniform(0, 2 * np.pi, count)
+            length = rng.uniform(1.0, 20.0, count)[:, None] * cell.min()
+            xy = np.clip(xy + length * np.column_stack([np.cos(angle), np.sin(angle)]), low, high)
+        relief = float(np.ptp(numpy_terrain.heights))
+        z = numpy_terrain.ground(xy) + numpy_terrain.clearance
+        ends.append(np.column_stack([xy, z + rng.normal(0, 0.1 * relief, count)]))
+    a, b = ends
+    scale, point = world.scale, a[:1]
+    calls = [
+        (f"segments_clear, {size} segments", "segments_clear", (a[:size], b[:size], scale))
+        for size in SIZES
+    ]
+    calls.append(("points_clear, 1 point", "points_clear", (point, scale)))
+    calls.append(("distance_bound, 1 point", "distance_bound", (point,)))
+    calls.append(("normal, 1 point", "normal", (point[0],)))
+    for name, method, arguments in calls:
+        compare(
+            f"{label}: {name}",
+            partial(getattr(numpy_terrain, method), *arguments),
+            partial(getattr(fast, method), *arguments),
+            args,
         )
 
 
