@@ -3,11 +3,12 @@
     python scripts/engine_prism_terrain.py [--calls 2000] [--repeats 3] [--seed 24]
 
 The calls are the ones a growth step makes, at the sizes it makes them:
-- prisms (``uavplan.prisms`` / ``uavplan.compiled.prisms``): ``pairs_hit`` on 1, 10 and 40
+- prisms (``uavplan.prisms`` / ``uavplan.compiled.prisms`` on the world's ``CompiledPrisms``,
+  as a compiled checker holds them): ``pairs_hit`` on 1, 10 and 40
   (segment, prism) pairs (segments of 2-20 m beside the buildings, the world's margin), and
   ``signed_distances`` and ``normals`` (3 prisms) of one point, on the bundled Helsinki block
   (``envs/helsinki``) and on a generated ``buildings`` world (``--seed``);
-- terrain (``Terrain`` / ``uavplan.compiled.terrain``): ``segments_clear`` on 1, 10 and 40
+- terrain (``Terrain`` / its ``CompiledTerrain``): ``segments_clear`` on 1, 10 and 40
   segments (sample-sized: 1-20 cells, ends around the clearance), ``points_clear``,
   ``distance_bound`` and ``normal`` of one point, on the bundled 3″ Jacksboro DEM and on a 1″
   ridge world of ``scripts/terrain_worlds.py`` (``--seed``).
@@ -89,11 +90,12 @@ def prism_rows(label: str, world: World, rng: np.random.Generator, args) -> None
     ]
     calls.append((f"signed_distances, 1 point × {len(p)} prisms", "signed_distances", (p, point)))
     calls.append(("normals, 1 point × 3 prisms", "normals", (p, point[0], near)))
+    held = compiled_prisms.CompiledPrisms.of(p)  # what a compiled checker holds
     for name, function, arguments in calls:
         compare(
             f"{label}: {name}",
             partial(getattr(prisms, function), *arguments),
-            partial(getattr(compiled_prisms, function), *arguments),
+            partial(getattr(compiled_prisms, function), held, *arguments[1:]),
             args,
         )
 

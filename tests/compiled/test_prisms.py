@@ -75,9 +75,10 @@ def test_pairs_hit_matches_numpy(seed):
         k = np.repeat(np.arange(len(a)), len(p))
         m = np.tile(np.arange(len(p)), len(a))
         expected = reference.pairs_hit(p, a[k], d[k], m, delta)
-        got = compiled.pairs_hit(p, a[k], d[k], m, delta)
-        assert got.dtype == bool
-        assert np.array_equal(got, expected), np.flatnonzero(got != expected)[:5]
+        for shapes in (p, compiled.CompiledPrisms.of(p)):
+            got = compiled.pairs_hit(shapes, a[k], d[k], m, delta)
+            assert got.dtype == bool
+            assert np.array_equal(got, expected), np.flatnonzero(got != expected)[:5]
         assert 0 < expected.sum() < len(expected)
 
 
@@ -93,6 +94,9 @@ def test_distances_nearest_points_and_normals_have_numpy_bits(seed):
     points[:60, :2] = e.start[edge] + rng.choice([0.0, 0.5, 1.0], 60)[:, None] * e.step[edge]
     points[:30, 2] = p.z_max[e.owner[edge[:30]]]
     assert same_bits(compiled.signed_distances(p, points), reference.signed_distances(p, points))
+    held = compiled.CompiledPrisms.of(p)
+    assert compiled.CompiledPrisms.of(held) is held and len(held) == len(p)
+    assert same_bits(compiled.signed_distances(held, points), reference.signed_distances(p, points))
     got, expected = (
         compiled.nearest_surface_points(p, points),
         reference.nearest_surface_points(p, points),
@@ -100,7 +104,9 @@ def test_distances_nearest_points_and_normals_have_numpy_bits(seed):
     assert same_bits(got[0], expected[0]) and same_bits(got[1], expected[1])
     for point in points[::10]:
         index = rng.permutation(len(p))[: rng.integers(1, len(p) + 1)]
-        assert same_bits(compiled.normals(p, point, index), reference.normals(p, point, index))
+        expected = reference.normals(p, point, index)
+        assert same_bits(compiled.normals(p, point, index), expected)
+        assert same_bits(compiled.normals(held, point, index), expected)
 
 
 def test_empty_inputs():

@@ -8,7 +8,8 @@ The kernels take the flattened edge arrays ``Prisms.edges`` already holds (a ker
 take the dataclass): ``start`` (E, 2), ``step`` (E, 2), ``inv_length2`` (E,), ``slope`` (E,),
 each prism's ``first`` edge and edge ``count`` (P,) int64, and ``z_min``, ``z_max`` (P,). The
 wrappers convert every argument to float64 (int64 for indices) C-contiguous arrays, so each
-kernel has one signature and compiles once.
+kernel has one signature and compiles once; ``CompiledPrisms`` holds a world's converted edge
+arrays, for callers that test the same prisms many times.
 
 ``_max`` and ``_min`` are numpy's ``maximum`` and ``minimum`` (``uavplan.compiled.ufuncs``), so
 that even the sign of a zero matches. numpy's three-term ``einsum`` adds (x0·y0 + x2·y2) + x1·y1;
@@ -18,6 +19,7 @@ that even the sign of a zero matches. numpy's three-term ``einsum`` adds (x0·y0
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +28,11 @@ from uavplan.compiled.ufuncs import kernel_array
 from uavplan.compiled.ufuncs import maximum as _max
 from uavplan.compiled.ufuncs import minimum as _min
 from uavplan.prisms import Prisms
+
+# An edge is left out of the segment test when its box is farther from the segment's box than
+# δ + _SKIP_SLACK × (1 + the largest coordinate): far more than the rounding of a computed gap
+# (a few units in the last place of the coordinates), so leaving it out changes no verdict.
+_SKIP_SLACK = 1e-9
 
 
 @jit
@@ -310,14 +317,28 @@ def pairs_hit_kernel(start, step, inv_length2, slope, first, count, z_min, z_max
         if hit:
             out[q] = True
             continue
-        # An edge within δ: the vertical edges, the floor's and the roof's.
+        # An edge within δ: the vertical edges, the floor's and the roof's. An edge whose
+        # box is farther than δ + slack from the segment's box is skipped: its exact gap is
+        # larger, by far more than the rounding of its computed one, so it cannot decide.
         ax, ay = a[q, 0], a[q, 1]
         dx, dy = d[q, 0], d[q, 1]
         rise = z1 - z0
         roof_z = z0 + rise
+        low_x, high_x = min(ax, ax + dx), max(ax, ax + dx)
+        low_y, high_y = min(ay, ay + dy), max(ay, ay + dy)
+        low_z, high_z = min(az, az + dz), max(az, az + dz)
+        size = max(max(abs(low_x), abs(high_x)), max(abs(low_y), abs(high_y)))
+        size = max(size, max(max(abs(low_z), abs(high_z)), max(abs(z0), abs(z1))))
+        reach = delta + _SKIP_SLACK * (1.0 + size)
+        # The z gap is the same for every edge of the prism.
+        gap_z = max(max(z0 - high_z, low_z - max(z1, roof_z)), 0.0)
         for k in range(first[j], first[j] + count[j]):
             sx, sy = start[k, 0], start[k, 1]
             ux, uy = step[k, 0], step[k, 1]
+            gap_x = max(max(min(sx, sx + ux) - high_x, low_x - max(sx, sx + ux)), 0.0)
+            gap_y = max(max(min(sy, sy + uy) - high_y, low_y - max(sy, sy + uy)), 0.0)
+            if gap_x * gap_x + gap_y * gap_y + gap_z * gap_z > reach * reach:
+                continue
             gap2 = _min(
                 _min(
                     _segments_gap2(ax, ay, az, dx, dy, dz, sx, sy, z0, 0.0, 0.0, rise),
@@ -345,38 +366,64 @@ def edge_arrays(prisms: Prisms) -> tuple[np.ndarray, ...]:
     )
 
 
+@dataclass(frozen=True, eq=False)
+class CompiledPrisms:
+    """``prisms`` with their kernel arguments (``edge_arrays``) built once: what a compiled
+    checker or point field holds, so that a call costs the kernel and not the conversions.
+    Every function below takes it in place of the ``Prisms``."""
+
+    prisms: Prisms
+    arrays: tuple[np.ndarray, ...]
+
+    @staticmethod
+    def of(prisms: Prisms | CompiledPrisms) -> CompiledPrisms:
+        if isinstance(prisms, CompiledPrisms):
+            return prisms
+        return CompiledPrisms(prisms, edge_arrays(prisms))
+
+    def __len__(self) -> int:
+        return len(self.prisms)
+
+
+Shapes = Prisms | CompiledPrisms  # what the functions below take
+
+
+def _arrays(prisms: Shapes) -> tuple[np.ndarray, ...]:
+    return prisms.arrays if isinstance(prisms, CompiledPrisms) else edge_arrays(prisms)
+
+
 def _points(points: np.ndarray) -> np.ndarray:
     return kernel_array(np.asarray(points, dtype=np.float64).reshape(-1, 3))
 
 
-def signed_distances(prisms: Prisms, points: np.ndarray) -> np.ndarray:
+def signed_distances(prisms: Shapes, points: np.ndarray) -> np.ndarray:
     """(N, P) ``uavplan.prisms.signed_distances``, bit for bit."""
     p = _points(points)
     if len(prisms) == 0:
         return np.zeros((len(p), 0))
-    return signed_distances_kernel(*edge_arrays(prisms), p)
+    return signed_distances_kernel(*_arrays(prisms), p)
 
 
-def nearest_surface_points(prisms: Prisms, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def nearest_surface_points(prisms: Shapes, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N, P, 3) and (N, P): ``uavplan.prisms.nearest_surface_points``, bit for bit."""
     p = _points(points)
     if len(prisms) == 0:
         return np.zeros((len(p), 0, 3)), np.zeros((len(p), 0))
-    return nearest_kernel(*edge_arrays(prisms), p)
+    return nearest_kernel(*_arrays(prisms), p)
 
 
-def normals(prisms: Prisms, point: np.ndarray, index: np.ndarray) -> np.ndarray:
+def normals(prisms: Shapes, point: np.ndarray, index: np.ndarray) -> np.ndarray:
     """(K, 3) ``uavplan.prisms.normals``, bit for bit."""
     index = kernel_array(np.asarray(index, dtype=np.int64).reshape(-1), np.int64)
     if len(index) == 0:
         return np.zeros((0, 3))
     p = kernel_array(np.asarray(point, dtype=np.float64).reshape(3))
-    return normals_kernel(*edge_arrays(prisms), p, index)
+    return normals_kernel(*_arrays(prisms), p, index)
 
 
-def pairs_hit(prisms: Prisms, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta: float):
+def pairs_hit(prisms: Shapes, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta: float):
     """(Q,) ``uavplan.prisms.pairs_hit``: the same booleans on every input."""
     j = kernel_array(np.asarray(j, dtype=np.int64).reshape(-1), np.int64)
     if len(j) == 0:
         return np.zeros(0, dtype=bool)
-    return pairs_hit_kernel(*edge_arrays(prisms), _points(a), _points(d), j, float(delta))
+    return pairs_hit_kernel(*_arrays(prisms), _points(a), _points(d), j, float(delta))
