@@ -252,9 +252,9 @@ def pairs_hit_kernel(start, step, inv_length2, slope, first, count, z_min, z_max
     open prism when δ ≤ 0)? ``uavplan.prisms.pairs_hit``'s terms, each pair stopping at its
     first term that decides it."""
     out = np.zeros(m.shape[0], dtype=np.bool_)
-    longest = 0
-    for j in range(count.shape[0]):
-        longest = max(longest, count[j])
+    longest = 0  # the most edges among the pairs' prisms: the no-margin test's scratch
+    for q in range(m.shape[0]):
+        longest = max(longest, count[m[q]])
     buffer = np.empty(longest + 2)
     delta2 = delta * delta
     for q in range(m.shape[0]):
