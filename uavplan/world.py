@@ -144,7 +144,13 @@ class World:
 
     @cached_property
     def geometry(self) -> Geometry:
-        """What the collision tests read (geometry.py): obstacles, bounds, margin and scale."""
+        """What the collision tests read (geometry.py): obstacles, bounds, margin and scale.
+        A compiled world's ground is a ``CompiledTerrain`` (the same heights, compiled tests)."""
+        terrain = self.terrain
+        if terrain is not None and self.engine == "compiled":
+            from uavplan.compiled.terrain import CompiledTerrain
+
+            terrain = CompiledTerrain.of(terrain)
         return Geometry(
             bounds_min=self.bounds_min,
             bounds_max=self.bounds_max,
@@ -154,7 +160,7 @@ class World:
             cylinders=self.cylinders,
             boxes=self.boxes,
             prisms=self.prisms,
-            terrain=self.terrain,
+            terrain=terrain,
             engine=self.engine,
         )
 

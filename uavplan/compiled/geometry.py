@@ -6,8 +6,8 @@ below ``GRID_MIN``, the numpy checker's grid from it on), the end-distance certi
 bounding sphere and box, and the exact tests of spheres, cylinders and boxes, stopping at a
 segment's first hit. Two pair tests stay numpy's and are handed back by the kernel: the rim tori
 (their candidates are LAPACK's eigenvalues, whose bits a kernel cannot promise) and prisms
-(``uavplan.compiled.prisms.pairs_hit`` when that module exists, else ``uavplan.prisms``).
-Terrain likewise: ``uavplan.compiled.terrain.segments_clear``, else ``Terrain.segments_clear``.
+(``uavplan.compiled.prisms``, on the world's ``CompiledPrisms``). The ground is the
+geometry's terrain: a compiled world holds a ``uavplan.compiled.terrain.CompiledTerrain``.
 """
 
 from __future__ import annotations
@@ -16,19 +16,9 @@ import numpy as np
 
 from uavplan import geometry
 from uavplan.compiled import _points, _segments
+from uavplan.compiled import prisms as compiled_prisms
+from uavplan.compiled.prisms import CompiledPrisms
 from uavplan.geometry import SPLIT_MIN, PointField, SegmentChecker, Space
-
-try:  # the compiled prism test, once its module lands
-    from uavplan.compiled.prisms import pairs_hit as _prisms_hit
-except ImportError:
-    from uavplan.prisms import pairs_hit as _prisms_hit
-
-try:  # the compiled terrain test, once its module lands
-    from uavplan.compiled.terrain import segments_clear as _terrain_clear
-except ImportError:
-
-    def _terrain_clear(terrain, a, b, scale):
-        return terrain.segments_clear(a, b, scale)
 
 
 def _rows(values) -> np.ndarray:
@@ -65,6 +55,7 @@ class CompiledSegmentChecker(SegmentChecker):
 
     def __init__(self, space: Space):
         super().__init__(space)
+        self._prisms = CompiledPrisms.of(self.prisms)
         c, b, s = self.cylinders, self.boxes, _segments
         # The world in four arrays: the kernel's dispatch costs about as much per argument as
         # a numpy call, so it takes few (their columns: uavplan.compiled._segments).
@@ -115,7 +106,7 @@ class CompiledSegmentChecker(SegmentChecker):
         free = self._obstacles_free(a, b, distances_a, distances_b)
         if self.terrain is not None and free.any():
             rows = np.flatnonzero(free)
-            free[rows] = _terrain_clear(self.terrain, a[rows], b[rows], self.scale)
+            free[rows] = self.terrain.segments_clear(a[rows], b[rows], self.scale)
         return free
 
     def obstacles_free(
@@ -145,7 +136,7 @@ class CompiledSegmentChecker(SegmentChecker):
             keep = free[k]  # a torus may have settled some segments since
             if keep.any():
                 k, j = k[keep], pairs[keep, 1]
-                hit = _prisms_hit(self.prisms, a[k], b[k] - a[k], j, self.delta)
+                hit = compiled_prisms.pairs_hit(self._prisms, a[k], b[k] - a[k], j, self.delta)
                 free[k[hit]] = False
         return free
 
@@ -165,6 +156,7 @@ class CompiledPointField(PointField):
 
     def __init__(self, space: Space):
         super().__init__(space)
+        self._prisms = CompiledPrisms.of(self.prisms)
         contiguous = np.ascontiguousarray
         self._centers = contiguous(self.centers, dtype=np.float64).reshape(-1, 3)
         self._mixing = contiguous(self.mixing, dtype=np.float64).reshape(-1, 3, 3)
@@ -173,8 +165,12 @@ class CompiledPointField(PointField):
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """``PointField.signed_distances``: (N, M) for the (N, 3) points."""
-        if len(self.prisms):  # numpy's prisms, concatenated after the rest
-            return super().signed_distances(points)
+        if len(self.prisms):  # the prisms' columns after the rest, as numpy's field has them
+            p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+            prisms = compiled_prisms.signed_distances(self._prisms, p)
+            if len(self.half) == 0:
+                return prisms
+            return np.concatenate([self._analytic_distances(p), prisms], axis=1)
         return self._analytic_distances(points)
 
     def _analytic_distances(self, p: np.ndarray) -> np.ndarray:
@@ -188,10 +184,21 @@ class CompiledPointField(PointField):
         return _points.general_distances(p, self._centers, self._mixing, self._half)
 
     def normals(self, point: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
-        """``PointField.normals``: (K, 3) outward unit normals at one (3,) point."""
+        """``PointField.normals``: (K, 3) outward unit normals at one (3,) point. A (K, 3)
+        point per obstacle (the corridor's certification, once per plan) is numpy's."""
+        if np.ndim(point) > 1:
+            return super().normals(point, obstacles)
         obstacles = np.asarray(obstacles, dtype=np.int64).reshape(-1)
         if len(self.prisms) and (obstacles >= self.first_prism).any():
-            return super().normals(point, obstacles)  # its non-prism part comes back here
+            point = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(3))
+            out = np.empty((len(obstacles), 3))
+            prism = obstacles >= self.first_prism
+            out[prism] = compiled_prisms.normals(
+                self._prisms, point, obstacles[prism] - self.first_prism
+            )
+            if not prism.all():
+                out[~prism] = self.normals(point, obstacles[~prism])
+            return out
         point = np.ascontiguousarray(np.asarray(point, dtype=np.float64).reshape(3))
         return _points.normals(point, obstacles, self._centers, self._mixing, self._half)
 
