@@ -22,7 +22,7 @@ import numpy as np
 
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.world import world_from_data
 
 COUNTS = (10, 100, 1000)

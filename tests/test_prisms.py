@@ -296,7 +296,7 @@ def test_planned_paths_through_the_bundled_block_keep_the_margin(preset):
 
     from uavplan.planning.planner import Setup, plan
     from uavplan.planning.presets import PlannerParameters, get_preset
-    from uavplan.planning.search import Budget
+    from uavplan.planning.problem import Budget
     from uavplan.postprocess import postprocess
     from uavplan.world import load_world
 

@@ -41,7 +41,7 @@ if TYPE_CHECKING:
     from uavplan.mission.corridor import Corridor
     from uavplan.mission.items import Mission, Safety
     from uavplan.planning.presets import PlannerParameters
-    from uavplan.planning.search import Budget, SearchResult
+    from uavplan.planning.problem import Budget, SearchResult
     from uavplan.postprocess import PostprocessOptions, PostprocessResult
     from uavplan.world import World
 
@@ -415,7 +415,7 @@ def read_params_file(path: Path) -> dict[str, Any]:
 
 def make_budget(iterations: int | None, time_s: float | None, first_solution: bool) -> Budget:
     """The search budget of a sample count and/or seconds; neither: search's default."""
-    from uavplan.planning.search import DEFAULT_BUDGET, Budget
+    from uavplan.planning.problem import DEFAULT_BUDGET, Budget
 
     if iterations is not None and iterations <= 0:
         raise InputError(f"--iterations: must be > 0, got {iterations}")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from uavplan.bench.runner import BenchBudget, BenchConfig, BenchResult, run_bench
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 
 ROOT = Path(__file__).resolve().parents[2]
 WORLD_B = str(ROOT / "envs" / "B.yaml")

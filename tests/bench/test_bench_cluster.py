@@ -19,7 +19,7 @@ from uavplan.bench.cluster import LOCAL_CLUSTER_CONFIG, DaskRuns, parse_schedule
 from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench  # noqa: E402
 from uavplan.commands import bench as bench_command  # noqa: E402
 from uavplan.errors import EXIT_BAD_INPUT, InputError  # noqa: E402
-from uavplan.planning.search import Budget  # noqa: E402
+from uavplan.planning.problem import Budget  # noqa: E402
 
 # Every field of a record but the times (and the history's times).
 TIMES = ("time_s", "first_time_s")

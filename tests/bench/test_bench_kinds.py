@@ -14,7 +14,7 @@ from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, load_bench
 from uavplan.bench.tables import Stat, format_kind_summaries, kind_rows, summarize
 from uavplan.commands import bench as bench_command
 from uavplan.errors import InputError
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.worldgen import generate_world
 
 

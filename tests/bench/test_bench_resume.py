@@ -15,7 +15,7 @@ from uavplan.bench.resume import run_resumable
 from uavplan.bench.runner import BenchBudget, BenchConfig, RunRecord, run_bench
 from uavplan.commands import bench as bench_command
 from uavplan.errors import EXIT_BAD_INPUT, InputError
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.world import load_world
 
 

@@ -13,7 +13,7 @@ from uavplan.commands import bench as bench_command
 from uavplan.errors import EXIT_BAD_INPUT, InputError
 from uavplan.planning.planner import plan
 from uavplan.planning.presets import PlannerParameters, get_preset
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.world import load_world
 
 # The quantities a run's seed determines (times are not among them).

@@ -15,7 +15,7 @@ from uavplan.commands import plot as plot_command
 from uavplan.errors import EXIT_BAD_INPUT, InputError
 from uavplan.planning.planner import plan
 from uavplan.planning.presets import PlannerParameters, get_preset
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.plot import PlotData, bench_bar_chart, plot_result, sampling_domains
 from uavplan.run import result_to_dict
 from uavplan.world import load_world

@@ -14,10 +14,12 @@ from support import dense_path_clearance, random_world
 from uavplan.geometry import segment_free, signed_distance
 from uavplan.kinematics import KinematicLimits, pitch_angles, turn_angles
 from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
+from uavplan.planning.problem import Budget
 from uavplan.planning.samplers import PartitionSampler
-from uavplan.planning.search import BALANCE_RUN, BRIDGE_MIN_NODES, Budget, Search, SearchPair
+from uavplan.planning.search import BALANCE_RUN, BRIDGE_MIN_NODES, Search
 from uavplan.world import world_from_data
 from uavplan.worldgen import generate_world
 

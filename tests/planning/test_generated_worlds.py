@@ -17,7 +17,7 @@ from support import dense_path_clearance
 
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
-from uavplan.planning.search import DEFAULT_BUDGET
+from uavplan.planning.problem import DEFAULT_BUDGET
 from uavplan.worldgen import KINDS, generate_world
 
 BUDGET = dataclasses.replace(DEFAULT_BUDGET, refine_iterations=25)

@@ -10,10 +10,11 @@ from support import ROOT
 from typer.testing import CliRunner
 
 from uavplan.cli import app
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
+from uavplan.planning.problem import DEFAULT_BUDGET, Budget
 from uavplan.planning.samplers import UniformSampler
-from uavplan.planning.search import DEFAULT_BUDGET, Budget, SearchPair
 from uavplan.world import world_from_data
 from uavplan.worldgen import generate_world
 

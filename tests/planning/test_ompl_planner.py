@@ -15,7 +15,7 @@ from uavplan.bench.runner import BenchBudget, BenchConfig, run_bench
 from uavplan.planning.ompl_planner import OMPL_PLANNERS, ompl_seed
 from uavplan.planning.planner import plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
-from uavplan.planning.search import Budget, PlannerStatus
+from uavplan.planning.problem import Budget, PlannerStatus
 from uavplan.world import load_world
 
 OMPL_PRESETS = sorted(name for name, preset in PRESETS.items() if preset.ompl is not None)

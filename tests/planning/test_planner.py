@@ -11,7 +11,7 @@ from uavplan.geometry import segment_free
 from uavplan.kinematics import pitch_angles, turn_angles
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
-from uavplan.planning.search import Budget, PlannerStatus
+from uavplan.planning.problem import Budget, PlannerStatus
 from uavplan.polyline import path_length, prune_path
 from uavplan.postprocess import PostprocessOptions, postprocess
 from uavplan.world import load_world, world_from_data

@@ -8,9 +8,10 @@ from support import random_world
 
 from uavplan.geometry import signed_distances
 from uavplan.kinematics import turn_angles
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.planner import Setup
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
-from uavplan.planning.search import Search, SearchPair, _cheapest
+from uavplan.planning.search import Search, _cheapest
 from uavplan.world import world_from_data
 
 
@@ -51,7 +52,7 @@ def test_add_links_is_add_link_in_turn(seed):
             assert np.array_equal(np.array(positions), np.array(tree_batch.partners[node]))
     one.refresh_best()
     batch.refresh_best()
-    assert (one.link_cost, one._best_link) == (batch.link_cost, batch._best_link)
+    assert (one.link_cost, one.best_link) == (batch.link_cost, batch.best_link)
 
 
 def _walk_to_root_child(tree, node: int) -> int:
@@ -91,9 +92,7 @@ def test_cheapest_is_the_head_of_a_stable_sort(seed):
         for size in (1, 10, 64, 65, 500):
             costs = rng.integers(0, 7, size).astype(float)  # many ties
             costs[rng.random(size) < 0.1] = np.inf
-            assert np.array_equal(
-                _cheapest(costs, count), np.argsort(costs, kind="stable")[:count]
-            )
+            assert np.array_equal(_cheapest(costs, count), np.argsort(costs, kind="stable")[:count])
 
 
 def test_the_chain_finds_a_flyable_join_behind_many_cheaper_unflyable_ones():

@@ -10,13 +10,13 @@ from uavplan.geometry import inflation, points_free, signed_distances
 from uavplan.planning import samplers
 from uavplan.planning.guidance import APFGuidance
 from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.samplers import (
     PartitionSampler,
     bridge_samples,
     ellipsoid_points,
     inside_ellipsoid,
 )
-from uavplan.planning.search import SearchPair
 from uavplan.world import load_world, world_from_data
 
 EMPTY = world_from_data(

@@ -19,9 +19,11 @@ from support import dense_path_clearance, random_world
 from uavplan.geometry import SegmentChecker
 from uavplan.kinematics import KinematicLimits
 from uavplan.planning.middle import choose_middle_point
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.planner import Setup
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
-from uavplan.planning.search import Budget, Search, SearchPair
+from uavplan.planning.problem import Budget
+from uavplan.planning.search import Search
 from uavplan.planning.validator import MotionCounts, MotionValidator
 
 # Angles within this many degrees of a limit are not judged by the reference.

@@ -61,7 +61,7 @@ from uavplan.bench.runner import BenchResult, RunRecord
 from uavplan.errors import InputError
 from uavplan.fileio import atomic_write_text
 from uavplan.planning.presets import PlannerParameters, get_preset
-from uavplan.planning.search import PlannerStatus
+from uavplan.planning.problem import PlannerStatus
 from uavplan.world import World
 
 # ompl::base::PlannerStatus::StatusType, in order, with asString()'s words.

@@ -33,7 +33,7 @@ from typing import Any, Protocol
 from uavplan.errors import InputError
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PlannerParameters, get_preset
-from uavplan.planning.search import Budget
+from uavplan.planning.problem import Budget
 from uavplan.world import World, load_world, world_from_data
 
 WARM_UP_SAMPLES = 20  # per world and planner, untimed, in every worker before its first run

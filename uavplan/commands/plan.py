@@ -14,7 +14,7 @@ from uavplan.settings import DEFAULTS
 
 if TYPE_CHECKING:
     from uavplan.mission.files import MissionFormat
-    from uavplan.planning.search import SearchResult
+    from uavplan.planning.problem import SearchResult
 
 # `uavplan --help` and `uavplan planners` import this module: everything heavier than typer
 # (numpy, scipy, the planners, the mission layer) is imported inside the command that uses it.

@@ -47,7 +47,7 @@ from uavplan.errors import InputError, UavplanError
 if TYPE_CHECKING:
     import numpy as np
 
-    from uavplan.planning.search import Budget, SearchResult
+    from uavplan.planning.problem import Budget, SearchResult
     from uavplan.world import World
 
 # This module is imported by the preset table (``uavplan planners`` must start fast), so numpy,
@@ -175,7 +175,7 @@ def _solve(
     from ompl import util as ou
 
     from uavplan.geometry import points_free
-    from uavplan.planning.search import FirstSolution, PlannerStatus, SearchResult
+    from uavplan.planning.problem import FirstSolution, PlannerStatus, SearchResult
 
     ou.setLogLevel(ou.LOG_WARN)
     ou.RNG.setSeed(ompl_seed(seed))

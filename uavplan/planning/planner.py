@@ -19,15 +19,10 @@ from uavplan.planning.fuzzy import FuzzyStepTable
 from uavplan.planning.fuzzy_table import load_fuzzy_step_table
 from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
 from uavplan.planning.ompl_planner import plan_ompl
+from uavplan.planning.pair import SearchPair
 from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
-from uavplan.planning.search import (
-    Budget,
-    FirstSolution,
-    PlannerStatus,
-    Search,
-    SearchPair,
-    SearchResult,
-)
+from uavplan.planning.problem import Budget, FirstSolution, PlannerStatus, SearchResult
+from uavplan.planning.search import Search
 from uavplan.world import World
 
 

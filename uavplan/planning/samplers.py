@@ -1,7 +1,7 @@
 """Samplers: where the next X_rand comes from.
 
 Each sampler answers ``sample(rng, pair, target) -> Sample``. ``pair`` is the
-:class:`~uavplan.planning.search.SearchPair` the growing tree belongs to; it carries the roots,
+:class:`~uavplan.planning.pair.SearchPair` the growing tree belongs to; it carries the roots,
 the tree's target (the root of the opposite tree), C_min, C_best and the ellipsoid frame.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 from uavplan.geometry import inflation, points_free_and_distances, signed_distances
 
 if TYPE_CHECKING:
-    from uavplan.planning.search import SearchPair
+    from uavplan.planning.pair import SearchPair
     from uavplan.world import World
 
 # Candidates drawn at once when rejecting points inside obstacles; several rounds are tried.

@@ -21,14 +21,15 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from enum import Enum
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from uavplan.geometry import inflation, orthonormal_frame, signed_distances
+from uavplan.geometry import inflation, signed_distances
 from uavplan.kinematics import KinematicLimits, path_within
+from uavplan.planning.pair import SearchPair, tree_pair
+from uavplan.planning.problem import Budget, FirstSolution
 from uavplan.planning.tree import Tree
 from uavplan.planning.validator import MotionValidator
 from uavplan.planning.validator import repeat_rows as _stack
@@ -45,41 +46,6 @@ if TYPE_CHECKING:
 CHAIN_CANDIDATES = 64
 # Sectors of heading at the middle point in which the cheapest link is also tried at a join.
 HEADING_BINS = 72
-
-
-class PlannerStatus(str, Enum):
-    """How a search ended (after OMPL's PlannerStatus)."""
-
-    SOLVED = "solved"
-    NO_PATH = "no path within the budget"
-    INVALID_START = "invalid start"
-    INVALID_GOAL = "invalid goal"
-
-
-@dataclass(frozen=True)
-class Budget:
-    """When to stop: after ``iterations`` samples, after ``time_s`` seconds, or at the first
-    path if ``first_solution`` — whichever comes first. Once a first path exists, the search
-    also stops after ``refine_iterations`` more samples or ``refine_time_s`` more seconds."""
-
-    iterations: int | None = None
-    time_s: float | None = None
-    first_solution: bool = False
-    refine_iterations: int | None = None
-    refine_time_s: float | None = None
-
-    def refine_ends(self, samples: int, elapsed_s: float) -> tuple[float, float]:
-        """(samples, seconds since the start) at which refining a first path found after
-        ``samples`` and ``elapsed_s`` ends; inf where the refine phase sets no bound."""
-        return (
-            math.inf if self.refine_iterations is None else samples + self.refine_iterations,
-            math.inf if self.refine_time_s is None else elapsed_s + self.refine_time_s,
-        )
-
-
-# `plan` without --iterations, --time or --first-solution: search until the first path (up to
-# 30 s), then refine it for 1 s or 1000 samples, whichever ends first (issue 10).
-DEFAULT_BUDGET = Budget(time_s=30.0, refine_iterations=1000, refine_time_s=1.0)
 
 
 @dataclass(frozen=True)
@@ -110,174 +76,6 @@ class Strategy:
     # While searching, a tree more than this many times the other's size gives the other its
     # turn (balanced growth); 0: the two trees of a pair strictly alternate.
     balance: float = 0.0
-
-
-@dataclass(frozen=True)
-class FirstSolution:
-    samples: int
-    time_s: float
-    length_m: float
-
-
-@dataclass(frozen=True)
-class SearchResult:
-    """What a search produced. ``path`` is (N, 3) from start to goal, or None."""
-
-    status: PlannerStatus
-    path: np.ndarray | None
-    length_m: float
-    samples: int
-    time_s: float
-    first_solution: FirstSolution | None
-    nodes: int
-    trees: tuple[tuple[str, np.ndarray], ...]  # (name, edges (E, 2, 3))
-    middle: np.ndarray | None = None
-    notes: tuple[str, ...] = ()
-    history: tuple[tuple[int, float, float], ...] = field(default=())  # (samples, time, length)
-
-    @property
-    def solved(self) -> bool:
-        return self.status is PlannerStatus.SOLVED
-
-
-class SearchPair:
-    """Two trees between ``root_a`` and ``root_b``, their links, and the informed frame."""
-
-    def __init__(
-        self,
-        world: World,
-        root_a: np.ndarray,
-        root_b: np.ndarray,
-        names: tuple[str, str],
-        trees: tuple[Tree, Tree] | None = None,
-    ):
-        self.world = world
-        self.root_a = np.asarray(root_a, float)
-        self.root_b = np.asarray(root_b, float)
-        self.names = names
-        if trees is None:
-            distances = signed_distances(world, np.vstack([self.root_a, self.root_b]))
-            trees = (Tree(self.root_a, distances[0]), Tree(self.root_b, distances[1]))
-        self.trees = trees
-        axis = self.root_b - self.root_a
-        self.c_min = float(np.linalg.norm(axis))
-        self.centre = 0.5 * (self.root_a + self.root_b)
-        self.frame = orthonormal_frame(axis / self.c_min)  # the informed ellipsoid's frame
-        # Links as growing arrays: node in tree a, node in tree b, segment length.
-        self._link_a = np.empty(64, dtype=np.int64)
-        self._link_b = np.empty(64, dtype=np.int64)
-        self._link_length = np.empty(64)
-        self.link_count = 0
-        self.link_cost = math.inf  # the cheapest path over this pair's own links
-        self._refreshed_stamp: tuple[int, int] | None = None  # trees' rewires at the refresh
-        self._refreshed_count = 0  # links costed by then
-        self._best_value = math.inf  # the cost of _best_link at the last refresh
-        self.bound = math.inf  # a path found otherwise (the four-tree incumbent), for C_best
-
-    @property
-    def best_cost(self) -> float:
-        """C_best: the cheapest known path between the roots."""
-        return min(self.link_cost, self.bound)
-
-    @property
-    def solved(self) -> bool:
-        return self.best_cost < math.inf
-
-    def _reserve(self, added: int) -> None:
-        """Room for ``added`` more links: the link arrays double until they fit."""
-        while self.link_count + added > len(self._link_length):
-            grow = len(self._link_length)
-            self._link_a = np.concatenate([self._link_a, np.empty(grow, dtype=np.int64)])
-            self._link_b = np.concatenate([self._link_b, np.empty(grow, dtype=np.int64)])
-            self._link_length = np.concatenate([self._link_length, np.empty(grow)])
-
-    def add_link(self, index_a: int, index_b: int, length: float) -> None:
-        self._reserve(1)
-        count = self.link_count
-        self._link_a[count], self._link_b[count], self._link_length[count] = (
-            index_a,
-            index_b,
-            length,
-        )
-        self.link_count += 1
-        tree_a, tree_b = self.trees
-        tree_a.partners.setdefault(index_a, []).append(tree_b.positions[index_b].copy())
-        tree_b.partners.setdefault(index_b, []).append(tree_a.positions[index_a].copy())
-
-    def add_links(self, side: int, node: int, ends: np.ndarray, lengths: np.ndarray) -> None:
-        """Links from ``node`` of tree ``side`` to each of ``ends`` (L,) of the other tree, of
-        ``lengths`` (L,): ``add_link`` for each in turn, in one batch."""
-        count, added = self.link_count, len(ends)
-        if added == 0:
-            return
-        self._reserve(added)
-        own, far = (self._link_a, self._link_b) if side == 0 else (self._link_b, self._link_a)
-        own[count : count + added] = node
-        far[count : count + added] = ends
-        self._link_length[count : count + added] = lengths
-        self.link_count += added
-        tree, other = self.trees[side], self.trees[1 - side]
-        # Partner positions are read, never written: rows of one copy, one copy of the node.
-        tree.partners.setdefault(node, []).extend(other.positions[ends])
-        x_node = tree.positions[node].copy()
-        for end in ends.tolist():
-            other.partners.setdefault(end, []).append(x_node)
-
-    def refresh_best(self) -> None:
-        """Recompute C_best over the links (rewiring lowers tree costs, never raises them).
-
-        Only the links added since the last refresh are costed unless a tree was rewired since:
-        the others' costs are unchanged then. A tie keeps the earlier link, as an argmin over
-        all links would, so the answer is the same as a full recompute."""
-        count = self.link_count
-        if count == 0:
-            return
-        stamp = (self.trees[0].rewires, self.trees[1].rewires)
-        if stamp == self._refreshed_stamp:
-            if count == self._refreshed_count:
-                return
-            fresh = self.link_costs(self._refreshed_count)
-            newest = int(np.argmin(fresh))
-            if fresh[newest] < self._best_value:
-                self._best_link = self._refreshed_count + newest
-                self._best_value = float(fresh[newest])
-        else:
-            costs = self.link_costs()
-            self._best_link = int(np.argmin(costs))
-            self._best_value = float(costs[self._best_link])
-        self._refreshed_stamp, self._refreshed_count = stamp, count
-        self.link_cost = min(self.link_cost, self._best_value)
-
-    def best_path(self) -> np.ndarray:
-        """(K, 3) from root a to root b over the cheapest link."""
-        return self.path_over(self._best_link)
-
-    def path_over(self, link: int) -> np.ndarray:
-        """(K, 3) from root a to root b over link number ``link``."""
-        tree_a, tree_b = self.trees
-        a_side = tree_a.path_from_root(self._link_a[link])
-        b_side = tree_b.path_from_root(self._link_b[link])[::-1]
-        return np.vstack([a_side, b_side])
-
-    def link_costs(self, start: int = 0) -> np.ndarray:
-        """(L - start,) the length of the path from root a to root b over each link from
-        number ``start`` on."""
-        count = self.link_count
-        tree_a, tree_b = self.trees
-        return (
-            tree_a.cost[self._link_a[start:count]]
-            + self._link_length[start:count]
-            + tree_b.cost[self._link_b[start:count]]
-        )
-
-    def next_to_root(self, links: np.ndarray, side: int) -> np.ndarray:
-        """(L, 3) the point that the path over each of ``links`` visits right after root a
-        (``side`` 0) or right before root b (``side`` 1): where it turns at that root."""
-        tree, other = self.trees[side], self.trees[1 - side]
-        own = (self._link_a, self._link_b)[side][links]
-        far = (self._link_b, self._link_a)[side][links]
-        # A link that leaves the root itself turns there toward its node in the other tree.
-        return np.where((own == 0)[:, None], other.positions[far], tree.positions[tree.branch[own]])
 
 
 # Nodes a tree holds before its blocked samples may come from the bridge test (bridge).
@@ -318,7 +116,7 @@ class Search:
         self.legs: list[list[SearchPair]] = [[pair] for pair in pairs]
         self.direct: SearchPair | None = None
         if len(pairs) == 2 and (strategy.cross_links or strategy.release_middle):
-            self.direct = _tree_pair(pairs[0], 0, pairs[1], 1)
+            self.direct = tree_pair(pairs[0], 0, pairs[1], 1)
         self.links_of: dict[int, list[tuple[SearchPair, int]]] = {}
         if len(pairs) == 2 and strategy.cross_links:
             self._add_cross_pairs()
@@ -351,8 +149,8 @@ class Search:
         first, last = self.pairs
         limits = self.strategy.limits
         if limits.max_climb_deg == limits.max_descent_deg:
-            self.legs[0].append(_tree_pair(first, 0, last, 0))  # T_s - T_m2
-            self.legs[1].append(_tree_pair(first, 1, last, 1))  # T_m1 - T_g
+            self.legs[0].append(tree_pair(first, 0, last, 0))  # T_s - T_m2
+            self.legs[1].append(tree_pair(first, 1, last, 1))  # T_m1 - T_g
         crossing = [pair for leg in self.legs for pair in leg[1:]] + [self.direct]
         for pair in crossing:
             for side, tree in enumerate(pair.trees):
@@ -399,9 +197,9 @@ class Search:
         middle point. The cheapest link of each is tried first; if they turn too sharply at
         the middle point, ``_join_candidates`` of each are paired (a conservative search: a
         join it misses is only a longer path found later, never an unflyable one)."""
-        links = (np.array([first._best_link]), np.array([second._best_link]))
+        links = (np.array([first.best_link]), np.array([second.best_link]))
         if self.motion.any_turn:
-            return first.link_cost + second.link_cost, (first._best_link, second._best_link)
+            return first.link_cost + second.link_cost, (first.best_link, second.best_link)
         costs = (first.link_costs(), second.link_costs())
         for attempt in range(2):
             if attempt == 1:
@@ -921,16 +719,3 @@ def _cheapest(costs: np.ndarray, count: int) -> np.ndarray:
     threshold = np.partition(costs, count - 1)[count - 1]
     candidates = np.flatnonzero(costs <= threshold)
     return candidates[np.argsort(costs[candidates], kind="stable")[:count]]
-
-
-def _tree_pair(first: SearchPair, side_a: int, second: SearchPair, side_b: int) -> SearchPair:
-    """A pair of existing trees: tree ``side_a`` of ``first`` as its tree a (flown from its
-    root), tree ``side_b`` of ``second`` as its tree b (flown toward its root)."""
-    tree_a, tree_b = first.trees[side_a], second.trees[side_b]
-    return SearchPair(
-        first.world,
-        tree_a.root.copy(),
-        tree_b.root.copy(),
-        (first.names[side_a], second.names[side_b]),
-        trees=(tree_a, tree_b),
-    )
