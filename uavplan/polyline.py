@@ -12,10 +12,20 @@ Shared by the planners that prune their own incumbents (baifr) and the post-proc
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from uavplan.geometry import segments_free
 from uavplan.world import World
+
+# A batched segment test: (K,) True where a[k]→b[k] ((K, 3) each) keeps the margin. The
+# planners pass their motion validator's (``MotionValidator.free``), so its counts see every test.
+SegmentTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _world_test(world: World) -> SegmentTest:
+    return lambda a, b: segments_free(world, a, b)
 
 
 def drop_repeated_points(path: np.ndarray) -> np.ndarray:
@@ -37,14 +47,16 @@ def drop_repeated_points(path: np.ndarray) -> np.ndarray:
 _ALL_PAIRS_LIMIT = 66  # a path of 12 points
 
 
-def prune_path(world: World, path: np.ndarray) -> np.ndarray:
+def prune_path(world: World, path: np.ndarray, free: SegmentTest | None = None) -> np.ndarray:
     """The (K, 3) pruned path, K ≤ N, of a collision-free (N, 3) path; first and last kept exact.
+    ``free``: the segment test (default: ``world``'s).
 
     A short path tests all its point pairs in one batched call; a longer one makes batched calls
     per kept point, from it to the later points in chunks from the far end until one chunk
     sees any (most jumps are long, so one or two calls), not N² single tests. Either way each
     jump goes to the farthest point visible.
     """
+    free = free or _world_test(world)
     path = drop_repeated_points(path)
     count = len(path)
     if count <= 2:
@@ -53,7 +65,7 @@ def prune_path(world: World, path: np.ndarray) -> np.ndarray:
         order = np.arange(count)
         rows, columns = np.nonzero(order[:, None] < order)  # every pair i < j
         visible = np.zeros((count, count), dtype=bool)
-        visible[rows, columns] = segments_free(world, path[rows], path[columns])
+        visible[rows, columns] = free(path[rows], path[columns])
 
         def sight(here: int) -> np.ndarray:
             return visible[here, here + 1 :]
@@ -66,7 +78,7 @@ def prune_path(world: World, path: np.ndarray) -> np.ndarray:
             while stop > here + 1:
                 begin = max(here + 1, stop - _SIGHT_CHUNK)
                 later = path[begin:stop]
-                seen = segments_free(world, np.broadcast_to(path[here], later.shape), later)
+                seen = free(np.broadcast_to(path[here], later.shape), later)
                 if seen.any():
                     visible = np.zeros(count - here - 1, dtype=bool)
                     visible[begin - here - 1 : stop - here - 1] = seen
@@ -112,8 +124,15 @@ def sample_polyline(path: np.ndarray, spacing: float) -> np.ndarray:
     return np.vstack([points, path[-1:]])
 
 
-def shorten_path(world: World, path: np.ndarray, sweeps: int, pull: float = 0.5) -> np.ndarray:
+def shorten_path(
+    world: World,
+    path: np.ndarray,
+    sweeps: int,
+    pull: float = 0.5,
+    free: SegmentTest | None = None,
+) -> np.ndarray:
     """(N, 3) ``path`` shortened by moving its interior vertices, first and last kept exact.
+    ``free``: the segment test (default: ``world``'s).
 
     Each sweep pulls every interior vertex ``pull`` of the way toward the midpoint of its two
     neighbours (which shortens its two legs, by the triangle inequality) where both new legs
@@ -121,6 +140,7 @@ def shorten_path(world: World, path: np.ndarray, sweeps: int, pull: float = 0.5)
     together: their legs are disjoint, so one batched segment test decides them all. Stops
     after ``sweeps`` sweeps or when no vertex moves.
     """
+    free = free or _world_test(world)
     path = np.array(path, dtype=float)
     count = len(path)
     for _ in range(sweeps):
@@ -132,10 +152,8 @@ def shorten_path(world: World, path: np.ndarray, sweeps: int, pull: float = 0.5)
                     break
                 before, after = path[index - 1], path[index + 1]
                 candidate = path[index] + share * (0.5 * (before + after) - path[index])
-                free = segments_free(
-                    world, np.vstack([before, candidate]), np.vstack([candidate, after])
-                )
-                ok = free[: len(index)] & free[len(index) :]
+                legs = free(np.vstack([before, candidate]), np.vstack([candidate, after]))
+                ok = legs[: len(index)] & legs[len(index) :]
                 path[index[ok]] = candidate[ok]
                 moved |= bool(ok.any())
                 index = index[~ok]
