@@ -15,11 +15,12 @@ from uavplan.geometry import segment_free, signed_distance
 from uavplan.kinematics import KinematicLimits, pitch_angles, turn_angles
 from uavplan.planning.middle import choose_middle_in_sight, choose_middle_point
 from uavplan.planning.pair import SearchPair
+from uavplan.planning.parts import BALANCE_RUN, BRIDGE_MIN_NODES, EagerTarget, TargetBackoff
 from uavplan.planning.planner import Setup, plan
-from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
+from uavplan.planning.presets import PRESETS, PlannerParameters, Preset, build_strategy, get_preset
 from uavplan.planning.problem import Budget
 from uavplan.planning.samplers import PartitionSampler
-from uavplan.planning.search import BALANCE_RUN, BRIDGE_MIN_NODES, Search
+from uavplan.planning.search import Search
 from uavplan.world import world_from_data
 from uavplan.worldgen import generate_world
 
@@ -89,15 +90,16 @@ def _cross_link_paths(worlds) -> tuple[int, int]:
         if not search.solved:
             continue  # (a hard passage under tight limits may need more than the budget)
         solved += 1
-        path = search.tree_path()
+        path = search.join.tree_path()
         check_path(world, path)
         pitch = pitch_angles(path[:-1], path[1:])
         assert np.abs(pitch).max() <= 40.0 + 1e-6
         # Every turn, the join at the middle point included.
         assert turn_angles(path[:-2], path[1:-1], path[2:]).max(initial=0.0) <= 75.0 + 1e-6
-        direct = search.direct.link_cost < search.chained_cost
-        chain = search._chain()[1]
-        crossed += direct or any(pair is not leg[0] for (pair, _), leg in zip(chain, search.legs))
+        join = search.join
+        direct = join.direct.link_cost < join.chained_cost
+        chain = join.chain()[1]
+        crossed += direct or any(pair is not leg[0] for (pair, _), leg in zip(chain, join.legs))
     return solved, crossed
 
 
@@ -108,7 +110,7 @@ def test_cross_halves_need_equal_climb_and_descent_limits():
     world = random_world(np.random.default_rng(5), margin=0.1)
     middle, _ = choose_middle_point(world, 0.2)
     search = four_tree_search(world, params, 0, middle)
-    assert [len(leg) for leg in search.legs] == [1, 1] and search.direct is not None
+    assert [len(leg) for leg in search.join.legs] == [1, 1] and search.join.direct is not None
     for seed in range(6):
         result, _ = plan(world, CROSS, params, FIRST, seed, SETUP)
         if not result.solved:
@@ -174,14 +176,8 @@ def test_target_backoff_gives_way_while_steps_toward_the_target_fail():
         for seed in range(6):
             search = four_tree_search(world, PlannerParameters(), seed, middle)
             # Without bridge points (drawn toward the window, which this tree may not reach).
-            search.strategy = dataclasses.replace(
-                search.strategy,
-                bridge=False,
-                target_backoff=backoff,
-                backoff_uniform=backoff,
-                blocked_uniform=backoff,
-                guidance_backoff=backoff,
-            )
+            targets = TargetBackoff(bridge=False) if backoff else EagerTarget()
+            search.strategy = dataclasses.replace(search.strategy, targets=targets)
             search.run(Budget(200, 20.0), time.perf_counter())
             sizes.append(search.pairs[0].trees[0].size)
         grown[backoff] = sum(sizes)
@@ -190,8 +186,7 @@ def test_target_backoff_gives_way_while_steps_toward_the_target_fail():
     tree = search.pairs[0].trees[0]
     nearest = tree.nearest(search.pairs[0].root_b)
     tree.blocked_toward_target.add(nearest)
-    search.strategy = dataclasses.replace(search.strategy, target_backoff=True)
-    assert search._back_off(tree, search.pairs[0].root_b)
+    assert TargetBackoff()._gives_way(search.rng, tree, nearest)
 
 
 @pytest.mark.parametrize("kind", ["paper", "forest", "overhang"])
@@ -305,7 +300,7 @@ def test_guidance_backs_off_while_steps_toward_the_target_fail(backoff):
     search, pair, counting = _pair_search(wall_world(3), preset, 1, "guidance", _CountingGuidance)
     grown = []
     for _ in range(300):
-        failed = search._target_blocked(pair.trees[len(grown) % 2])
+        failed = pair.trees[len(grown) % 2].target_failures > 0
         before = counting.calls
         search.grow(pair, len(grown) % 2)
         grown.append((failed, counting.calls > before))
@@ -376,7 +371,7 @@ def test_random_points_are_uniform_while_steps_toward_the_target_fail(blocked_un
     search, pair, recording = _pair_search(wall_world(4), preset, 2, "sampler", _RecordingSampler)
     replaced = kept = open_kept = 0
     for step in range(300):
-        failed = search._target_blocked(pair.trees[step % 2])
+        failed = pair.trees[step % 2].target_failures > 0
         before = len(recording.draws)
         search.grow(pair, step % 2)
         drawn = recording.draws[before]  # eq. 7's draw (a backed-off target draws again)
@@ -403,7 +398,7 @@ def test_bridge_points_are_offered_only_to_blocked_trees_that_have_grown(preset)
     offered_grown = offered_small = withheld_grown = 0
     for step in range(600):
         tree = pair.trees[step % 2]
-        blocked, grown = search._target_blocked(tree), tree.size >= BRIDGE_MIN_NODES
+        blocked, grown = tree.target_failures > 0, tree.size >= BRIDGE_MIN_NODES
         before = len(recording.bridge_offered)
         search.grow(pair, step % 2)
         for offered in recording.bridge_offered[before:]:
@@ -468,3 +463,15 @@ def test_balanced_growth_gives_the_smaller_tree_its_turns_without_starving_the_l
         assert plain == [index % 2 for index in range(len(plain))]
     assert balanced_differ >= 10
     assert balanced_smaller >= 0.7 * balanced_differ
+
+
+def test_each_ablation_swaps_one_part_of_baifr():
+    # An ablation is baifr with one part swapped (or the middle-point rule, or no long links):
+    # every other field of the preset is baifr's own.
+    baifr = PRESETS["baifr"]
+    fields = [f.name for f in dataclasses.fields(Preset) if f.name not in ("name", "summary")]
+    ablations = [p for name, p in PRESETS.items() if name.startswith("baifr-no-")]
+    assert len(ablations) >= 10
+    for preset in [*ablations, PRESETS["baifr-cross"]]:
+        changed = [name for name in fields if getattr(preset, name) != getattr(baifr, name)]
+        assert len(changed) == 1, (preset.name, changed)

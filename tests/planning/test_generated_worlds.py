@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from support import dense_path_clearance
 
+from uavplan.planning.parts import EagerTarget
 from uavplan.planning.planner import Setup, plan
 from uavplan.planning.presets import PRESETS, PlannerParameters, get_preset
 from uavplan.planning.problem import DEFAULT_BUDGET
@@ -25,7 +26,9 @@ SEEDS = (100, 101)  # world seeds apart from worldgen's tests and the corpus ben
 SETUPS = {name: Setup.for_preset(preset) for name, preset in PRESETS.items()}
 # Partition presets that aim at the target as the paper does, with no target backoff.
 PAPER_TARGETING = {
-    name for name, preset in PRESETS.items() if preset.partition and not preset.target_backoff
+    name
+    for name, preset in PRESETS.items()
+    if preset.partition and isinstance(preset.targets, EagerTarget)
 }
 # Passage worlds take the single-tree presets about 2 s each (over 1000 samples): one of them.
 WORLDS = {

@@ -194,7 +194,8 @@ def test_four_tree_first_paths_turn_within_the_limit_at_the_middle_point(preset)
     assert checked >= 8
     # baifr's dense prune cuts the corner at the middle point on most of these paths, so the
     # join itself is exercised by the presets without it.
-    assert at_middle >= 4 or get_preset(preset).dense_prune
+    refiner = get_preset(preset).refiner
+    assert at_middle >= 4 or (refiner is not None and refiner.dense_spacing is not None)
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -8,10 +8,11 @@ from support import random_world
 
 from uavplan.geometry import signed_distances
 from uavplan.kinematics import turn_angles
+from uavplan.planning.join import cheapest
 from uavplan.planning.pair import SearchPair
 from uavplan.planning.planner import Setup
 from uavplan.planning.presets import PlannerParameters, build_strategy, get_preset
-from uavplan.planning.search import Search, _cheapest
+from uavplan.planning.search import Search
 from uavplan.world import world_from_data
 
 
@@ -92,7 +93,7 @@ def test_cheapest_is_the_head_of_a_stable_sort(seed):
         for size in (1, 10, 64, 65, 500):
             costs = rng.integers(0, 7, size).astype(float)  # many ties
             costs[rng.random(size) < 0.1] = np.inf
-            assert np.array_equal(_cheapest(costs, count), np.argsort(costs, kind="stable")[:count])
+            assert np.array_equal(cheapest(costs, count), np.argsort(costs, kind="stable")[:count])
 
 
 def test_the_chain_finds_a_flyable_join_behind_many_cheaper_unflyable_ones():
@@ -135,7 +136,7 @@ def test_the_chain_finds_a_flyable_join_behind_many_cheaper_unflyable_ones():
         pair.refresh_best()
     via_west = first.link_costs()[-1] + second.link_cost
     assert first.link_cost < first.link_costs()[-1]  # the flyable join is not the cheapest
-    assert search.chained_cost == pytest.approx(via_west)
-    path = search.tree_path()  # the hand-made branches' own turns are not the point here
+    assert search.join.chained_cost == pytest.approx(via_west)
+    path = search.join.tree_path()  # the hand-made branches' own turns are not the point here
     at = next(i for i, point in enumerate(path) if np.array_equal(point, middle))
     assert turn_angles(path[at - 1], path[at], path[at + 1]) <= 90.0

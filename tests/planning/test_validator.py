@@ -250,7 +250,12 @@ class _CountingChecker(SegmentChecker):
 
 @pytest.mark.parametrize(
     ("preset", "seed", "yaw"),
-    [("rrt-star", 0, 90.0), ("bi-rrt-star", 1, 60.0), ("baifr-unpruned", 2, 60.0)],
+    [
+        ("rrt-star", 0, 90.0),
+        ("bi-rrt-star", 1, 60.0),
+        ("baifr-unpruned", 2, 60.0),
+        ("baifr", 3, 60.0),  # the refiner's prunes and taut paths too
+    ],
 )
 def test_every_segment_test_of_a_search_goes_through_its_validator(preset, seed, yaw):
     rng = np.random.default_rng(3600 + seed)
@@ -274,6 +279,8 @@ def test_every_segment_test_of_a_search_goes_through_its_validator(preset, seed,
     samples, _, _ = search.run(Budget(iterations=150), time.perf_counter())
     counts = search.motion.counts
     assert samples == 150
+    if search.incumbent is not None:  # the refiner ran: its segment tests are counted too
+        assert search.incumbent.path is not None and search.incumbent.refining
     assert counts.segment_calls == checker.calls > 0
     assert counts.segments == checker.segments >= counts.segment_calls
     # Choose-parent judges every new node's neighbours: at least one edge per node added.

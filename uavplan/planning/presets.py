@@ -19,8 +19,9 @@ paper's algorithm: its flowchart, 4.6, ends in pruning) and keeps the pruned pat
 incumbent, so C_best, the first-path length and the returned path are the pruned ones.
 ``baifr-paper`` is sections 4.1-4.5 with the paper's parameters (eq. 9 and eq. 17 corrected).
 ``baifr-v1`` is the planner as tuned on envs/ (issue 9); ``baifr-unpruned`` is baifr-v1 without
-pruning. ``baifr`` adds the deviations of the Preset fields (each measured in docs/baifr.md), and
-``baifr-no-X`` switches one of them off, for ablations.
+pruning. ``baifr`` adds its deviations, each measured in docs/baifr.md, as the parts it
+composes (``parts.py``: its target policy, growth order, joiner and refiner), and ``baifr-no-X``
+swaps one part for one without that deviation, for ablations.
 
 ``ompl:<Planner>`` presets (RRTConnect, RRT, RRTstar, InformedRRTstar, SORRTstar, BITstar,
 AORRTC; extra ``ompl``) run OMPL's planner of that name on the same problem instead of this
@@ -39,10 +40,19 @@ from typing import TYPE_CHECKING, Any
 from uavplan.errors import InputError
 from uavplan.planning.ompl_planner import OMPL_PLANNERS, require_ompl
 from uavplan.planning.ompl_planner import PREFIX as OMPL_PREFIX
+from uavplan.planning.parts import (
+    Alternate,
+    Balanced,
+    EagerTarget,
+    Joiner,
+    Refiner,
+    TargetBackoff,
+)
 
 if TYPE_CHECKING:
     from uavplan.kinematics import KinematicLimits
     from uavplan.planning.fuzzy import FuzzyStepTable
+    from uavplan.planning.parts import SamplerT, TargetPolicy
     from uavplan.planning.search import Strategy
     from uavplan.world import World
 
@@ -59,29 +69,44 @@ class Preset:
     informed: bool = False
     apf: bool = False
     fuzzy: bool = False
-    prune: bool = False  # triangle-inequality pruning of each incumbent (4.5)
     ompl: str | None = None  # an OMPL geometric planner's class instead of uavplan's engine
     # How the middle point is chosen (4.1): "paper" moves only a midpoint inside an obstacle;
     # "clearance" asks ΔPQ of every midpoint; "sight" picks among bisecting-plane candidates;
     # "sight-or-none" as "sight", but two trees when no candidate sees either end.
     middle: str = "clearance"
-    # Deviations of the four-tree search from the paper (see Strategy), on for the
-    # issue-9 design (baifr-v1 and its ablations).
-    straight_halves: bool = True
-    release_middle: bool = True
-    cross_links: bool = False
-    target_backoff: bool = False
-    backoff_uniform: bool = False
-    dense_prune: bool = False  # prune again with the legs cut to a quarter of the step
-    long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
-    guidance_backoff: bool = False  # no APF guidance while steps toward the target fail
-    taut: bool = False  # after the first path, each new best path is also pulled taut
     # middle="sight*": the ΔPQ rule's point (marched out of the obstacles) is a candidate too;
     # else only a clear midpoint is.
     sight_march: bool = True
-    blocked_uniform: bool = False  # every random point uniform while target steps fail
-    bridge: bool = False  # blocked trees of some size draw a share of points by the bridge test
-    balance: bool = False  # while searching, the smaller tree of a pair grows more often
+    # The engine's parts (parts.py); the joiner's deviations are on for the issue-9 design
+    # (baifr-v1 and its ablations).
+    targets: EagerTarget | TargetBackoff = EagerTarget()
+    order: Alternate | Balanced = Alternate()
+    joiner: Joiner = Joiner(straight_halves=True, release_middle=True)
+    refiner: Refiner | None = None  # None: no pruning of the incumbents (4.5)
+    long_links: int = 0  # X_new also tries links to this many nearest opposite nodes, any length
+
+
+# The paper's parts: the target always steered at, strictly alternating trees, the halves
+# chained through the middle point, each new path pruned (4.5).
+PAPER_JOIN = Joiner()
+PRUNE = Refiner()
+
+# The bridge test (TargetBackoff.bridge): the share of a blocked tree's free points it draws,
+# and its pairs' spread as a multiple of world.scale (1 m in the 10 m cube, about a window's
+# width).
+BRIDGE_SHARE = 0.75
+BRIDGE_SIGMA = 0.1
+
+# Balanced growth: a tree this many times the other's size gives the other its turn (tuning
+# seeds 100-109: 1, 1.5 and 2 alike within noise; 1.5 kept).
+BALANCE_RATIO = 1.5
+
+# baifr's refiner, in steps. The dense prune's legs: a quarter of a step, not half (tuning seeds
+# 100-109, 10 runs: first-path length 0.977 -> 0.970 of bi-rrt-star's on city, 0.953 -> 0.943
+# on forest, time level); the taut refined paths keep legs of half a step (a quarter there
+# measured no shorter at --time 0.1), pulled by 8 sweeps (16 measured no better).
+BAIFR_REFINER = Refiner(dense_spacing=0.25, taut_sweeps=8, taut_spacing=0.5)
+BAIFR_TARGETS = TargetBackoff(uniform=True, blocked_uniform=True, guidance=True, bridge=True)
 
 
 PRESETS: dict[str, Preset] = {
@@ -140,7 +165,7 @@ PRESETS: dict[str, Preset] = {
             informed=True,
             apf=True,
             fuzzy=True,
-            prune=True,
+            refiner=PRUNE,
         ),
         Preset(
             "baifr-paper",
@@ -150,10 +175,9 @@ PRESETS: dict[str, Preset] = {
             informed=True,
             apf=True,
             fuzzy=True,
-            prune=True,
             middle="paper",
-            straight_halves=False,
-            release_middle=False,
+            joiner=PAPER_JOIN,
+            refiner=PRUNE,
         ),
         Preset(
             "baifr",
@@ -165,18 +189,12 @@ PRESETS: dict[str, Preset] = {
             informed=True,
             apf=True,
             fuzzy=True,
-            prune=True,
             middle="sight-or-none",
-            target_backoff=True,
-            backoff_uniform=True,
-            dense_prune=True,
-            long_links=4,
-            guidance_backoff=True,
-            taut=True,
             sight_march=False,
-            blocked_uniform=True,
-            bridge=True,
-            balance=True,
+            targets=BAIFR_TARGETS,
+            order=Balanced(BALANCE_RATIO),
+            refiner=BAIFR_REFINER,
+            long_links=4,
         ),
     )
 }
@@ -186,65 +204,61 @@ PRESETS.update(
 )
 
 # Ablations: baifr with one of its deviations from baifr-paper switched off, to measure what
-# each is worth (docs/baifr.md's list of deviations).
-_ABLATIONS = {
+# each is worth (docs/baifr.md's list of deviations): each swaps one part of baifr's.
+_BAIFR = PRESETS["baifr"]
+_TARGETS, _JOINER, _REFINER = BAIFR_TARGETS, _BAIFR.joiner, BAIFR_REFINER
+_ABLATIONS: dict[str, tuple[str, dict[str, Any]]] = {
     "sight": ("the middle point in sight (ΔPQ rule instead)", {"middle": "clearance"}),
     "drop": ("two trees when no middle point is in sight", {"middle": "sight"}),
-    "backoff": (
-        "target backoff",
-        {
-            "target_backoff": False,
-            "backoff_uniform": False,
-            "guidance_backoff": False,
-            "blocked_uniform": False,
-            "bridge": False,
-        },
+    "backoff": ("target backoff", {"targets": EagerTarget()}),
+    "bridge": (
+        "bridge-test samples while blocked (uniform ones only)",
+        {"targets": dataclasses.replace(_TARGETS, bridge=False)},
     ),
-    "bridge": ("bridge-test samples while blocked (uniform ones only)", {"bridge": False}),
-    "balance": ("balanced growth (the two trees strictly alternate)", {"balance": False}),
+    "balance": ("balanced growth (the two trees strictly alternate)", {"order": Alternate()}),
     "blocked-uniform": (
         "uniform random points while target steps fail (eq. 7's regions)",
-        {"blocked_uniform": False},
+        {"targets": dataclasses.replace(_TARGETS, blocked_uniform=False)},
     ),
-    "guidance-backoff": ("guidance backoff (APF always on)", {"guidance_backoff": False}),
+    "guidance-backoff": (
+        "guidance backoff (APF always on)",
+        {"targets": dataclasses.replace(_TARGETS, guidance=False)},
+    ),
     "long": ("long links", {"long_links": 0}),
-    "taut": ("pulling the refined paths taut", {"taut": False}),
-    "uniform": ("uniform samples when backed off (eq. 7's instead)", {"backoff_uniform": False}),
-    "dense-prune": ("pruning with the legs cut", {"dense_prune": False}),
-    "straight": ("straight halves", {"straight_halves": False}),
-    "release": ("the released middle point", {"release_middle": False}),
+    "taut": (
+        "pulling the refined paths taut",
+        {"refiner": dataclasses.replace(_REFINER, taut_sweeps=0)},
+    ),
+    "uniform": (
+        "uniform samples when backed off (eq. 7's instead)",
+        {"targets": dataclasses.replace(_TARGETS, uniform=False)},
+    ),
+    "dense-prune": (
+        "pruning with the legs cut",
+        {"refiner": dataclasses.replace(_REFINER, dense_spacing=None)},
+    ),
+    "straight": (
+        "straight halves",
+        {"joiner": dataclasses.replace(_JOINER, straight_halves=False)},
+    ),
+    "release": (
+        "the released middle point",
+        {"joiner": dataclasses.replace(_JOINER, release_middle=False)},
+    ),
 }
 # Tried and not kept in baifr (CHANGELOG.md: worth nothing measurable): links between any start-side
 # and any goal-side tree.
 PRESETS["baifr-cross"] = dataclasses.replace(
-    PRESETS["baifr"],
+    _BAIFR,
     name="baifr-cross",
     summary="baifr + links between any start- and goal-side trees (T_s-T_g, T_s-T_m2, T_m1-T_g)",
-    cross_links=True,
+    joiner=dataclasses.replace(_JOINER, cross_links=True),
 )
 for _key, (_what, _changes) in _ABLATIONS.items():
     _name = f"baifr-no-{_key}"
     PRESETS[_name] = dataclasses.replace(
-        PRESETS["baifr"], name=_name, summary=f"ablation: baifr without {_what}", **_changes
+        _BAIFR, name=_name, summary=f"ablation: baifr without {_what}", **_changes
     )
-
-# The bridge test (bridge): the share of a blocked tree's free points it draws, and its pairs'
-# spread as a multiple of world.scale (1 m in the 10 m cube, about a window's width).
-BRIDGE_SHARE = 0.75
-BRIDGE_SIGMA = 0.1
-
-# Balanced growth (balance): a tree this many times the other's size gives the other its turn
-# (tuning seeds 100-109: 1, 1.5 and 2 alike within noise; 1.5 kept).
-BALANCE_RATIO = 1.5
-
-# Sweeps of shorten_path on each refined path (taut): 16 measured no better than 8.
-TAUT_SWEEPS = 8
-
-# The dense prune's legs, in steps (dense_prune): a quarter of a step, not half (tuning seeds
-# 100-109, 10 runs: first-path length 0.977 -> 0.970 of bi-rrt-star's on city, 0.953 -> 0.943
-# on forest, time level); the taut refined paths keep legs of half a step (a quarter there
-# measured no shorter at --time 0.1).
-DENSE_PRUNE_SPACING = 0.25
 
 MAIN_PRESETS = ("baifr", "bi-rrt-star", "informed-rrt-star", "bi-informed-rrt-star", "rrt-star")
 
@@ -370,29 +384,13 @@ def build_strategy(
     preset: Preset, params: PlannerParameters, world: World, fuzzy_table: FuzzyStepTable | None
 ) -> Strategy:
     """The strategy objects for ``preset`` with resolved ``params``."""
-    from uavplan.planning.guidance import APFGuidance, NoGuidance
+    from uavplan.planning.guidance import APFGuidance, Guidance, NoGuidance
     from uavplan.planning.samplers import PartitionSampler, UniformSampler
     from uavplan.planning.search import Strategy
-    from uavplan.planning.steps import FixedStep, FuzzyStep
+    from uavplan.planning.steps import FixedStep, FuzzyStep, Step
 
     p = params.resolved(world)
-    if preset.partition:
-        sampler = PartitionSampler(
-            p1=p.p1,
-            p2=p.p2,
-            r1=p.r1,
-            radius_coefficient=p.radius_coefficient,
-            informed=preset.informed,
-            p2_optimising=p.p2_optimising,
-            bridge_share=BRIDGE_SHARE if preset.bridge else 0.0,
-            bridge_sigma=BRIDGE_SIGMA * world.scale,
-        )
-    else:
-        # The goal bias is the single-tree planners' (OMPL's RRT*): two trees grow toward
-        # each other already.
-        bias = p.goal_bias if preset.trees == 1 else 0.0
-        sampler = UniformSampler(informed=preset.informed, goal_bias=bias)
-    guidance = (
+    guidance: Guidance = (
         APFGuidance(
             k_att=p.k_att,
             k_rep=p.k_rep,
@@ -405,6 +403,7 @@ def build_strategy(
         if preset.apf
         else NoGuidance()
     )
+    step: Step
     if preset.fuzzy:
         if fuzzy_table is None:
             raise ValueError("the fuzzy step needs its table")
@@ -416,25 +415,41 @@ def build_strategy(
         )
     else:
         step = FixedStep(length=p.step)
-    return Strategy(
-        trees=preset.trees,
-        sampler=sampler,
-        guidance=guidance,
-        step=step,
-        rewire_radius=p.rewire_radius,
-        limits=p.limits,
-        prune=preset.prune,
-        straight_halves=preset.straight_halves,
-        release_middle=preset.release_middle,
-        cross_links=preset.cross_links,
-        target_backoff=preset.target_backoff,
-        backoff_uniform=preset.backoff_uniform,
-        blocked_uniform=preset.blocked_uniform,
-        prune_spacing=DENSE_PRUNE_SPACING * p.step if preset.dense_prune else None,
-        long_links=preset.long_links,
-        guidance_backoff=preset.guidance_backoff,
-        shorten_sweeps=TAUT_SWEEPS if preset.taut else 0,
-        taut_spacing=0.5 * p.step if preset.taut else None,
-        bridge=preset.bridge,
-        balance=BALANCE_RATIO if preset.balance else 0.0,
-    )
+    refiner = None if preset.refiner is None else preset.refiner.resolved(p.step)
+
+    def compose(sampler: SamplerT, targets: TargetPolicy[SamplerT]) -> Strategy[SamplerT]:
+        return Strategy(
+            trees=preset.trees,
+            sampler=sampler,
+            guidance=guidance,
+            step=step,
+            rewire_radius=p.rewire_radius,
+            limits=p.limits,
+            targets=targets,
+            order=preset.order,
+            joiner=preset.joiner,
+            refiner=refiner,
+            long_links=preset.long_links,
+        )
+
+    if preset.partition:
+        partition = PartitionSampler(
+            p1=p.p1,
+            p2=p.p2,
+            r1=p.r1,
+            radius_coefficient=p.radius_coefficient,
+            informed=preset.informed,
+            p2_optimising=p.p2_optimising,
+            # The share of bridge-test points when the target policy offers some (bridge).
+            bridge_share=BRIDGE_SHARE,
+            bridge_sigma=BRIDGE_SIGMA * world.scale,
+        )
+        return compose(partition, preset.targets)
+    # The target backoff draws free points, which only the partition sampler offers.
+    if not isinstance(preset.targets, EagerTarget):
+        raise ValueError(f"{preset.name}: a target backoff needs the partition sampler")
+    # The goal bias is the single-tree planners' (OMPL's RRT*): two trees grow toward each
+    # other already.
+    bias = p.goal_bias if preset.trees == 1 else 0.0
+    uniform = UniformSampler(informed=preset.informed, goal_bias=bias)
+    return compose(uniform, preset.targets)

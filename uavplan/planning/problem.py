@@ -8,6 +8,7 @@ yardstick) need not import the engine.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING
@@ -77,3 +78,29 @@ class SearchResult:
     @property
     def solved(self) -> bool:
         return self.status is PlannerStatus.SOLVED
+
+
+class Termination:
+    """When a run of ``budget`` started at ``clock_start`` (perf_counter) stops: after so many
+    samples or at a deadline, both tightened by the refine phase once a first path exists
+    (after OMPL's PlannerTerminationCondition)."""
+
+    def __init__(self, budget: Budget, clock_start: float):
+        self.budget = budget
+        self.clock_start = clock_start
+        self.limit: float | None = budget.iterations
+        self.deadline = None if budget.time_s is None else clock_start + budget.time_s
+
+    def refine_from(self, samples: int, elapsed_s: float) -> None:
+        """A first path was found after ``samples`` and ``elapsed_s``: the refine phase's
+        bounds apply from now on."""
+        most, until = self.budget.refine_ends(samples, elapsed_s)
+        self.limit = min(math.inf if self.limit is None else self.limit, most)
+        self.deadline = min(
+            math.inf if self.deadline is None else self.deadline, self.clock_start + until
+        )
+
+    def reached(self, samples: int) -> bool:
+        if self.limit is not None and samples >= self.limit:
+            return True
+        return self.deadline is not None and time.perf_counter() >= self.deadline

@@ -40,7 +40,7 @@ class Sampler(Protocol):
 
 class BackoffSampler(Sampler, Protocol):
     """A sampler that can also draw a free random point, never the target: what a backed-off
-    target gives way to (``Strategy.target_backoff``)."""
+    target gives way to (``parts.TargetBackoff``)."""
 
     def sample(
         self,

@@ -32,6 +32,8 @@ class Tree:
         self.partners: dict[int, list[np.ndarray]] = {}
         # Nodes whose step toward the tree's target lands in an obstacle (it always will).
         self.blocked_toward_target: set[int] = set()
+        # Steps toward the target that failed in a row (counted by parts.TargetBackoff).
+        self.target_failures = 0
         # How many rewires changed costs: the links' costs need recomputing only after one.
         self.rewires = 0
         self.positions[0] = root
@@ -40,6 +42,12 @@ class Tree:
     @property
     def root(self) -> np.ndarray:
         return self.positions[0]
+
+    def retarget(self) -> None:
+        """The tree's target changed (a pair of other roots): what was known of the way to
+        the old one no longer holds."""
+        self.blocked_toward_target.clear()
+        self.target_failures = 0
 
     @property
     def live(self) -> np.ndarray:
