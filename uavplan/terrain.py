@@ -582,3 +582,210 @@ def _fill_nearest(values: np.ndarray, void: np.ndarray) -> np.ndarray:
 
     index = distance_transform_edt(void, return_distances=False, return_indices=True)
     return values[tuple(index)]
+
+
+# ----------------------------------------------------------------------------------------------
+# A synthetic surface: the ground of generated worlds, given in the world file itself
+
+# The datum of a synthetic surface: its heights are z in the local frame.
+SYNTHETIC_DATUM = "synthetic (heights above the origin's alt_amsl)"
+# Nodes a synthetic grid may have (a 2,000 x 2,000 grid): a bigger one is a mistake in the file.
+SYNTHETIC_MAX_NODES = 4_000_000
+# Node heights are rounded to this many decimals (millimetres), so that the digest of the grid
+# does not hang on the last bit of exp and sin.
+_SYNTHETIC_DECIMALS = 3
+
+
+@dataclass(frozen=True)
+class Pass:
+    """A notch in a ridge: centred ``offset`` metres along the crest from the ridge's
+    ``through`` point, lowering the crest by the fraction ``depth`` (0-1) over a Gaussian of
+    e-folding ``width`` metres along the crest."""
+
+    offset: float
+    depth: float
+    width: float
+
+
+@dataclass(frozen=True)
+class Ridge:
+    """A straight ridge through ``through`` (2,) whose crest runs at ``angle_deg`` from +x:
+    ``height`` metres at the crest, falling off across it as a Gaussian of e-folding ``width``
+    metres, with its passes."""
+
+    through: tuple[float, float]
+    angle_deg: float
+    height: float
+    width: float
+    passes: tuple[Pass, ...] = ()
+
+    def heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Its height at the (N,) points x, y."""
+        angle = math.radians(self.angle_deg)
+        along_x, along_y = math.cos(angle), math.sin(angle)
+        dx, dy = x - self.through[0], y - self.through[1]
+        along = dx * along_x + dy * along_y
+        across = dy * along_x - dx * along_y
+        crest = np.full_like(along, self.height)
+        for notch in self.passes:
+            crest = crest * (1.0 - notch.depth * np.exp(-(((along - notch.offset) / notch.width) ** 2)))
+        return crest * np.exp(-((across / self.width) ** 2))
+
+
+@dataclass(frozen=True)
+class Wave:
+    """A plane wave of foothills: ``amplitude`` metres, ``wavelength`` metres, travelling at
+    ``angle_deg`` from +x, ``phase`` radians at (0, 0)."""
+
+    amplitude: float
+    wavelength: float
+    angle_deg: float
+    phase: float
+
+    def heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        angle = math.radians(self.angle_deg)
+        k = 2.0 * math.pi / self.wavelength
+        return self.amplitude * np.sin(k * (math.cos(angle) * x + math.sin(angle) * y) + self.phase)
+
+
+@dataclass(frozen=True)
+class SyntheticSurface:
+    """A procedural ground, ``terrain: {synthetic: {...}}`` in a world file: ``base`` plus
+    the ridges plus the waves, sampled at nodes ``cell`` metres apart over the bounds (one cell
+    wider on every side), bilinear between them as every DEM here. Deterministic: the same
+    fields give the same grid, and so the same digest."""
+
+    cell: float
+    ridges: tuple[Ridge, ...] = ()
+    waves: tuple[Wave, ...] = ()
+    base: float = 0.0
+
+    def heights(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The analytic ground at the (N,) (or any shape) points x, y (before sampling)."""
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        total = np.full(np.broadcast(x, y).shape, self.base)
+        for feature in (*self.ridges, *self.waves):
+            total = total + feature.heights(x, y)
+        return total
+
+    def terrain(self, low: np.ndarray, high: np.ndarray, clearance: float, where: str) -> Terrain:
+        """The surface sampled over the horizontal bounds ``low``..``high`` ((2,) each)."""
+        xs = _axis(float(low[0]), float(high[0]), self.cell)
+        ys = _axis(float(low[1]), float(high[1]), self.cell)
+        if len(xs) * len(ys) > SYNTHETIC_MAX_NODES:
+            raise InputError(
+                f"{where}: cell {self.cell:g} m makes {len(xs)} x {len(ys)} nodes over the "
+                f"bounds (at most {SYNTHETIC_MAX_NODES}); use a larger cell"
+            )
+        gx, gy = np.meshgrid(xs, ys)
+        heights = np.round(self.heights(gx, gy), _SYNTHETIC_DECIMALS)
+        heights = np.ascontiguousarray(heights, dtype=np.float64)
+        return Terrain(
+            x0=float(xs[0]),
+            y0=float(ys[0]),
+            dx=float(xs[1] - xs[0]),
+            dy=float(ys[1] - ys[0]),
+            heights=heights,
+            clearance=clearance,
+            datum=SYNTHETIC_DATUM,
+            sha256=hashlib.sha256(heights.astype("<f8").tobytes()).hexdigest(),
+        )
+
+    def to_dict(self) -> dict:
+        """The surface in the world-file form (``terrain.synthetic``)."""
+        data: dict = {"cell": self.cell}
+        if self.base:
+            data["base"] = self.base
+        data["ridges"] = [
+            {
+                "through": list(r.through),
+                "angle_deg": r.angle_deg,
+                "height": r.height,
+                "width": r.width,
+                "passes": [
+                    {"offset": p.offset, "depth": p.depth, "width": p.width} for p in r.passes
+                ],
+            }
+            for r in self.ridges
+        ]
+        data["waves"] = [
+            {
+                "amplitude": w.amplitude,
+                "wavelength": w.wavelength,
+                "angle_deg": w.angle_deg,
+                "phase": w.phase,
+            }
+            for w in self.waves
+        ]
+        return data
+
+
+def synthetic_surface(value, where) -> SyntheticSurface:
+    """The checked ``terrain.synthetic`` mapping of a world file (``where``: its Where)."""
+    from uavplan.fields import (
+        expect_list,
+        expect_mapping,
+        expect_number,
+        expect_positive,
+        expect_vector,
+        require_keys,
+    )
+
+    spec = require_keys(expect_mapping(value, where), ("cell",), ("base", "ridges", "waves"), where)
+
+    def fraction(item, place) -> float:
+        number = expect_number(item, place)
+        if not 0.0 <= number <= 1.0:
+            place.fail(f"must be within 0 and 1, got {number!r}")
+        return number
+
+    ridges = []
+    for index, item in enumerate(expect_list(spec.get("ridges", []), where / "ridges")):
+        place = where / "ridges" / index
+        body = require_keys(
+            expect_mapping(item, place),
+            ("through", "angle_deg", "height", "width"),
+            ("passes",),
+            place,
+        )
+        passes = []
+        for number, notch in enumerate(expect_list(body.get("passes", []), place / "passes")):
+            at = place / "passes" / number
+            fields = require_keys(expect_mapping(notch, at), ("offset", "depth", "width"), (), at)
+            passes.append(
+                Pass(
+                    expect_number(fields["offset"], at / "offset"),
+                    fraction(fields["depth"], at / "depth"),
+                    expect_positive(fields["width"], at / "width"),
+                )
+            )
+        through = expect_vector(body["through"], place / "through", 2)
+        ridges.append(
+            Ridge(
+                (float(through[0]), float(through[1])),
+                expect_number(body["angle_deg"], place / "angle_deg"),
+                expect_number(body["height"], place / "height"),
+                expect_positive(body["width"], place / "width"),
+                tuple(passes),
+            )
+        )
+    waves = []
+    for index, item in enumerate(expect_list(spec.get("waves", []), where / "waves")):
+        place = where / "waves" / index
+        body = require_keys(
+            expect_mapping(item, place), ("amplitude", "wavelength", "angle_deg", "phase"), (), place
+        )
+        waves.append(
+            Wave(
+                expect_number(body["amplitude"], place / "amplitude"),
+                expect_positive(body["wavelength"], place / "wavelength"),
+                expect_number(body["angle_deg"], place / "angle_deg"),
+                expect_number(body["phase"], place / "phase"),
+            )
+        )
+    return SyntheticSurface(
+        cell=expect_positive(spec["cell"], where / "cell"),
+        ridges=tuple(ridges),
+        waves=tuple(waves),
+        base=expect_number(spec.get("base", 0.0), where / "base"),
+    )

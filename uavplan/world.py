@@ -17,6 +17,7 @@ obstacles:
 origin: {lat: 60.1699, lon: 24.9384, alt_amsl: 12.0}   # optional; WGS84 of the local (0, 0, 0)
 buildings: {file: blocks.geojson, level_height: 3.0, default_height: 10.0}   # needs origin
 terrain: {file: N36W085.hgt}                 # needs origin; or .tif (extra geo), .npz; voids: fill
+                                             # or {synthetic: {cell, ridges, waves}} (uavplan.terrain)
 terrain_clearance: 20.0                      # metres above the ground on every checked segment
 start_agl: 30.0                              # optional: start's z from the ground (goal_agl too)
 ```
@@ -114,8 +115,9 @@ class World:
     buildings_sha256: str = ""
     notes: tuple[str, ...] = ()
     terrain: Terrain | None = None
-    # The terrain file (its absolute path, for to_dict) and its voids policy.
-    terrain_spec: dict[str, str] = field(default_factory=dict)
+    # The terrain file (its absolute path, for to_dict) and its voids policy, or the synthetic
+    # surface's fields.
+    terrain_spec: dict[str, Any] = field(default_factory=dict)
     # The engine of its tests (uavplan.engines); not part of its content or digest.
     engine: str = "numpy"
 
@@ -359,24 +361,32 @@ _VOIDS = ("refuse", "fill")
 
 def _terrain(
     top: dict, origin: GeoOrigin | None, low: np.ndarray, high: np.ndarray, root: Where
-) -> tuple[Terrain | None, dict[str, str]]:
+) -> tuple[Terrain | None, dict[str, Any]]:
     """The world's terrain (None without ``terrain:``) and its spec as given."""
     if "terrain" not in top:
         for key in _TERRAIN_KEYS[1:]:
             if key in top:
                 (root / key).fail("needs a terrain (terrain: {file: DEM})")
         return None, {}
-    from uavplan.terrain import LocalFrame, local_terrain, read_dem
+    from uavplan.terrain import LocalFrame, local_terrain, read_dem, synthetic_surface
 
     where = root / "terrain"
-    spec = require_keys(expect_mapping(top["terrain"], where), ("file",), ("voids",), where)
+    spec = expect_mapping(top["terrain"], where)
+    clearance = expect_non_negative(top.get("terrain_clearance", 0.0), root / "terrain_clearance")
+    if "synthetic" in spec:  # a procedural ground given in the file itself (generated worlds)
+        require_keys(spec, ("synthetic",), (), where)
+        surface = synthetic_surface(spec["synthetic"], where / "synthetic")
+        place = f"{root.source}: terrain.synthetic"
+        return surface.terrain(low[:2], high[:2], clearance, place), {
+            "synthetic": surface.to_dict()
+        }
+    spec = require_keys(spec, ("file",), ("voids",), where)
     name = expect_string(spec["file"], where / "file")
     voids = expect_string(spec.get("voids", "refuse"), where / "voids")
     if voids not in _VOIDS:
         (where / "voids").fail(f"must be one of {', '.join(_VOIDS)}, got {voids!r}")
     if origin is None:
         where.fail("needs the world's origin (origin: {lat, lon, alt_amsl}) to place the DEM")
-    clearance = expect_non_negative(top.get("terrain_clearance", 0.0), root / "terrain_clearance")
     place = f"{root.source}: terrain.file"  # how read_dem names it in an error
     path = Path(root.source).parent / name
     frame = LocalFrame(

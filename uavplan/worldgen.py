@@ -27,6 +27,12 @@ miss a passage narrower than about 2h), so each kind's h is small beside its nar
 | forest    | 40 m × 40 m × 15 m        | 150-200 vertical cylinders of varied radius and height     |
 | overhang  | 20 m × 20 m × 10 m        | full-width ceilings, ground walls and bridges across the way |
 | buildings | 300 m × 300 m × 80 m      | prism buildings (rotated; L, U, courtyard) on a street grid, 2 m margin |
+| terrain   | 1.8-2.6 km square, ~200 m | a synthetic ground: ridges above the ceiling with passes, valleys, masts |
+
+The terrain kind's ground is ``terrain: {synthetic: ...}`` in the world file itself (see
+``uavplan.terrain.SyntheticSurface``): the file alone rebuilds the same grid, and the digest
+covers it. Its solvability grid counts a cell free of the ground only when the cell's bottom
+keeps the clearance above the highest ground under its footprint.
 """
 
 from __future__ import annotations
@@ -42,8 +48,10 @@ import yaml
 from scipy import ndimage
 
 from uavplan.errors import InputError
+from uavplan.fields import Where
 from uavplan.geometry import segment_free, segments_free, signed_distance
 from uavplan.prisms import Prisms
+from uavplan.terrain import Terrain, synthetic_surface
 from uavplan.world import Boxes, Cylinders, Spheres, World, world_from_data
 
 # Draws tried before giving up on a seed (none of the kinds needs more than a few).
@@ -336,6 +344,83 @@ def _draw_overhang(rng: np.random.Generator) -> dict[str, Any]:
     return _world_data([0, 0, 0], [20, 20, high], start, goal, 0.2, obstacles)
 
 
+# The terrain kind's place on the Earth (any place would do: its ground is synthetic); z = 0 is
+# this altitude, so the amsl and terrain altitude frames have a datum.
+TERRAIN_ORIGIN = {"lat": 46.5, "lon": 8.0, "alt_amsl": 1000.0}
+
+
+def _draw_terrain(rng: np.random.Generator) -> dict[str, Any]:
+    """Ridges, valleys and passes: one or two ridges across the way from start to goal (two
+    make a valley between), their crests above the ceiling but at one or two passes each, on
+    wavy foothills; a few masts standing in the valleys; start and goal 10-40 m above the
+    clearance on either side. A square of 1.8-2.6 km, 25 m cells, clearance 10-30 m."""
+    side = float(rng.uniform(1800.0, 2600.0))
+    ceiling = float(rng.uniform(180.0, 260.0))
+    clearance = float(rng.uniform(10.0, 30.0))
+    waves = []
+    for _ in range(int(rng.integers(2, 4))):
+        waves.append(
+            {
+                "amplitude": _r(rng.uniform(3.0, 10.0)),
+                "wavelength": _r(rng.uniform(300.0, 900.0)),
+                "angle_deg": _r(rng.uniform(0.0, 180.0)),
+                "phase": _r(rng.uniform(0.0, 2 * math.pi)),
+            }
+        )
+    swell = sum(w["amplitude"] for w in waves)  # the foothills stay within ±swell
+    count = int(rng.integers(1, 3))
+    places = [0.5] if count == 1 else [1 / 3, 2 / 3]
+    ridges = []
+    for place in places:
+        # The crest stands 40-150 m above the ceiling wherever the foothills dip.
+        height = ceiling + swell + float(rng.uniform(40.0, 150.0))
+        passes = []
+        offsets = rng.uniform(-0.3, 0.3, int(rng.integers(1, 3))) * side
+        for offset in offsets:
+            # A pass's lowest crest leaves 50-90 m of air under the ceiling above the clearance.
+            saddle = ceiling - clearance - swell - float(rng.uniform(50.0, 90.0))
+            passes.append(
+                {
+                    "offset": _r(offset),
+                    "depth": _r(1.0 - saddle / height),
+                    "width": _r(rng.uniform(0.05, 0.09) * side),
+                }
+            )
+        ridges.append(
+            {
+                "through": _v([(place + rng.uniform(-0.04, 0.04)) * side, side / 2]),
+                "angle_deg": _r(90.0 + rng.uniform(-15.0, 15.0)),
+                "height": _r(height),
+                "width": _r(rng.uniform(0.05, 0.08) * side),
+                "passes": passes,
+            }
+        )
+    start = np.array([0.05 * side, rng.uniform(0.2, 0.8) * side, 0.0])
+    goal = np.array([0.95 * side, rng.uniform(0.2, 0.8) * side, 0.0])
+    surface = {"cell": 25.0, "ridges": ridges, "waves": waves}
+    # Masts in the valleys and passes (where the ground leaves 40 m under the ceiling above
+    # the clearance), standing from below the lowest ground to 40-150 m above it.
+    ground = synthetic_surface(surface, Where("terrain")).heights
+    low = -swell - 10.0
+    obstacles = []
+    for _ in range(int(rng.integers(2, 6))):
+        centre = rng.uniform(0.1, 0.9, 2) * side
+        under = float(ground(centre[0], centre[1]))
+        if under < ceiling - clearance - 40.0:
+            top = under + rng.uniform(40.0, 150.0)
+            obstacles.append(_cylinder(centre, rng.uniform(8.0, 20.0), low, top))
+    data = _world_data([0, 0, low], [side, side, ceiling], start, goal, 0.0, obstacles)
+    agl = [_r(clearance + rng.uniform(10.0, 40.0)) for _ in range(2)]
+    return {
+        **data,
+        "origin": dict(TERRAIN_ORIGIN),
+        "terrain": {"synthetic": surface},
+        "terrain_clearance": _r(clearance),
+        "start_agl": agl[0],
+        "goal_agl": agl[1],
+    }
+
+
 def _world_data(low, high, start, goal, margin, obstacles) -> dict[str, Any]:
     return {
         "bounds": {"min": _v(low), "max": _v(high)},
@@ -357,6 +442,9 @@ KINDS: dict[str, _Kind] = {
     "overhang": _Kind("ceilings, walls and bridges across the way, 20 m", _draw_overhang, 0.4),
     "buildings": _Kind(
         "prism buildings (rotated; L, U, courtyard) on a street grid, 300 m", _draw_buildings, 3.0
+    ),
+    "terrain": _Kind(
+        "ridges above the ceiling, valleys and passes, masts, 1.8-2.6 km", _draw_terrain, 20.0
     ),
 }
 
@@ -405,8 +493,11 @@ def world_text(kind: str, seed: int, summary: str, data: dict[str, Any]) -> str:
         f"start: {_flow(data['start'])}",
         f"goal: {_flow(data['goal'])}",
         f"safety_margin: {data['safety_margin']!r}",
-        "obstacles:",
     ]
+    for key in ("origin", "terrain", "terrain_clearance", "start_agl", "goal_agl"):
+        if key in data:
+            lines.append(f"{key}: {_flow(data[key])}")
+    lines.append("obstacles:")
     for item in data["obstacles"]:
         ((shape, body),) = item.items()
         fields = ", ".join(f"{key}: {_flow(value)}" for key, value in body.items())
@@ -415,6 +506,8 @@ def world_text(kind: str, seed: int, summary: str, data: dict[str, Any]) -> str:
 
 
 def _flow(value) -> str:
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{key}: {_flow(v)}" for key, v in value.items()) + "}"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_flow(v) for v in value) + "]"
     return repr(float(value))
@@ -439,6 +532,8 @@ def grid_connects(world: World, cell: float) -> bool:
         local = np.stack(np.meshgrid(*(ax[s] for ax, s in zip(axes, block)), indexing="ij"), -1)
         clear = signed_distance(alone, local.reshape(-1, 3)) >= need
         free[block] &= clear.reshape(local.shape[:3])
+    if world.terrain is not None:
+        free &= _above_ground(world.terrain, axes, size)
     labels, _ = ndimage.label(free, structure=np.ones((3, 3, 3), dtype=bool))
     centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     flat = labels.reshape(-1)
@@ -446,6 +541,32 @@ def grid_connects(world: World, cell: float) -> bool:
     start_labels = _entry_labels(world, world.start, centres, flat, reach)
     goal_labels = _entry_labels(world, world.goal, centres, flat, reach)
     return bool(start_labels & goal_labels)
+
+
+def _above_ground(terrain: Terrain, axes: list[np.ndarray], size: np.ndarray) -> np.ndarray:
+    """(NX, NY, NZ) True for the cells (centres on ``axes``, sides ``size``) whose bottom keeps
+    the clearance above the highest ground under their footprint: every point in them does.
+    The highest ground over a DEM cell is its highest corner (bilinear), so over a footprint
+    it is the highest corner of the DEM cells the footprint meets."""
+    h = terrain.heights
+    corners = np.maximum(np.maximum(h[:-1, :-1], h[:-1, 1:]), np.maximum(h[1:, :-1], h[1:, 1:]))
+    ny, nx = corners.shape
+
+    def cells(centres: np.ndarray, half: float, first: float, step: float, count: int):
+        low = np.floor((centres - half - first) / step).astype(np.intp)
+        high = np.floor((centres + half - first) / step).astype(np.intp)
+        return np.clip(low, 0, count - 1), np.clip(high, 0, count - 1)
+
+    ix0, ix1 = cells(axes[0], size[0] / 2, terrain.x0, terrain.dx, nx)
+    iy0, iy1 = cells(axes[1], size[1] / 2, terrain.y0, terrain.dy, ny)
+    top = np.full((len(axes[0]), len(axes[1])), -np.inf)
+    for a in range(int((ix1 - ix0).max()) + 1):
+        for b in range(int((iy1 - iy0).max()) + 1):
+            i = np.minimum(ix0 + a, ix1)
+            j = np.minimum(iy0 + b, iy1)
+            top = np.maximum(top, corners[j[None, :], i[:, None]])
+    bottoms = axes[2] - size[2] / 2
+    return bottoms[None, None, :] - top[:, :, None] >= terrain.clearance
 
 
 def _single_obstacles(world: World):

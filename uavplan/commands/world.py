@@ -31,7 +31,8 @@ def generate_command(
     kind: Annotated[
         str,
         typer.Argument(
-            metavar="KIND", help="paper, clutter, passage, city, forest, overhang or buildings."
+            metavar="KIND",
+            help="paper, clutter, passage, city, forest, overhang, buildings or terrain.",
         ),
     ],
     seed: Annotated[int, typer.Option("--seed", help="The world's seed (>= 0).")] = 0,
