@@ -209,3 +209,26 @@ def test_export_refuses_a_changed_world_and_a_geojson_to_read(tmp_path):
     assert len(outcome.output.strip().splitlines()) == 1
     with pytest.raises(InputError, match="b.geojson: a .geojson file is a map, not a mission"):
         read_mission(tmp_path / "b.geojson")
+
+
+def test_waypoints_carry_their_height_above_the_ground_only_over_terrain():
+    # A ridge whose crest runs along x = 60 (a column of the 10 m grid): the ground there is
+    # base + height whatever y, so a waypoint on the crest is its z less 3 + 20 above it.
+    ridge = {"through": [60.0, 50.0], "angle_deg": 90.0, "height": 20.0, "width": 15.0}
+    terrain = {"synthetic": {"cell": 10.0, "base": 3.0, "ridges": [ridge]}}
+    waypoints = np.array([[5.0, 5.0, 10.0], [60.0, 37.0, 38.5], [110.0, 90.0, 12.0]])
+    data = {"path": waypoints.tolist(), "waypoints": waypoints.tolist()}
+    for world, expected in (
+        (placed_world(obstacles=[]), None),
+        (placed_world(obstacles=[], terrain=terrain, terrain_clearance=2.0), [7.0, 15.5, 9.0]),
+    ):
+        origin = Home.from_degrees(ORIGIN["lat"], ORIGIN["lon"], ORIGIN["alt_amsl"])
+        mission = build_mission(waypoints, MissionSettings(home=origin, origin=origin))
+        document = plan_geojson(data, mission, world)
+        check_rfc7946(document)
+        points = [f["properties"] for f in document["features"] if f["properties"]["kind"] == "waypoint"]
+        if expected is None:
+            assert all("agl_m" not in p for p in points)
+        else:
+            # The foothills far off the crest are the base within the Gaussian's tail.
+            assert [p["agl_m"] for p in points] == pytest.approx(expected, abs=1e-3)

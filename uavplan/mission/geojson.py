@@ -5,7 +5,9 @@ Features, each with a ``kind`` property:
 
 - ``path`` LineStrings: the planner's path (``stage: "raw"``), the smoothed one and the flown
   waypoints' line, with ``altitudes_m`` (above home) per vertex;
-- ``waypoint`` Points: ``index`` (0 = start), ``altitude_m`` above home, ``altitude_amsl_m``;
+- ``waypoint`` Points: ``index`` (0 = start), ``altitude_m`` above home, ``altitude_amsl_m``,
+  and, when the world has terrain, ``agl_m``: the height above the ground under it (the
+  world's bilinear surface);
 - ``fence`` Polygons: ``inclusion`` true/false (a circle as a 72-gon, with its ``radius_m``);
 - ``obstacle`` Polygons: the footprint of each obstacle (``shape``: prism, box, cylinder,
   sphere), ``z_min_m``/``z_max_m`` in the world's frame and ``top_amsl_m``.
@@ -49,18 +51,20 @@ def plan_geojson(data: dict[str, Any], mission: Mission, world: World) -> dict[s
             features.append(_path_feature(np.asarray(points, dtype=float), stage, home, origin))
     waypoints = data.get("waypoints") or []
     if waypoints:
-        geo = world_to_geodetic(np.asarray(waypoints, dtype=float), home, origin)
+        local = np.asarray(waypoints, dtype=float)
+        geo = world_to_geodetic(local, home, origin)
+        agl = None if world.terrain is None else world.terrain.height_above(local)
         for index, (lat, lon, alt) in enumerate(geo):
+            properties = {
+                "kind": "waypoint",
+                "index": index,
+                "altitude_m": round(float(alt), 3),
+                "altitude_amsl_m": round(float(alt) + home.alt_amsl_m, 3),
+            }
+            if agl is not None:
+                properties["agl_m"] = round(float(agl[index]), 3)
             features.append(
-                _feature(
-                    {"type": "Point", "coordinates": _position(lon, lat)},
-                    {
-                        "kind": "waypoint",
-                        "index": index,
-                        "altitude_m": round(float(alt), 3),
-                        "altitude_amsl_m": round(float(alt) + home.alt_amsl_m, 3),
-                    },
-                )
+                _feature({"type": "Point", "coordinates": _position(lon, lat)}, properties)
             )
     features.extend(_fence_features(mission))
     features.extend(_obstacle_features(world, home, origin))
