@@ -43,7 +43,7 @@ from uavplan.world import World
 if TYPE_CHECKING:  # pragma: no cover
     from uavplan.bench.tables import BenchSummary
 
-VIEWS = ("3d", "top", "front", "all")
+VIEWS = ("3d", "top", "front", "profile", "all")
 FIGURE_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
 DPI = 130
 
@@ -61,6 +61,13 @@ PATH_STYLES = {
 }
 WAYPOINT_COLOUR = "#ffd700"
 CORRIDOR_COLOUR = "#4fa3e0"
+GROUND_COLOUR = "#8c6d46"
+CLEARANCE_COLOUR = "#f2c14e"
+CEILING_COLOUR = "#444444"
+# The 3-D view's ground surface has at most this many nodes a side (a coarser copy of the grid).
+SURFACE_NODES = 60
+# The profile samples the flown line this densely: half a DEM cell, at most this many points.
+PROFILE_SAMPLES = 4000
 PLANNER_COLOURS = ("#8b0000", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#17becf", "#7f7f7f")
 
 
@@ -360,10 +367,23 @@ def plot_result(
     ``read_result``, or a ``uavplan.run.MissionRun``) into ``path`` (.png, .pdf or .svg).
     ``view``: 3d, top, front, or all three side by side. ``option`` names the path in error
     messages."""
+    target = check_figure_path(path, option)
+    figure = plot_figure(world, result, view, trees, domains)
+    _save(figure, target)
+    return target
+
+
+def plot_figure(
+    world: World,
+    result: dict[str, Any] | Any | None,
+    view: str = "all",
+    trees: bool = True,
+    domains: bool = True,
+):
+    """The matplotlib Figure :func:`plot_result` writes (its arguments), not yet saved."""
     if result is not None and not isinstance(result, dict):
         result = result.to_dict()  # a MissionRun: its JSON plan result
     check_view(view)
-    target = check_figure_path(path, option)
     data = PlotData.from_result(result)
     figure_module, _ = _matplotlib()
     views = ["3d", "top", "front"] if view == "all" else [view]
@@ -374,10 +394,14 @@ def plot_result(
     legend_height = 0.25 * math.ceil(entries / columns) + 0.25
     plot_height = 6.6 if len(views) == 1 else 6.2
     height = plot_height + legend_height
-    figure = figure_module.Figure(figsize=(8.5 if len(views) == 1 else 20.0, height))
+    width = 8.5 if len(views) == 1 else 20.0
+    figure = figure_module.Figure(figsize=(12.0 if view == "profile" else width, height))
     legend: dict[str, Any] = {}
     for index, name in enumerate(views):
-        if name == "3d":
+        if name == "profile":
+            axes = figure.add_subplot(1, 1, 1)
+            draw_profile(axes, world, data, legend)
+        elif name == "3d":
             axes = figure.add_subplot(1, len(views), index + 1, projection="3d")
             _draw_3d(axes, world, data, trees, shown_domains, legend)
         else:
@@ -401,8 +425,7 @@ def plot_result(
         bottom=(legend_height + 0.55) / height,
         wspace=0.22,
     )
-    _save(figure, target)
-    return target
+    return figure
 
 
 def _legend_size(world: World, data: PlotData, trees: bool, domains: list[Domain]) -> int:
@@ -411,6 +434,7 @@ def _legend_size(world: World, data: PlotData, trees: bool, domains: list[Domain
     count += sum(getattr(data, key) is not None for key in PATH_STYLES)
     count += data.waypoints is not None
     count += data.corridor is not None and len(data.corridor) > 0
+    count += 0 if world.terrain is None else 4  # ground, clearance band, ceiling, no room
     if trees:
         count += sum(1 for _, edges in data.trees if len(edges))
     return count
@@ -487,6 +511,8 @@ def _draw_3d(
         )
     if world.obstacle_count:
         legend.setdefault("obstacles", Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5))
+    if world.terrain is not None:
+        _ground_surface(axes, world, legend)
     for domain in domains:
         x, y, z = domain.surface()
         colour = PAIR_COLOURS[domain.pair % 2]
@@ -579,6 +605,8 @@ def _draw_plane(
     from scipy.spatial import ConvexHull, QhullError
 
     first, second = (0, 1) if view == "top" else (0, 2)
+    if world.terrain is not None:
+        (_hillshade if view == "top" else _skyline)(axes, world, legend)
     obstacle = {
         "facecolor": OBSTACLE_COLOUR,
         "alpha": 0.45,
@@ -703,6 +731,301 @@ def _draw_plane(
     axes.set_xlabel(names[first])
     axes.set_ylabel(names[second])
     axes.set_title("top view (x-y)" if view == "top" else "front view (x-z)")
+
+
+# ----------------------------------------------------------------------------------------------
+# The ground: hillshade and contours from the top, its skyline from the front, a surface in
+# 3-D, and the terrain profile along the flown line
+
+
+def _ground_grid(world: World) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The terrain's node coordinates (NX,), (NY,) and heights (NY, NX) inside the bounds
+    (the grid's padding cell left out)."""
+    terrain = world.terrain
+    ny, nx = terrain.shape
+    xs = terrain.x0 + terrain.dx * np.arange(nx)
+    ys = terrain.y0 + terrain.dy * np.arange(ny)
+    slack = 1e-9 * world.scale
+    columns = (xs >= world.bounds_min[0] - slack) & (xs <= world.bounds_max[0] + slack)
+    rows = (ys >= world.bounds_min[1] - slack) & (ys <= world.bounds_max[1] + slack)
+    return xs[columns], ys[rows], terrain.heights[np.ix_(rows, columns)]
+
+
+def _terrain_colours(heights: np.ndarray):
+    """The land part of matplotlib's terrain colormap (its blues are water, which a DEM's
+    lowest ground is not), scaled to the heights."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap, Normalize
+
+    land = ListedColormap(colormaps["terrain"](np.linspace(0.25, 1.0, 256)), name="land")
+    low, high = float(heights.min()), float(heights.max())
+    return land, Normalize(low, high if high > low else low + 1.0)
+
+
+def _hillshade(axes, world: World, legend) -> None:
+    """The ground from the top: a hillshade tinted by height, contour lines, and (hatched) the
+    ground where the clearance leaves no room under the ceiling."""
+    from matplotlib.colors import LightSource
+    from matplotlib.patches import Patch
+
+    xs, ys, heights = _ground_grid(world)
+    colours, norm = _terrain_colours(heights)
+    terrain = world.terrain
+    light = LightSource(azdeg=315, altdeg=45)
+    shaded = light.shade(
+        heights, cmap=colours, norm=norm, blend_mode="soft", dx=terrain.dx, dy=terrain.dy
+    )
+    image = axes.imshow(
+        shaded,
+        origin="lower",
+        extent=(
+            xs[0] - terrain.dx / 2,
+            xs[-1] + terrain.dx / 2,
+            ys[0] - terrain.dy / 2,
+            ys[-1] + terrain.dy / 2,
+        ),
+        interpolation="bilinear",
+        alpha=0.85,
+        zorder=0,
+    )
+    image.set_gid("hillshade")
+    legend.setdefault("ground (hillshade)", Patch(facecolor=colours(0.45)))
+    from matplotlib.ticker import MaxNLocator
+
+    low, high = float(heights.min()), float(heights.max())
+    levels = [v for v in MaxNLocator(10).tick_values(low, high) if low < v < high]
+    if levels:
+        lines = axes.contour(
+            xs, ys, heights, levels=levels, colors="#3b2f22", linewidths=0.5, zorder=1
+        )
+        lines.set_gid("contours")
+        axes.clabel(lines, fontsize=6, fmt="%.0f m")
+    # No room under the ceiling: the ground plus the clearance above the bounds' top.
+    blocked = heights + terrain.clearance > world.bounds_max[2]
+    if blocked.any():
+        hatched = axes.contourf(
+            xs,
+            ys,
+            blocked.astype(float),
+            levels=[0.5, 1.5],
+            colors="none",
+            hatches=["xx"],
+            zorder=1,
+        )
+        hatched.set_gid("no room")
+        legend.setdefault(
+            "ground + clearance above the ceiling", Patch(facecolor="white", hatch="xx")
+        )
+
+
+def _skyline(axes, world: World, legend) -> None:
+    """The ground from the front: its highest point across y at each x, filled."""
+    from matplotlib.patches import Patch
+
+    xs, _, heights = _ground_grid(world)
+    skyline = heights.max(axis=0)
+    floor = min(float(world.bounds_min[2]), float(skyline.min()))
+    area = axes.fill_between(xs, floor, skyline, color=GROUND_COLOUR, alpha=0.35, zorder=0)
+    area.set_gid("skyline")
+    legend.setdefault("ground (highest across y)", Patch(facecolor=GROUND_COLOUR, alpha=0.35))
+
+
+def _ground_surface(axes, world: World, legend) -> None:
+    """The ground as a 3-D surface (every k-th node, at most SURFACE_NODES a side), cut at the
+    ceiling so the view keeps the bounds' box."""
+    from matplotlib.patches import Patch
+
+    xs, ys, heights = _ground_grid(world)
+    row_step = max(1, math.ceil(len(ys) / SURFACE_NODES))
+    column_step = max(1, math.ceil(len(xs) / SURFACE_NODES))
+    rows = np.unique(np.r_[np.arange(0, len(ys), row_step), len(ys) - 1])
+    columns = np.unique(np.r_[np.arange(0, len(xs), column_step), len(xs) - 1])
+    gx, gy = np.meshgrid(xs[columns], ys[rows])
+    z = np.minimum(heights[np.ix_(rows, columns)], world.bounds_max[2])
+    colours, norm = _terrain_colours(heights)
+    surface = axes.plot_surface(
+        gx, gy, z, cmap=colours, norm=norm, alpha=0.6, linewidth=0, antialiased=False
+    )
+    surface.set_gid("ground surface")
+    legend.setdefault("ground (cut at the ceiling)", Patch(facecolor=colours(0.45)))
+
+
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """A polyline sampled for the terrain profile: ``distance`` (S,) metres along it
+    (horizontally, as QGroundControl's profile), ``points`` (S, 3) on it, ``ground`` (S,)
+    under them (None without terrain), and ``vertices`` (N,) the distance of each vertex."""
+
+    name: str
+    distance: np.ndarray
+    points: np.ndarray
+    ground: np.ndarray | None
+    vertices: np.ndarray
+    vertex_points: np.ndarray
+
+
+def flown_line(world: World, data: PlotData) -> tuple[str, np.ndarray]:
+    """The line the profile follows: the waypoints' legs (what the vehicle flies), else the
+    smoothed, pruned or raw path, else the straight line from start to goal."""
+    for key, name in (
+        ("waypoints", "waypoint legs"),
+        ("smoothed_path", "smoothed path"),
+        ("pruned_path", "pruned path"),
+        ("path", "raw path"),
+    ):
+        points = getattr(data, key)
+        if points is not None and len(points) >= 2:
+            return name, points
+    return "straight line start to goal", np.vstack([world.start, world.goal])
+
+
+def terrain_profile(world: World, name: str, points: np.ndarray) -> Profile:
+    """``points`` (N, 3) sampled every half DEM cell (or 1/500 of the world's scale), with at
+    most PROFILE_SAMPLES samples, every vertex among them."""
+    legs = np.diff(points, axis=0)
+    horizontal = np.linalg.norm(legs[:, :2], axis=1)
+    vertices = np.concatenate([[0.0], np.cumsum(horizontal)])
+    total = float(vertices[-1])
+    terrain = world.terrain
+    spacing = 0.5 * min(terrain.dx, terrain.dy) if terrain is not None else world.scale / 500
+    # Fine enough that the narrowest obstacle spans several samples where the line crosses it.
+    spacing = min(spacing, _narrowest_footprint(world) / 8)
+    spacing = max(spacing, total / PROFILE_SAMPLES, 1e-12)
+    samples = [points[:1]]
+    distances = [vertices[:1]]
+    for leg, (a, b) in enumerate(zip(points[:-1], points[1:])):
+        count = max(1, math.ceil(horizontal[leg] / spacing))
+        t = np.arange(1, count + 1) / count
+        samples.append(a + t[:, None] * (b - a))
+        distances.append(vertices[leg] + t * horizontal[leg])
+    sampled = np.vstack(samples)
+    ground = None if terrain is None else terrain.ground(sampled)
+    return Profile(name, np.concatenate(distances), sampled, ground, vertices, points)
+
+
+def _narrowest_footprint(world: World) -> float:
+    """The least half-width of an obstacle's footprint (its radius, or half its box's or
+    footprint's shorter side); inf without obstacles."""
+    p = world.prisms
+    sizes = [
+        world.spheres.radii,
+        world.cylinders.radii,
+        0.5 * np.min(world.boxes.maxs[:, :2] - world.boxes.mins[:, :2], axis=1),
+        0.5 * np.min(p.xy_high - p.xy_low, axis=1) if len(p) else np.zeros(0),
+    ]
+    every = np.concatenate([np.ravel(size) for size in sizes])
+    return float(every.min()) if len(every) else math.inf
+
+
+def _vertical_extents(world: World, xy: np.ndarray):
+    """Each obstacle over the (S, 2) points: (S,) whether a point is inside its footprint, and
+    (S,) the obstacle's lowest and highest z there."""
+    for centre, radius in zip(world.spheres.centers, world.spheres.radii, strict=True):
+        reach2 = radius**2 - np.sum((xy - centre[:2]) ** 2, axis=1)
+        half = np.sqrt(np.maximum(reach2, 0.0))
+        yield reach2 > 0, centre[2] - half, centre[2] + half
+    c = world.cylinders
+    for centre, radius, low, high in zip(c.centers, c.radii, c.z_min, c.z_max, strict=True):
+        inside = np.sum((xy - centre) ** 2, axis=1) <= radius**2
+        yield inside, np.full(len(xy), low), np.full(len(xy), high)
+    for low, high in zip(world.boxes.mins, world.boxes.maxs, strict=True):
+        inside = np.all((xy >= low[:2]) & (xy <= high[:2]), axis=1)
+        yield inside, np.full(len(xy), low[2]), np.full(len(xy), high[2])
+    p = world.prisms
+    for shell, holes, low, high in zip(p.shells, p.holes, p.z_min, p.z_max, strict=True):
+        inside = _footprint_path(shell, holes).contains_points(xy)
+        yield inside, np.full(len(xy), low), np.full(len(xy), high)
+
+
+def draw_profile(axes, world: World, data: PlotData, legend) -> Profile:
+    """The terrain profile (after QGroundControl's): along the flown line, distance on x and
+    altitude on y — the ground, the clearance band above it, the ceiling, every obstacle the
+    line passes under, over or through (its vertical extent over the stretch it covers), the
+    line and its waypoints (numbered, 0 = start)."""
+    from matplotlib.patches import Patch
+
+    name, points = flown_line(world, data)
+    profile = terrain_profile(world, name, points)
+    s = profile.distance
+    floor = float(world.bounds_min[2])
+    if profile.ground is not None:
+        floor = min(floor, float(profile.ground.min()))
+        clearance = world.terrain.clearance
+        ground = axes.fill_between(s, floor, profile.ground, color=GROUND_COLOUR, alpha=0.55)
+        ground.set_gid("ground")
+        legend.setdefault("ground", Patch(facecolor=GROUND_COLOUR, alpha=0.55))
+        band = axes.fill_between(
+            s,
+            profile.ground,
+            profile.ground + clearance,
+            color=CLEARANCE_COLOUR,
+            alpha=0.45,
+            linewidth=0,
+        )
+        band.set_gid("clearance band")
+        legend.setdefault(
+            f"clearance band ({clearance:g} m)", Patch(facecolor=CLEARANCE_COLOUR, alpha=0.45)
+        )
+    crossed = 0
+    for inside, low, high in _vertical_extents(world, profile.points[:, :2]):
+        if not inside.any():
+            continue
+        crossed += 1
+        area = axes.fill_between(
+            s,
+            low,
+            high,
+            where=inside,
+            color=OBSTACLE_COLOUR,
+            alpha=0.5,
+            linewidth=0.6,
+            edgecolor="#5a2d0c",
+        )
+        area.set_gid("obstacle")
+    if crossed:
+        legend.setdefault(
+            "obstacles the line passes (under, over or through)",
+            Patch(facecolor=OBSTACLE_COLOUR, alpha=0.5),
+        )
+    ceiling = axes.axhline(world.bounds_max[2], color=CEILING_COLOUR, linestyle="--", linewidth=1)
+    ceiling.set_gid("ceiling")
+    legend.setdefault("ceiling (bounds' top)", ceiling)
+    (line,) = axes.plot(s, profile.points[:, 2], color="#d6008f", linewidth=1.8, zorder=4)
+    line.set_gid("flown line")
+    legend.setdefault(name, line)
+    if profile.name == "waypoint legs":
+        marks = axes.scatter(
+            profile.vertices,
+            profile.vertex_points[:, 2],
+            s=28,
+            c=WAYPOINT_COLOUR,
+            edgecolors="black",
+            linewidths=0.6,
+            zorder=5,
+        )
+        marks.set_gid("waypoints")
+        legend.setdefault(f"waypoints ({len(profile.vertices)})", marks)
+        every = max(1, math.ceil(len(profile.vertices) / 25))  # numbers that stay legible
+        for index in range(0, len(profile.vertices), every):
+            axes.annotate(
+                str(index),
+                (profile.vertices[index], profile.vertex_points[index, 2]),
+                textcoords="offset points",
+                xytext=(0, 6),
+                ha="center",
+                fontsize=7,
+            )
+    top = max(float(world.bounds_max[2]), float(profile.points[:, 2].max()))
+    if profile.ground is not None:
+        top = max(top, float(profile.ground.max()))
+    axes.set_xlim(0.0, max(float(s[-1]), 1e-9 * world.scale))
+    axes.set_ylim(floor, top + 0.05 * (top - floor))
+    axes.grid(True, color="#dddddd", linewidth=0.6)
+    axes.set_axisbelow(True)
+    axes.set_xlabel(f"distance along the {name} (m, horizontal)")
+    axes.set_ylabel("z up (m)")
+    axes.set_title(f"terrain profile along the {name}")
+    return profile
 
 
 def draw_fence(axes, result: dict[str, Any] | None, legend) -> None:

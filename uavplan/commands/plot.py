@@ -22,7 +22,12 @@ def plot_command(
         typer.Option("--result", help="Plan result JSON (uavplan plan --output RESULT.json)."),
     ] = None,
     view: Annotated[
-        str, typer.Option("--view", help="3d, top, front, or all (side by side).")
+        str,
+        typer.Option(
+            "--view",
+            help="3d, top, front, all (those three side by side), or profile (the terrain "
+            "profile along the flown path).",
+        ),
     ] = "all",
     trees: Annotated[
         bool, typer.Option("--trees/--no-trees", help="Draw the trees' branches.")
