@@ -4,11 +4,15 @@ clearance by the independent dense check of ``tests/terrain_reference.py``, coun
 and compare the time per sample with the world's flat twin (the same bounds, start and goal,
 no terrain).
 
-Each world: a 1″ DEM (.npz grid, ~30 m posts) with a ridge across the start-goal line (a
-random crest height and a pass), wavy foothills, 8 random towers (vertical cylinders, also in
-the flat twin), and start and goal 30 m above the ground.
+Each world, by default: a 1″ DEM (.npz grid, ~30 m posts) with a ridge across the start-goal
+line (a random crest height and a pass), wavy foothills, 8 random towers (vertical cylinders,
+also in the flat twin), and start and goal 30 m above the ground. With ``--kind terrain``: the
+worlds of ``uavplan world generate terrain`` (world seeds SEED, SEED+1, ...; a synthetic
+ground whose ridges stand above the ceiling but at their passes), the flat twin the same world
+without its ground.
 
 Usage: python scripts/terrain_worlds.py [--worlds 300] [--seed 23700] [--iterations 500]
+       [--kind terrain]
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ from terrain_reference import reference_lowest  # noqa: E402
 
 from uavplan.run import RunSettings, plan_mission  # noqa: E402
 from uavplan.settings import RunChoices  # noqa: E402
-from uavplan.world import load_world  # noqa: E402
+from uavplan.world import World, load_world, world_from_data  # noqa: E402
+from uavplan.worldgen import generate_world  # noqa: E402
 
 PLANNERS = ("baifr", "bi-rrt-star")
 STEP = 1.0 / 3600.0  # 1″
@@ -102,11 +107,26 @@ def write_world(folder: Path, rng: np.random.Generator, index: int) -> tuple[Pat
     return world, flat
 
 
+def generated_pair(seed: int) -> tuple[World, World]:
+    """The terrain kind's world of ``seed`` and its flat twin (the same data without ground)."""
+    world = generate_world("terrain", seed).world
+    data = world.to_dict()
+    for key in ("terrain", "terrain_clearance"):
+        data.pop(key)
+    return world, world_from_data(data, source=f"{world.name} (flat)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worlds", type=int, default=300)
     parser.add_argument("--seed", type=int, default=23_700)
     parser.add_argument("--iterations", type=int, default=500)
+    parser.add_argument(
+        "--kind",
+        choices=("ridge", "terrain"),
+        default="ridge",
+        help="ridge: this script's DEM worlds; terrain: the terrain world kind",
+    )
     args = parser.parse_args()
     below = {p: 0 for p in PLANNERS}
     crashes = {p: 0 for p in PLANNERS}
@@ -115,9 +135,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         for index in range(args.worlds):
-            rng = np.random.default_rng([args.seed, index])
-            world_file, flat_file = write_world(folder, rng, index)
-            world, flat = load_world(world_file), load_world(flat_file)
+            if args.kind == "terrain":
+                world, flat = generated_pair(args.seed + index)
+            else:
+                rng = np.random.default_rng([args.seed, index])
+                world_file, flat_file = write_world(folder, rng, index)
+                world, flat = load_world(world_file), load_world(flat_file)
             band = 1e-9 * world.scale
             for planner in PLANNERS:
                 choices = RunChoices(planner=planner, seed=index, iterations=args.iterations)
@@ -146,7 +169,8 @@ def main() -> None:
     for planner in PLANNERS:
         r = ratios[planner] or [float("nan")]
         print(
-            f"{planner}: {args.worlds} worlds (seed {args.seed}, {args.iterations} samples): "
+            f"{planner}: {args.worlds} {args.kind} worlds (seed {args.seed}, "
+            f"{args.iterations} samples): "
             f"segments below the clearance {below[planner]}, crashes {crashes[planner]}, "
             f"unsolved {unsolved[planner]}; time per sample / flat twin's, over the "
             f"{len(ratios[planner])} pairs that drew the whole budget: median "
