@@ -27,9 +27,11 @@ SETUPS = {name: Setup.for_preset(preset) for name, preset in PRESETS.items()}
 PAPER_TARGETING = {
     name for name, preset in PRESETS.items() if preset.partition and not preset.target_backoff
 }
-# Passage worlds take the single-tree presets about 2 s each (over 1000 samples): one of them.
+# Passage worlds take the single-tree presets about 2 s each (over 1000 samples), terrain
+# worlds (km wide, every segment walked over the ground's cells) about as long: one of each.
+ONE_WORLD = ("passage", "terrain")
 WORLDS = {
-    kind: [generate_world(kind, seed).world for seed in SEEDS[: 1 if kind == "passage" else None]]
+    kind: [generate_world(kind, seed).world for seed in SEEDS[: 1 if kind in ONE_WORLD else None]]
     for kind in KINDS
 }
 
