@@ -628,7 +628,9 @@ class Ridge:
         across = dy * along_x - dx * along_y
         crest = np.full_like(along, self.height)
         for notch in self.passes:
-            crest = crest * (1.0 - notch.depth * np.exp(-(((along - notch.offset) / notch.width) ** 2)))
+            crest = crest * (
+                1.0 - notch.depth * np.exp(-(((along - notch.offset) / notch.width) ** 2))
+            )
         return crest * np.exp(-((across / self.width) ** 2))
 
 
@@ -773,7 +775,10 @@ def synthetic_surface(value, where) -> SyntheticSurface:
     for index, item in enumerate(expect_list(spec.get("waves", []), where / "waves")):
         place = where / "waves" / index
         body = require_keys(
-            expect_mapping(item, place), ("amplitude", "wavelength", "angle_deg", "phase"), (), place
+            expect_mapping(item, place),
+            ("amplitude", "wavelength", "angle_deg", "phase"),
+            (),
+            place,
         )
         waves.append(
             Wave(

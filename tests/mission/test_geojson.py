@@ -226,7 +226,9 @@ def test_waypoints_carry_their_height_above_the_ground_only_over_terrain():
         mission = build_mission(waypoints, MissionSettings(home=origin, origin=origin))
         document = plan_geojson(data, mission, world)
         check_rfc7946(document)
-        points = [f["properties"] for f in document["features"] if f["properties"]["kind"] == "waypoint"]
+        points = [
+            f["properties"] for f in document["features"] if f["properties"]["kind"] == "waypoint"
+        ]
         if expected is None:
             assert all("agl_m" not in p for p in points)
         else:
