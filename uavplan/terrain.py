@@ -741,19 +741,17 @@ def synthetic_surface(value, where) -> SyntheticSurface:
             place.fail(f"must be within 0 and 1, got {number!r}")
         return number
 
+    def entries(mapping, key: str, place, required: tuple[str, ...], optional=()):
+        """(Where, checked mapping) of each item of the optional list ``mapping[key]``."""
+        for index, item in enumerate(expect_list(mapping.get(key, []), place / key)):
+            at = place / key / index
+            yield at, require_keys(expect_mapping(item, at), required, optional, at)
+
     ridges = []
-    for index, item in enumerate(expect_list(spec.get("ridges", []), where / "ridges")):
-        place = where / "ridges" / index
-        body = require_keys(
-            expect_mapping(item, place),
-            ("through", "angle_deg", "height", "width"),
-            ("passes",),
-            place,
-        )
+    ridge_keys = ("through", "angle_deg", "height", "width")
+    for place, body in entries(spec, "ridges", where, ridge_keys, ("passes",)):
         passes = []
-        for number, notch in enumerate(expect_list(body.get("passes", []), place / "passes")):
-            at = place / "passes" / number
-            fields = require_keys(expect_mapping(notch, at), ("offset", "depth", "width"), (), at)
+        for at, fields in entries(body, "passes", place, ("offset", "depth", "width")):
             passes.append(
                 Pass(
                     expect_number(fields["offset"], at / "offset"),
@@ -772,14 +770,8 @@ def synthetic_surface(value, where) -> SyntheticSurface:
             )
         )
     waves = []
-    for index, item in enumerate(expect_list(spec.get("waves", []), where / "waves")):
-        place = where / "waves" / index
-        body = require_keys(
-            expect_mapping(item, place),
-            ("amplitude", "wavelength", "angle_deg", "phase"),
-            (),
-            place,
-        )
+    wave_keys = ("amplitude", "wavelength", "angle_deg", "phase")
+    for place, body in entries(spec, "waves", where, wave_keys):
         waves.append(
             Wave(
                 expect_number(body["amplitude"], place / "amplitude"),
