@@ -240,6 +240,16 @@ def load(progress: Callable[[Loading], None] | None = None) -> None:
                 f"the compiled engine failed to compile {name}: {_first_line(error)}"
             ) from None
         report(done, name)
+    # Modules whose kernels take their types from a first call warm them up on a tiny world.
+    for module in _kernel_modules():
+        warm_up = getattr(module, "warm_up", None)
+        if warm_up is not None:
+            try:
+                warm_up()
+            except Exception as error:
+                raise EngineUnavailable(
+                    f"the compiled engine failed to load {module.__name__}: {_first_line(error)}"
+                ) from None
 
 
 def _kernel_modules() -> list:
