@@ -34,7 +34,11 @@ class SearchPair:
         self.names = names
         if trees is None:
             distances = signed_distances(world, np.vstack([self.root_a, self.root_b]))
-            trees = (Tree(self.root_a, distances[0]), Tree(self.root_b, distances[1]))
+            engine = world.engine
+            trees = (
+                Tree(self.root_a, distances[0], engine=engine),
+                Tree(self.root_b, distances[1], engine=engine),
+            )
         self.trees = trees
         axis = self.root_b - self.root_a
         self.c_min = float(np.linalg.norm(axis))

@@ -15,7 +15,20 @@ class Tree:
     down the subtree.
     """
 
-    def __init__(self, root: np.ndarray, root_distances: np.ndarray, capacity: int = 256):
+    def __init__(
+        self,
+        root: np.ndarray,
+        root_distances: np.ndarray,
+        capacity: int = 256,
+        engine: str = "numpy",
+    ):
+        # The compiled engine's near sets (uavplan.compiled.trees): the same squared
+        # distances, bit for bit, without numpy's per-call cost.
+        self._kernels = None
+        if engine == "compiled":
+            from uavplan.compiled import trees
+
+            self._kernels = trees
         self.positions = np.empty((capacity, 3))
         # (capacity, M) each node's signed distance to every obstacle, computed once when the
         # node's freedom is checked and reused by strategies (the fuzzy step's ObsDensity).
@@ -56,10 +69,14 @@ class Tree:
 
     def squared_distances(self, point: np.ndarray) -> np.ndarray:
         """(size,) squared distance from every node to ``point``."""
+        if self._kernels is not None:
+            return self._kernels.squared_distances(self.positions, self.size, point)
         offset = self.positions[: self.size] - point
         return np.einsum("ij,ij->i", offset, offset)
 
     def nearest(self, point: np.ndarray) -> int:
+        if self._kernels is not None:
+            return self._kernels.nearest(self.positions, self.size, point)
         return int(self.squared_distances(point).argmin())
 
     def add(self, point: np.ndarray, distances: np.ndarray, parent: int, cost: float) -> int:
