@@ -118,7 +118,7 @@ def _with_numpy_kinematics_if_absent() -> None:
 def samples_table(worlds: int, seed: int, runs: int, iterations: int, planners: str) -> None:
     from uavplan.planning.planner import Setup, plan
     from uavplan.planning.presets import PlannerParameters, get_preset
-    from uavplan.planning.search import Budget
+    from uavplan.planning.problem import Budget
     from uavplan.worldgen import generate_world
 
     _with_numpy_kinematics_if_absent()

@@ -19,7 +19,7 @@ from uavplan.engines import (
     split_engine_label,
 )
 from uavplan.errors import InputError
-from uavplan.planning.search import DEFAULT_BUDGET, Budget
+from uavplan.planning.problem import DEFAULT_BUDGET, Budget
 from uavplan.run import RunSettings
 from uavplan.settings import RunChoices
 from uavplan.world import load_world

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from uavplan.planning.search import Budget
+    from uavplan.planning.problem import Budget
     from uavplan.world import World
 
 ENGINES = ("numpy", "compiled")
