@@ -80,7 +80,7 @@ def main() -> None:
         f"{args.seed}-{args.seed + args.worlds - 1}) x {args.runs} runs x {args.iterations} "
         f"samples: {samples} samples, {1e6 * loop / samples:.0f} µs per sample under cProfile"
     )
-    for name, key in keys.items():
+    for key in keys.values():
         total = stats[key][3]
         parts = [
             (stats[callee][4][key][3], _key_name(callee))
