@@ -103,8 +103,18 @@ def main() -> None:
     parser.add_argument("--planners", default="baifr,bi-rrt-star")
     parser.add_argument("--kind", choices=("mixed", "prism"), default="mixed")
     parser.add_argument("--seed", type=int, default=0, help="the worlds' seed")
+    parser.add_argument("--engine", choices=("numpy", "compiled"), default="numpy")
     args = parser.parse_args()
-    worlds = {count: world_with(count, args.kind, args.seed) for count in COUNTS}
+    if args.engine == "compiled":
+        from uavplan.engines import load_compiled
+
+        load_compiled()
+    worlds = {
+        count: world_with(count, args.kind, args.seed).with_engine(args.engine) for count in COUNTS
+    }
+    for world in worlds.values():  # untimed: each world's arrays and first calls
+        for name in args.planners.split(","):
+            plan(world, get_preset(name), PlannerParameters(), Budget(20), 0)
     cost: dict[tuple[str, int], list[float]] = {}
     for seed in range(args.runs):
         for name in args.planners.split(","):
