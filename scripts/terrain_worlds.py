@@ -148,7 +148,9 @@ def main() -> None:
             world, flat = world.with_engine(args.engine), flat.with_engine(args.engine)
             band = 1e-9 * world.scale
             for planner in PLANNERS:
-                choices = RunChoices(planner=planner, seed=index, iterations=args.iterations)
+                choices = RunChoices(
+                    planner=planner, seed=index, iterations=args.iterations, engine=args.engine
+                )
                 settings = RunSettings.resolve(overrides=choices)
                 try:
                     run = plan_mission(world, settings)
