@@ -427,3 +427,18 @@ def pairs_hit(prisms: Shapes, a: np.ndarray, d: np.ndarray, j: np.ndarray, delta
     if len(j) == 0:
         return np.zeros(0, dtype=bool)
     return pairs_hit_kernel(*_arrays(prisms), _points(a), _points(d), j, float(delta))
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) this module's kernels on one small prism, so that a
+    world's first prism test pays no compile inside a timed search (``uavplan.compiled.load``
+    calls it)."""
+    square = np.array([[4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0]])
+    held = CompiledPrisms.of(Prisms((square,), ((),), np.zeros(1), np.full(1, 5.0)))
+    points = np.array([[1.0, 1.0, 1.0], [9.0, 9.0, 9.0]])
+    index = np.zeros(1, dtype=np.int64)
+    signed_distances(held, points)
+    nearest_surface_points(held, points)
+    normals(held, points[0], index)
+    for delta in (0.5, 0.0):  # with a margin, and "enters the open prism"
+        pairs_hit(held, points[:1], points[1:] - points[:1], index, delta)

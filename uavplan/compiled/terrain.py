@@ -299,3 +299,36 @@ class CompiledTerrain(Terrain):
 
     def lowest_heights(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return lowest_heights(self, a, b)
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) this module's kernels on a small synthetic ground, so
+    that a world's first ground test pays no compile inside a timed search
+    (``uavplan.compiled.load`` calls it)."""
+    from uavplan.world import world_from_data
+
+    world = world_from_data(
+        {
+            "bounds": {"min": [0, 0, 0], "max": [200, 200, 100]},
+            "start": [10, 10, 50],
+            "goal": [190, 190, 50],
+            "terrain": {
+                "synthetic": {
+                    "cell": 25.0,
+                    "ridges": [{"through": [100, 100], "angle_deg": 45, "height": 20, "width": 40}],
+                }
+            },
+            "terrain_clearance": 5.0,
+        },
+        source="warm-up",
+    )
+    ground = CompiledTerrain.of(world.terrain)
+    points = np.array([[10.0, 10.0, 50.0], [190.0, 190.0, 50.0]])
+    ground.segments_clear(points[:1], points[1:], world.scale)
+    ground.lowest_heights(points[:1], points[1:])
+    ground.ground(points[:, :2])
+    ground.height_above(points)
+    ground.points_clear(points, world.scale)
+    ground.vertical_clearance(points)
+    ground.distance_bound(points)
+    ground.normal(points[0])
