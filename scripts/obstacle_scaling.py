@@ -105,13 +105,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="the worlds' seed")
     parser.add_argument("--engine", choices=("numpy", "compiled"), default="numpy")
     args = parser.parse_args()
-    if args.engine == "compiled":
-        from uavplan.engines import load_compiled
-
-        load_compiled()
     worlds = {
         count: world_with(count, args.kind, args.seed).with_engine(args.engine) for count in COUNTS
     }
+    if args.engine == "compiled":
+        from uavplan.engines import load_compiled
+
+        load_compiled(worlds=worlds.values())
     for world in worlds.values():  # untimed: each world's arrays and first calls
         for name in args.planners.split(","):
             plan(world, get_preset(name), PlannerParameters(), Budget(20), 0)

@@ -48,14 +48,14 @@ def main() -> None:
     parser.add_argument("--planner", default="baifr")
     parser.add_argument("--engine", choices=("numpy", "compiled"), default="compiled")
     args = parser.parse_args()
-    if args.engine == "compiled":
-        from uavplan.engines import load_compiled
-
-        load_compiled()
     worlds = [
         generate_world(args.kind, args.seed + i).world.with_engine(args.engine)
         for i in range(args.worlds)
     ]
+    if args.engine == "compiled":
+        from uavplan.engines import load_compiled
+
+        load_compiled(worlds=worlds)
     preset, params = get_preset(args.planner), PlannerParameters()
     setup = Setup.for_preset(preset)
     for world in worlds:  # untimed: lazy set-up, first calls

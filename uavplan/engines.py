@@ -10,7 +10,7 @@ imported only when the compiled engine is chosen.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -58,14 +58,24 @@ def requested_engine(option: str | None, environ: Mapping[str, str]) -> str:
     return value
 
 
-def load_compiled(progress: Callable | None = None) -> None:
+def load_compiled(progress: Callable | None = None, worlds: Iterable[World] = ()) -> None:
     """Load the compiled kernels (compiling them on the first run, then from the cache),
-    reporting to ``progress`` (see ``uavplan.compiled.load``). Raises ``EngineUnavailable``
-    with a one-line reason when they cannot load (numba missing, an unsupported Python, a
-    kernel that does not compile)."""
+    reporting to ``progress`` (see ``uavplan.compiled.load``), with those of the prisms and
+    the ground when one of ``worlds`` has them. Raises ``EngineUnavailable`` with a one-line
+    reason when they cannot load (numba missing, an unsupported Python, a kernel that does not
+    compile)."""
     from uavplan import compiled
 
-    compiled.load(progress)
+    worlds = list(worlds)
+    needs = [
+        name
+        for name, needed in (
+            ("prisms", any(len(w.prisms) for w in worlds)),
+            ("terrain", any(w.terrain is not None for w in worlds)),
+        )
+        if needed
+    ]
+    compiled.load(progress, needs)
 
 
 # "auto" picks the compiled engine for the work where it pays for itself: importing numba and
@@ -112,7 +122,7 @@ def choose_engine(
     if engine == "numpy":
         return EngineChoice("numpy")
     try:
-        load_compiled(progress)
+        load_compiled(progress, [world])
     except EngineUnavailable as error:
         return EngineChoice("numpy", f"engine: planning with numpy: {error}")
     return EngineChoice("compiled")

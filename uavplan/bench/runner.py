@@ -404,7 +404,7 @@ class WorkerContext:
         if "compiled" in engines.values():
             from uavplan.engines import load_compiled
 
-            load_compiled()  # the kernels compiled or loaded before any timed run
+            load_compiled(worlds=worlds.values())  # compiled or loaded before any timed run
         setups = {label: Setup.for_preset(_preset(label)) for label in planners}
         engine_worlds = {
             (key, engine): world.with_engine(engine)

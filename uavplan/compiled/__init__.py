@@ -25,7 +25,7 @@ import importlib
 import os
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +41,9 @@ except ImportError as _error:  # numba missing (Python 3.10), or its numpy is no
     _NUMBA_MISSING = f"the compiled engine needs numba, which does not import here ({_error})"
 else:
     _NUMBA_MISSING = ""
+
+# Kernel modules warmed up by ``load`` only for the worlds that need them.
+OPTIONAL_WARM_UPS = ("prisms", "terrain")
 
 # The kernel modules, in the order ``load`` compiles them (those not written yet are skipped).
 KERNEL_MODULES = ("geometry", "prisms", "terrain", "kinematics", "trees")
@@ -203,10 +206,14 @@ class ConsoleProgress:
         self.stream.flush()
 
 
-def load(progress: Callable[[Loading], None] | None = None) -> None:
+def load(
+    progress: Callable[[Loading], None] | None = None, needs: Collection[str] = ()
+) -> None:
     """Import every kernel module and make each declared kernel ready: loaded from the cache,
     or compiled (and cached). ``progress`` is called before the first kernel and after each
-    one. Raises ``EngineUnavailable`` (one line) when numba is missing or a kernel fails to
+    one. Modules whose kernels type themselves at a first call are warmed up on a tiny world:
+    the geometry always, ``prisms`` and ``terrain`` when named in ``needs`` (the world has
+    them: their compile takes seconds that a world without them should not pay). Raises ``EngineUnavailable`` (one line) when numba is missing or a kernel fails to
     compile."""
     started = time.perf_counter()
     if numba is None:
@@ -243,7 +250,8 @@ def load(progress: Callable[[Loading], None] | None = None) -> None:
     # Modules whose kernels take their types from a first call warm them up on a tiny world.
     for module in _kernel_modules():
         warm_up = getattr(module, "warm_up", None)
-        if warm_up is not None:
+        name = module.__name__.rpartition(".")[2]
+        if warm_up is not None and (name in needs or name not in OPTIONAL_WARM_UPS):
             try:
                 warm_up()
             except Exception as error:
