@@ -15,43 +15,19 @@ from __future__ import annotations
 import numpy as np
 
 from uavplan import geometry
-from uavplan.compiled import _points, _segments
+from uavplan.compiled import _points, _segments, as_rows
 from uavplan.compiled import prisms as compiled_prisms
 from uavplan.compiled.prisms import CompiledPrisms
 from uavplan.geometry import SPLIT_MIN, PointField, SegmentChecker, Space
-
-
-def _rows(values) -> np.ndarray:
-    """``values`` as a float64 C-contiguous (K, 3) array (one kernel signature)."""
-    if (
-        type(values) is np.ndarray
-        and values.ndim == 2
-        and values.dtype == np.float64
-        and values.flags.c_contiguous
-    ):
-        return values
-    return np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(-1, 3))
-
-
-def _table(values, columns: int) -> np.ndarray:
-    """``values`` ((K, M) or (M,)) as a float64 C-contiguous (K or 1, M) array."""
-    if (
-        type(values) is np.ndarray
-        and values.ndim == 2
-        and values.dtype == np.float64
-        and values.flags.c_contiguous
-    ):
-        return values
-    return np.ascontiguousarray(np.asarray(values, dtype=np.float64).reshape(-1, columns))
-
 
 _NO_DISTANCES = np.zeros((1, 0))  # no distances known
 _NO_GRID = np.zeros(1, dtype=np.int64)
 
 
 class CompiledSegmentChecker(SegmentChecker):
-    """``SegmentChecker`` whose ``free`` and ``obstacles_free`` run compiled; ``collide_each``
-    (not on the search's path) stays numpy's."""
+    """``SegmentChecker`` whose ``obstacles_free`` runs compiled (``free`` is numpy's, which
+    calls it, then the ground's test, compiled in a compiled world's ``CompiledTerrain``);
+    ``collide_each`` (not on the search's path) stays numpy's."""
 
     def __init__(self, space: Space):
         super().__init__(space)
@@ -93,22 +69,6 @@ class CompiledSegmentChecker(SegmentChecker):
         self._world = (table, params, ints, np.ascontiguousarray(grid))
         self._count = self.obstacle_count
 
-    def free(
-        self,
-        a: np.ndarray,
-        b: np.ndarray,
-        distances_a: np.ndarray | None = None,
-        distances_b: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """``SegmentChecker.free``: (K,) True where segment a[k]→b[k] keeps the margin from
-        every obstacle and, with terrain, the clearance above the ground."""
-        a, b = _rows(a), _rows(b)
-        free = self._obstacles_free(a, b, distances_a, distances_b)
-        if self.terrain is not None and free.any():
-            rows = np.flatnonzero(free)
-            free[rows] = self.terrain.segments_clear(a[rows], b[rows], self.scale)
-        return free
-
     def obstacles_free(
         self,
         a: np.ndarray,
@@ -118,14 +78,11 @@ class CompiledSegmentChecker(SegmentChecker):
     ) -> np.ndarray:
         """``SegmentChecker.obstacles_free``: (K,) True where segment a[k]→b[k] keeps the
         margin from every obstacle; ``distances_a``, ``distances_b``: (K, M) or (M,), or None."""
-        return self._obstacles_free(_rows(a), _rows(b), distances_a, distances_b)
-
-    def _obstacles_free(self, a, b, distances_a, distances_b) -> np.ndarray:
-        """``obstacles_free`` of (K, 3) float64 C-contiguous ``a``, ``b``."""
+        a, b = as_rows(a), as_rows(b)
         if self._count == 0:
             return np.ones(len(a), dtype=bool)
         if distances_a is not None:
-            side_a, side_b = _table(distances_a, self._count), _table(distances_b, self._count)
+            side_a, side_b = as_rows(distances_a), as_rows(distances_b)
         else:
             side_a = side_b = _NO_DISTANCES
         free, tori, pairs = _segments.obstacles_free(a, b, side_a, side_b, *self._world)
@@ -176,7 +133,7 @@ class CompiledPointField(PointField):
     def _analytic_distances(self, p: np.ndarray) -> np.ndarray:
         """(N, M') signed distances to the spheres, cylinders and boxes, for (N, 3) points: the
         formula numpy's field would take for these points, compiled."""
-        p = _rows(p)
+        p = as_rows(p)
         if len(self._half) == 0:
             return np.zeros((len(p), 0))
         if self._one_kind or len(p) * len(self._half) >= SPLIT_MIN:

@@ -105,8 +105,8 @@ class Join:
         halves are joined: returns the start-goal pair that grows from now on, or None.
 
         The middle point only serves to find a first path fast (section 4.1); kept as a waypoint
-        it caps how short the path can get (measured: 15.05 m against 14.68 m on envs/A after
-        30 s). So T_s and T_g continue as one bidirectional, informed pair between start and
+        it caps how short the path can get (docs/baifr.md measures the ablation,
+        ``baifr-no-release``). So T_s and T_g continue as one bidirectional, informed pair between start and
         goal — the ellipsoid and the partition cylinder now span start-goal, bounded by the path
         through the middle and by ``bound`` (the incumbent's cost) — and links between them may
         bypass the middle. T_m1 and T_m2 stop growing; the incumbent stays, so the cost never
