@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Generic
+from typing import TYPE_CHECKING, Generic, NamedTuple
 
 import numpy as np
 
@@ -64,6 +64,16 @@ class Strategy(Generic[SamplerT]):
     # is exact at any length, so the trees join as soon as they see each other (what
     # RRT-Connect's greedy extension reaches step by step).
     long_links: int = 0
+
+
+class Proposal(NamedTuple):
+    """A growth step's new point: X_new (3,), its (M,) signed distances to the obstacles, the
+    node it steps from, and whether it was steered at the tree's target."""
+
+    point: np.ndarray
+    distances: np.ndarray
+    nearest: int
+    is_target: bool
 
 
 class Search:
@@ -185,7 +195,15 @@ class Search:
             self.join.bound_by(self.incumbent.cost)
 
     def grow(self, pair: SearchPair, side: int) -> None:
-        """One growth step of tree ``side`` of ``pair`` (one sample)."""
+        """One growth step of tree ``side`` of ``pair`` (one sample): propose X_new, then
+        insert it and try its links."""
+        proposal = self._propose(pair, side)
+        if proposal is not None:
+            self._extend(pair, side, proposal)
+
+    def _propose(self, pair: SearchPair, side: int) -> Proposal | None:
+        """X_rand → X_guided → X_new for tree ``side`` of ``pair``: the new point if it is a
+        free step away from its nearest node, else None (the sample is spent)."""
         strategy = self.strategy
         world = self.world
         targets = strategy.targets
@@ -204,7 +222,7 @@ class Search:
         # obstacle it always will, so the sample is counted but not recomputed.
         if is_target and nearest in tree.blocked_toward_target:
             targets.step_done(tree, False)
-            return
+            return None
         x_nearest = tree.positions[nearest]
         x_new = strategy.step.steer(
             world, x_nearest, tree.distances[nearest], x_guided, target, pair.c_min
@@ -218,7 +236,14 @@ class Search:
             if is_target:
                 tree.blocked_toward_target.add(nearest)
                 targets.step_done(tree, False)
-            return
+            return None
+        return Proposal(x_new, distances, nearest, is_target)
+
+    def _extend(self, pair: SearchPair, side: int, proposal: Proposal) -> None:
+        """Insert the proposed X_new into tree ``side`` of ``pair`` (choose-parent, rewire)
+        and try its links to the opposite tree and to the cross pairs'."""
+        tree, other = pair.trees[side], pair.trees[1 - side]
+        x_new, distances, nearest, is_target = proposal
         # The links X_new may make to the opposite tree are tested with its parent edges, in
         # one batched call: each call's fixed cost is that of dozens of segments.
         squared = other.squared_distances(x_new)
@@ -227,7 +252,7 @@ class Search:
             tree, side, x_new, distances, nearest, other.positions[ends], other.distances[ends]
         )
         if is_target:
-            targets.step_done(tree, new is not None)
+            self.strategy.targets.step_done(tree, new is not None)
         if new is not None:
             self._link(pair, side, new, (ends, np.sqrt(squared[ends]), ends_free))
             for cross, cross_side in self.join.cross_pairs_of(tree):
