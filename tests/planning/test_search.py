@@ -48,9 +48,9 @@ def test_add_links_is_add_link_in_turn(seed):
     for name in ("_link_a", "_link_b", "_link_length"):
         assert np.array_equal(getattr(one, name)[:count], getattr(batch, name)[:count])
     for tree_one, tree_batch in zip(one.trees, batch.trees):
-        assert tree_one.partners.keys() == tree_batch.partners.keys()
-        for node, positions in tree_one.partners.items():
-            assert np.array_equal(np.array(positions), np.array(tree_batch.partners[node]))
+        assert tree_one.partner_count == tree_batch.partner_count > 0
+        for node in range(tree_one.size):
+            assert np.array_equal(tree_one.partners_of(node), tree_batch.partners_of(node))
     one.refresh_best()
     batch.refresh_best()
     assert (one.link_cost, one.best_link) == (batch.link_cost, batch.best_link)
@@ -73,8 +73,8 @@ def test_a_nodes_branch_is_its_ancestor_next_to_the_root_through_rewires(seed):
             below = {node}
             stack = [node]
             while stack:
-                below.update(tree.children[stack[-1]])
-                stack.extend(tree.children[stack.pop()])
+                below.update(tree.children_of(stack[-1]))
+                stack.extend(tree.children_of(stack.pop()))
             allowed = [n for n in range(tree.size) if n not in below]
             tree.rewire(node, int(rng.choice(allowed)), float(rng.uniform(0, 9)))
         else:

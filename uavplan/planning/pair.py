@@ -82,8 +82,8 @@ class SearchPair:
         )
         self.link_count += 1
         tree_a, tree_b = self.trees
-        tree_a.partners.setdefault(index_a, []).append(tree_b.positions[index_b].copy())
-        tree_b.partners.setdefault(index_b, []).append(tree_a.positions[index_a].copy())
+        tree_a.add_partners(index_a, tree_b.positions[index_b][None])
+        tree_b.add_partners(index_b, tree_a.positions[index_a][None])
 
     def add_links(self, side: int, node: int, ends: np.ndarray, lengths: np.ndarray) -> None:
         """Links from ``node`` of tree ``side`` to each of ``ends`` (L,) of the other tree, of
@@ -98,11 +98,8 @@ class SearchPair:
         self._link_length[count : count + added] = lengths
         self.link_count += added
         tree, other = self.trees[side], self.trees[1 - side]
-        # Partner positions are read, never written: rows of one copy, one copy of the node.
-        tree.partners.setdefault(node, []).extend(other.positions[ends])
-        x_node = tree.positions[node].copy()
-        for end in ends.tolist():
-            other.partners.setdefault(end, []).append(x_node)
+        tree.add_partners(node, other.positions[ends])
+        other.add_partner_of_each(ends, tree.positions[node])
 
     def refresh_best(self) -> None:
         """Recompute C_best over the links (rewiring lowers tree costs, never raises them).

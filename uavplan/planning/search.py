@@ -341,10 +341,8 @@ class Search:
             # An earlier rewire in this loop may already have made the node cheaper.
             if costs[index] >= tree.cost[node] - self.tiny:
                 continue
-            following = [tree.positions[c] for c in tree.children[node]]
-            following += tree.partners.get(node, [])
-            if following:
-                onward = np.array(following)
+            onward = tree.onward(node)
+            if len(onward):
                 count = len(onward)
                 if not self.motion.turns_ok(
                     _stack(x_new, count), _stack(x_nodes[index], count), onward

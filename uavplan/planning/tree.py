@@ -1,5 +1,8 @@
-"""A search tree held in preallocated arrays: positions, parent, cost, children
-and each node's distances to the obstacles."""
+"""A search tree held in preallocated arrays: positions, parent, cost, children, the
+positions each node is linked to, and each node's distances to the obstacles.
+
+Every part of the tree is a numpy array (children and partners as linked lists over arrays),
+so that the compiled engine's growth step can read and write it as numpy's does."""
 
 from __future__ import annotations
 
@@ -11,8 +14,11 @@ class Tree:
 
     ``positions`` (capacity, 3), ``parent`` (capacity,) with -1 at the root, ``cost``
     (capacity,) = path length from the root. Only the first ``size`` rows are live; the
-    arrays double when full. Children are kept as lists so a rewire can push its cost change
-    down the subtree.
+    arrays double when full. Children are linked lists over ``first_child``, ``last_child``
+    and ``next_sibling`` (capacity,) (-1: none), in the order they were hung, so a rewire can
+    push its cost change down the subtree. Partners (the positions a node is linked to in an
+    opposite tree) are linked lists over ``partner_first``, ``partner_last`` (capacity,) and
+    ``partner_next`` (P,), their positions ``partner_rows`` (P, 3).
     """
 
     def __init__(
@@ -39,10 +45,16 @@ class Tree:
         # branch a path from the root to the node leaves the root by.
         self.branch = np.zeros(capacity, dtype=np.int64)
         self.cost = np.zeros(capacity)
-        self.children: list[list[int]] = [[]]
+        self.first_child = np.full(capacity, -1, dtype=np.int64)
+        self.last_child = np.full(capacity, -1, dtype=np.int64)
+        self.next_sibling = np.full(capacity, -1, dtype=np.int64)
         # Positions each node is linked to in an opposite tree: a rewire must keep those
         # turns flyable too.
-        self.partners: dict[int, list[np.ndarray]] = {}
+        self.partner_first = np.full(capacity, -1, dtype=np.int64)
+        self.partner_last = np.full(capacity, -1, dtype=np.int64)
+        self.partner_next = np.full(64, -1, dtype=np.int64)
+        self.partner_rows = np.empty((64, 3))
+        self.partner_count = 0
         # Nodes whose step toward the tree's target lands in an obstacle (it always will).
         self.blocked_toward_target: set[int] = set()
         # Steps toward the target that failed in a row (counted by parts.TargetBackoff).
@@ -88,15 +100,46 @@ class Tree:
         self.parent[index] = parent
         self.branch[index] = index if parent == 0 else self.branch[parent]
         self.cost[index] = cost
-        self.children.append([])
-        self.children[parent].append(index)
+        self._hang(index, parent)
         self.size += 1
         return index
 
+    def children_of(self, node: int) -> list[int]:
+        """The children of ``node``, in the order they were hung below it."""
+        children = []
+        child = int(self.first_child[node])
+        while child >= 0:
+            children.append(child)
+            child = int(self.next_sibling[child])
+        return children
+
+    def _hang(self, node: int, parent: int) -> None:
+        """Append ``node`` to ``parent``'s children."""
+        self.next_sibling[node] = -1
+        last = int(self.last_child[parent])
+        if last < 0:
+            self.first_child[parent] = node
+        else:
+            self.next_sibling[last] = node
+        self.last_child[parent] = node
+
+    def _unhang(self, node: int, parent: int) -> None:
+        """Remove ``node`` from ``parent``'s children."""
+        previous, child = -1, int(self.first_child[parent])
+        while child != node:
+            previous, child = child, int(self.next_sibling[child])
+        following = int(self.next_sibling[node])
+        if previous < 0:
+            self.first_child[parent] = following
+        else:
+            self.next_sibling[previous] = following
+        if following < 0:
+            self.last_child[parent] = previous
+
     def rewire(self, node: int, new_parent: int, new_cost: float) -> None:
         """Give ``node`` a new parent and cost; its whole subtree's costs follow."""
-        self.children[int(self.parent[node])].remove(node)
-        self.children[new_parent].append(node)
+        self._unhang(node, int(self.parent[node]))
+        self._hang(node, new_parent)
         self.parent[node] = new_parent
         change = new_cost - self.cost[node]
         branch = node if new_parent == 0 else int(self.branch[new_parent])
@@ -106,7 +149,59 @@ class Tree:
             current = stack.pop()
             self.cost[current] += change
             self.branch[current] = branch
-            stack.extend(self.children[current])
+            stack.extend(self.children_of(current))
+
+    def add_partners(self, node: int, rows: np.ndarray) -> None:
+        """``node`` is linked to the positions ``rows`` (L, 3) of an opposite tree."""
+        self._reserve_partners(len(rows))
+        for row in rows:
+            self._append_partner(node, row)
+
+    def add_partner_of_each(self, nodes: np.ndarray, row: np.ndarray) -> None:
+        """Each of ``nodes`` (L,) is linked to the position ``row`` (3,) of an opposite tree."""
+        self._reserve_partners(len(nodes))
+        for node in nodes.tolist():
+            self._append_partner(node, row)
+
+    def partners_of(self, node: int) -> np.ndarray:
+        """(K, 3) the positions ``node`` is linked to, in the order they were linked."""
+        entries = []
+        entry = int(self.partner_first[node])
+        while entry >= 0:
+            entries.append(entry)
+            entry = int(self.partner_next[entry])
+        return self.partner_rows[entries]
+
+    def onward(self, node: int) -> np.ndarray:
+        """(K, 3) where a path through ``node`` may go on to: its children's positions, then
+        its partners'."""
+        return np.concatenate([self.positions[self.children_of(node)], self.partners_of(node)])
+
+    def _append_partner(self, node: int, row: np.ndarray) -> None:
+        entry = self.partner_count
+        self.partner_rows[entry] = row
+        self.partner_next[entry] = -1
+        last = int(self.partner_last[node])
+        if last < 0:
+            self.partner_first[node] = entry
+        else:
+            self.partner_next[last] = entry
+        self.partner_last[node] = entry
+        self.partner_count += 1
+
+    def _reserve_partners(self, added: int) -> None:
+        """Room for ``added`` more partners: the arrays double until they fit."""
+        needed = self.partner_count + added
+        if needed <= len(self.partner_next):
+            return
+        capacity = len(self.partner_next)
+        while capacity < needed:
+            capacity *= 2
+        rows = np.empty((capacity, 3))
+        rows[: self.partner_count] = self.partner_rows[: self.partner_count]
+        following = np.full(capacity, -1, dtype=np.int64)
+        following[: self.partner_count] = self.partner_next[: self.partner_count]
+        self.partner_rows, self.partner_next = rows, following
 
     def path_from_root(self, node: int) -> np.ndarray:
         """(K, 3) positions from the root to ``node``."""
@@ -135,3 +230,7 @@ class Tree:
         distances[: self.size] = self.distances[: self.size]
         self.positions, self.parent, self.branch, self.cost = positions, parent, branch, cost
         self.distances = distances
+        for name in ("first_child", "last_child", "next_sibling", "partner_first", "partner_last"):
+            links = np.full(capacity, -1, dtype=np.int64)
+            links[: self.size] = getattr(self, name)[: self.size]
+            setattr(self, name, links)
