@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 from pathlib import Path
 
+import pytest
 from support import ROOT
 from typer.testing import CliRunner
 
 from uavplan import postprocess as postprocess_package  # plan imports it when it runs
 from uavplan.cli import app
-from uavplan.errors import EXIT_BAD_INPUT, EXIT_BUG
+from uavplan.errors import EXIT_BAD_INPUT, EXIT_BUG, EXIT_OK
 
 runner = CliRunner()
 WORLD_A = str(ROOT / "envs" / "A.yaml")
@@ -65,3 +68,19 @@ def test_exit_statuses_are_the_manuals_table():
     table = (ROOT / "docs" / "exit-codes.md").read_text(encoding="utf-8")
     for status in ExitStatus:
         assert f"\n| {int(status)} | " in table, status
+
+
+@pytest.mark.parametrize("command", [["planners"], ["plan", WORLD_A, "--first-solution"]])
+def test_a_reader_that_closes_the_output_does_not_stop_the_command(command):
+    # The read end is closed before the command writes: its first write finds no reader.
+    process = subprocess.Popen(
+        [sys.executable, "-m", "uavplan", *command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=ROOT,
+    )
+    process.stdout.close()
+    stderr = process.stderr.read().decode()
+    # It finishes its work and returns its own code, without a word about the pipe.
+    assert process.wait(timeout=60) == EXIT_OK
+    assert stderr == ""

@@ -110,7 +110,42 @@ def _register_commands() -> None:
 _register_commands()
 
 
+class _ReaderMayLeave:
+    """stdout for a reader that may close it early (``uavplan planners | head -1``): once a
+    write or flush finds the pipe closed, the rest of the output goes to the null device and
+    the command carries on, so it still finishes its work (an upload) and returns its own
+    exit code. Python ignores SIGPIPE, so without this the first write after ``head`` leaves
+    would abort the command halfway with a BrokenPipeError."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            self._drop()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            self._drop()
+
+    def _drop(self) -> None:
+        # The descriptor too: the interpreter's last flush at exit must not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, self._stream.fileno())
+        os.close(devnull)
+        self._stream = open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115 - lives to exit
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
 def main() -> None:
+    sys.stdout = _ReaderMayLeave(sys.stdout)
     app(prog_name="uavplan")
 
 
