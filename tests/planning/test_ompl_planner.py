@@ -185,3 +185,22 @@ def test_the_whole_chain_to_a_plan_file_and_no_noise_on_stderr(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""  # no nanobind "leaked instances" report
     assert '"fileType": "Plan"' in target.read_text()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_path_ompl_returns_counts_only_if_it_joins_start_to_goal_through_free_space(seed):
+    # AORRTC on large worlds has reported a best cost and handed back a 2-point, 0-length
+    # path; the wrapper must not call that solved.
+    from uavplan.planning.ompl_planner import _path_flaw
+
+    world = random_world(np.random.default_rng(5100 + seed))
+    straight = np.array([world.start, world.goal])
+    through_free = world.segment_checker.free(straight[:1], straight[1:])[0]
+    assert (_path_flaw(world, straight) is None) == through_free
+    assert "points" in _path_flaw(world, straight[:1])
+    assert "not at the start" in _path_flaw(world, np.array([world.goal, world.goal]))
+    assert "not at the goal" in _path_flaw(world, np.array([world.start, world.start]))
+    if world.segment_checker.obstacle_count:
+        centre = world.segment_checker.bound_centers[0]
+        detour = np.array([world.start, centre, world.goal])
+        assert "is not free" in _path_flaw(world, detour)

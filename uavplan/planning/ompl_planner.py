@@ -297,6 +297,16 @@ def _solve(
         )  # fmt: skip
         return result, setup_s
     path, length = _path(problem)
+    flaw = _path_flaw(world, path) if problem.hasExactSolution() else "no exact solution"
+    if flaw is not None:
+        # OMPL said it had a path (its best cost) but handed back none that joins the start
+        # to the goal through free space: AORRTC on some large worlds. Not counted as solved.
+        note += f"; OMPL {spec.name} reported a path but returned an invalid one ({flaw})"
+        result = SearchResult(
+            PlannerStatus.NO_PATH, None, math.inf, samples, solving, None,
+            data.numVertices(), (("OMPL", edges),), notes=(note,),
+        )  # fmt: skip
+        return result, setup_s
     if budget.first_solution:
         # The first path is what the planner hands back when stopped at it (AORRTC simplifies
         # it in place while the stop is being noticed).
@@ -329,6 +339,24 @@ def _path(problem) -> tuple[np.ndarray, float]:
     states = (geometric.getState(i) for i in range(geometric.getStateCount()))
     points = np.array([[s[0], s[1], s[2]] for s in states])
     return points, path_length(points)
+
+
+def _path_flaw(world: World, path: np.ndarray) -> str | None:
+    """What is wrong with OMPL's returned (N, 3) ``path`` as a start-goal path through free
+    space (the ends within a micrometre per kilometre of the world's), or None."""
+    import numpy as np
+
+    tolerance = 1e-9 * world.scale
+    if len(path) < 2:
+        return f"{len(path)} points"
+    if np.abs(path[0] - world.start).max() > tolerance:
+        return f"it starts at {path[0].tolist()}, not at the start"
+    if np.abs(path[-1] - world.goal).max() > tolerance:
+        return f"it ends at {path[-1].tolist()}, not at the goal"
+    free = world.segment_checker.free(path[:-1], path[1:]) & world.contains(path).all()
+    if not free.all():
+        return f"its segment {int(np.flatnonzero(~free)[0])} is not free"
+    return None
 
 
 def _edges(data) -> np.ndarray:
