@@ -46,7 +46,7 @@ else:
 OPTIONAL_WARM_UPS = ("prisms", "terrain")
 
 # The kernel modules, in the order ``load`` compiles them (those not written yet are skipped).
-KERNEL_MODULES = ("geometry", "prisms", "terrain", "kinematics", "trees")
+KERNEL_MODULES = ("geometry", "prisms", "terrain", "kinematics", "trees", "growth")
 
 # numba's options for every kernel (see the module docstring).
 _OPTIONS = {"error_model": "numpy", "fastmath": False, "nogil": True}
@@ -55,13 +55,14 @@ _OPTIONS = {"error_model": "numpy", "fastmath": False, "nogil": True}
 # them) and float64 scalars. One type per argument keeps one compiled version per kernel.
 if numba is not None:
     ROWS = _types.Array(_types.float64, 2, "C")
+    CUBE = _types.Array(_types.float64, 3, "C")
     VALUES = _types.Array(_types.float64, 1, "C")
     INDICES = _types.Array(_types.int64, 1, "C")
     CODES = _types.Array(_types.uint8, 1, "C")  # a kernel's answers: 0, 1 or a code of its own
     FLOAT = _types.float64
     INT = _types.int64
 else:  # so that the kernel modules import, and their first ``jit`` says numba is missing
-    ROWS = VALUES = INDICES = CODES = FLOAT = INT = None
+    ROWS = CUBE = VALUES = INDICES = CODES = FLOAT = INT = None
 
 # A rough compile time per declared kernel, for the first run's notice only.
 _COMPILE_ESTIMATE_S = 1.0

@@ -21,26 +21,48 @@ from uavplan.kinematics import _BAND_DEG, KinematicLimits, pitch_angles, turn_an
 _UNDECIDED = 2
 
 
+@jit
+def turn_code(px, py, hx, hy, fx, fy, limit, band):
+    """One row of ``turn_codes``: the turn at (hx, hy) coming from (px, py) and going on to
+    (fx, fy): 1 within ``limit`` degrees, 0 beyond, ``_UNDECIDED`` within ``band`` of it."""
+    ix = hx - px
+    iy = hy - py
+    ox = fx - hx
+    oy = fy - hy
+    cross = ix * oy - iy * ox
+    dot = 0.0 + ix * ox + iy * oy
+    angle = math.degrees(abs(math.atan2(cross, dot)))
+    if abs(angle - limit) <= band:
+        return 2
+    return 1 if angle <= limit else 0
+
+
+@jit
+def pitch_code(ax, ay, az, bx, by, bz, climb, descent, band):
+    """One row of ``pitch_codes``: segment a→b pitches at most ``climb`` degrees up and
+    ``descent`` down (1), not (0), or within ``band`` of either (``_UNDECIDED``)."""
+    dx = bx - ax
+    dy = by - ay
+    dz = bz - az
+    pitch = math.degrees(math.atan2(dz, math.hypot(dx, dy)))
+    if abs(pitch - climb) <= band or abs(-pitch - descent) <= band:
+        return 2
+    return 1 if (pitch <= climb) and (-pitch <= descent) else 0
+
+
 @jit(ROWS, ROWS, ROWS, FLOAT, FLOAT, CODES)
 def turn_codes(previous, here, following, limit, band, codes):
     """Fill ``codes`` (N,): 1 where the turn at here[k] ((N, ≥2) each) is at most ``limit``
     degrees, 0 where not, ``_UNDECIDED`` within ``band`` of it; return how many are undecided.
     (The caller allocates ``codes``: numpy makes an array faster than numba returns one.)"""
-    count = here.shape[0]
     undecided = 0
-    for k in range(count):
-        ix = here[k, 0] - previous[k, 0]
-        iy = here[k, 1] - previous[k, 1]
-        ox = following[k, 0] - here[k, 0]
-        oy = following[k, 1] - here[k, 1]
-        cross = ix * oy - iy * ox
-        dot = 0.0 + ix * ox + iy * oy
-        angle = math.degrees(abs(math.atan2(cross, dot)))
-        if abs(angle - limit) <= band:
-            codes[k] = 2
-            undecided += 1
-        else:
-            codes[k] = angle <= limit
+    for k in range(here.shape[0]):
+        code = turn_code(
+            previous[k, 0], previous[k, 1], here[k, 0], here[k, 1],
+            following[k, 0], following[k, 1], limit, band,
+        )  # fmt: skip
+        codes[k] = code
+        undecided += code == 2
     return undecided
 
 
@@ -49,18 +71,13 @@ def pitch_codes(a, b, climb, descent, band, codes):
     """Fill ``codes`` (N,): 1 where segment a[k]→b[k] ((N, 3) each) pitches at most ``climb``
     degrees up and ``descent`` down, 0 where not, ``_UNDECIDED`` within ``band`` of either;
     return how many are undecided."""
-    count = a.shape[0]
     undecided = 0
-    for k in range(count):
-        dx = b[k, 0] - a[k, 0]
-        dy = b[k, 1] - a[k, 1]
-        dz = b[k, 2] - a[k, 2]
-        pitch = math.degrees(math.atan2(dz, math.hypot(dx, dy)))
-        if abs(pitch - climb) <= band or abs(-pitch - descent) <= band:
-            codes[k] = 2
-            undecided += 1
-        else:
-            codes[k] = (pitch <= climb) & (-pitch <= descent)
+    for k in range(a.shape[0]):
+        code = pitch_code(
+            a[k, 0], a[k, 1], a[k, 2], b[k, 0], b[k, 1], b[k, 2], climb, descent, band
+        )
+        codes[k] = code
+        undecided += code == 2
     return undecided
 
 

@@ -89,13 +89,19 @@ class Search:
         # Every edge's segment test and kinematic limits, counted (choose-parent, rewiring,
         # links, the joins at the middle point, the refiner's prunes).
         self.motion = MotionValidator.for_world(world, strategy.limits)
+        self.tiny = 1e-9 * world.scale
+        # A compiled world's insert runs as one kernel call (None: numpy's code below).
+        self.growth = None
+        if world.engine == "compiled":
+            from uavplan.compiled.growth import CompiledGrowth
+
+            self.growth = CompiledGrowth.of(self.motion, self.tiny)
         self.connect_distance = strategy.step.max_length
         # γ of RRT* (Karaman & Frazzoli) from the volume of the bounds, with a 10% margin.
         volume = float(np.prod(world.extent))
         self.gamma = (
             1.1 * 2.0 * (4.0 / 3.0) ** (1 / 3) * (volume / (4.0 / 3.0 * math.pi)) ** (1 / 3)
         )
-        self.tiny = 1e-9 * world.scale
         self.inflation = inflation(world)
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
@@ -287,8 +293,16 @@ class Search:
         """Add X_new below its cheapest valid parent and rewire. Returns the new node's index
         (None if no parent is valid) and whether each segment X_new→``also`` (L, 3) is free
         (``also_distances`` (L, M): their ends' signed distances, for the segment checker)."""
-        squared = tree.squared_distances(x_new)
         radius = self.radius(tree.size)
+        if self.growth is not None:
+            inserted = self.growth.insert(
+                tree, side, x_new, distances, nearest, radius * radius, also, also_distances
+            )
+            if inserted is not None:  # else the kernel needs numpy's answer: numpy's code runs
+                if inserted.resume is not None:
+                    self._rewire_each(tree, inserted.new, *inserted.resume)
+                return inserted.new, inserted.also_free
+        squared = tree.squared_distances(x_new)
         near = (squared <= radius * radius).nonzero()[0]
         if not (near == nearest).any():
             near = np.append(near, nearest)
@@ -336,7 +350,23 @@ class Search:
             x_nodes,
             before=tree.positions[parent_of_new] if parent_of_new >= 0 else None,
         )
+        self._rewire_each(tree, new, nodes, costs, ok)
+
+    def _rewire_each(
+        self,
+        tree: Tree,
+        new: int,
+        nodes: np.ndarray,
+        costs: np.ndarray,
+        ok: np.ndarray,
+        start: int = 0,
+    ) -> None:
+        """The rewiring loop of ``_rewire`` over ``nodes`` (R,) whose edge from ``new`` is
+        flyable (``ok`` (R,)), from index ``start`` on (where the compiled loop stopped)."""
+        x_new = tree.positions[new]
         for index in ok.nonzero()[0]:
+            if index < start:
+                continue
             node = int(nodes[index])
             # An earlier rewire in this loop may already have made the node cheaper.
             if costs[index] >= tree.cost[node] - self.tiny:
@@ -345,7 +375,7 @@ class Search:
             if len(onward):
                 count = len(onward)
                 if not self.motion.turns_ok(
-                    _stack(x_new, count), _stack(x_nodes[index], count), onward
+                    _stack(x_new, count), _stack(tree.positions[node], count), onward
                 ).all():
                     continue
             tree.rewire(node, new, float(costs[index]))

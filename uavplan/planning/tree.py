@@ -91,9 +91,13 @@ class Tree:
             return self._kernels.nearest(self.positions, self.size, point)
         return int(self.squared_distances(point).argmin())
 
-    def add(self, point: np.ndarray, distances: np.ndarray, parent: int, cost: float) -> int:
+    def make_room(self) -> None:
+        """Room for one more node: the arrays double when full."""
         if self.size == len(self.cost):
             self._grow()
+
+    def add(self, point: np.ndarray, distances: np.ndarray, parent: int, cost: float) -> int:
+        self.make_room()
         index = self.size
         self.positions[index] = point
         self.distances[index] = distances
