@@ -121,18 +121,19 @@ def search_on(world, yaw: float = 180.0) -> Search:
     return Search(world, strategy, [pair], np.random.default_rng(0))
 
 
-def twins(world_of, nodes, yaw: float = 180.0) -> list[tuple[Search, Tree]]:
+def twins(world_of, nodes, yaw: float = 180.0, nodes_b=()) -> list[tuple[Search, Tree]]:
     """A numpy and a compiled search on the worlds ``world_of(engine)``, each with tree a made
-    by the same ``Tree.add`` calls (``nodes``: (point, parent, cost) rows, the root's first)."""
+    by the same ``Tree.add`` calls (``nodes``: (point, parent, cost) rows after the root; tree
+    b's: ``nodes_b``)."""
     made = []
     for engine in ("numpy", "compiled"):
         world = world_of(engine)
         search = search_on(world, yaw)
-        tree = search.pairs[0].trees[0]
-        for point, parent, cost in nodes[1:]:
-            distances = world.point_field.signed_distances(np.array([point]))[0]
-            tree.add(np.array(point, float), distances, parent, cost)
-        made.append((search, tree))
+        for tree, added in zip(search.pairs[0].trees, (nodes[1:], nodes_b)):
+            for point, parent, cost in added:
+                distances = world.point_field.signed_distances(np.array([point]))[0]
+                tree.add(np.array(point, float), distances, parent, cost)
+        made.append((search, search.pairs[0].trees[0]))
     return made
 
 
@@ -200,6 +201,33 @@ def test_a_rim_torus_leaves_the_insert_to_numpy():
     insert_both(made, (-2.0, 1.2, 2.2), 1)
     growth = made[1][0].growth
     assert growth.asked >= 1
+
+
+def test_a_rim_torus_on_the_way_back_leaves_those_links_to_numpy():
+    """X_new links to tree b's node B; B's links back into tree a include the segment past the
+    rim: numpy's code makes those."""
+    nodes = [((-4.0, -4.0, -4.0), -1, 0.0), ((-2.0, 1.2, 2.2), 0, 9.0), ((2.5, 2.0, 2.2), 0, 9.0)]
+    nodes_b = [((2.0, 1.2, 2.2), 0, 1.0)]
+    made = twins(cylinder_world, nodes, nodes_b=nodes_b)
+    for search, _ in made:
+        search.connect_distance = 5.0
+        search._link(search.pairs[0], 0, 2, None)
+    assert_same_pair(made[0][0].pairs[0], made[1][0].pairs[0])
+    assert made[0][0].motion.counts == made[1][0].motion.counts
+    assert made[1][0].growth.resumed == 1
+    assert made[1][0].pairs[0].link_count >= 2
+
+
+def test_a_rim_torus_among_the_links_from_x_new_leaves_them_all_to_numpy():
+    nodes = [((-4.0, -4.0, -4.0), -1, 0.0), ((-2.0, 1.2, 2.2), 0, 9.0)]
+    nodes_b = [((2.0, 1.2, 2.2), 0, 1.0)]
+    made = twins(cylinder_world, nodes, nodes_b=nodes_b)
+    for search, _ in made:
+        search.connect_distance = 5.0
+        search._link(search.pairs[0], 1, 1, None)  # from tree b's node past the rim
+    assert_same_pair(made[0][0].pairs[0], made[1][0].pairs[0])
+    assert made[0][0].motion.counts == made[1][0].motion.counts
+    assert made[1][0].growth.asked == 1 and made[1][0].growth.resumed == 0
 
 
 # A turn this far (radians) past 90° is within the kinematic kernels' band of a 90° limit.

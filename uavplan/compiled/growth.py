@@ -262,7 +262,7 @@ def _insert(tree, size, x_new, new_distances, nearest, radius2, also, also_dista
             b[i, j] = x_new[j]
         for j in range(columns):
             ends[i, j] = distances[near[i], j] if i < n else also_distances[i - n, j]
-    free = np.empty(count, dtype=np.bool_)
+    free = np.empty(count, dtype=np.uint8)
     if segments_free(a, b, ends, new_distances.reshape((1, columns)), world, free):
         return ASK
     # Choose-parent: the free, flyable edge near→X_new of least cost through it.
@@ -525,3 +525,236 @@ class CompiledGrowth:
             ok = scratch[2 * width : 2 * width + count] == 1
             resume = (nodes, self.costs[:count].copy(), ok, int(out[STOPPED]))
         return Inserted(int(out[NEW]), also_free, resume)
+
+    def link(self, pair, side: int, node: int, candidates, connect2: float) -> Linked:
+        """``Search._link`` of ``node`` of tree ``side`` of ``pair`` (a ``SearchPair``) but its
+        ``refresh_best``; ``candidates``: None, or (ends (L,), lengths (L,), free (L,))."""
+        tree_a, tree_b = pair.trees
+        tree, other = pair.trees[side], pair.trees[1 - side]
+        if candidates is None:
+            ends, lengths, free, given = _NO_ENDS, _NO_LENGTHS, _NO_FLAGS, 0
+            first = other.size
+        else:
+            ends, lengths, free = candidates
+            ends = np.ascontiguousarray(ends, dtype=np.int64)
+            lengths, free = as_values(lengths), np.ascontiguousarray(free).view(np.uint8)
+            given, first = 1, len(ends)
+        # Room for every link this call may make: to the other tree, then back into this one.
+        most = first + tree.size
+        pair._reserve(most)
+        tree_a.reserve_partners(most)
+        tree_b.reserve_partners(most)
+        state = np.array(
+            [pair.link_count, tree_a.partner_count, tree_b.partner_count, -1], dtype=np.int64
+        )
+        out = self.out
+        code = link_kernel(
+            tree_a.positions, tree_a.distances, tree_a.parent, tree_a.cost, tree_a.partner_first,
+            tree_a.partner_last, tree_a.partner_next, tree_a.partner_rows, tree_a.size,
+            tree_b.positions, tree_b.distances, tree_b.parent, tree_b.cost, tree_b.partner_first,
+            tree_b.partner_last, tree_b.partner_next, tree_b.partner_rows, tree_b.size,
+            pair._link_a, pair._link_b, pair._link_length, side, node, ends, lengths, free, given,
+            connect2, self.settings, *self.world, state, out,
+        )  # fmt: skip
+        if code == ASK:
+            self.asked += 1
+            return Linked(True, None)
+        self._count()
+        pair.link_count = int(state[LINKS])
+        tree_a.partner_count = int(state[PARTNERS])
+        tree_b.partner_count = int(state[PARTNERS + 1])
+        if code == SECOND:
+            self.resumed += 1
+            return Linked(False, int(state[REACHED]))
+        return Linked(False, None)
+
+
+# What the link kernel returns: done, ASK (nothing written: numpy's ``_link`` runs), or
+# SECOND (the links from X_new are made; those back from the node reached are numpy's).
+DONE, SECOND = 0, -4
+# ``state`` (INDICES): the pair's link count, tree a's and tree b's partner counts, the node
+# reached by the links from X_new (-1: none).
+LINKS, PARTNERS, REACHED, STATE = 0, 1, 3, 4
+
+
+@jit
+def _append_partner(tree, slot, state, node, x):
+    """``Tree._append_partner`` of ``x`` (3,) to ``node`` of ``tree`` (partners counted in
+    ``state[slot]``)."""
+    partner_first, partner_last, partner_next, partner_rows = tree[4], tree[5], tree[6], tree[7]
+    entry = state[slot]
+    for j in range(3):
+        partner_rows[entry, j] = x[j]
+    partner_next[entry] = -1
+    last = partner_last[node]
+    if last < 0:
+        partner_first[node] = entry
+    else:
+        partner_next[last] = entry
+    partner_last[node] = entry
+    state[slot] += 1
+
+
+@jit
+def _links_from(tree, slot, other, other_size, other_slot, node, ends, lengths, free, given,
+                side, connect2, settings, world, own, far, link_length, state, out):  # fmt: skip
+    """``Search._links_from`` of ``node`` of ``tree`` (side ``side``) to ``other``: the links
+    made (``own``, ``far``, ``link_length``, the partners, ``state``), the other tree's end of
+    the cheapest one returned (-1: none), or ``ASK`` with nothing written. ``given``: ``ends``
+    (L,), ``lengths`` (L,) and ``free`` (L,) are the candidates already tested."""
+    positions, distances, parent = tree[0], tree[1], tree[2]
+    o_positions, o_distances, o_parent, o_cost = other[0], other[1], other[2], other[3]
+    x = positions[node]
+    n = ends.shape[0]
+    if not given:
+        order = np.int64(settings[ORDER])
+        ends = np.empty(other_size, dtype=np.int64)
+        lengths = np.empty(other_size)
+        n = 0
+        for k in range(other_size):
+            s = trees._squared(o_positions, k, x, order)
+            if s <= connect2:
+                ends[n] = k
+                lengths[n] = np.sqrt(s)
+                n += 1
+        if n == 0:
+            return -1
+        columns = distances.shape[1]
+        a = np.empty((n, 3))
+        b = np.empty((n, 3))
+        ends_distances = np.empty((n, columns))
+        for i in range(n):
+            for j in range(3):
+                a[i, j] = o_positions[ends[i], j]
+                b[i, j] = x[j]
+            for j in range(columns):
+                ends_distances[i, j] = o_distances[ends[i], j]
+        free = np.empty(n, dtype=np.uint8)
+        if segments_free(a, b, ends_distances, distances[node].reshape((1, columns)), world, free):
+            return ASK
+        out[SEGMENT_CALLS] += 1
+        out[SEGMENTS] += n
+    if n == 0:
+        return -1
+    tested = 0
+    for i in range(n):
+        tested += free[i]
+    if tested == 0:
+        return -1
+    # The edges node→end, flown from the node's parent and on to the end's.
+    ok = np.zeros(n, dtype=np.bool_)
+    up = parent[node]
+    yaw, band = settings[YAW], settings[BAND]
+    climb, descent = settings[CLIMB], settings[DESCENT]
+    for i in range(n):
+        if not free[i]:
+            continue
+        end = ends[i]
+        e = o_positions[end]
+        code = 1
+        if settings[ANY_PITCH] == 0:
+            if side == 0:
+                code = pitch_code(x[0], x[1], x[2], e[0], e[1], e[2], climb, descent, band)
+            else:
+                code = pitch_code(e[0], e[1], e[2], x[0], x[1], x[2], climb, descent, band)
+        if up >= 0 and code != 0:
+            p = positions[up]
+            code = _and(code, turn_code(p[0], p[1], x[0], x[1], e[0], e[1], yaw, band))
+        onward = o_parent[end]
+        if onward >= 0 and code != 0:
+            f = o_positions[onward]
+            code = _and(code, turn_code(x[0], x[1], e[0], e[1], f[0], f[1], yaw, band))
+        if code == _UNDECIDED:
+            return ASK
+        ok[i] = code == 1
+    out[EDGE_CALLS] += 1
+    out[EDGES] += tested
+    reached = -1
+    least = np.inf
+    for i in range(n):
+        if not ok[i]:
+            continue
+        end = ends[i]
+        count = state[LINKS]
+        own[count] = node
+        far[count] = end
+        link_length[count] = lengths[i]
+        state[LINKS] = count + 1
+        _append_partner(tree, slot, state, node, o_positions[end])
+        through = o_cost[end] + lengths[i]
+        if reached < 0 or through < least:
+            reached, least = end, through
+    for i in range(n):
+        if ok[i]:
+            _append_partner(other, other_slot, state, ends[i], x)
+    return reached
+
+
+@jit(ROWS, ROWS, INDICES, VALUES, INDICES, INDICES, INDICES, ROWS, INT,
+     ROWS, ROWS, INDICES, VALUES, INDICES, INDICES, INDICES, ROWS, INT,
+     INDICES, INDICES, VALUES, INT, INT, INDICES, VALUES, CODES, INT, FLOAT, VALUES,
+     ROWS, VALUES, INDICES, INDICES, ROWS, ROWS, VALUES, VALUES, INDICES, INDICES, VALUES, VALUES,
+     CUBE, VALUES, ROWS, INDICES, INDICES)  # fmt: skip
+def link_kernel(
+    positions_a, distances_a, parent_a, cost_a, first_a, last_a, next_a, rows_a, size_a,
+    positions_b, distances_b, parent_b, cost_b, first_b, last_b, next_b, rows_b, size_b,
+    link_a, link_b, link_length, side, node, ends, lengths, free, given, connect2, settings,
+    table, params, ints, grid, p_start, p_step, p_inv, p_slope, p_first, p_count, p_low, p_high,
+    cells, ground, blocks, state, out,
+):  # fmt: skip
+    """``Search._link`` of ``node`` of tree ``side`` of a pair (trees a and b by their arrays
+    and sizes, ``link_a``, ``link_b``, ``link_length`` its link arrays, all with room for the
+    links to be made), but its ``refresh_best``: ``DONE``, ``ASK`` (nothing written) or
+    ``SECOND`` (the links back from ``state[REACHED]`` are left to numpy). ``given``: the
+    candidates ``ends``, ``lengths``, ``free`` (L,) are tested already. ``state`` (STATE,),
+    ``out`` (OUT,): see their names."""
+    tree_a = (positions_a, distances_a, parent_a, cost_a, first_a, last_a, next_a, rows_a)
+    tree_b = (positions_b, distances_b, parent_b, cost_b, first_b, last_b, next_b, rows_b)
+    world = (table, params, ints, grid, p_start, p_step, p_inv, p_slope, p_first, p_count,
+             p_low, p_high, cells, ground, blocks)  # fmt: skip
+    for j in range(OUT):
+        out[j] = 0
+    state[REACHED] = -1
+    given = given > 0
+    if side == 0:
+        reached = _links_from(tree_a, PARTNERS, tree_b, size_b, PARTNERS + 1, node, ends, lengths,
+                              free, given, 0, connect2, settings, world, link_a, link_b,
+                              link_length, state, out)  # fmt: skip
+    else:
+        reached = _links_from(tree_b, PARTNERS + 1, tree_a, size_a, PARTNERS, node, ends, lengths,
+                              free, given, 1, connect2, settings, world, link_b, link_a,
+                              link_length, state, out)  # fmt: skip
+    if reached == ASK:
+        return ASK
+    if reached < 0:
+        return DONE
+    state[REACHED] = reached
+    counted = out.copy()
+    # Back from the node reached: the cheapest way into tree ``side`` (no candidates given).
+    if side == 0:
+        back = _links_from(tree_b, PARTNERS + 1, tree_a, size_a, PARTNERS, reached, ends,
+                           lengths, free, False, 1, connect2, settings, world, link_b, link_a,
+                           link_length, state, out)  # fmt: skip
+    else:
+        back = _links_from(tree_a, PARTNERS, tree_b, size_b, PARTNERS + 1, reached, ends,
+                           lengths, free, False, 0, connect2, settings, world, link_a, link_b,
+                           link_length, state, out)  # fmt: skip
+    if back == ASK:
+        for j in range(OUT):
+            out[j] = counted[j]
+        return SECOND
+    return DONE
+
+
+class Linked(NamedTuple):
+    """What the compiled link did: ``asked``: nothing (numpy's ``_link`` is to run instead);
+    ``back_from``: None, or the other tree's node numpy's ``_links_from`` is to link back from
+    (the links from X_new are made)."""
+
+    asked: bool
+    back_from: int | None
+
+
+_NO_ENDS = np.zeros(0, dtype=np.int64)
+_NO_LENGTHS = np.zeros(0)
+_NO_FLAGS = np.zeros(0, dtype=np.uint8)

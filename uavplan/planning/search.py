@@ -385,10 +385,17 @@ class Search:
     ) -> None:
         """Try to join X_new to the opposite tree (``candidates``: the opposite nodes within
         reach, their distances and free flags), then, from the node it reached, choose the
-        cheapest way back into this tree (choose-parent applied to the link itself)."""
-        reached = self._links_from(pair, side, new, candidates)
-        if reached is not None:
-            self._links_from(pair, 1 - side, reached)
+        cheapest way back into this tree (choose-parent applied to the link itself). A
+        compiled world's links are one kernel call."""
+        linked = None
+        if self.growth is not None:
+            linked = self.growth.link(pair, side, new, candidates, self.connect_distance**2)
+        if linked is None or linked.asked:  # numpy's code, where the kernel needs its answer
+            reached = self._links_from(pair, side, new, candidates)
+            if reached is not None:
+                self._links_from(pair, 1 - side, reached)
+        elif linked.back_from is not None:
+            self._links_from(pair, 1 - side, linked.back_from)
         pair.refresh_best()
 
     def _links_from(

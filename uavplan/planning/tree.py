@@ -157,13 +157,13 @@ class Tree:
 
     def add_partners(self, node: int, rows: np.ndarray) -> None:
         """``node`` is linked to the positions ``rows`` (L, 3) of an opposite tree."""
-        self._reserve_partners(len(rows))
+        self.reserve_partners(len(rows))
         for row in rows:
             self._append_partner(node, row)
 
     def add_partner_of_each(self, nodes: np.ndarray, row: np.ndarray) -> None:
         """Each of ``nodes`` (L,) is linked to the position ``row`` (3,) of an opposite tree."""
-        self._reserve_partners(len(nodes))
+        self.reserve_partners(len(nodes))
         for node in nodes.tolist():
             self._append_partner(node, row)
 
@@ -193,7 +193,7 @@ class Tree:
         self.partner_last[node] = entry
         self.partner_count += 1
 
-    def _reserve_partners(self, added: int) -> None:
+    def reserve_partners(self, added: int) -> None:
         """Room for ``added`` more partners: the arrays double until they fit."""
         needed = self.partner_count + added
         if needed <= len(self.partner_next):
