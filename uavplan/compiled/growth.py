@@ -715,19 +715,33 @@ def link_kernel(
     for j in range(OUT):
         out[j] = 0
     state[REACHED] = -1
-    given = given > 0
-    if side == 0:
-        reached = _links_from(tree_a, PARTNERS, tree_b, size_b, PARTNERS + 1, node, ends, lengths,
-                              free, given, 0, connect2, settings, world, link_a, link_b,
-                              link_length, state, out)  # fmt: skip
-    else:
-        reached = _links_from(tree_b, PARTNERS + 1, tree_a, size_a, PARTNERS, node, ends, lengths,
-                              free, given, 1, connect2, settings, world, link_b, link_a,
-                              link_length, state, out)  # fmt: skip
-    if reached == ASK:
-        return ASK
-    if reached < 0:
-        return DONE
+    # From X_new into the other tree, then back from the node it reached into this one (no
+    # candidates given): one call site, so that the kernel compiles it once.
+    trees_ = (tree_a, tree_b)
+    links = (link_a, link_b)
+    slots = (PARTNERS, PARTNERS + 1)
+    sizes = (size_a, size_b)
+    here = side
+    counted = out.copy()
+    for turn in range(2):
+        there = 1 - here
+        reached = _links_from(trees_[here], slots[here], trees_[there], sizes[there],
+                              slots[there], node, ends, lengths, free, given, here, connect2,
+                              settings, world, links[here], links[there], link_length, state,
+                              out)  # fmt: skip
+        if reached == ASK:
+            if turn == 0:
+                return ASK
+            for j in range(OUT):
+                out[j] = counted[j]
+            return SECOND
+        if reached < 0:
+            return DONE
+        if turn == 0:
+            state[REACHED] = reached
+            counted = out.copy()
+            node, given, here = reached, 0, there
+    return DONE
     state[REACHED] = reached
     counted = out.copy()
     # Back from the node reached: the cheapest way into tree ``side`` (no candidates given).
