@@ -13,6 +13,7 @@ import pytest
 
 pytest.importorskip("numba")
 
+from uavplan.compiled import growth  # noqa: E402
 from uavplan.compiled.growth import CompiledGrowth  # noqa: E402
 from uavplan.planning.pair import SearchPair  # noqa: E402
 from uavplan.planning.planner import Setup  # noqa: E402
@@ -97,6 +98,8 @@ def test_searches_grow_the_same_trees_links_and_counts(kind, planner, yaw, seed)
         assert_same_pair(pair, twin)
     assert compiled_search.motion.counts == numpy_search.motion.counts
     assert numpy_search.motion.counts.segment_calls > 0
+    # Every call had the declared argument types: no second version compiled mid-search.
+    assert len(growth.insert_kernel.signatures) == len(growth.link_kernel.signatures) == 1
 
 
 def sphere_world(margin: float, engine: str, yaw: float = 180.0):
