@@ -742,22 +742,6 @@ def link_kernel(
             counted = out.copy()
             node, given, here = reached, 0, there
     return DONE
-    state[REACHED] = reached
-    counted = out.copy()
-    # Back from the node reached: the cheapest way into tree ``side`` (no candidates given).
-    if side == 0:
-        back = _links_from(tree_b, PARTNERS + 1, tree_a, size_a, PARTNERS, reached, ends,
-                           lengths, free, False, 1, connect2, settings, world, link_b, link_a,
-                           link_length, state, out)  # fmt: skip
-    else:
-        back = _links_from(tree_a, PARTNERS, tree_b, size_b, PARTNERS + 1, reached, ends,
-                           lengths, free, False, 0, connect2, settings, world, link_a, link_b,
-                           link_length, state, out)  # fmt: skip
-    if back == ASK:
-        for j in range(OUT):
-            out[j] = counted[j]
-        return SECOND
-    return DONE
 
 
 class Linked(NamedTuple):
