@@ -7,6 +7,7 @@ the tree's target (the root of the opposite tree), C_min, C_best and the ellipso
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
@@ -70,6 +71,20 @@ def unit_ball(rng: np.random.Generator, count: int) -> np.ndarray:
     return direction * rng.random((count, 1)) ** (1.0 / 3.0)
 
 
+def semi_lengths(pair: SearchPair) -> tuple[float, float]:
+    """The semi-axes of ``pair``'s informed prolate spheroid (``ellipsoid_points``): the
+    transverse one and the two equal conjugate ones."""
+    c_best, c_min = pair.best_cost, pair.c_min
+    return c_best / 2.0, math.sqrt(max(c_best**2 - c_min**2, 0.0)) / 2.0
+
+
+def rotate(local: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """(N, 3) the (3, 3) ``frame`` applied to each (N, 3) row of ``local`` (``local @
+    frame.T``), written out per coordinate as (F_i0·l0 + F_i1·l1) + F_i2·l2: ``@`` runs BLAS,
+    whose order of operations is its own, so the compiled engine could not match its bits."""
+    return local[:, :1] * frame[:, 0] + local[:, 1:2] * frame[:, 1] + local[:, 2:] * frame[:, 2]
+
+
 def ellipsoid_points(rng: np.random.Generator, pair: SearchPair, count: int) -> np.ndarray:
     """(count, 3) points uniform in the informed prolate spheroid of ``pair``.
 
@@ -77,9 +92,9 @@ def ellipsoid_points(rng: np.random.Generator, pair: SearchPair, count: int) -> 
     sqrt(C_best² − C_min²) (section 3.3, Fig. 6). The paper's eq. 8 puts the full axis
     lengths where semi-axes belong; here the semi-axes are C_best/2 and sqrt(C_best² − C_min²)/2.
     """
-    c_best, c_min = pair.best_cost, pair.c_min
-    semi = np.array([c_best / 2.0, *(2 * [np.sqrt(max(c_best**2 - c_min**2, 0.0)) / 2.0])])
-    return pair.centre + (unit_ball(rng, count) * semi) @ pair.frame.T
+    transverse, conjugate = semi_lengths(pair)
+    semi = np.array([transverse, conjugate, conjugate])
+    return pair.centre + rotate(unit_ball(rng, count) * semi, pair.frame)
 
 
 def inside_ellipsoid(points: np.ndarray, pair: SearchPair) -> np.ndarray:
@@ -91,16 +106,56 @@ def inside_ellipsoid(points: np.ndarray, pair: SearchPair) -> np.ndarray:
     )
 
 
-def _rejection(world: World, draw) -> Sample:
-    """The first free candidate of a few batches from ``draw(count)``, with its distances.
+# The regions a free random point is drawn from (``Region.kind``): the bounds, the informed
+# ellipsoid (within the bounds), eq. 7's centre cylinder, and its edge region (the bounds or the
+# ellipsoid, less the cylinder).
+BOX, ELLIPSOID, CYLINDER, EDGE_BOX, EDGE_ELLIPSOID = 0, 1, 2, 3, 4
+
+
+class Region(NamedTuple):
+    """Where ``_rejection`` draws: a kind (above), of ``pair``, with the centre cylinder's
+    ``radius`` (the cylinder and edge kinds)."""
+
+    kind: int
+    pair: SearchPair
+    radius: float = 0.0
+
+
+def _draw(rng: np.random.Generator, world: World, region: Region, count: int) -> np.ndarray:
+    """(K, 3) one round of ``region``'s candidates (K ≤ count; the ellipsoid's and the
+    cylinder's outside the bounds are dropped)."""
+    kind, pair, radius = region
+    if kind == BOX:
+        return rng.uniform(world.bounds_min, world.bounds_max, (count, 3))
+    if kind == ELLIPSOID:
+        return _clip_to_bounds(world, ellipsoid_points(rng, pair, count))
+    if kind == CYLINDER:
+        return _in_cylinder(rng, pair, radius, count)
+    if kind == EDGE_ELLIPSOID:
+        points = _clip_to_bounds(world, ellipsoid_points(rng, pair, 4 * count))
+    else:
+        points = rng.uniform(world.bounds_min, world.bounds_max, (4 * count, 3))
+    return points[~_in_axis_cylinder(points, pair, radius)][:count]
+
+
+def _rejection(world: World, rng: np.random.Generator, region: Region) -> Sample:
+    """The first free candidate of a few batches of ``region``'s, with its distances.
 
     If none is free (a region buried in obstacles), the last candidate drawn is returned and
     the steering step rejects it; if the region yielded no candidate in the bounds at all, the
-    centre of the bounds stands in.
+    centre of the bounds stands in. A compiled world's kernels do all of it in one call.
     """
+    if world.engine == "compiled":
+        from uavplan.compiled import sampling
+
+        if sampling.supports(world):
+            point, distances = sampling.rejection(world, rng, region, _BATCH, _ROUNDS)
+            if point is not None:
+                return Sample(point, False, distances)
+            return Sample(0.5 * (world.bounds_min + world.bounds_max), False)
     last = None
     for _ in range(_ROUNDS):
-        candidates = draw(_BATCH)
+        candidates = _draw(rng, world, region, _BATCH)
         if len(candidates) == 0:
             continue
         # The first candidate alone first: it is usually free, and among many obstacles its
@@ -183,10 +238,8 @@ class UniformSampler:
         if self.goal_bias > 0 and not pair.solved and rng.random() < self.goal_bias:
             return Sample(target, True)
         if self.informed and pair.solved:
-            return _rejection(
-                world, lambda n: _clip_to_bounds(world, ellipsoid_points(rng, pair, n))
-            )
-        return _rejection(world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3)))
+            return _rejection(world, rng, Region(ELLIPSOID, pair))
+        return _rejection(world, rng, Region(BOX, pair))
 
 
 def _clip_to_bounds(world: World, points: np.ndarray) -> np.ndarray:
@@ -244,26 +297,17 @@ class PartitionSampler:
                     bridge.extend(bridge_samples(rng, world, self.bridge_sigma))
                 if bridge:
                     return bridge.pop()
-            return _rejection(
-                world, lambda n: rng.uniform(world.bounds_min, world.bounds_max, (n, 3))
-            )
+            return _rejection(world, rng, Region(BOX, pair))
         centre_region = rng.random() <= self.p1
         return self._region_point(rng, pair, centre_region, self.informed and pair.solved)
 
     def _region_point(self, rng, pair, centre_region: bool, optimising: bool) -> Sample:
         radius = self._cylinder_radius(pair) if optimising else self.r1
-        world = pair.world
         if centre_region:
-            return _rejection(world, lambda n: self._in_cylinder(rng, pair, radius, n))
-
-        def edge(n):
-            if optimising:
-                points = _clip_to_bounds(world, ellipsoid_points(rng, pair, 4 * n))
-            else:
-                points = rng.uniform(world.bounds_min, world.bounds_max, (4 * n, 3))
-            return points[~_in_axis_cylinder(points, pair, radius)][:n]
-
-        return _rejection(world, edge)
+            kind = CYLINDER
+        else:
+            kind = EDGE_ELLIPSOID if optimising else EDGE_BOX
+        return _rejection(pair.world, rng, Region(kind, pair, radius))
 
     def _cylinder_radius(self, pair) -> float:
         # Eq. 9 solved with semi-axes a = C_best/2, b = sqrt(C_best² − C_min²)/2: the
@@ -272,19 +316,22 @@ class PartitionSampler:
         c_best, c_min = pair.best_cost, pair.c_min
         return self.radius_coefficient * (c_best**2 - c_min**2) / (2.0 * c_best)
 
-    @staticmethod
-    def _in_cylinder(rng, pair, radius: float, count: int) -> np.ndarray:
-        along, spread, angle = rng.random((3, count))
-        spread = radius * np.sqrt(spread)  # uniform over the disc's area
-        angle *= 2.0 * np.pi
-        local = np.stack([along * pair.c_min, spread * np.cos(angle), spread * np.sin(angle)])
-        points = pair.root_a + (pair.frame @ local).T
-        return points[pair.world.contains(points)]
+
+
+def _in_cylinder(rng: np.random.Generator, pair, radius: float, count: int) -> np.ndarray:
+    """(K, 3) of ``count`` points uniform in eq. 7's centre cylinder of ``radius`` around
+    root_a→root_b, those inside the bounds."""
+    along, spread, angle = rng.random((3, count))
+    spread = radius * np.sqrt(spread)  # uniform over the disc's area
+    angle *= 2.0 * np.pi
+    local = np.stack([along * pair.c_min, spread * np.cos(angle), spread * np.sin(angle)], axis=1)
+    points = pair.root_a + rotate(local, pair.frame)
+    return points[pair.world.contains(points)]
 
 
 def _in_axis_cylinder(points: np.ndarray, pair, radius: float) -> np.ndarray:
     """(N,) True where points lie in the cylinder of ``radius`` around segment root_a→root_b."""
-    local = (points - pair.root_a) @ pair.frame
+    local = rotate(points - pair.root_a, pair.frame.T)
     return (
         (local[:, 0] >= 0)
         & (local[:, 0] <= pair.c_min)

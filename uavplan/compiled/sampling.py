@@ -1,0 +1,348 @@
+"""The samplers' rejection loop compiled (``uavplan.planning.samplers._rejection``): a region's
+batch drawn from the search's own ``np.random.Generator`` (numba draws numpy's bits and advances
+the same generator), its candidates tested against the bounds and the obstacles, the first free
+one returned with its signed distances, in one kernel call.
+
+The draws are numpy's in numpy's order: a batch as one numpy call draws it (``rng.uniform(lo,
+hi, (n, 3))`` is n·3 scalar draws in C order, ``rng.standard_normal((n, 3))`` then
+``rng.random((n, 1))`` for a ball, ``rng.random((3, n))`` for a cylinder), all of it before any
+test. The frames are applied as ``samplers.rotate`` writes them out (not ``@``, whose BLAS bits
+a kernel cannot promise). Worlds with prisms or terrain take numpy's path (``supports``).
+
+Also here: the per-point helpers the steering kernel shares (``uavplan.compiled.steering``):
+a point's signed distances (``PointField``'s formula kind by kind, whose bits equal the general
+one's), CPython's ``math.dist`` and numpy's pairwise sum.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uavplan.compiled import jit
+from uavplan.compiled._segments import _maximum, _minimum
+from uavplan.geometry import geometry_of, inflation
+from uavplan.planning.samplers import (
+    BOX,
+    CYLINDER,
+    EDGE_BOX,
+    EDGE_ELLIPSOID,
+    ELLIPSOID,
+    semi_lengths,
+)
+
+# What the kernel found: a free point (with its distances), only blocked candidates (the last
+# one), or no candidate in the bounds at all (the centre of the bounds stands in).
+FREE, BLOCKED, EMPTY = 0, 1, 2
+
+_TWO_PI = 2.0 * np.pi
+_T27 = 134217729.0  # 2**27 + 1: Veltkamp's splitter
+
+
+@jit
+def point_distances(x, y, z, centers, half, counts, out):
+    """Fill ``out`` (M,) with the signed distances of point (x, y, z) to the M spheres,
+    cylinders and boxes (``PointField._split_distances`` for one point)."""
+    spheres = counts[0]
+    first_box = spheres + counts[1]
+    for m in range(first_box + counts[2]):
+        s0 = x - centers[m, 0]
+        s1 = y - centers[m, 1]
+        s2 = z - centers[m, 2]
+        s0 *= s0
+        s1 *= s1
+        s2 *= s2
+        if m < spheres:
+            q0 = math.sqrt(s0 + s1 + s2) - half[m, 0]
+            p0 = _maximum(q0, 0.0)
+            out[m] = math.sqrt(p0 * p0) + _minimum(q0, 0.0)
+        elif m < first_box:
+            q0 = math.sqrt(s0 + s1) - half[m, 0]
+            q1 = math.sqrt(s2) - half[m, 1]
+            p0 = _maximum(q0, 0.0)
+            p1 = _maximum(q1, 0.0)
+            out[m] = math.sqrt(p0 * p0 + p1 * p1) + _minimum(_maximum(q0, q1), 0.0)
+        else:
+            q0 = math.sqrt(s0) - half[m, 0]
+            q1 = math.sqrt(s1) - half[m, 1]
+            q2 = math.sqrt(s2) - half[m, 2]
+            p0 = _maximum(q0, 0.0)
+            p1 = _maximum(q1, 0.0)
+            p2 = _maximum(q2, 0.0)
+            out[m] = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2) + _minimum(
+                _maximum(_maximum(q0, q1), q2), 0.0
+            )
+
+
+@jit
+def inside(x, y, z, low, high):
+    """``Geometry.contains`` for one point: inside the bounds ``low``..``high``, inclusive."""
+    return (
+        x >= low[0] and y >= low[1] and z >= low[2] and x <= high[0] and y <= high[1] and z <= high[2]
+    )
+
+
+@jit
+def keeps_margin(distances, inflation):
+    """``distances.min() >= inflation`` as ``points_free`` has it (no obstacle: True)."""
+    least = np.inf
+    for m in range(distances.shape[0]):
+        least = _minimum(least, distances[m])
+    return least >= inflation
+
+
+@jit
+def dist(a0, a1, a2, b0, b1, b2):
+    """CPython's ``math.dist`` of two 3-D points, bit for bit: its ``vector_norm`` (scaled by
+    a power of two, squares split exactly, the sum compensated, one correction step)."""
+    x0, x1, x2 = abs(a0 - b0), abs(a1 - b1), abs(a2 - b2)
+    if x0 != x0 or x1 != x1 or x2 != x2:
+        return np.nan
+    largest = max(x0, max(x1, x2))
+    if largest == np.inf:
+        return largest
+    if largest == 0.0:
+        return 0.0
+    exponent = math.frexp(largest)[1]
+    if exponent < -1023:  # subnormal differences: CPython divides by the largest instead
+        csum, frac1 = 1.0, 0.0
+        for x in (x0 / largest, x1 / largest, x2 / largest):
+            x = x * x
+            old = csum
+            csum += x
+            frac1 += (old - csum) + x
+        return largest * math.sqrt(csum - 1.0 + frac1)
+    scale = math.ldexp(1.0, -exponent)
+    csum, frac1, frac2, frac3 = 1.0, 0.0, 0.0, 0.0
+    for x in (x0 * scale, x1 * scale, x2 * scale):
+        t = x * _T27
+        hi = t - (t - x)
+        lo = x - hi
+        x = hi * hi
+        old = csum
+        csum += x
+        frac1 += (old - csum) + x
+        x = 2.0 * hi * lo
+        old = csum
+        csum += x
+        frac2 += (old - csum) + x
+        frac3 += lo * lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+    t = h * _T27
+    hi = t - (t - h)
+    lo = h - hi
+    x = -hi * hi
+    old = csum
+    csum += x
+    frac1 += (old - csum) + x
+    x = -2.0 * hi * lo
+    old = csum
+    csum += x
+    frac2 += (old - csum) + x
+    x = -lo * lo
+    old = csum
+    csum += x
+    frac3 += (old - csum) + x
+    x = csum - 1.0 + (frac1 + frac2 + frac3)
+    return (h + x / (2.0 * h)) / scale
+
+
+@jit
+def pairwise_sum(values, start, count):
+    """numpy's sum of the contiguous values[start:start + count] (its pairwise summation:
+    8 running sums per block of up to 128, blocks halved recursively)."""
+    if count < 8:
+        total = 0.0
+        for i in range(start, start + count):
+            total += values[i]
+        return total
+    if count <= 128:
+        r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+        r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+        i = 8
+        while i < count - count % 8:
+            k = start + i
+            r0 += values[k]
+            r1 += values[k + 1]
+            r2 += values[k + 2]
+            r3 += values[k + 3]
+            r4 += values[k + 4]
+            r5 += values[k + 5]
+            r6 += values[k + 6]
+            r7 += values[k + 7]
+            i += 8
+        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < count:
+            total += values[start + i]
+            i += 1
+        return total
+    half = count // 2
+    half -= half % 8
+    return pairwise_sum(values, start, half) + pairwise_sum(values, start + half, count - half)
+
+
+@jit
+def _rotate_into(frame, origin, l0, l1, l2, out, row):
+    """out[row] = origin (3,) + the (3, 3) frame applied to (l0, l1, l2) (``samplers.rotate``:
+    per coordinate (F_i0·l0 + F_i1·l1) + F_i2·l2)."""
+    for i in range(3):
+        out[row, i] = origin[i] + ((l0 * frame[i, 0] + l1 * frame[i, 1]) + l2 * frame[i, 2])
+
+
+@jit
+def _ellipsoid(normals, radii, frame, centre, semi0, semi1, low, high, out):
+    """``_clip_to_bounds(ellipsoid_points(...))`` from its draws (``normals`` (K, 3),
+    ``radii`` (K,) uniform) into out: the rows kept."""
+    kept = 0
+    for n in range(normals.shape[0]):
+        n0, n1, n2 = normals[n, 0], normals[n, 1], normals[n, 2]
+        norm = math.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
+        radius = radii[n] ** (1.0 / 3.0)
+        l0 = n0 / norm * radius * semi0
+        l1 = n1 / norm * radius * semi1
+        l2 = n2 / norm * radius * semi1
+        _rotate_into(frame, centre, l0, l1, l2, out, kept)
+        if inside(out[kept, 0], out[kept, 1], out[kept, 2], low, high):
+            kept += 1
+    return kept
+
+
+@jit
+def _cylinder(draws, frame, root, c_min, radius, low, high, out):
+    """``samplers._in_cylinder`` from its (3, K) uniform draws into out: the rows kept."""
+    kept = 0
+    for n in range(draws.shape[1]):
+        spread = radius * math.sqrt(draws[1, n])
+        angle = draws[2, n] * _TWO_PI
+        l0 = draws[0, n] * c_min
+        _rotate_into(frame, root, l0, spread * math.cos(angle), spread * math.sin(angle), out, kept)
+        if inside(out[kept, 0], out[kept, 1], out[kept, 2], low, high):
+            kept += 1
+    return kept
+
+
+@jit
+def _outside_axis_cylinder(frame, root, c_min, radius, out, count):
+    """Keep out[:count]'s rows outside the centre cylinder (``~_in_axis_cylinder``), in order;
+    returns how many."""
+    kept = 0
+    local = np.empty(3)
+    for n in range(count):
+        d0 = out[n, 0] - root[0]
+        d1 = out[n, 1] - root[1]
+        d2 = out[n, 2] - root[2]
+        for k in range(3):
+            local[k] = (d0 * frame[0, k] + d1 * frame[1, k]) + d2 * frame[2, k]
+        axial = local[0] >= 0 and local[0] <= c_min
+        if not (axial and math.hypot(local[1], local[2]) <= radius):
+            for j in range(3):
+                out[kept, j] = out[n, j]
+            kept += 1
+    return kept
+
+
+@jit
+def round_kernel(
+    kind, first, second, frame, centre, root, semi0, semi1, c_min, radius, batch,
+    low, high, inflation, centers, half, counts, point, distances,
+):  # fmt: skip
+    """One round of ``samplers._rejection`` from its draws (``draws``) for a region of ``kind``
+    of a pair (its (3, 3) frame, centre, root a, semi-axes and C_min) and the centre cylinder's
+    radius. Returns FREE (the first free candidate into ``point`` (3,), its signed distances
+    into ``distances`` (M,)), BLOCKED (the last candidate into ``point``) or EMPTY (no
+    candidate: the ellipsoid's or cylinder's all outside the bounds)."""
+    rows = first.shape[1] if kind == CYLINDER else first.shape[0]
+    out = np.empty((rows, 3))
+    if kind == CYLINDER:
+        drawn = _cylinder(first, frame, root, c_min, radius, low, high, out)
+    elif kind == BOX or kind == EDGE_BOX:  # rng.uniform(low, high): low + (high − low)·u
+        drawn = rows
+        for n in range(rows):
+            for j in range(3):
+                out[n, j] = low[j] + (high[j] - low[j]) * first[n, j]
+    else:
+        drawn = _ellipsoid(first, second, frame, centre, semi0, semi1, low, high, out)
+    if kind == EDGE_BOX or kind == EDGE_ELLIPSOID:
+        drawn = min(_outside_axis_cylinder(frame, root, c_min, radius, out, drawn), batch)
+    for n in range(drawn):
+        x, y, z = out[n, 0], out[n, 1], out[n, 2]
+        point_distances(x, y, z, centers, half, counts, distances)
+        if inside(x, y, z, low, high) and keeps_margin(distances, inflation):
+            point[0], point[1], point[2] = x, y, z
+            return FREE
+    if drawn == 0:
+        return EMPTY
+    point[:] = out[drawn - 1]
+    return BLOCKED
+
+
+_NO_DRAWS = np.zeros(0)
+
+
+def draws(rng: np.random.Generator, kind: int, batch: int):
+    """One round's draws of a ``kind`` region, in the order ``samplers._draw`` makes them: the
+    bounds' (count, 3) uniforms (``rng.uniform(low, high)`` draws ``rng.random`` and scales it;
+    with arrays for ``low`` and ``high`` it costs ten times more), the ellipsoid's normals and
+    radii, the cylinder's (3, count) uniforms; the edge regions draw four times the batch."""
+    count = batch if kind in (BOX, ELLIPSOID, CYLINDER) else 4 * batch
+    if kind == BOX or kind == EDGE_BOX:
+        return rng.random((count, 3)), _NO_DRAWS
+    if kind == CYLINDER:
+        return rng.random((3, count)), _NO_DRAWS
+    return rng.standard_normal((count, 3)), rng.random(count)
+
+
+def supports(world) -> bool:
+    """Can the kernels here sample ``world``: spheres, cylinders and boxes only (its prisms and
+    its ground take numpy's path)?"""
+    geometry = geometry_of(world)
+    return geometry.terrain is None and len(geometry.prisms) == 0
+
+
+def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
+    """``samplers._rejection`` of ``region`` (a ``samplers.Region``): each round's draws made
+    by numpy (passing the generator into a kernel costs more than the draws), the rest in one
+    kernel call. Returns (the point (3,), its (M,) distances) when a candidate is free,
+    (the last candidate, None) when none is, (None, None) when no round had any."""
+    kind, pair, radius = region
+    field = geometry_of(world).point_field
+    semi0, semi1 = semi_lengths(pair) if kind in (ELLIPSOID, EDGE_ELLIPSOID) else (0.0, 0.0)
+    point, distances = np.empty(3), np.empty(len(field._half))
+    last = None
+    for _ in range(rounds):
+        first, second = draws(rng, kind, batch)
+        found = round_kernel(
+            kind, first, second, pair.frame, pair.centre, pair.root_a, semi0, semi1,
+            pair.c_min, radius, batch, world.bounds_min, world.bounds_max, inflation(world),
+            field._centers, field._half, field._counts, point, distances,
+        )  # fmt: skip
+        if found == FREE:
+            return point, distances
+        if found == BLOCKED:
+            last = point.copy()
+    return last, None
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the kernel, on a world of one sphere, one cylinder and
+    one box, for every region kind (one signature serves them all)."""
+    from uavplan.geometry import Boxes, Cylinders, Geometry, Spheres
+    from uavplan.planning.pair import SearchPair
+    from uavplan.planning.samplers import Region
+
+    world = Geometry(
+        np.zeros(3),
+        np.full(3, 10.0),
+        0.5,
+        10.0,
+        spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
+        cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
+        boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
+        engine="compiled",
+    )
+    pair = SearchPair(world, np.full(3, 0.5), np.full(3, 9.5), ("a", "b"))
+    pair.bound = 1.5 * pair.c_min
+    rng = np.random.default_rng(0)
+    for kind in (BOX, ELLIPSOID, CYLINDER, EDGE_BOX, EDGE_ELLIPSOID):
+        rejection(world, rng, Region(kind, pair, 1.0), 8, 8)
