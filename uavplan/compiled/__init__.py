@@ -46,7 +46,9 @@ else:
 OPTIONAL_WARM_UPS = ("prisms", "terrain")
 
 # The kernel modules, in the order ``load`` compiles them (those not written yet are skipped).
-KERNEL_MODULES = ("geometry", "prisms", "terrain", "kinematics", "trees", "sampling")
+KERNEL_MODULES = (
+    "geometry", "prisms", "terrain", "kinematics", "trees", "sampling", "steering"
+)
 
 # numba's options for every kernel (see the module docstring).
 _OPTIONS = {"error_model": "numpy", "fastmath": False, "nogil": True}

@@ -149,37 +149,79 @@ def dist(a0, a1, a2, b0, b1, b2):
 
 
 @jit
-def pairwise_sum(values, start, count):
-    """numpy's sum of the contiguous values[start:start + count] (its pairwise summation:
-    8 running sums per block of up to 128, blocks halved recursively)."""
+def _pairwise_block(values, start, count):
+    """numpy's pairwise sum of at most 128 values: 8 running sums, then the rest in order."""
     if count < 8:
         total = 0.0
         for i in range(start, start + count):
             total += values[i]
         return total
-    if count <= 128:
-        r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
-        r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
-        i = 8
-        while i < count - count % 8:
-            k = start + i
-            r0 += values[k]
-            r1 += values[k + 1]
-            r2 += values[k + 2]
-            r3 += values[k + 3]
-            r4 += values[k + 4]
-            r5 += values[k + 5]
-            r6 += values[k + 6]
-            r7 += values[k + 7]
-            i += 8
-        total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < count:
-            total += values[start + i]
-            i += 1
-        return total
+    r0, r1, r2, r3 = values[start], values[start + 1], values[start + 2], values[start + 3]
+    r4, r5, r6, r7 = values[start + 4], values[start + 5], values[start + 6], values[start + 7]
+    i = 8
+    while i < count - count % 8:
+        k = start + i
+        r0 += values[k]
+        r1 += values[k + 1]
+        r2 += values[k + 2]
+        r3 += values[k + 3]
+        r4 += values[k + 4]
+        r5 += values[k + 5]
+        r6 += values[k + 6]
+        r7 += values[k + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < count:
+        total += values[start + i]
+        i += 1
+    return total
+
+
+@jit
+def _left_half(count):
+    """Where numpy's pairwise sum splits ``count`` values: half, less its remainder mod 8."""
     half = count // 2
-    half -= half % 8
-    return pairwise_sum(values, start, half) + pairwise_sum(values, start + half, count - half)
+    return half - half % 8
+
+
+@jit
+def pairwise_sum(values, start, count):
+    """numpy's sum of the contiguous values[start:start + count]: blocks of up to 128 summed
+    by ``_pairwise_block``, longer runs halved and their halves' sums added (numpy's
+    recursion, run on an explicit stack: numba's cache cannot hold a recursive kernel)."""
+    if count <= 128:
+        return _pairwise_block(values, start, count)
+    starts = np.empty(64, np.int64)
+    counts = np.empty(64, np.int64)
+    stages = np.zeros(64, np.int64)  # 0: not split yet, 1: left half pending, 2: right
+    lefts = np.empty(64)
+    top = 0
+    starts[0], counts[0] = start, count
+    total = 0.0
+    returned = False
+    while True:
+        if returned:
+            if top < 0:
+                return total
+            if stages[top] == 1:  # the left half's sum is in: the right half next
+                lefts[top] = total
+                stages[top] = 2
+                half = _left_half(counts[top])
+                top += 1
+                starts[top], counts[top], stages[top] = starts[top - 1] + half, counts[top - 1] - half, 0
+                returned = False
+            else:
+                total = lefts[top] + total
+                top -= 1
+            continue
+        if counts[top] <= 128:
+            total = _pairwise_block(values, starts[top], counts[top])
+            top -= 1
+            returned = True
+        else:
+            stages[top] = 1
+            top += 1
+            starts[top], counts[top], stages[top] = starts[top - 1], _left_half(counts[top - 1]), 0
 
 
 @jit

@@ -97,6 +97,12 @@ class Search:
         )
         self.tiny = 1e-9 * world.scale
         self.inflation = inflation(world)
+        # A compiled world's proposal kernel (None: numpy's path, ``_steer``).
+        self.proposer = None
+        if world.engine == "compiled":
+            from uavplan.compiled.steering import Proposer
+
+            self.proposer = Proposer.of(world, strategy, self.tiny)
         # Which trees grow: tree b of a single-tree pair is its goal alone.
         sides = (0,) if strategy.trees == 1 else (0, 1)
         self.growers = [(pair, side) for pair in pairs for side in sides]
@@ -204,28 +210,54 @@ class Search:
     def _propose(self, pair: SearchPair, side: int) -> Proposal | None:
         """X_rand → X_guided → X_new for tree ``side`` of ``pair``: the new point if it is a
         free step away from its nearest node, else None (the sample is spent)."""
-        strategy = self.strategy
-        world = self.world
-        targets = strategy.targets
+        targets = self.strategy.targets
         tree, other = pair.trees[side], pair.trees[1 - side]
         target = other.root
         drawn, toward_target = targets.draw(
-            strategy.sampler, self.rng, pair, tree, target, self.bridge_points
+            self.strategy.sampler, self.rng, pair, tree, target, self.bridge_points
         )
         x_rand, is_target, rand_distances = drawn
         guided = not is_target and targets.guides(tree)
+        step = self._steer if self.proposer is None else self.proposer.propose
+        nearest, x_new, distances = step(
+            tree, x_rand, rand_distances, guided, is_target, target, toward_target, pair.c_min
+        )
+        # Steering from a node toward the target is deterministic: once it has landed in an
+        # obstacle it always will, so the sample is counted but not recomputed.
+        if x_new is None or (is_target and nearest in tree.blocked_toward_target):
+            if is_target:
+                tree.blocked_toward_target.add(nearest)
+                targets.step_done(tree, False)
+            return None
+        return Proposal(x_new, distances, nearest, is_target)
+
+    def _steer(
+        self,
+        tree: Tree,
+        x_rand: np.ndarray,
+        rand_distances: np.ndarray | None,
+        guided: bool,
+        is_target: bool,
+        target: np.ndarray,
+        nearest: int | None,
+        c_min: float,
+    ) -> tuple[int, np.ndarray | None, np.ndarray | None]:
+        """X_guided (if ``guided``), X_nearest (``nearest``, or when None the node nearest to
+        X_guided) and X_new for X_rand (3,) with its (M,) ``rand_distances`` (or None), which
+        ``is_target`` or not: (the nearest node, X_new (3,) and its (M,) signed distances, or
+        None for both when X_new is not a free step away or is not computed: a step toward
+        the target from a node known to be blocked)."""
+        world, strategy = self.world, self.strategy
         x_guided = (
             strategy.guidance.guide(world, x_rand, target, rand_distances) if guided else x_rand
         )
-        nearest = tree.nearest(x_guided) if toward_target is None else toward_target
-        # Steering from a node toward the target is deterministic: once it has landed in an
-        # obstacle it always will, so the sample is counted but not recomputed.
+        if nearest is None:
+            nearest = tree.nearest(x_guided)
         if is_target and nearest in tree.blocked_toward_target:
-            targets.step_done(tree, False)
-            return None
+            return nearest, None, None
         x_nearest = tree.positions[nearest]
         x_new = strategy.step.steer(
-            world, x_nearest, tree.distances[nearest], x_guided, target, pair.c_min
+            world, x_nearest, tree.distances[nearest], x_guided, target, c_min
         )
         distances = signed_distances(world, x_new)[0]
         if (
@@ -233,11 +265,8 @@ class Search:
             or not world.contains(x_new)
             or (len(distances) and distances.min() < self.inflation)
         ):
-            if is_target:
-                tree.blocked_toward_target.add(nearest)
-                targets.step_done(tree, False)
-            return None
-        return Proposal(x_new, distances, nearest, is_target)
+            return nearest, None, None
+        return nearest, x_new, distances
 
     def _extend(self, pair: SearchPair, side: int, proposal: Proposal) -> None:
         """Insert the proposed X_new into tree ``side`` of ``pair`` (choose-parent, rewire)
