@@ -27,6 +27,7 @@ from uavplan.worldgen import generate_world
 SPLIT = (
     ("run", "planning/search.py"),
     ("grow", "planning/search.py"),
+    ("_propose", "planning/search.py"),
     ("_insert", "planning/search.py"),
     ("_link", "planning/search.py"),
 )

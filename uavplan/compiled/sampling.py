@@ -22,7 +22,7 @@ import numpy as np
 
 from uavplan.compiled import jit
 from uavplan.compiled._segments import _maximum, _minimum
-from uavplan.geometry import geometry_of, inflation
+from uavplan.geometry import TOLERANCE, geometry_of
 from uavplan.planning.samplers import (
     BOX,
     CYLINDER,
@@ -346,17 +346,22 @@ def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
     """``samplers._rejection`` of ``region`` (a ``samplers.Region``): each round's draws made
     by numpy (passing the generator into a kernel costs more than the draws), the rest in one
     kernel call. Returns (the point (3,), its (M,) distances) when a candidate is free,
-    (the last candidate, None) when none is, (None, None) when no round had any."""
+    (the last candidate, None) when none is, (None, None) when no round had any; None when
+    ``world`` has what the kernel does not cover (``supports``), without drawing."""
+    geometry = geometry_of(world)
+    if geometry.terrain is not None or len(geometry.prisms):
+        return None
     kind, pair, radius = region
-    field = geometry_of(world).point_field
+    field = geometry.point_field
     semi0, semi1 = semi_lengths(pair) if kind in (ELLIPSOID, EDGE_ELLIPSOID) else (0.0, 0.0)
     point, distances = np.empty(3), np.empty(len(field._half))
+    delta = geometry.margin - TOLERANCE * geometry.scale  # geometry.inflation
     last = None
     for _ in range(rounds):
         first, second = draws(rng, kind, batch)
         found = round_kernel(
             kind, first, second, pair.frame, pair.centre, pair.root_a, semi0, semi1,
-            pair.c_min, radius, batch, world.bounds_min, world.bounds_max, inflation(world),
+            pair.c_min, radius, batch, geometry.bounds_min, geometry.bounds_max, delta,
             field._centers, field._half, field._counts, point, distances,
         )  # fmt: skip
         if found == FREE:
