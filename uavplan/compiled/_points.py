@@ -44,6 +44,30 @@ def general_distances(points, centers, mixing, half):
 
 
 @jit
+def kind_distance(s0, s1, s2, m, spheres, first_box, half):
+    """Obstacle m's signed distance from the squared offsets (s0, s1, s2) of a point from its
+    centre, by its kind's formula (``PointField._split_distances``): spheres below
+    ``spheres``, cylinders below ``first_box``, then boxes."""
+    if m < spheres:
+        q0 = math.sqrt(s0 + s1 + s2) - half[m, 0]
+        p0 = _maximum(q0, 0.0)
+        return math.sqrt(p0 * p0) + _minimum(q0, 0.0)
+    if m < first_box:
+        q0 = math.sqrt(s0 + s1) - half[m, 0]
+        q1 = math.sqrt(s2) - half[m, 1]
+        p0 = _maximum(q0, 0.0)
+        p1 = _maximum(q1, 0.0)
+        return math.sqrt(p0 * p0 + p1 * p1) + _minimum(_maximum(q0, q1), 0.0)
+    q0 = math.sqrt(s0) - half[m, 0]
+    q1 = math.sqrt(s1) - half[m, 1]
+    q2 = math.sqrt(s2) - half[m, 2]
+    p0 = _maximum(q0, 0.0)
+    p1 = _maximum(q1, 0.0)
+    p2 = _maximum(q2, 0.0)
+    return math.sqrt(p0 * p0 + p1 * p1 + p2 * p2) + _minimum(_maximum(_maximum(q0, q1), q2), 0.0)
+
+
+@jit
 def split_distances(points, centers, half, counts):
     """``PointField._split_distances``: (N, M) kind by kind; ``counts``: (spheres, cylinders,
     boxes)."""
@@ -57,29 +81,7 @@ def split_distances(points, centers, half, counts):
             s0 = points[n, 0] - centers[m, 0]
             s1 = points[n, 1] - centers[m, 1]
             s2 = points[n, 2] - centers[m, 2]
-            s0 *= s0
-            s1 *= s1
-            s2 *= s2
-            if m < spheres:
-                q0 = math.sqrt(s0 + s1 + s2) - half[m, 0]
-                p0 = _maximum(q0, 0.0)
-                out[n, m] = math.sqrt(p0 * p0) + _minimum(q0, 0.0)
-            elif m < first_box:
-                q0 = math.sqrt(s0 + s1) - half[m, 0]
-                q1 = math.sqrt(s2) - half[m, 1]
-                p0 = _maximum(q0, 0.0)
-                p1 = _maximum(q1, 0.0)
-                out[n, m] = math.sqrt(p0 * p0 + p1 * p1) + _minimum(_maximum(q0, q1), 0.0)
-            else:
-                q0 = math.sqrt(s0) - half[m, 0]
-                q1 = math.sqrt(s1) - half[m, 1]
-                q2 = math.sqrt(s2) - half[m, 2]
-                p0 = _maximum(q0, 0.0)
-                p1 = _maximum(q1, 0.0)
-                p2 = _maximum(q2, 0.0)
-                out[n, m] = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2) + _minimum(
-                    _maximum(_maximum(q0, q1), q2), 0.0
-                )
+            out[n, m] = kind_distance(s0 * s0, s1 * s1, s2 * s2, m, spheres, first_box, half)
     return out
 
 

@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from uavplan.compiled import jit
-from uavplan.compiled._segments import _maximum, _minimum
+from uavplan.compiled._points import kind_distance
+from uavplan.compiled._segments import _minimum
 from uavplan.geometry import TOLERANCE, geometry_of
 from uavplan.planning.samplers import (
     BOX,
@@ -50,29 +51,7 @@ def point_distances(x, y, z, centers, half, counts, out):
         s0 = x - centers[m, 0]
         s1 = y - centers[m, 1]
         s2 = z - centers[m, 2]
-        s0 *= s0
-        s1 *= s1
-        s2 *= s2
-        if m < spheres:
-            q0 = math.sqrt(s0 + s1 + s2) - half[m, 0]
-            p0 = _maximum(q0, 0.0)
-            out[m] = math.sqrt(p0 * p0) + _minimum(q0, 0.0)
-        elif m < first_box:
-            q0 = math.sqrt(s0 + s1) - half[m, 0]
-            q1 = math.sqrt(s2) - half[m, 1]
-            p0 = _maximum(q0, 0.0)
-            p1 = _maximum(q1, 0.0)
-            out[m] = math.sqrt(p0 * p0 + p1 * p1) + _minimum(_maximum(q0, q1), 0.0)
-        else:
-            q0 = math.sqrt(s0) - half[m, 0]
-            q1 = math.sqrt(s1) - half[m, 1]
-            q2 = math.sqrt(s2) - half[m, 2]
-            p0 = _maximum(q0, 0.0)
-            p1 = _maximum(q1, 0.0)
-            p2 = _maximum(q2, 0.0)
-            out[m] = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2) + _minimum(
-                _maximum(_maximum(q0, q1), q2), 0.0
-            )
+        out[m] = kind_distance(s0 * s0, s1 * s1, s2 * s2, m, spheres, first_box, half)
 
 
 @jit
@@ -371,24 +350,33 @@ def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
     return last, None
 
 
-def warm_up() -> None:
-    """Compile (or load from the cache) the kernel, on a world of one sphere, one cylinder and
-    one box, for every region kind (one signature serves them all)."""
-    from uavplan.geometry import Boxes, Cylinders, Geometry, Spheres
-    from uavplan.planning.pair import SearchPair
-    from uavplan.planning.samplers import Region
+def warm_up_world():
+    """A compiled 10 m world of one sphere, one cylinder and one box, for the warm-ups here
+    and in ``steering``."""
+    from uavplan.geometry import Boxes, Cylinders, Spheres
+    from uavplan.world import World
 
-    world = Geometry(
+    return World(
         np.zeros(3),
         np.full(3, 10.0),
+        np.full(3, 0.5),
+        np.full(3, 9.5),
         0.5,
-        10.0,
         spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
         cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
         boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
         engine="compiled",
     )
-    pair = SearchPair(world, np.full(3, 0.5), np.full(3, 9.5), ("a", "b"))
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the round kernel, for every region kind (one
+    signature serves them all)."""
+    from uavplan.planning.pair import SearchPair
+    from uavplan.planning.samplers import Region
+
+    world = warm_up_world()
+    pair = SearchPair(world, world.start, world.goal, ("a", "b"))
     pair.bound = 1.5 * pair.c_min
     rng = np.random.default_rng(0)
     for kind in (BOX, ELLIPSOID, CYLINDER, EDGE_BOX, EDGE_ELLIPSOID):

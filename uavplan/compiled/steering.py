@@ -264,28 +264,17 @@ class Proposer(NamedTuple):
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the proposal kernel on a world of one sphere, one
-    cylinder and one box (one signature serves every guidance and step)."""
-    from uavplan.geometry import Boxes, Cylinders, Spheres
+    """Compile (or load from the cache) the proposal kernel (one signature serves every
+    guidance and step), on ``sampling``'s warm-up world."""
+    from uavplan.compiled.sampling import warm_up_world
     from uavplan.planning.fuzzy_table import load_fuzzy_step_table
     from uavplan.planning.guidance import APFGuidance
     from uavplan.planning.pair import SearchPair
     from uavplan.planning.samplers import UniformSampler
     from uavplan.planning.search import Strategy
     from uavplan.planning.steps import FuzzyStep
-    from uavplan.world import World
 
-    world = World(
-        np.zeros(3),
-        np.full(3, 10.0),
-        np.full(3, 0.5),
-        np.full(3, 9.5),
-        0.5,
-        spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
-        cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
-        boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
-        engine="compiled",
-    )
+    world = warm_up_world()
     pair = SearchPair(world, world.start, world.goal, ("a", "b"))
     strategy = Strategy(
         trees=2,
@@ -296,5 +285,4 @@ def warm_up() -> None:
     )
     proposer = Proposer.of(world, strategy, 1e-8)
     point = np.array([2.0, 2.0, 3.5])  # near the sphere: the repulsion's terms too
-    tree, target = pair.trees[0], pair.root_b
-    proposer.propose(tree, point, None, True, False, target, None, pair.c_min)
+    proposer.propose(pair.trees[0], point, None, True, False, pair.root_b, None, pair.c_min)
