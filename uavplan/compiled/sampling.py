@@ -294,7 +294,8 @@ def round_kernel(
             return FREE
     if drawn == 0:
         return EMPTY
-    point[:] = out[drawn - 1]
+    for j in range(3):
+        point[j] = out[drawn - 1, j]
     return BLOCKED
 
 

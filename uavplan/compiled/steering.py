@@ -58,14 +58,17 @@ def _apf_guide(point, distances, target, guide, world, low, high, centers, mixin
     for j in range(3):
         force[j] = guide[K_ATT] * rho_g * unit_g[j]  # eq. 14
     rho0 = guide[INFLUENCE] / unit
-    near = np.empty(count, np.int64)
     k = 0
     for m in range(count):
-        if rho[m] <= rho0:
-            near[k] = m
-            k += 1
+        k += rho[m] <= rho0
     if k:
-        normal = obstacle_normals(point, near[:k], centers, mixing, half)
+        near = np.empty(k, np.int64)
+        k = 0
+        for m in range(count):
+            if rho[m] <= rho0:
+                near[k] = m
+                k += 1
+        normal = obstacle_normals(point, near, centers, mixing, half)
         t = guide[EXPONENT]
         power_t = math.pow(rho_g, t)  # CPython's float ** int: the C library's pow
         power_t1 = math.pow(rho_g, t - 1.0)
@@ -161,7 +164,8 @@ def propose_kernel(
             point_distances(point[0], point[1], point[2], centers, half, counts, distances)
         _apf_guide(point, distances, target, guide, world, low, high, centers, mixing, half, toward)
     else:
-        toward[:] = point
+        for j in range(3):
+            toward[j] = point[j]
     if nearest < 0:
         nearest = trees.nearest_kernel(positions, size, toward, order)
     origin = positions[nearest]
@@ -170,7 +174,8 @@ def propose_kernel(
     )
     span = dist(origin[0], origin[1], origin[2], toward[0], toward[1], toward[2])
     if span <= length:  # steps._toward
-        x_new[:] = toward
+        for j in range(3):
+            x_new[j] = toward[j]
     else:
         for j in range(3):
             x_new[j] = origin[j] + (toward[j] - origin[j]) * (length / span)
