@@ -1,11 +1,11 @@
 """The compiled rejection sampler against numpy's, the specification: the same X_rand, the
 same signed distances and the same generator state afterwards, for every region kind, over
-many seeds and worlds (spheres, cylinders, boxes, mixed, none, and crowded ones where rounds
-fail); and its helpers (CPython's ``math.dist``, numpy's pairwise sum) bit for bit."""
+many seeds and worlds (spheres, cylinders, boxes, mixed, with prisms, over terrain, none, and
+crowded ones where rounds fail); and its helpers (CPython's ``math.dist``, numpy's pairwise
+sum) bit for bit."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -63,18 +63,6 @@ def test_the_samplers_draw_numpys_points():
                 expected = pick(generators[0], numpy_pair)
                 assert same_sample(expected, pick(generators[1], compiled_pair))
         assert generators[0].random() == generators[1].random()
-
-
-def test_worlds_with_prisms_or_terrain_take_numpys_path():
-    from uavplan.prisms import Prisms
-
-    square = np.array([[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]])
-    world = dataclasses.replace(
-        random_world(np.random.default_rng(0), "boxes", 3),
-        prisms=Prisms((square,), ((),), np.zeros(1), np.full(1, 4.0)),
-    )
-    assert not sampling.supports(world)
-    assert sampling.supports(random_world(np.random.default_rng(0), "boxes", 3))
 
 
 def test_dist_is_cpythons_math_dist():

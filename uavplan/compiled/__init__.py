@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import inspect
 import os
 import tempfile
 import time
@@ -255,7 +256,8 @@ def load(
         name = module.__name__.rpartition(".")[2]
         if warm_up is not None and (name in needs or name not in OPTIONAL_WARM_UPS):
             try:
-                warm_up()
+                # A warm-up with a parameter compiles variants for the world's ``needs``.
+                warm_up(needs) if inspect.signature(warm_up).parameters else warm_up()
             except Exception as error:
                 raise EngineUnavailable(
                     f"the compiled engine failed to load {module.__name__}: {_first_line(error)}"

@@ -12,6 +12,8 @@ geometry's terrain: a compiled world holds a ``uavplan.compiled.terrain.Compiled
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from uavplan import geometry
@@ -119,6 +121,16 @@ class CompiledPointField(PointField):
         self._mixing = contiguous(self.mixing, dtype=np.float64).reshape(-1, 3, 3)
         self._half = contiguous(self.half, dtype=np.float64).reshape(-1, 3)
         self._counts = np.array(self._kinds, dtype=np.int64)
+        self._geometry = geometry.geometry_of(space)
+        self.obstacle_columns = self.first_prism + len(self.prisms)  # M
+
+    @cached_property
+    def kernel_space(self) -> tuple:
+        """The sampling and steering kernels' arguments for this world's obstacles and ground
+        (``uavplan.compiled.sampling.space_of``), built once."""
+        from uavplan.compiled.sampling import space_of
+
+        return space_of(self, self._geometry)
 
     def signed_distances(self, points: np.ndarray) -> np.ndarray:
         """``PointField.signed_distances``: (N, M) for the (N, 3) points."""

@@ -7,7 +7,8 @@ The draws are numpy's in numpy's order: a batch as one numpy call draws it (``rn
 hi, (n, 3))`` is n·3 scalar draws in C order, ``rng.standard_normal((n, 3))`` then
 ``rng.random((n, 1))`` for a ball, ``rng.random((3, n))`` for a cylinder), all of it before any
 test. The frames are applied as ``samplers.rotate`` writes them out (not ``@``, whose BLAS bits
-a kernel cannot promise). Worlds with prisms or terrain take numpy's path (``supports``).
+a kernel cannot promise). Prisms and the ground are the compiled engine's own formulas
+(``uavplan.compiled.prisms``, ``uavplan.compiled.terrain``), per point.
 
 Also here: the per-point helpers the steering kernel shares (``uavplan.compiled.steering``):
 a point's signed distances (``PointField``'s formula kind by kind, whose bits equal the general
@@ -17,12 +18,15 @@ one's), CPython's ``math.dist`` and numpy's pairwise sum.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 
 import numpy as np
 
 from uavplan.compiled import jit
 from uavplan.compiled._points import kind_distance
 from uavplan.compiled._segments import _minimum
+from uavplan.compiled.prisms import _capped, _horizontal_distance, _vertical
+from uavplan.compiled.terrain import CompiledTerrain, ground_at
 from uavplan.geometry import TOLERANCE, geometry_of
 from uavplan.planning.samplers import (
     BOX,
@@ -37,21 +41,52 @@ from uavplan.planning.samplers import (
 # one), or no candidate in the bounds at all (the centre of the bounds stands in).
 FREE, BLOCKED, EMPTY = 0, 1, 2
 
+# The ground's numbers (``space_of``): its grid's origin and spacing, the height above it a
+# free point keeps (``Terrain.points_clear``), its clearance and the divisor of
+# ``Terrain.distance_bound``.
+X0, Y0, DX, DY, NEED, CLEARANCE, ROOT, GROUND_SIZE = range(8)
+
 _TWO_PI = 2.0 * np.pi
 _T27 = 134217729.0  # 2**27 + 1: Veltkamp's splitter
 
 
 @jit
-def point_distances(x, y, z, centers, half, counts, out):
-    """Fill ``out`` (M,) with the signed distances of point (x, y, z) to the M spheres,
-    cylinders and boxes (``PointField._split_distances`` for one point)."""
+def point_distances(
+    x, y, z, centers, half, counts, start, step, inv_length2, slope, first, count, z_min, z_max,
+    out,
+):  # fmt: skip
+    """Fill ``out`` (M,) with the signed distances of point (x, y, z) to the spheres, cylinders
+    and boxes (``PointField._split_distances`` for one point), then to the prisms (their edge
+    arrays: ``compiled.prisms.edge_arrays``), as ``PointField.signed_distances`` orders them."""
     spheres = counts[0]
     first_box = spheres + counts[1]
-    for m in range(first_box + counts[2]):
+    analytic = first_box + counts[2]
+    for m in range(analytic):
         s0 = x - centers[m, 0]
         s1 = y - centers[m, 1]
         s2 = z - centers[m, 2]
         out[m] = kind_distance(s0 * s0, s1 * s1, s2 * s2, m, spheres, first_box, half)
+    if first is not None:  # None: no prisms (a variant compiled without their code)
+        for j in range(first.shape[0]):
+            horizontal = _horizontal_distance(
+                x, y, j, start, step, inv_length2, slope, first, count
+            )
+            out[analytic + j] = _capped(horizontal, _vertical(z, z_min[j], z_max[j]))
+
+
+@jit
+def height_above(x, y, z, heights, ground):
+    """The height of (x, y, z) above the ground (``Terrain.height_above``; ``ground``: the
+    ground's numbers, ``space_of``)."""
+    return z - ground_at(heights, ground[X0], ground[Y0], ground[DX], ground[DY], x, y)
+
+
+@jit
+def clear_of_ground(x, y, z, heights, ground):
+    """``Terrain.points_clear`` for one point: True without terrain (``heights`` None)."""
+    if heights is None:
+        return True
+    return height_above(x, y, z, heights, ground) >= ground[NEED]
 
 
 @jit
@@ -265,31 +300,39 @@ def _outside_axis_cylinder(frame, root, c_min, radius, out, count):
 
 @jit
 def round_kernel(
-    kind, first, second, frame, centre, root, semi0, semi1, c_min, radius, batch,
-    low, high, inflation, centers, half, counts, point, distances,
+    kind, drawn_a, drawn_b, frame, centre, root, semi0, semi1, c_min, radius, batch,
+    low, high, inflation, centers, half, counts, start, step, inv_length2, slope, first, count,
+    z_min, z_max, heights, ground, point, distances,
 ):  # fmt: skip
     """One round of ``samplers._rejection`` from its draws (``draws``) for a region of ``kind``
     of a pair (its (3, 3) frame, centre, root a, semi-axes and C_min) and the centre cylinder's
     radius. Returns FREE (the first free candidate into ``point`` (3,), its signed distances
     into ``distances`` (M,)), BLOCKED (the last candidate into ``point``) or EMPTY (no
     candidate: the ellipsoid's or cylinder's all outside the bounds)."""
-    rows = first.shape[1] if kind == CYLINDER else first.shape[0]
+    rows = drawn_a.shape[1] if kind == CYLINDER else drawn_a.shape[0]
     out = np.empty((rows, 3))
     if kind == CYLINDER:
-        drawn = _cylinder(first, frame, root, c_min, radius, low, high, out)
+        drawn = _cylinder(drawn_a, frame, root, c_min, radius, low, high, out)
     elif kind == BOX or kind == EDGE_BOX:  # rng.uniform(low, high): low + (high − low)·u
         drawn = rows
         for n in range(rows):
             for j in range(3):
-                out[n, j] = low[j] + (high[j] - low[j]) * first[n, j]
+                out[n, j] = low[j] + (high[j] - low[j]) * drawn_a[n, j]
     else:
-        drawn = _ellipsoid(first, second, frame, centre, semi0, semi1, low, high, out)
+        drawn = _ellipsoid(drawn_a, drawn_b, frame, centre, semi0, semi1, low, high, out)
     if kind == EDGE_BOX or kind == EDGE_ELLIPSOID:
         drawn = min(_outside_axis_cylinder(frame, root, c_min, radius, out, drawn), batch)
     for n in range(drawn):
         x, y, z = out[n, 0], out[n, 1], out[n, 2]
-        point_distances(x, y, z, centers, half, counts, distances)
-        if inside(x, y, z, low, high) and keeps_margin(distances, inflation):
+        point_distances(
+            x, y, z, centers, half, counts, start, step, inv_length2, slope, first, count,
+            z_min, z_max, distances,
+        )  # fmt: skip
+        if (
+            inside(x, y, z, low, high)
+            and keeps_margin(distances, inflation)
+            and clear_of_ground(x, y, z, heights, ground)
+        ):
             point[0], point[1], point[2] = x, y, z
             return FREE
     if drawn == 0:
@@ -315,26 +358,37 @@ def draws(rng: np.random.Generator, kind: int, batch: int):
     return rng.standard_normal((count, 3)), rng.random(count)
 
 
-def supports(world) -> bool:
-    """Can the kernels here sample ``world``: spheres, cylinders and boxes only (its prisms and
-    its ground take numpy's path)?"""
-    geometry = geometry_of(world)
-    return geometry.terrain is None and len(geometry.prisms) == 0
+def space_of(field, geometry) -> tuple:
+    """The kernels' arguments for the obstacles and the ground of ``geometry`` (whose compiled
+    point field is ``field``): the analytic shapes' centres, half-extents and kinds, the
+    prisms' eight edge arrays, the ground's heights and its numbers (``X0`` … ``ROOT``). Without
+    prisms their arrays are None, without terrain the ground's: the kernels compile a variant
+    without that code (``warm_up``). ``CompiledPointField.kernel_space`` holds them."""
+    prisms = field._prisms.arrays if len(field.prisms) else (None,) * 8
+    heights = ground = None
+    terrain = geometry.terrain
+    if terrain is not None:
+        arrays = CompiledTerrain.of(terrain).kernel_arrays
+        heights = arrays.heights
+        ground = np.zeros(GROUND_SIZE)
+        ground[X0 : DY + 1] = arrays.frame
+        ground[NEED] = terrain.clearance - TOLERANCE * geometry.scale  # Terrain.points_clear
+        ground[CLEARANCE] = terrain.clearance
+        ground[ROOT] = math.sqrt(1.0 + terrain.steepest**2)  # Terrain.distance_bound
+    return (field._centers, field._half, field._counts, *prisms, heights, ground)
 
 
 def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
     """``samplers._rejection`` of ``region`` (a ``samplers.Region``): each round's draws made
     by numpy (passing the generator into a kernel costs more than the draws), the rest in one
     kernel call. Returns (the point (3,), its (M,) distances) when a candidate is free,
-    (the last candidate, None) when none is, (None, None) when no round had any; None when
-    ``world`` has what the kernel does not cover (``supports``), without drawing."""
+    (the last candidate, None) when none is, (None, None) when no round had any."""
     geometry = geometry_of(world)
-    if geometry.terrain is not None or len(geometry.prisms):
-        return None
     kind, pair, radius = region
     field = geometry.point_field
+    space = field.kernel_space
     semi0, semi1 = semi_lengths(pair) if kind in (ELLIPSOID, EDGE_ELLIPSOID) else (0.0, 0.0)
-    point, distances = np.empty(3), np.empty(len(field._half))
+    point, distances = np.empty(3), np.empty(field.obstacle_columns)
     delta = geometry.margin - TOLERANCE * geometry.scale  # geometry.inflation
     last = None
     for _ in range(rounds):
@@ -342,7 +396,7 @@ def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
         found = round_kernel(
             kind, first, second, pair.frame, pair.centre, pair.root_a, semi0, semi1,
             pair.c_min, radius, batch, geometry.bounds_min, geometry.bounds_max, delta,
-            field._centers, field._half, field._counts, point, distances,
+            *space, point, distances,
         )  # fmt: skip
         if found == FREE:
             return point, distances
@@ -351,34 +405,54 @@ def rejection(world, rng: np.random.Generator, region, batch: int, rounds: int):
     return last, None
 
 
-def warm_up_world():
-    """A compiled 10 m world of one sphere, one cylinder and one box, for the warm-ups here
-    and in ``steering``."""
+def warm_up_worlds(needs: Collection[str] = ()) -> list:
+    """Compiled 10 m worlds of one sphere, one cylinder and one box, for the warm-ups here and
+    in ``steering``: one for each variant of the kernels a world of ``needs`` ("prisms",
+    "terrain") may call (without prisms or ground always; with them when needed)."""
     from uavplan.geometry import Boxes, Cylinders, Spheres
+    from uavplan.prisms import Prisms
+    from uavplan.terrain import Terrain
     from uavplan.world import World
 
-    return World(
-        np.zeros(3),
-        np.full(3, 10.0),
-        np.full(3, 0.5),
-        np.full(3, 9.5),
-        0.5,
-        spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
-        cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
-        boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
-        engine="compiled",
-    )
+    square = Prisms(
+        (np.array([[4.0, 6.0], [6.0, 6.0], [6.0, 8.0], [4.0, 8.0]]),), ((),), np.zeros(1),
+        np.full(1, 4.0),
+    )  # fmt: skip
+    ground = Terrain(0.0, 0.0, 5.0, 5.0, np.zeros((3, 3)), clearance=0.2)
+    variants = [(False, False)]
+    if "prisms" in needs:
+        variants.append((True, False))
+    if "terrain" in needs:
+        variants.append((False, True))
+    if "prisms" in needs and "terrain" in needs:
+        variants.append((True, True))
+    return [
+        World(
+            np.zeros(3),
+            np.full(3, 10.0),
+            np.full(3, 0.5),
+            np.full(3, 9.5),
+            0.5,
+            spheres=Spheres(np.full((1, 3), 2.0), np.ones(1)),
+            cylinders=Cylinders(np.full((1, 2), 5.0), np.ones(1), np.zeros(1), np.full(1, 3.0)),
+            boxes=Boxes(np.full((1, 3), 7.0), np.full((1, 3), 8.0)),
+            prisms=square if prisms else Prisms.empty(),
+            terrain=ground if terrain else None,
+            engine="compiled",
+        )
+        for prisms, terrain in variants
+    ]
 
 
-def warm_up() -> None:
-    """Compile (or load from the cache) the round kernel, for every region kind (one
-    signature serves them all)."""
+def warm_up(needs: Collection[str] = ()) -> None:
+    """Compile (or load from the cache) the round kernel for the worlds of ``needs``
+    (``warm_up_worlds``), every region kind (one signature serves them all)."""
     from uavplan.planning.pair import SearchPair
     from uavplan.planning.samplers import Region
 
-    world = warm_up_world()
-    pair = SearchPair(world, world.start, world.goal, ("a", "b"))
-    pair.bound = 1.5 * pair.c_min
-    rng = np.random.default_rng(0)
-    for kind in (BOX, ELLIPSOID, CYLINDER, EDGE_BOX, EDGE_ELLIPSOID):
-        rejection(world, rng, Region(kind, pair, 1.0), 8, 8)
+    for world in warm_up_worlds(needs):
+        pair = SearchPair(world, world.start, world.goal, ("a", "b"))
+        pair.bound = 1.5 * pair.c_min
+        rng = np.random.default_rng(0)
+        for kind in (BOX, ELLIPSOID, CYLINDER, EDGE_BOX, EDGE_ELLIPSOID):
+            rejection(world, rng, Region(kind, pair, 1.0), 8, 8)

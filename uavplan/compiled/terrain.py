@@ -141,19 +141,25 @@ def segments_clear_kernel(cells, blocks, highest, x0, y0, dx, dy, need, a, b):
 
 
 @jit
+def ground_at(heights, x0, y0, dx, dy, x, y):
+    """The bilinear ground z under (x, y) (``Terrain.ground`` of one point)."""
+    ny, nx = heights.shape
+    gx = (x - x0) / dx
+    gy = (y - y0) / dy
+    i = int(min(max(math.floor(gx), 0.0), nx - 2.0))
+    j = int(min(max(math.floor(gy), 0.0), ny - 2.0))
+    u, v = gx - i, gy - j
+    h00, h10 = heights[j, i], heights[j, i + 1]
+    h01, h11 = heights[j + 1, i], heights[j + 1, i + 1]
+    return (h00 * (1.0 - u) + h10 * u) * (1.0 - v) + (h01 * (1.0 - u) + h11 * u) * v
+
+
+@jit
 def ground_kernel(heights, x0, y0, dx, dy, points):
     """(N,) the bilinear ground z under each (N, 2 or 3) point (``Terrain.ground``)."""
-    ny, nx = heights.shape
     out = np.empty(points.shape[0])
     for n in range(points.shape[0]):
-        gx = (points[n, 0] - x0) / dx
-        gy = (points[n, 1] - y0) / dy
-        i = int(min(max(math.floor(gx), 0.0), nx - 2.0))
-        j = int(min(max(math.floor(gy), 0.0), ny - 2.0))
-        u, v = gx - i, gy - j
-        h00, h10 = heights[j, i], heights[j, i + 1]
-        h01, h11 = heights[j + 1, i], heights[j + 1, i + 1]
-        out[n] = (h00 * (1.0 - u) + h10 * u) * (1.0 - v) + (h01 * (1.0 - u) + h11 * u) * v
+        out[n] = ground_at(heights, x0, y0, dx, dy, points[n, 0], points[n, 1])
     return out
 
 

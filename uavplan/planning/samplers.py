@@ -148,12 +148,10 @@ def _rejection(world: World, rng: np.random.Generator, region: Region) -> Sample
     if world.engine == "compiled":
         from uavplan.compiled import sampling
 
-        found = sampling.rejection(world, rng, region, _BATCH, _ROUNDS)
-        if found is not None:  # None: a world the kernel does not cover
-            point, distances = found
-            if point is None:
-                point = 0.5 * (world.bounds_min + world.bounds_max)
-            return Sample(point, False, distances)
+        point, distances = sampling.rejection(world, rng, region, _BATCH, _ROUNDS)
+        if point is None:
+            point = 0.5 * (world.bounds_min + world.bounds_max)
+        return Sample(point, False, distances)
     last = None
     for _ in range(_ROUNDS):
         candidates = _draw(rng, world, region, _BATCH)
