@@ -1,5 +1,5 @@
-"""Random worlds and search pairs for the compiled engine's sampling and steering tests: the
-same pair in a numpy world and in its compiled twin."""
+"""Random worlds and search pairs for the compiled engine's tests: prisms, a ground, and the
+same search pair in a numpy world and in its compiled twin."""
 
 from __future__ import annotations
 
@@ -16,16 +16,16 @@ KINDS = ("spheres", "cylinders", "boxes", "mixed", "prisms", "terrain")
 SIDE = 10.0
 
 
-def star_prisms(rng, count: int) -> Prisms:
-    """``count`` star-shaped (non-convex) prisms in the 10 m cube."""
+def star_prisms(rng, count: int, side: float = SIDE) -> Prisms:
+    """``count`` star-shaped (non-convex) prisms in a ``side`` m cube."""
     shells = []
     for _ in range(count):
         points = int(rng.integers(3, 9))
         angle = (np.arange(points) + rng.uniform(0, 0.8, points)) * (2 * np.pi / points)
         radius = rng.uniform(0.4, 1.5, points)
-        centre = rng.uniform(0, SIDE, 2)
+        centre = rng.uniform(0, side, 2)
         shells.append(centre + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]))
-    z_min = rng.uniform(0, 7, count)
+    z_min = rng.uniform(0, 0.7 * side, count)
     return Prisms(tuple(shells), ((),) * count, z_min, z_min + rng.uniform(0.5, 4, count))
 
 

@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from sampling_worlds import star_prisms
 from terrain_reference import random_segments, random_terrain
 
 from uavplan.geometry import GRID_MIN, Boxes, Cylinders, Geometry, Spheres
@@ -23,19 +24,6 @@ def _counts(rng, kind: str, count: int) -> tuple[int, int, int]:
         split = np.sort(rng.integers(0, count + 1, 2))
         return int(split[0]), int(split[1] - split[0]), int(count - split[1])
     return tuple(count if kind == name else 0 for name in KINDS[:3])
-
-
-def _star_prisms(rng, count: int, side: float) -> Prisms:
-    """``count`` star-shaped (non-convex) prisms in a ``side`` m cube."""
-    shells = []
-    for _ in range(count):
-        points = int(rng.integers(3, 9))
-        angle = (np.arange(points) + rng.uniform(0, 0.8, points)) * (2 * np.pi / points)
-        radius = rng.uniform(0.4, 1.5, points)
-        centre = rng.uniform(0, side, 2)
-        shells.append(centre + np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]))
-    z_min = rng.uniform(0, 0.7 * side, count)
-    return Prisms(tuple(shells), ((),) * count, z_min, z_min + rng.uniform(0.5, 4, count))
 
 
 def random_geometry(rng, kind: str, count: int, margin: float, prisms: int = 0, terrain=None):
@@ -61,7 +49,7 @@ def random_geometry(rng, kind: str, count: int, margin: float, prisms: int = 0, 
         spheres=spheres,
         cylinders=cylinders,
         boxes=boxes,
-        prisms=_star_prisms(rng, prisms, side) if prisms else Prisms.empty(),
+        prisms=star_prisms(rng, prisms, side) if prisms else Prisms.empty(),
         terrain=terrain,
     )
 
