@@ -316,7 +316,6 @@ class PartitionSampler:
         return self.radius_coefficient * (c_best**2 - c_min**2) / (2.0 * c_best)
 
 
-
 def _in_cylinder(rng: np.random.Generator, pair, radius: float, count: int) -> np.ndarray:
     """(K, 3) of ``count`` points uniform in eq. 7's centre cylinder of ``radius`` around
     root_a→root_b, those inside the bounds."""
