@@ -24,7 +24,6 @@ import numpy as np
 
 from uavplan.compiled import jit
 from uavplan.compiled._points import kind_distance
-from uavplan.compiled._segments import _minimum
 from uavplan.compiled.prisms import _capped, _horizontal_distance, _vertical
 from uavplan.compiled.terrain import CompiledTerrain, ground_at
 from uavplan.geometry import TOLERANCE, geometry_of
@@ -53,11 +52,14 @@ _T27 = 134217729.0  # 2**27 + 1: Veltkamp's splitter
 @jit
 def point_distances(
     x, y, z, centers, half, counts, start, step, inv_length2, slope, first, count, z_min, z_max,
-    out,
+    out, inflation=-np.inf,
 ):  # fmt: skip
     """Fill ``out`` (M,) with the signed distances of point (x, y, z) to the spheres, cylinders
     and boxes (``PointField._split_distances`` for one point), then to the prisms (their edge
-    arrays: ``compiled.prisms.edge_arrays``), as ``PointField.signed_distances`` orders them."""
+    arrays: ``compiled.prisms.edge_arrays``), as ``PointField.signed_distances`` orders them.
+    Returns whether the point keeps ``inflation`` from every obstacle (``points_free``),
+    stopping at the first that it does not (``out`` is complete only when True: the callers
+    keep the distances of free points alone); the default never stops."""
     spheres = counts[0]
     first_box = spheres + counts[1]
     analytic = first_box + counts[2]
@@ -66,12 +68,17 @@ def point_distances(
         s1 = y - centers[m, 1]
         s2 = z - centers[m, 2]
         out[m] = kind_distance(s0 * s0, s1 * s1, s2 * s2, m, spheres, first_box, half)
+        if not out[m] >= inflation:  # a nan too: numpy's min propagates it
+            return False
     if first is not None:  # None: no prisms (a variant compiled without their code)
         for j in range(first.shape[0]):
             horizontal = _horizontal_distance(
                 x, y, j, start, step, inv_length2, slope, first, count
             )
             out[analytic + j] = _capped(horizontal, _vertical(z, z_min[j], z_max[j]))
+            if not out[analytic + j] >= inflation:
+                return False
+    return True
 
 
 @jit
@@ -95,15 +102,6 @@ def inside(x, y, z, low, high):
     return (
         x >= low[0] and y >= low[1] and z >= low[2] and x <= high[0] and y <= high[1] and z <= high[2]
     )
-
-
-@jit
-def keeps_margin(distances, inflation):
-    """``distances.min() >= inflation`` as ``points_free`` has it (no obstacle: True)."""
-    least = np.inf
-    for m in range(distances.shape[0]):
-        least = _minimum(least, distances[m])
-    return least >= inflation
 
 
 @jit
@@ -324,15 +322,14 @@ def round_kernel(
         drawn = min(_outside_axis_cylinder(frame, root, c_min, radius, out, drawn), batch)
     for n in range(drawn):
         x, y, z = out[n, 0], out[n, 1], out[n, 2]
-        point_distances(
-            x, y, z, centers, half, counts, start, step, inv_length2, slope, first, count,
-            z_min, z_max, distances,
-        )  # fmt: skip
         if (
             inside(x, y, z, low, high)
-            and keeps_margin(distances, inflation)
             and clear_of_ground(x, y, z, heights, ground)
-        ):
+            and point_distances(
+                x, y, z, centers, half, counts, start, step, inv_length2, slope, first, count,
+                z_min, z_max, distances, inflation,
+            )
+        ):  # fmt: skip
             point[0], point[1], point[2] = x, y, z
             return FREE
     if drawn == 0:

@@ -34,7 +34,6 @@ from uavplan.compiled.sampling import (
     dist,
     height_above,
     inside,
-    keeps_margin,
     pairwise_sum,
     point_distances,
 )
@@ -261,16 +260,15 @@ def propose_kernel(
     else:
         for j in range(3):
             x_new[j] = origin[j] + (toward[j] - origin[j]) * (length / span)
-    point_distances(
-        x_new[0], x_new[1], x_new[2], centers, half, counts, start, edge, inv2, slope, first,
-        count, z_min, z_max, new_distances,
-    )  # fmt: skip
     d0, d1, d2 = x_new[0] - origin[0], x_new[1] - origin[1], x_new[2] - origin[2]
     if (
         (d0 * d0 + d1 * d1) + d2 * d2 <= world[TINY2]
         or not inside(x_new[0], x_new[1], x_new[2], low, high)
-        or not keeps_margin(new_distances, world[INFLATION])
-    ):
+        or not point_distances(
+            x_new[0], x_new[1], x_new[2], centers, half, counts, start, edge, inv2, slope,
+            first, count, z_min, z_max, new_distances, world[INFLATION],
+        )  # the distances of a rejected X_new are not needed: the first too close one ends it
+    ):  # fmt: skip
         return -1 - nearest
     return nearest
 
