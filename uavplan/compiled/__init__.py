@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import inspect
 import os
 import tempfile
 import time
@@ -46,7 +47,9 @@ else:
 OPTIONAL_WARM_UPS = ("prisms", "terrain")
 
 # The kernel modules, in the order ``load`` compiles them (those not written yet are skipped).
-KERNEL_MODULES = ("geometry", "prisms", "terrain", "kinematics", "trees", "growth")
+KERNEL_MODULES = (
+    "geometry", "prisms", "terrain", "kinematics", "trees", "growth", "sampling", "steering"
+)
 
 # numba's options for every kernel (see the module docstring).
 _OPTIONS = {"error_model": "numpy", "fastmath": False, "nogil": True}
@@ -254,7 +257,8 @@ def load(
         name = module.__name__.rpartition(".")[2]
         if warm_up is not None and (name in needs or name not in OPTIONAL_WARM_UPS):
             try:
-                warm_up()
+                # A warm-up with a parameter compiles variants for the world's ``needs``.
+                warm_up(needs) if inspect.signature(warm_up).parameters else warm_up()
             except Exception as error:
                 raise EngineUnavailable(
                     f"the compiled engine failed to load {module.__name__}: {_first_line(error)}"
