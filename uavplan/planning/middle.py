@@ -72,6 +72,13 @@ def choose_middle_point(
 # fractions of half the start-goal distance.
 _SIGHT_RAYS = 16
 _SIGHT_RADII = np.linspace(0.1, 1.0, 10)
+# (R, 2) the rays' directions as (cos, sin), in the plane's own axes.
+_SIGHT_CIRCLE = np.column_stack(
+    [
+        np.cos(2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS),
+        np.sin(2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS),
+    ]
+)
 # A tree's path over a blocked leg, as a multiple of the leg's straight line: about what a first
 # path of bi-rrt-star costs on the generated worlds (1.1-1.3 times the straight line).
 _DETOUR = 1.2
@@ -108,8 +115,7 @@ def choose_middle_in_sight(
         fallback, note = midpoint, ""
     half = 0.5 * float(np.linalg.norm(goal - start))
     in_plane = orthonormal_frame((goal - start) / (2.0 * half))[:, 1:]
-    angles = 2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS
-    directions = np.column_stack([np.cos(angles), np.sin(angles)]) @ in_plane.T
+    directions = _SIGHT_CIRCLE @ in_plane.T
     grid = midpoint + (half * _SIGHT_RADII)[:, None, None] * directions[None]
     candidates = grid.reshape(-1, 3)
     if fallback is not None:
@@ -122,8 +128,10 @@ def choose_middle_in_sight(
             (None, "no free middle point candidate: two trees") if drop_blind else (fallback, note)
         )
     count = len(candidates)
-    starts = np.vstack([np.broadcast_to(start, (count, 3)), candidates])
-    ends = np.vstack([candidates, np.broadcast_to(goal, (count, 3))])
+    starts = np.empty((2 * count, 3))
+    starts[:count], starts[count:] = start, candidates
+    ends = np.empty((2 * count, 3))
+    ends[:count], ends[count:] = candidates, goal
     seen = world.segment_checker.free(starts, ends) & pitch_within(starts, ends, limits)
     seen_legs = np.column_stack([seen[:count], seen[count:]])  # (C, 2) start leg, goal leg
     # Seeing both ends makes a two-leg path: only if its turn at the candidate is flyable;

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.geometry import points_free, segment_free
+from uavplan.geometry import points_free, segment_free, signed_distances
 from uavplan.kinematics import pitch_within
 from uavplan.planning.fuzzy import FuzzyStepTable
 from uavplan.planning.fuzzy_table import load_fuzzy_step_table
@@ -23,6 +23,7 @@ from uavplan.planning.pair import SearchPair
 from uavplan.planning.presets import PlannerParameters, Preset, build_strategy
 from uavplan.planning.problem import Budget, FirstSolution, PlannerStatus, SearchResult
 from uavplan.planning.search import Search
+from uavplan.planning.tree import Tree
 from uavplan.world import World
 
 
@@ -103,10 +104,7 @@ def plan(
         if middle is None:
             strategy = dataclasses.replace(strategy, trees=2)
     if middle is not None:
-        pairs = [
-            SearchPair(world, world.start, middle, ("T_s", "T_m1")),
-            SearchPair(world, middle, world.goal, ("T_m2", "T_g")),
-        ]
+        pairs = _halves(world, middle)
     else:
         pairs = [SearchPair(world, world.start, world.goal, ("T_s", "T_g"))]
     search = Search(world, strategy, pairs, rng)
@@ -133,6 +131,21 @@ def plan(
         history=tuple(history),
     )
     return result, setup.setup_s
+
+
+def _halves(world: World, middle: np.ndarray) -> list[SearchPair]:
+    """The four-tree search's pairs (T_s, T_m1) and (T_m2, T_g): the three roots' signed
+    distances in one call (a first path with no sample is mostly such fixed costs)."""
+    roots = np.vstack([world.start, middle, world.goal])
+    distances = signed_distances(world, roots)
+    trees = [
+        Tree(root, row, engine=world.engine)
+        for root, row in zip(roots[[0, 1, 1, 2]], distances[[0, 1, 1, 2]])
+    ]
+    return [
+        SearchPair(world, world.start, middle, ("T_s", "T_m1"), trees=(trees[0], trees[1])),
+        SearchPair(world, middle, world.goal, ("T_m2", "T_g"), trees=(trees[2], trees[3])),
+    ]
 
 
 def _unsolved(status: PlannerStatus, started: float, notes: tuple[str, ...]) -> SearchResult:

@@ -46,10 +46,10 @@ class Incumbent:
             return False
         self.tree_cost = tree_cost
         path = prune_path(self.world, tree_path(), self.free)
+        cost = path_length(path)
         spacing = self.refiner.dense_m
         if spacing is not None:
-            path = self._prune_densified(path, spacing)
-        cost = path_length(path)
+            path, cost = self._prune_densified(path, cost, spacing)
         if self.refining and self.refiner.taut_sweeps and cost < self.pruned_cost:
             # Only a pruned path better than every earlier one is worth pulling taut.
             self.pruned_cost = cost
@@ -74,16 +74,19 @@ class Incumbent:
         self.pruned_cost = min(self.pruned_cost, self.cost)
         return kept
 
-    def _prune_densified(self, path: np.ndarray, spacing: float) -> np.ndarray:
-        """(K, 3) ``path`` cut into legs of at most ``spacing`` (the dense spacing) and pruned
-        again.
+    def _prune_densified(
+        self, path: np.ndarray, cost: float, spacing: float
+    ) -> tuple[np.ndarray, float]:
+        """(K, 3) ``path`` (of length ``cost``) cut into legs of at most ``spacing`` (the dense
+        spacing) and pruned again, if that is shorter, and its length.
 
         The triangle inequality only jumps between a path's vertices; with points along the
         legs a jump may leave a leg part-way and cut the corner at a vertex, which a tree's
         first path through the middle point (two legs, in sight of both ends) always has.
         """
         dense = prune_path(self.world, sample_polyline(path, spacing), self.free)
-        return dense if path_length(dense) < path_length(path) else path
+        dense_cost = path_length(dense)
+        return (dense, dense_cost) if dense_cost < cost else (path, cost)
 
     def _taut(self, path: np.ndarray) -> np.ndarray:
         """(K, 3) ``path`` cut into legs of at most ``taut_spacing``, its vertices pulled taut
