@@ -152,6 +152,18 @@ class Join:
             return min(self.chained_cost, self.direct.best_cost)
         return self.chained_cost
 
+    @property
+    def link_cost(self) -> float:
+        """The cheapest path over the trees' own links, no bound taken into account: a path
+        the refiner may still shorten below the incumbent."""
+        if self.cross is not None:
+            return self.cross.link_cost
+        if len(self.pairs) == 1:
+            return self.pairs[0].link_cost
+        if self.joiner.cross_links and self.direct is not None:
+            return min(self.chained_cost, self.direct.link_cost)
+        return self.chained_cost
+
     def tree_path(self) -> np.ndarray:
         """(K, 3) the cheapest path held in the trees, start to goal."""
         direct = self.cross if self.cross is not None else self.direct

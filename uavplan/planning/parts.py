@@ -197,8 +197,9 @@ class Refiner:
     incumbent, and optionally:
 
     - ``dense_spacing``: pruned again with the legs cut to this (corners cut part-way);
-    - ``taut_sweeps``: after the first path, each new best pruned path pulled taut by this many
-      sweeps, its legs cut to ``taut_spacing`` first.
+    - ``taut_sweeps``: after the first path, each path offered pulled taut by this many sweeps
+      a round, its legs cut to ``taut_spacing`` first and pruned after, for up to
+      ``taut_rounds`` rounds (``refine.Incumbent._taut``).
 
     Spacings are in steps (the ``step`` parameter) until ``resolved`` gives the step's length.
     """
@@ -206,6 +207,7 @@ class Refiner:
     dense_spacing: float | None = None
     taut_sweeps: int = 0
     taut_spacing: float = 0.5
+    taut_rounds: int = 1
     step: float | None = None  # metres per step; None: not resolved yet
 
     def resolved(self, step: float) -> Refiner:

@@ -1,8 +1,9 @@
 """Refining the trees' best path into the incumbent: prune, dense prune, pull taut (``Refiner``).
 
-Every time the trees hold a shorter path it is pruned by the triangle inequality (section 4.5)
-and, if still flyable, kept as the incumbent: C_best, the first-path length and the returned
-path are the pruned ones. Every segment test goes through the search's motion validator.
+Every time the trees hold a shorter path than they held before it is pruned by the triangle
+inequality (section 4.5), pulled taut after the first path, and, if still flyable and shorter
+than the incumbent, kept as the incumbent: C_best, the first-path length and the returned path
+are the refined ones. Every segment test goes through the search's motion validator.
 """
 
 from __future__ import annotations
@@ -16,6 +17,9 @@ from uavplan.planning.parts import Refiner
 from uavplan.planning.validator import MotionValidator
 from uavplan.polyline import path_length, prune_path, sample_polyline, shorten_path
 from uavplan.world import World
+
+# A taut round that shortens the path by less than this fraction of its length is the last.
+SETTLED = 1e-5
 
 
 class Incumbent:
@@ -31,13 +35,13 @@ class Incumbent:
         self.path: np.ndarray | None = None
         self.cost = math.inf
         self.tree_cost = math.inf  # the trees' path last offered
-        # After the first path (the refine phase): each new best pruned path is also pulled taut.
+        # After the first path (the refine phase): each path offered is also pulled taut.
         self.refining = False
-        self.pruned_cost = math.inf
 
     def offer(self, tree_cost: float, tree_path) -> bool:
-        """The trees' best path costs ``tree_cost``: if that is new, refine ``tree_path()``
-        ((K, 3), start to goal) and keep it if it is the shortest yet. True if kept.
+        """The trees' best path costs ``tree_cost`` (their own, whatever the incumbent): if
+        that is less than before, refine ``tree_path()`` ((K, 3), start to goal) and keep it if
+        it is the shortest yet. True if kept.
 
         A pruned path is kept only if it is still flyable: a jump can turn more sharply than
         the legs it replaces.
@@ -50,9 +54,7 @@ class Incumbent:
         spacing = self.refiner.dense_m
         if spacing is not None:
             path, cost = self._prune_densified(path, cost, spacing)
-        if self.refining and self.refiner.taut_sweeps and cost < self.pruned_cost:
-            # Only a pruned path better than every earlier one is worth pulling taut.
-            self.pruned_cost = cost
+        if self.refining and self.refiner.taut_sweeps:
             path = self._taut(path)
             cost = path_length(path)
         if cost >= self.cost or not path_within(path, self.limits):
@@ -71,7 +73,6 @@ class Incumbent:
         kept = cost < self.cost
         if kept:
             self.path, self.cost = path, cost
-        self.pruned_cost = min(self.pruned_cost, self.cost)
         return kept
 
     def _prune_densified(
@@ -89,11 +90,23 @@ class Incumbent:
         return (dense, dense_cost) if dense_cost < cost else (path, cost)
 
     def _taut(self, path: np.ndarray) -> np.ndarray:
-        """(K, 3) ``path`` cut into legs of at most ``taut_spacing``, its vertices pulled taut
-        (``shorten_path``) and pruned again, if that is shorter and flyable; else ``path``."""
-        dense = sample_polyline(path, self.refiner.taut_m)
-        pulled = shorten_path(self.world, dense, self.refiner.taut_sweeps, free=self.free)
-        taut = prune_path(self.world, pulled, self.free)
-        if path_length(taut) < path_length(path) and path_within(taut, self.limits):
-            return taut
-        return path
+        """(K, 3) ``path`` pulled taut round after round, if that is shorter and flyable; else
+        ``path``. A round cuts the path into legs of at most ``taut_spacing``, pulls its
+        vertices taut (``shorten_path``, ``taut_sweeps`` sweeps) and prunes it again; the rounds
+        stop after ``taut_rounds`` or once one gains less than ``SETTLED`` of the length: the
+        prune between rounds drops the points that went straight, so each round pulls a
+        coarser polyline and the path settles in a few rounds, not the hundreds of sweeps of
+        one fine polyline."""
+        best, cost = path, path_length(path)
+        for _ in range(self.refiner.taut_rounds):
+            dense = sample_polyline(best, self.refiner.taut_m)
+            pulled = shorten_path(self.world, dense, self.refiner.taut_sweeps, free=self.free)
+            taut = prune_path(self.world, pulled, self.free)
+            taut_cost = path_length(taut)
+            if taut_cost >= cost or not path_within(taut, self.limits):
+                break
+            settled = cost - taut_cost < SETTLED * cost
+            best, cost = taut, taut_cost
+            if settled:
+                break
+        return best

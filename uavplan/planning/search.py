@@ -178,9 +178,13 @@ class Search:
 
     def _refine(self) -> None:
         """Refine the trees' new best path into the incumbent (with a refiner); its length
-        bounds C_best of the pair now growing, so the informed ellipsoid shrinks to it."""
+        bounds C_best of the pair now growing, so the informed ellipsoid shrinks to it.
+
+        The trees' own best (``link_cost``), not C_best: a tree path longer than the pruned,
+        taut incumbent may prune and pull taut to a shorter one (another way round an
+        obstacle); offered only once it beat the incumbent, it never was after the first."""
         incumbent = self.incumbent
-        if incumbent is not None and incumbent.offer(self.join.tree_cost, self.join.tree_path):
+        if incumbent is not None and incumbent.offer(self.join.link_cost, self.join.tree_path):
             self.join.bound_by(incumbent.cost)
 
     def _start_refining(self) -> None:
