@@ -125,7 +125,7 @@ def test_the_result_records_parameters_and_budget_and_replays(tmp_path):
     # A world where the 150 samples (refining a first path found with none) give another path
     # with other parameters, so that the replay's equality means something (on A they do not).
     saved = tmp_path / "result.json"
-    args = ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--param", "p2=0.45"]
+    args = ["plan", WORLD_BLIND, "--seed", "0", "-n", "150", "--param", "p2=0.45"]
     result = runner.invoke(app, [*args, "--param", "max_step=1.5", "--output", str(saved)])
     assert result.exit_code == 0, result.output
     data = strict_json(saved.read_text())
@@ -136,9 +136,9 @@ def test_the_result_records_parameters_and_budget_and_replays(tmp_path):
     assert data["world_digest"] == load_world(WORLD_BLIND).digest
     # The file replays the run: its parameters (all of them, resolved) give the same path.
     replay = runner.invoke(
-        app, ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--params", str(saved), "--json"]
+        app, ["plan", WORLD_BLIND, "--seed", "0", "-n", "150", "--params", str(saved), "--json"]
     )
     assert replay.exit_code == 0, replay.output
     assert strict_json(replay.stdout)["path"] == data["path"]
-    other = runner.invoke(app, ["plan", WORLD_BLIND, "--seed", "4", "-n", "150", "--json"])
+    other = runner.invoke(app, ["plan", WORLD_BLIND, "--seed", "0", "-n", "150", "--json"])
     assert strict_json(other.stdout)["path"] != data["path"]
