@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavplan.engines import kinematic_kernels
 from uavplan.geometry import orthonormal_frame, points_free, signed_distance
-from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
+from uavplan.kinematics import KinematicLimits
 from uavplan.world import World
 
 _RAYS = 36
@@ -132,20 +133,18 @@ def choose_middle_in_sight(
     starts[:count], starts[count:] = start, candidates
     ends = np.empty((2 * count, 3))
     ends[:count], ends[count:] = candidates, goal
-    seen = world.segment_checker.free(starts, ends) & pitch_within(starts, ends, limits)
+    # The world's engine checks the pitch and the turn, as the motion validator does.
+    kernels = kinematic_kernels(world.engine)
+    seen = world.segment_checker.free(starts, ends) & kernels.pitch_within(starts, ends, limits)
     seen_legs = np.column_stack([seen[:count], seen[count:]])  # (C, 2) start leg, goal leg
     # Seeing both ends makes a two-leg path: only if its turn at the candidate is flyable;
     # otherwise the goal leg counts as blocked.
     both = np.flatnonzero(seen_legs.all(axis=1))
     if len(both):
-        turn_ok = turn_within(
-            np.broadcast_to(start, (len(both), 3)),
-            candidates[both],
-            np.broadcast_to(goal, (len(both), 3)),
-            limits,
-        )
+        ends_of_both = np.empty((2, len(both), 3))
+        ends_of_both[0], ends_of_both[1] = start, goal
+        turn_ok = kernels.turn_within(ends_of_both[0], candidates[both], ends_of_both[1], limits)
         seen_legs[both[~turn_ok], 1] = False
-    sees = seen_legs.sum(axis=1)
     legs = np.column_stack(
         [np.linalg.norm(candidates - start, axis=1), np.linalg.norm(goal - candidates, axis=1)]
     )
@@ -153,11 +152,12 @@ def choose_middle_in_sight(
     # one a tree's path, taken as _DETOUR times its straight line.
     expected = np.where(seen_legs, legs, _DETOUR * legs).sum(axis=1)
     best = int(np.argmin(expected))
-    if sees[best] == 0:
+    sees = int(seen_legs[best].sum())
+    if sees == 0:
         if drop_blind:
             return None, "no middle point in sight of either end: two trees"
         return fallback, note
-    ends_seen = {2: "the start and the goal", 1: "one end"}[int(sees[best])]
+    ends_seen = {2: "the start and the goal", 1: "one end"}[sees]
     return candidates[best], (
         f"middle point: {np.linalg.norm(candidates[best] - midpoint):.3g} m from the midpoint "
         f"within the bisecting plane, in sight of {ends_seen}"
