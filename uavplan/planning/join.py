@@ -210,24 +210,30 @@ class Join:
         middle point. The cheapest link of each is tried first; if they turn too sharply at
         the middle point, ``join_candidates`` of each are paired (a conservative search: a
         join it misses is only a longer path found later, never an unflyable one)."""
-        links = (np.array([first.best_link]), np.array([second.best_link]))
+        best = (first.best_link, second.best_link)
         if self.motion.any_turn:
-            return first.link_cost + second.link_cost, (first.best_link, second.best_link)
+            return first.link_cost + second.link_cost, best
         costs = (first.link_costs(), second.link_costs())
-        for attempt in range(2):
-            if attempt == 1:
-                links = (
-                    join_candidates(first, costs[0], side=1),
-                    join_candidates(second, costs[1], side=0),
-                )
-            before = first.next_to_root(links[0], side=1)
-            after = second.next_to_root(links[1], side=0)
-            ok = self.motion.joins_ok(before, first.root_b, after)
-            total = np.where(ok, costs[0][links[0]][:, None] + costs[1][links[1]][None, :], np.inf)
-            row, column = np.unravel_index(int(np.argmin(total)), total.shape)
-            if np.isfinite(total[row, column]):
-                return float(total[row, column]), (int(links[0][row]), int(links[1][column]))
+        links = (np.array([best[0]]), np.array([best[1]]))
+        if self._joins_ok(first, second, links)[0, 0]:
+            return float(costs[0][best[0]] + costs[1][best[1]]), best
+        links = (
+            join_candidates(first, costs[0], side=1),
+            join_candidates(second, costs[1], side=0),
+        )
+        ok = self._joins_ok(first, second, links)
+        total = np.where(ok, costs[0][links[0]][:, None] + costs[1][links[1]][None, :], np.inf)
+        row, column = np.unravel_index(int(np.argmin(total)), total.shape)
+        if np.isfinite(total[row, column]):
+            return float(total[row, column]), (int(links[0][row]), int(links[1][column]))
         return math.inf, (None, None)
+
+    def _joins_ok(self, first: SearchPair, second: SearchPair, links: tuple) -> np.ndarray:
+        """(P, Q) may the path over link links[0][p] of ``first`` go on at the middle point
+        over link links[1][q] of ``second``?"""
+        before = first.next_to_root(links[0], side=1)
+        after = second.next_to_root(links[1], side=0)
+        return self.motion.joins_ok(before, first.root_b, after)
 
 
 def join_candidates(pair: SearchPair, costs: np.ndarray, side: int) -> np.ndarray:
