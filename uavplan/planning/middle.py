@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavplan.engines import kinematic_kernels
 from uavplan.geometry import orthonormal_frame, points_free, signed_distance
-from uavplan.kinematics import KinematicLimits, pitch_within, turn_within
+from uavplan.kinematics import KinematicLimits
 from uavplan.world import World
 
 _RAYS = 36
@@ -72,6 +73,13 @@ def choose_middle_point(
 # fractions of half the start-goal distance.
 _SIGHT_RAYS = 16
 _SIGHT_RADII = np.linspace(0.1, 1.0, 10)
+# (R, 2) the rays' directions as (cos, sin), in the plane's own axes.
+_SIGHT_CIRCLE = np.column_stack(
+    [
+        np.cos(2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS),
+        np.sin(2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS),
+    ]
+)
 # A tree's path over a blocked leg, as a multiple of the leg's straight line: about what a first
 # path of bi-rrt-star costs on the generated worlds (1.1-1.3 times the straight line).
 _DETOUR = 1.2
@@ -108,8 +116,7 @@ def choose_middle_in_sight(
         fallback, note = midpoint, ""
     half = 0.5 * float(np.linalg.norm(goal - start))
     in_plane = orthonormal_frame((goal - start) / (2.0 * half))[:, 1:]
-    angles = 2.0 * np.pi * np.arange(_SIGHT_RAYS) / _SIGHT_RAYS
-    directions = np.column_stack([np.cos(angles), np.sin(angles)]) @ in_plane.T
+    directions = _SIGHT_CIRCLE @ in_plane.T
     grid = midpoint + (half * _SIGHT_RADII)[:, None, None] * directions[None]
     candidates = grid.reshape(-1, 3)
     if fallback is not None:
@@ -122,22 +129,22 @@ def choose_middle_in_sight(
             (None, "no free middle point candidate: two trees") if drop_blind else (fallback, note)
         )
     count = len(candidates)
-    starts = np.vstack([np.broadcast_to(start, (count, 3)), candidates])
-    ends = np.vstack([candidates, np.broadcast_to(goal, (count, 3))])
-    seen = world.segment_checker.free(starts, ends) & pitch_within(starts, ends, limits)
+    starts = np.empty((2 * count, 3))
+    starts[:count], starts[count:] = start, candidates
+    ends = np.empty((2 * count, 3))
+    ends[:count], ends[count:] = candidates, goal
+    # The world's engine checks the pitch and the turn, as the motion validator does.
+    kernels = kinematic_kernels(world.engine)
+    seen = world.segment_checker.free(starts, ends) & kernels.pitch_within(starts, ends, limits)
     seen_legs = np.column_stack([seen[:count], seen[count:]])  # (C, 2) start leg, goal leg
     # Seeing both ends makes a two-leg path: only if its turn at the candidate is flyable;
     # otherwise the goal leg counts as blocked.
     both = np.flatnonzero(seen_legs.all(axis=1))
     if len(both):
-        turn_ok = turn_within(
-            np.broadcast_to(start, (len(both), 3)),
-            candidates[both],
-            np.broadcast_to(goal, (len(both), 3)),
-            limits,
-        )
+        ends_of_both = np.empty((2, len(both), 3))
+        ends_of_both[0], ends_of_both[1] = start, goal
+        turn_ok = kernels.turn_within(ends_of_both[0], candidates[both], ends_of_both[1], limits)
         seen_legs[both[~turn_ok], 1] = False
-    sees = seen_legs.sum(axis=1)
     legs = np.column_stack(
         [np.linalg.norm(candidates - start, axis=1), np.linalg.norm(goal - candidates, axis=1)]
     )
@@ -145,11 +152,12 @@ def choose_middle_in_sight(
     # one a tree's path, taken as _DETOUR times its straight line.
     expected = np.where(seen_legs, legs, _DETOUR * legs).sum(axis=1)
     best = int(np.argmin(expected))
-    if sees[best] == 0:
+    sees = int(seen_legs[best].sum())
+    if sees == 0:
         if drop_blind:
             return None, "no middle point in sight of either end: two trees"
         return fallback, note
-    ends_seen = {2: "the start and the goal", 1: "one end"}[int(sees[best])]
+    ends_seen = {2: "the start and the goal", 1: "one end"}[sees]
     return candidates[best], (
         f"middle point: {np.linalg.norm(candidates[best] - midpoint):.3g} m from the midpoint "
         f"within the bisecting plane, in sight of {ends_seen}"
