@@ -42,5 +42,6 @@ nav:
   - Benchmarks: benchmarks.md
   - Python API: api.md
   - Engine notes: engine.md
+  - The compiled growth step: compiled-growth.md
   - Exit codes: exit-codes.md
   - Writing these docs: contributing.md
