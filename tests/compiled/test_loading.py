@@ -268,3 +268,85 @@ def test_a_kernel_that_fails_to_compile_raises_engine_unavailable(monkeypatch):
     monkeypatch.setitem(sys.modules, module.__name__, module)
     with pytest.raises(EngineUnavailable, match=r"^the compiled engine failed to compile trees\.broken: "):
         compiled.load()
+
+
+# Loads the kinematics and trees kernels only (a cold compile of a few seconds), with
+# ``CHILD`` as the second process's program when given, and says how it went.
+SPLIT_LOAD = """
+import json, sys
+import uavplan.compiled as compiled
+compiled.KERNEL_MODULES = ("kinematics", "trees")
+if len(sys.argv) > 1:
+    compiled._CHILD = sys.argv[1]
+tasks = compiled._tasks(())
+split = compiled._Split.of(tasks)
+events = []
+compiled.load(progress=events.append)
+kernels = [task.kernel for task in tasks]
+print(json.dumps({
+    "child": [task.name for task in split.child],
+    "events": [[e.done, e.total, e.compiling, e.name] for e in events],
+    "cached": [compiled._cached(k, k.uavplan_signature) for k in kernels],
+    "ready": [k.signatures == [k.uavplan_signature] for k in kernels],
+    "hits": {task.name: sum(task.kernel.stats.cache_hits.values()) for task in tasks},
+}))
+"""
+
+
+def split_load(tmp_path, *child: str) -> dict:
+    environ = {key: value for key, value in os.environ.items() if key != "UAVPLAN_ENGINE"}
+    environ.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(PACKAGE))
+    done = subprocess.run(
+        [sys.executable, "-c", SPLIT_LOAD, *child],
+        env=environ,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    answer = json.loads(done.stdout.strip().splitlines()[-1])
+    total = len(answer["cached"])
+    # One report per kernel made ready, in either process, counted to the end.
+    assert [event[0] for event in answer["events"]] == list(range(total + 1))
+    assert all(event[1:3] == [total, total] for event in answer["events"])
+    assert sorted(event[3] for event in answer["events"][1:]) == sorted(answer["hits"])
+    assert all(answer["cached"]) and all(answer["ready"])
+    return answer
+
+
+def test_a_cold_load_compiles_half_in_a_second_process_into_the_same_cache(tmp_path):
+    answer = split_load(tmp_path)
+    assert 0 < len(answer["child"]) < len(answer["hits"])
+    # The child's kernels were loaded here from the cache it filled; the others compiled.
+    assert all(answer["hits"][name] == 1 for name in answer["child"])
+    assert sum(answer["hits"].values()) == len(answer["child"])
+
+
+@pytest.mark.parametrize(
+    "child", ["import sys; sys.exit(1)", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"]
+)
+def test_when_the_second_process_dies_this_one_compiles_its_share(tmp_path, child):
+    answer = split_load(tmp_path, child)
+    assert answer["child"] and not any(answer["hits"].values())
+
+
+def test_the_split_balances_the_cold_work_on_two_processes(monkeypatch):
+    monkeypatch.setattr(compiled, "CACHE", "numba")
+    costs = {"a": 8.0, "b.1": 3.0, "b.2": 2.0, "c": 4.0, "d": 3.0, "e": 1.0}
+    monkeypatch.setattr(compiled, "_COMPILE_COST_S", costs)
+    tasks = [compiled._Task(name, True) for name in costs] + [compiled._Task("warm", False)]
+    split = compiled._Split.of(tasks, cpus=2)
+    shares = [sum(costs.get(task.name, 0.0) for task in share) for share in (split.parent, split.child)]
+    assert sorted(shares) == [10.0, 11.0] and split.estimate_s == 11.0 and split.compiling == 6
+    assert {task.name for task in split.parent + split.child} == {*costs, "warm"}
+    assert {"b.1", "b.2"} <= {task.name for task in split.parent} or {"b.1", "b.2"} <= {
+        task.name for task in split.child
+    }  # one module's tasks in one process
+    assert "warm" in {task.name for task in split.parent}  # nothing to compile: loaded here
+    for few in (tasks, tasks[-2:]):  # one CPU, or too little to compile for a second process
+        alone = compiled._Split.of(few, cpus=1 if few is tasks else 2)
+        assert not alone.child and alone.parent == tuple(few)
+    monkeypatch.setattr(compiled, "CACHE", None)  # no cache to share: all compiled here
+    uncached = compiled._Split.of(tasks, cpus=2)
+    assert not uncached.child and uncached.estimate_s == sum(costs.values())

@@ -24,7 +24,11 @@ import contextlib
 import importlib
 import inspect
 import os
+import queue
+import subprocess
+import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass
@@ -42,6 +46,11 @@ except ImportError as _error:  # numba missing (Python 3.10), or its numpy is no
     _NUMBA_MISSING = f"the compiled engine needs numba, which does not import here ({_error})"
 else:
     _NUMBA_MISSING = ""
+
+try:
+    import fcntl as _fcntl  # the child's and the parent's cache saves take turns with it
+except ImportError:  # Windows: no second process
+    _fcntl = None
 
 # Kernel modules warmed up by ``load`` only for the worlds that need them.
 OPTIONAL_WARM_UPS = ("prisms", "terrain")
@@ -214,18 +223,108 @@ def load(
     progress: Callable[[Loading], None] | None = None, needs: Collection[str] = ()
 ) -> None:
     """Import every kernel module and make each declared kernel ready: loaded from the cache,
-    or compiled (and cached). ``progress`` is called before the first kernel and after each
-    one. Modules whose kernels type themselves at a first call are warmed up on a tiny world:
-    the geometry always, ``prisms`` and ``terrain`` when named in ``needs`` (the world has
-    them: their compile takes seconds that a world without them should not pay). Raises ``EngineUnavailable`` (one line) when numba is missing or a kernel fails to
-    compile."""
+    or compiled (and cached). Modules whose kernels type themselves at a first call are warmed
+    up on a tiny world: the geometry always, ``prisms`` and ``terrain`` when named in ``needs``
+    (the world has them: their compile takes seconds that a world without them should not
+    pay). ``progress`` is called before the first task (a kernel or a warm-up) and after each
+    one. A cold cache compiles on two processes where it can (``_Split``). Raises
+    ``EngineUnavailable`` (one line) when numba is missing or a kernel fails to compile."""
     started = time.perf_counter()
     if numba is None:
         raise EngineUnavailable(_NUMBA_MISSING)
+    tasks = _tasks(needs)
+    split = _Split.of(tasks)
+    ready: list[str] = []
+
+    def report(name: str = "") -> None:
+        if name:
+            ready.append(name)
+        if progress is not None:
+            elapsed = time.perf_counter() - started
+            progress(
+                Loading(len(ready), len(tasks), split.compiling, split.estimate_s, elapsed, name)
+            )
+
+    report()
+    with contextlib.ExitStack() as stack:
+        child = stack.enter_context(_Child.start(split.child, needs)) if split.child else None
+        for task in split.parent:
+            task.run(needs)
+            report(task.name)
+            for name in child.finished() if child else ():
+                report(name)
+        if child is not None:
+            for name in child.wait():
+                report(name)
+            # Ready here too: loaded from the cache the child filled, or compiled here where
+            # the child failed or was killed before it.
+            for task in split.child:
+                task.run(needs)
+                if task.name not in ready:
+                    report(task.name)
+
+
+# A cold compile's rough CPU cost in seconds, by task (see ``_tasks``), for the notice's
+# estimate and the split between two processes; a kernel not named costs
+# ``_COMPILE_ESTIMATE_S``. The kernels a task calls compile with it, in the process it runs
+# in: the costs are those of the tasks in ``_tasks``' order, one module's after another's of
+# the same module (``_Split`` keeps a module's tasks in one process: they share callees).
+_COMPILE_COST_S = {
+    "growth.insert_kernel": 21.5,
+    "growth.link_kernel": 4.5,
+    "geometry": 8.0,
+    "sampling": 3.0,
+    "steering": 6.0,
+    "prisms": 3.0,
+    "terrain": 3.0,
+}
+
+# Below this cold cost, a second process (which imports numba and the modules itself) does
+# not pay.
+_SPLIT_MIN_S = 4.0
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One thing ``load`` makes ready: a declared kernel ("module.function", ``kernel``) or a
+    module's warm-up (its short name, ``module``); ``cold`` when it will compile."""
+
+    name: str
+    cold: bool
+    kernel: object = None
+    module: object = None
+
+    @property
+    def cost_s(self) -> float:
+        return _COMPILE_COST_S.get(self.name, _COMPILE_ESTIMATE_S) if self.cold else 0.0
+
+    def run(self, needs: Collection[str]) -> None:
+        """Compile this task, or load it from the cache."""
+        if self.kernel is not None:
+            try:
+                self.kernel.compile(self.kernel.uavplan_signature)
+            except Exception as error:
+                raise EngineUnavailable(
+                    f"the compiled engine failed to compile {self.name}: {_first_line(error)}"
+                ) from None
+            return
+        warm_up = self.module.warm_up
+        try:
+            # A warm-up with a parameter compiles variants for the world's ``needs``.
+            warm_up(needs) if inspect.signature(warm_up).parameters else warm_up()
+        except Exception as error:
+            raise EngineUnavailable(
+                f"the compiled engine failed to load {self.module.__name__}: {_first_line(error)}"
+            ) from None
+
+
+def _tasks(needs: Collection[str]) -> list[_Task]:
+    """Every declared kernel of the kernel modules, then the warm-ups ``needs`` asks for."""
     try:
+        modules = _kernel_modules()
         kernels = [
             (f"{module.__name__.rpartition('.')[2]}.{name}", kernel)
-            for module in _kernel_modules()
+            for module in modules
             for name, kernel in vars(module).items()
             if getattr(kernel, "uavplan_signature", None) is not None
             and kernel.py_func.__module__ == module.__name__
@@ -234,35 +333,184 @@ def load(
         raise
     except Exception as error:  # a kernel module fails to import: numba refused it
         raise EngineUnavailable(f"the compiled engine failed to load: {_first_line(error)}") from None
-    cold = sum(not _cached(kernel, kernel.uavplan_signature) for _, kernel in kernels)
-    total = len(kernels)
-
-    def report(done: int, name: str = "") -> None:
-        if progress is not None:
-            elapsed = time.perf_counter() - started
-            progress(Loading(done, total, cold, cold * _COMPILE_ESTIMATE_S, elapsed, name))
-
-    report(0)
-    for done, (name, kernel) in enumerate(kernels, 1):
-        try:
-            kernel.compile(kernel.uavplan_signature)
-        except Exception as error:
-            raise EngineUnavailable(
-                f"the compiled engine failed to compile {name}: {_first_line(error)}"
-            ) from None
-        report(done, name)
-    # Modules whose kernels take their types from a first call warm them up on a tiny world.
-    for module in _kernel_modules():
-        warm_up = getattr(module, "warm_up", None)
+    tasks = [
+        _Task(name, not _cached(kernel, kernel.uavplan_signature), kernel=kernel)
+        for name, kernel in kernels
+    ]
+    for module in modules:
         name = module.__name__.rpartition(".")[2]
-        if warm_up is not None and (name in needs or name not in OPTIONAL_WARM_UPS):
+        if hasattr(module, "warm_up") and (name in needs or name not in OPTIONAL_WARM_UPS):
+            tasks.append(_Task(name, _module_cold(module), module=module))
+    return tasks
+
+
+def _module_cold(module) -> bool:
+    """Will ``module``'s warm-up compile? Yes when none of its kernels (those it defines, or,
+    defining none, those of the private kernel modules it uses) is in the cache yet: a first
+    run. (A variant missing from a cached kernel is not seen: it compiles all the same.)"""
+    owners = [module] + [
+        value
+        for value in vars(module).values()
+        if inspect.ismodule(value) and value.__name__.startswith(f"{__name__}._")
+    ]
+    for owner in owners:
+        kernels = [
+            kernel
+            for kernel in vars(owner).values()
+            if isinstance(kernel, numba.core.registry.CPUDispatcher)
+            and kernel.py_func.__module__ == owner.__name__
+        ]
+        if kernels:
             try:
-                # A warm-up with a parameter compiles variants for the world's ``needs``.
-                warm_up(needs) if inspect.signature(warm_up).parameters else warm_up()
-            except Exception as error:
-                raise EngineUnavailable(
-                    f"the compiled engine failed to load {module.__name__}: {_first_line(error)}"
-                ) from None
+                return not any(kernel._cache._cache_file._load_index() for kernel in kernels)
+            except Exception:  # no cache (NullCache), or numba's internals moved
+                return True
+    return True
+
+
+@dataclass(frozen=True)
+class _Split:
+    """``load``'s tasks between this process (``parent``) and a child (``child``; empty: no
+    child), balanced by their cold cost; ``compiling`` of them are cold, compiled in about
+    ``estimate_s`` (the busier process's share)."""
+
+    parent: tuple[_Task, ...]
+    child: tuple[_Task, ...]
+    compiling: int
+    estimate_s: float
+
+    @staticmethod
+    def of(tasks: list[_Task], cpus: int | None = None) -> _Split:
+        """Two processes when the cache is writable (the child compiles into it for this
+        one), there are two CPUs (``os.cpu_count()`` unless given) and the cold work pays
+        for a second process; else all here."""
+        cpus = os.cpu_count() if cpus is None else cpus
+        cold = [task for task in tasks if task.cold]
+        total = sum(task.cost_s for task in cold)
+        if CACHE is None or (cpus or 1) < 2 or total < _SPLIT_MIN_S or _fcntl is None:
+            return _Split(tuple(tasks), (), len(cold), total)
+        # A module's tasks together (they compile the same callees), the costliest module
+        # first to the less busy process (longest processing time first).
+        modules: dict[str, list[_Task]] = {}
+        for task in cold:
+            modules.setdefault(task.name.partition(".")[0], []).append(task)
+        shares: tuple[list[_Task], list[_Task]] = ([], [])
+        for module in sorted(modules.values(), key=lambda module: -sum(t.cost_s for t in module)):
+            min(shares, key=lambda share: sum(t.cost_s for t in share)).extend(module)
+        child = {task.name for task in shares[1]}
+        parent = tuple(task for task in tasks if task.name not in child)  # the warm ones too
+        estimate = max(sum(task.cost_s for task in share) for share in shares)
+        return _Split(parent, tuple(task for task in tasks if task.name in child), len(cold), estimate)
+
+
+# The child's program: compile the tasks named in argv (the needs first, comma-separated),
+# saying each name on stdout once it is ready; the cache saves under ``_one_saver``.
+_CHILD = """
+import sys
+from uavplan.compiled import _compile_in_child
+_compile_in_child(sys.argv[1], sys.argv[2:])
+"""
+
+
+def _compile_in_child(needs: str, names: list[str]) -> None:
+    """The child's side of ``load``: compile the tasks ``names``, in that order, for
+    ``needs`` (comma-separated), printing each name once it is in the cache; a task that
+    fails is left to the parent (which says why)."""
+    needs_ = tuple(filter(None, needs.split(",")))
+    tasks = {task.name: task for task in _tasks(needs_)}
+    with _one_saver():
+        for name in names:
+            if name in tasks:
+                try:
+                    tasks[name].run(needs_)
+                except EngineUnavailable:
+                    continue
+                print(name, flush=True)
+
+
+class _Child:
+    """A child process compiling some of ``load``'s tasks into the same cache, and the names
+    it has said are ready (read on a thread, so that the parent's compiles need not poll)."""
+
+    def __init__(self, process: subprocess.Popen) -> None:
+        self.process = process
+        self._names: queue.Queue[str | None] = queue.Queue()
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    @staticmethod
+    @contextlib.contextmanager
+    def start(tasks: tuple[_Task, ...], needs: Collection[str]) -> Iterator[_Child | None]:
+        """The child compiling ``tasks`` for ``needs`` (None if it cannot start), this
+        process's cache saves under ``_one_saver`` meanwhile; killed if still running at
+        the end."""
+        environ = dict(os.environ)
+        # The child imports this very package, whatever the parent's working directory.
+        package = str(Path(__file__).parents[2])
+        environ["PYTHONPATH"] = os.pathsep.join(filter(None, [package, environ.get("PYTHONPATH")]))
+        try:
+            process = subprocess.Popen(
+                [sys.executable, "-c", _CHILD, ",".join(needs), *(task.name for task in tasks)],
+                env=environ,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.DEVNULL,
+                text=True,
+            )
+        except OSError:
+            yield None
+            return
+        child = _Child(process)
+        try:
+            with _one_saver():
+                yield child
+        finally:
+            if process.poll() is None:
+                process.kill()
+            process.wait()
+            process.stdout.close()
+
+    def _read(self) -> None:
+        for line in self.process.stdout:
+            self._names.put(line.strip())
+        self._names.put(None)
+
+    def finished(self) -> list[str]:
+        """The names said ready since the last call (without waiting)."""
+        names = []
+        with contextlib.suppress(queue.Empty):
+            while (name := self._names.get_nowait()) is not None:
+                names.append(name)
+            self._names.put(None)  # the end, for ``wait``
+        return names
+
+    def wait(self) -> Iterator[str]:
+        """Each name said ready from now until the child ends."""
+        while (name := self._names.get()) is not None:
+            yield name
+        self._names.put(None)
+        self.process.wait()
+
+
+@contextlib.contextmanager
+def _one_saver() -> Iterator[None]:
+    """numba's cache saves in this process one at a time across processes (a lock file in
+    the function's cache directory): a save reads a function's index, picks the next free
+    data file and writes both, so two processes saving two versions of one function at once
+    could give them one data file."""
+    cache_file = numba.core.caching.IndexDataCacheFile
+    save = cache_file.save
+
+    def locked_save(self, key, data):
+        with open(os.path.join(os.path.dirname(self._index_path), "uavplan.lock"), "a") as lock:
+            _fcntl.flock(lock, _fcntl.LOCK_EX)
+            save(self, key, data)
+
+    cache_file.save = locked_save
+    try:
+        yield
+    finally:
+        cache_file.save = save
 
 
 def _kernel_modules() -> list:
