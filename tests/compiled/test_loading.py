@@ -266,6 +266,8 @@ def test_a_kernel_that_fails_to_compile_raises_engine_unavailable(monkeypatch):
     module.broken = broken
     broken.py_func.__module__ = module.__name__
     monkeypatch.setitem(sys.modules, module.__name__, module)
+    # That module alone: the other kernels use the real one's (a cold cache compiles them).
+    monkeypatch.setattr(compiled, "KERNEL_MODULES", ("trees",))
     with pytest.raises(EngineUnavailable, match=r"^the compiled engine failed to compile trees\.broken: "):
         compiled.load()
 
