@@ -152,25 +152,28 @@ def _cache_dir(directory: Path) -> Iterator[None]:
         config.CACHE_DIR = saved
 
 
-def jit(*signature):
+def jit(*signature, inline: str = "never"):
     """The decorator of every kernel: ``@jit`` (compiled at its first call) or
     ``@jit(ROWS, ROWS, FLOAT)`` (its argument types, compiled by ``load``; call it with exactly
-    those types, see ``as_rows``, or numba compiles another version)."""
+    those types, see ``as_rows``, or numba compiles another version). ``inline="always"``: a
+    kernel called from one place only, inlined into its caller by numba (its IR, before
+    LLVM: the same operations), so that it does not compile on its own as well."""
     if numba is None:
         raise EngineUnavailable(_NUMBA_MISSING)
     if len(signature) == 1 and callable(signature[0]) and not isinstance(signature[0], _types.Type):
-        return _decorate(signature[0], None)
-    return lambda function: _decorate(function, tuple(signature))
+        return _decorate(signature[0], None, inline)
+    return lambda function: _decorate(function, tuple(signature) or None, inline)
 
 
-def _decorate(function: Callable, signature: tuple | None):
+def _decorate(function: Callable, signature: tuple | None, inline: str = "never"):
+    options = {**_OPTIONS, "inline": inline}
     if CACHE is None:
-        kernel = numba.njit(cache=False, **_OPTIONS)(function)
+        kernel = numba.njit(cache=False, **options)(function)
     elif isinstance(CACHE, Path):
         with _cache_dir(CACHE):
-            kernel = numba.njit(cache=True, **_OPTIONS)(function)
+            kernel = numba.njit(cache=True, **options)(function)
     else:
-        kernel = numba.njit(cache=True, **_OPTIONS)(function)
+        kernel = numba.njit(cache=True, **options)(function)
     kernel.uavplan_signature = signature
     return kernel
 
@@ -270,8 +273,8 @@ def load(
 # in: the costs are those of the tasks in ``_tasks``' order, one module's after another's of
 # the same module (``_Split`` keeps a module's tasks in one process: they share callees).
 _COMPILE_COST_S = {
-    "growth.insert_kernel": 21.5,
-    "growth.link_kernel": 4.5,
+    "growth.insert_kernel": 19.5,
+    "growth.link_kernel": 4.0,
     "geometry": 8.0,
     "sampling": 3.0,
     "steering": 6.0,

@@ -227,7 +227,7 @@ def _onward_code(tree, node, x_new, settings, out):
     return code
 
 
-@jit
+@jit(inline="always")
 def _insert(tree, size, x_new, new_distances, nearest, radius2, also, also_distances, side,
             settings, world, also_free, out, scratch, rewire_costs):  # fmt: skip
     positions, distances, parent, branch, cost = tree[0], tree[10], tree[2], tree[3], tree[4]
@@ -595,7 +595,7 @@ def _append_partner(tree, slot, state, node, x):
     state[slot] += 1
 
 
-@jit
+@jit(inline="always")
 def _links_from(tree, slot, other, other_size, other_slot, node, ends, lengths, free, given,
                 side, connect2, settings, world, own, far, link_length, state, out):  # fmt: skip
     """``Search._links_from`` of ``node`` of ``tree`` (side ``side``) to ``other``: the links
