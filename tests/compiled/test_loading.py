@@ -272,13 +272,16 @@ def test_a_kernel_that_fails_to_compile_raises_engine_unavailable(monkeypatch):
         compiled.load()
 
 
-# Loads the kinematics and trees kernels only (a cold compile of a few seconds), with
-# ``CHILD`` as the second process's program when given, and says how it went.
+# Loads the kinematics and trees kernels only (a cold compile of a few seconds), with argv[1]
+# as the second process's program when given (or no Python to start it: "no python", a path),
+# and says how it went.
 SPLIT_LOAD = """
 import json, sys
 import uavplan.compiled as compiled
 compiled.KERNEL_MODULES = ("kinematics", "trees")
-if len(sys.argv) > 1:
+if len(sys.argv) > 1 and sys.argv[1] == "no python":  # the child cannot start
+    sys.executable = sys.argv[2]
+elif len(sys.argv) > 1:
     compiled._CHILD = sys.argv[1]
 tasks = compiled._tasks(())
 split = compiled._Split.of(tasks)
@@ -326,10 +329,15 @@ def test_a_cold_load_compiles_half_in_a_second_process_into_the_same_cache(tmp_p
 
 
 @pytest.mark.parametrize(
-    "child", ["import sys; sys.exit(1)", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"]
+    "child",
+    [
+        ["import sys; sys.exit(1)"],
+        ["import os, signal; os.kill(os.getpid(), signal.SIGKILL)"],
+        ["no python", "/no/such/python"],
+    ],
 )
 def test_when_the_second_process_dies_this_one_compiles_its_share(tmp_path, child):
-    answer = split_load(tmp_path, child)
+    answer = split_load(tmp_path, *child)
     assert answer["child"] and not any(answer["hits"].values())
 
 

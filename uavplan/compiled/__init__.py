@@ -14,8 +14,11 @@ decorated, so ``jit`` sets ``numba.config.CACHE_DIR`` around each decoration onl
 it.
 
 ``load`` compiles (or loads from the cache) every kernel that declares its argument types
-(``@jit(ROWS, ROWS, FLOAT)``) before the search starts, reporting to the caller's ``progress``
-callable; a kernel declared without types (``@jit``) compiles at its first call.
+(``@jit(ROWS, ROWS, FLOAT)``) and runs the modules' warm-ups before the search starts,
+reporting to the caller's ``progress`` callable; a kernel declared without types (``@jit``)
+compiles at its first call. numba compiles one function at a time in a process, and caches
+each function in files of its own: so a cold cache is filled by two processes, this one and a
+child compiling about half of the work into the same cache (``_Split``, ``_Child``).
 """
 
 from __future__ import annotations
@@ -251,7 +254,7 @@ def load(
     report()
     with contextlib.ExitStack() as stack:
         child = stack.enter_context(_Child.start(split.child, needs)) if split.child else None
-        for task in split.parent:
+        for task in split.parent if child is not None else split.parent + split.child:
             task.run(needs)
             report(task.name)
             for name in child.finished() if child else ():
