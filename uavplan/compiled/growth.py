@@ -144,7 +144,7 @@ def _and(code, other):
 
 @jit
 def _hang(first_child, last_child, next_sibling, node, parent):
-    """``Tree._hang``."""
+    """``Tree._hang``: append ``node`` to ``parent``'s list (children, or partner entries)."""
     next_sibling[node] = -1
     last = last_child[parent]
     if last < 0:
@@ -585,13 +585,7 @@ def _append_partner(tree, slot, state, node, x):
     entry = state[slot]
     for j in range(3):
         partner_rows[entry, j] = x[j]
-    partner_next[entry] = -1
-    last = partner_last[node]
-    if last < 0:
-        partner_first[node] = entry
-    else:
-        partner_next[last] = entry
-    partner_last[node] = entry
+    _hang(partner_first, partner_last, partner_next, entry, node)  # the same linked list
     state[slot] += 1
 
 

@@ -119,13 +119,7 @@ class Tree:
 
     def _hang(self, node: int, parent: int) -> None:
         """Append ``node`` to ``parent``'s children."""
-        self.next_sibling[node] = -1
-        last = int(self.last_child[parent])
-        if last < 0:
-            self.first_child[parent] = node
-        else:
-            self.next_sibling[last] = node
-        self.last_child[parent] = node
+        _append(self.first_child, self.last_child, self.next_sibling, parent, node)
 
     def _unhang(self, node: int, parent: int) -> None:
         """Remove ``node`` from ``parent``'s children."""
@@ -184,13 +178,7 @@ class Tree:
     def _append_partner(self, node: int, row: np.ndarray) -> None:
         entry = self.partner_count
         self.partner_rows[entry] = row
-        self.partner_next[entry] = -1
-        last = int(self.partner_last[node])
-        if last < 0:
-            self.partner_first[node] = entry
-        else:
-            self.partner_next[last] = entry
-        self.partner_last[node] = entry
+        _append(self.partner_first, self.partner_last, self.partner_next, node, entry)
         self.partner_count += 1
 
     def reserve_partners(self, added: int) -> None:
@@ -238,3 +226,15 @@ class Tree:
             links = np.full(capacity, -1, dtype=np.int64)
             links[: self.size] = getattr(self, name)[: self.size]
             setattr(self, name, links)
+
+
+def _append(first: np.ndarray, last: np.ndarray, following: np.ndarray, owner: int, item: int):
+    """Append ``item`` to ``owner``'s linked list over ``first``, ``last`` (by owner) and
+    ``following`` (by item), -1 marking an end."""
+    following[item] = -1
+    tail = int(last[owner])
+    if tail < 0:
+        first[owner] = item
+    else:
+        following[tail] = item
+    last[owner] = item
