@@ -199,6 +199,20 @@ def _rewire(tree, node, new_parent, new_cost, stack):
 
 
 @jit
+def _turns_along(entry, following, rows, x_new, here, yaw, band):
+    """The turn code at ``here`` from ``x_new`` onward to each row of ``rows`` on the linked
+    list from ``entry`` over ``following`` (a node's children or its partners), and how many."""
+    code = 1
+    count = 0
+    while entry >= 0:
+        p = rows[entry]
+        code = _and(code, turn_code(x_new[0], x_new[1], here[0], here[1], p[0], p[1], yaw, band))
+        count += 1
+        entry = following[entry]
+    return code, count
+
+
+@jit
 def _onward_code(tree, node, x_new, settings, out):
     """The turns at ``node`` from ``x_new`` on to its children and partners (``Tree.onward``):
     1 if all are within the yaw limit, 0 if one is not, undecided else; counts the call in
@@ -207,20 +221,11 @@ def _onward_code(tree, node, x_new, settings, out):
     partner_first, partner_next, partner_rows = tree[8], tree[9], tree[1]
     here = positions[node]
     yaw, band = settings[YAW], settings[BAND]
-    code = 1
-    count = 0
-    child = first_child[node]
-    while child >= 0:
-        p = positions[child]
-        code = _and(code, turn_code(x_new[0], x_new[1], here[0], here[1], p[0], p[1], yaw, band))
-        count += 1
-        child = next_sibling[child]
-    entry = partner_first[node]
-    while entry >= 0:
-        p = partner_rows[entry]
-        code = _and(code, turn_code(x_new[0], x_new[1], here[0], here[1], p[0], p[1], yaw, band))
-        count += 1
-        entry = partner_next[entry]
+    code, count = _turns_along(first_child[node], next_sibling, positions, x_new, here, yaw, band)
+    partner_code, partners = _turns_along(
+        partner_first[node], partner_next, partner_rows, x_new, here, yaw, band
+    )
+    code, count = _and(code, partner_code), count + partners
     if count and code != _UNDECIDED:
         out[TURN_CALLS] += 1
         out[TURNS] += count
@@ -579,7 +584,7 @@ LINKS, PARTNERS, REACHED, STATE = 0, 1, 3, 4
 
 @jit
 def _append_partner(tree, slot, state, node, x):
-    """``Tree._append_partner`` of ``x`` (3,) to ``node`` of ``tree`` (partners counted in
+    """``Tree.add_partners`` of one ``x`` (3,) to ``node`` of ``tree`` (partners counted in
     ``state[slot]``)."""
     partner_first, partner_last, partner_next, partner_rows = tree[4], tree[5], tree[6], tree[7]
     entry = state[slot]

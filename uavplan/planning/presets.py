@@ -101,12 +101,9 @@ BRIDGE_SIGMA = 0.1
 # seeds 100-109: 1, 1.5 and 2 alike within noise; 1.5 kept).
 BALANCE_RATIO = 1.5
 
-# baifr's refiner, in steps. The dense prune's legs: a quarter of a step, not half (tuning seeds
-# 100-109, 10 runs: first-path length 0.977 -> 0.970 of bi-rrt-star's on city, 0.953 -> 0.943
-# on forest, time level); the taut refined paths keep legs of half a step (a quarter there
-# measured no shorter at --time 0.1), pulled by 8 sweeps (16 measured no better) a round, up to
-# 8 rounds until one gains almost nothing (tuning seeds 500-504: 1 round left the paper worlds'
-# paths visibly short of taut).
+# baifr's refiner, in steps: the dense prune's legs a quarter of a step, the taut pull's half a
+# step, 8 sweeps a round, up to 8 rounds (what each choice was tuned on and is worth:
+# docs/baifr.md, items 5 and 10).
 BAIFR_REFINER = Refiner(dense_spacing=0.25, taut_sweeps=8, taut_spacing=0.5, taut_rounds=8)
 BAIFR_TARGETS = TargetBackoff(uniform=True, blocked_uniform=True, guidance=True, bridge=True)
 

@@ -151,15 +151,25 @@ class Tree:
 
     def add_partners(self, node: int, rows: np.ndarray) -> None:
         """``node`` is linked to the positions ``rows`` (L, 3) of an opposite tree."""
-        self.reserve_partners(len(rows))
-        for row in rows:
-            self._append_partner(node, row)
+        if len(rows) == 0:
+            return
+        entries = self._new_entries(rows)
+        # The first new entry hangs after the node's last, the others follow it in turn.
+        _append(self.partner_first, self.partner_last, self.partner_next, node, int(entries[0]))
+        self.partner_next[entries[:-1]] = entries[1:]
+        self.partner_last[node] = entries[-1]
 
     def add_partner_of_each(self, nodes: np.ndarray, row: np.ndarray) -> None:
-        """Each of ``nodes`` (L,) is linked to the position ``row`` (3,) of an opposite tree."""
-        self.reserve_partners(len(nodes))
-        for node in nodes.tolist():
-            self._append_partner(node, row)
+        """Each of ``nodes`` (L,), all different, is linked to the position ``row`` (3,) of an
+        opposite tree."""
+        if len(nodes) == 0:
+            return
+        entries = self._new_entries(np.broadcast_to(row, (len(nodes), 3)))
+        tails = self.partner_last[nodes]
+        first = tails < 0
+        self.partner_first[nodes[first]] = entries[first]
+        self.partner_next[tails[~first]] = entries[~first]
+        self.partner_last[nodes] = entries
 
     def partners_of(self, node: int) -> np.ndarray:
         """(K, 3) the positions ``node`` is linked to, in the order they were linked."""
@@ -175,11 +185,14 @@ class Tree:
         its partners'."""
         return np.concatenate([self.positions[self.children_of(node)], self.partners_of(node)])
 
-    def _append_partner(self, node: int, row: np.ndarray) -> None:
-        entry = self.partner_count
-        self.partner_rows[entry] = row
-        _append(self.partner_first, self.partner_last, self.partner_next, node, entry)
-        self.partner_count += 1
+    def _new_entries(self, rows: np.ndarray) -> np.ndarray:
+        """(L,) new partner entries holding ``rows`` (L, 3), each the end of a list so far."""
+        self.reserve_partners(len(rows))
+        entries = np.arange(self.partner_count, self.partner_count + len(rows))
+        self.partner_rows[entries] = rows
+        self.partner_next[entries] = -1
+        self.partner_count += len(rows)
+        return entries
 
     def reserve_partners(self, added: int) -> None:
         """Room for ``added`` more partners: the arrays double until they fit."""
